@@ -3,8 +3,10 @@
 
 struct Caster {
     clip_from_world: mat4x4<f32>,
-    // Read by moments.wgsl only: xyz light position, w 1 / far (0 for orthographic faces).
+    // Read by moments.wgsl only: xyz light position, w 1 / far (0 for directional faces);
+    // directional depth in [0, 1] along the light, dot(depth_plane, (p, 1)).
     ws_light: vec4<f32>,
+    depth_plane: vec4<f32>,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;

@@ -6,7 +6,7 @@
 //! precision evenly over distance, as for the camera; for the orthographic map (directional)
 //! depth is linear and the float exponent only refines the far end, which costs nothing.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
 use penumbra_scene::Bounds;
 
 /// The bias matrix (NDC [-1, 1]² → texture [0, 1]², y flipped because texture rows go down;
@@ -21,26 +21,68 @@ pub struct Face {
     pub clip_from_world: Mat4,
 }
 
-/// A light's shadow-map projection: one face (spot, directional) or six (cube, selected in
-/// the shader by the major axis of `ws_position → p`).
+/// How the shader picks a receiver's face (`ShadowLight.ws_position.w` in lookup.wgsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// One face: spot, directional with a single warped or uniform map.
+    Single = 0,
+    /// Six 90° faces, chosen by the major axis of `ws_position → p`.
+    Cube = 1,
+    /// Directional cascades, chosen by the receiver's view depth against `cascade_ends`.
+    Cascades = 2,
+}
+
+/// A light's shadow-map projection: one face (spot, directional), six (cube) or one per
+/// cascade (directional).
 #[derive(Clone, Debug, PartialEq)]
 pub struct LightProjection {
     pub faces: Vec<Face>,
-    /// The light's position for cube maps (face selection); unused for single faces.
+    pub layout: Layout,
+    /// The light's position for perspective maps (face selection, distances).
     pub ws_position: Vec3,
     /// World-space size of one texel at clip w = 1: the map's width at unit distance / size
     /// for perspective faces (scaled by w, the distance along the axis), the map's width /
     /// size for orthographic ones (w = 1).
     pub texel_at_unit_w: f32,
-    pub cube: bool,
-    /// Perspective faces (spot, cube) or one orthographic face (directional).
+    /// Perspective faces around a point (spot, cube) or a directional light's faces.
     pub perspective: bool,
-    /// The far plane's distance for perspective faces (0 for orthographic ones).
+    /// The far plane's distance for perspective faces (0 for directional ones).
     pub far: f32,
+    /// Directional lights: depth along the light in metres is `depth_plane · (p, 1)`, 0 at the
+    /// scene's extent nearest the light and `depth_extent` at its farthest (PCSS, VSM, ESM
+    /// need a linear depth that a warp's projective z is not).
+    pub depth_plane: Vec4,
+    pub depth_extent: f32,
+    /// Cascades: the view depth (along the camera's forward axis) where each face ends.
+    pub cascade_ends: [f32; 4],
 }
 
 impl LightProjection {
-    /// 1 / far for perspective faces, 0 for orthographic ones (moments.wgsl's convention).
+    /// A perspective projection around `ws_position` (spot, cube) with `far` as its far plane.
+    fn around_point(faces: Vec<Face>, layout: Layout, ws_position: Vec3, texel_at_unit_w: f32, far: f32) -> LightProjection {
+        LightProjection { faces, layout, ws_position, texel_at_unit_w, perspective: true, far, depth_plane: Vec4::ZERO, depth_extent: 0.0, cascade_ends: [0.0; 4] }
+    }
+
+    /// A directional light's projection: `faces` (one, or one per cascade ending at
+    /// `cascade_ends`) and the depth plane along `ws_direction` through `bounds`.
+    pub fn directional(faces: Vec<Face>, layout: Layout, ws_direction: Vec3, bounds: &Bounds, texel_at_unit_w: f32, cascade_ends: [f32; 4]) -> LightProjection {
+        let d = ws_direction.normalize();
+        let along: Vec<f32> = corners(bounds).iter().map(|c| c.dot(d)).collect();
+        let (first, last) = along.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        LightProjection {
+            faces,
+            layout,
+            ws_position: Vec3::ZERO,
+            texel_at_unit_w,
+            perspective: false,
+            far: 0.0,
+            depth_plane: d.extend(-first),
+            depth_extent: (last - first).max(1e-3),
+            cascade_ends,
+        }
+    }
+
+    /// 1 / far for perspective faces, 0 for directional ones (moments.wgsl's convention).
     pub fn inverse_far(&self) -> f32 {
         if self.far > 0.0 { 1.0 / self.far } else { 0.0 }
     }
@@ -78,14 +120,8 @@ pub fn spot(ws_position: Vec3, ws_direction: Vec3, outer_cone: f32, bounds: &Bou
     let light_from_world = Mat4::look_at_rh(ws_position, ws_position + ws_direction, up_for(ws_direction));
     // glam's perspective with near and far swapped is the reversed-Z projection.
     let clip_from_light = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, far, near);
-    LightProjection {
-        faces: vec![Face { clip_from_world: clip_from_light * light_from_world }],
-        ws_position,
-        texel_at_unit_w: 2.0 * tan_half / size as f32,
-        cube: false,
-        perspective: true,
-        far,
-    }
+    let faces = vec![Face { clip_from_world: clip_from_light * light_from_world }];
+    LightProjection::around_point(faces, Layout::Single, ws_position, 2.0 * tan_half / size as f32, far)
 }
 
 /// The six axes of a cube map, in the order the shader's face selection uses: +X −X +Y −Y +Z −Z.
@@ -101,7 +137,7 @@ pub fn cube(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) -> Light
         .iter()
         .map(|&axis| Face { clip_from_world: clip_from_light * Mat4::look_at_rh(ws_position, ws_position + axis, up_for(axis)) })
         .collect();
-    LightProjection { faces, ws_position, texel_at_unit_w: 2.0 * tan_half / size as f32, cube: true, perspective: true, far }
+    LightProjection::around_point(faces, Layout::Cube, ws_position, 2.0 * tan_half / size as f32, far)
 }
 
 /// The corners of the camera frustum, cut at the depth (along `ws_forward`) of the farthest
@@ -150,33 +186,8 @@ pub fn directional(ws_direction: Vec3, view_corners: &[Vec3; 8], bounds: &Bounds
     let c = 0.5 * (receivers.min + receivers.max);
     let pad = 1e-3 * (far - near).abs().max(1e-3);
     let clip_from_light = Mat4::orthographic_rh(c.x - half, c.x + half, c.y - half, c.y + half, far + pad, near - pad);
-    LightProjection {
-        faces: vec![Face { clip_from_world: clip_from_light * light_from_world }],
-        ws_position: Vec3::ZERO,
-        texel_at_unit_w: 2.0 * half / size as f32,
-        cube: false,
-        perspective: false,
-        far: 0.0,
-    }
-}
-
-/// (A, B) that turn a face's stored depth z back into a linear depth: perspective faces
-/// z = A + B / w (w the depth along the axis), orthographic ones z = A + B · d (d the depth
-/// from the plane through the map's z = A), for `linear_depth` in lookup.wgsl.
-pub fn linear_depth_coefficients(face: &Face, perspective: bool) -> (f32, f32) {
-    // f64: both sample points sit close to the light, where f32 would lose the fit.
-    let clip_from_world = face.clip_from_world.as_dmat4();
-    let world_from_clip = clip_from_world.inverse();
-    let (z1, z2) = (0.75, 0.25);
-    let unproject = |z: f64| world_from_clip.project_point3(glam::DVec3::new(0.0, 0.0, z));
-    let (p1, p2) = (unproject(z1), unproject(z2));
-    if perspective {
-        let w = |p: glam::DVec3| (clip_from_world * p.extend(1.0)).w;
-        let b = (z1 - z2) / (1.0 / w(p1) - 1.0 / w(p2));
-        ((z1 - b / w(p1)) as f32, b as f32)
-    } else {
-        (z1 as f32, ((z2 - z1) / (p2 - p1).length()) as f32)
-    }
+    let faces = vec![Face { clip_from_world: clip_from_light * light_from_world }];
+    LightProjection::directional(faces, Layout::Single, ws_direction, bounds, 2.0 * half / size as f32, [0.0; 4])
 }
 
 #[cfg(test)]
@@ -270,20 +281,16 @@ mod tests {
     }
 
     #[test]
-    fn linear_depth_inverts_the_stored_depth() {
-        let (pos, dir) = (Vec3::new(-2.5, 3.8, 2.5), Vec3::new(1.0, -1.2, -1.0).normalize());
-        let p = spot(pos, dir, 0.5, &room(), 1024, 0.0);
-        let (a, b) = linear_depth_coefficients(&p.faces[0], true);
-        for d in [0.3, 1.0, 4.0, 9.0] {
-            let z = to_texture(&p.faces[0], pos + dir * d).z;
-            assert!((b / (z - a) - d).abs() < 1e-3 * d, "perspective depth {d}: {}", b / (z - a));
-        }
+    fn directional_depth_plane_runs_from_the_light_side_of_the_scene() {
         let sun = Vec3::new(-0.3, -1.0, 0.2).normalize();
-        let corners = corners(&room());
-        let o = directional(sun, &corners, &room(), 1024, 0.0, true);
-        let (a, b) = linear_depth_coefficients(&o.faces[0], false);
-        let (z1, z2) = (to_texture(&o.faces[0], Vec3::new(0.0, 3.0, 0.0)).z, to_texture(&o.faces[0], Vec3::new(0.0, 3.0, 0.0) + 2.0 * sun).z);
-        assert!((((z2 - a) / b - (z1 - a) / b) - 2.0).abs() < 1e-3, "orthographic depths differ by 2 m");
+        let o = directional(sun, &corners(&room()), &room(), 1024, 0.0, true);
+        let depth = |p: Vec3| o.depth_plane.dot(p.extend(1.0));
+        let along: Vec<f32> = corners(&room()).iter().map(|&c| depth(c)).collect();
+        assert!(along.iter().all(|&d| d > -1e-4 && d < o.depth_extent + 1e-4), "{along:?}");
+        assert!(along.iter().any(|d| d.abs() < 1e-4) && along.iter().any(|d| (d - o.depth_extent).abs() < 1e-4));
+        // Metres along the light.
+        let p = Vec3::new(0.0, 3.0, 0.0);
+        assert!((depth(p + 2.0 * sun) - depth(p) - 2.0).abs() < 1e-5);
     }
 
     #[test]

@@ -16,20 +16,31 @@ struct ShadowLight {
     // Per face: texture (u, v, reversed-Z depth) from world, and its inverse.
     texture_from_world: array<mat4x4<f32>, 6>,
     world_from_texture: array<mat4x4<f32>, 6>,
-    // xyz: light position (cube faces are chosen by the major axis from it); w: 1 for a cube.
+    // xyz: light position (perspective maps); w: layout (0 one face, 1 cube: faces by the
+    // major axis from the light, 2 cascades: faces by view depth).
     ws_position: vec4<f32>,
-    // x: texel world size at clip w = 1, y: normal offset [texels], z: relative depth bias,
-    // w: face size [texels].
+    // y: normal offset [texels], z: relative depth bias, w: face size [texels].
     bias: vec4<f32>,
     // x: Poisson disk or blur radius [texels]; y, z: atlas size [texels]; w: light size (PCSS: metres
-    // for perspective maps, the tangent of the angular diameter for orthographic ones).
+    // for perspective maps, the tangent of the angular diameter for directional ones).
     kernel: vec4<f32>,
-    // Linear depth from stored depth z: perspective (w = 1) distance B / (z − A) along the
-    // axis; orthographic (w = 0) distance (z − A) / B from a plane. x: A, y: B.
+    // x: moments depth units per metre (1 / far, or 1 / the scene's extent along a directional
+    // light); w: 1 for perspective maps.
     depth: vec4<f32>,
+    // Directional: metres along the light from the scene's extent nearest it, dot(plane, (p, 1)).
+    depth_plane: vec4<f32>,
+    // x: atlas columns, y: face count, z: the fraction of a cascade blended into the next.
+    faces: vec4<f32>,
+    // Cascades: the view depth where each ends.
+    cascade_ends: vec4<f32>,
+    // xyz: the camera's forward axis (cascade selection; the eye is frame.ws_camera).
+    ws_forward: vec4<f32>,
     // Unit-disk Poisson taps, two per element.
     poisson: array<vec4<f32>, 16>,
 };
+
+const LAYOUT_CUBE: u32 = 1u;
+const LAYOUT_CASCADES: u32 = 2u;
 
 @group(1) @binding(0) var<uniform> light: Light;
 @group(2) @binding(0) var<uniform> shadow: ShadowLight;
@@ -43,6 +54,10 @@ struct ShadowLight {
 const ESM_C: f32 = 80.0;
 const VSM_BLEEDING: f32 = 0.2;
 
+fn layout_of() -> u32 {
+    return u32(shadow.ws_position.w);
+}
+
 fn cube_face(d: vec3<f32>) -> u32 {
     let a = abs(d);
     if a.x >= a.y && a.x >= a.z {
@@ -54,37 +69,86 @@ fn cube_face(d: vec3<f32>) -> u32 {
     return select(5u, 4u, d.z >= 0.0);
 }
 
+// The receiver's depth along the camera's forward axis (cascade selection).
+fn view_depth(p: vec3<f32>) -> f32 {
+    return dot(p - frame.ws_camera.xyz, shadow.ws_forward.xyz);
+}
+
+// The face that holds world point `p`.
+fn face_of(p: vec3<f32>) -> u32 {
+    switch layout_of() {
+        case LAYOUT_CUBE: {
+            return cube_face(p - shadow.ws_position.xyz);
+        }
+        case LAYOUT_CASCADES: {
+            let depth = view_depth(p);
+            let last = u32(shadow.faces.y) - 1u;
+            for (var i = 0u; i < last; i++) {
+                if depth < shadow.cascade_ends[i] {
+                    return i;
+                }
+            }
+            return last;
+        }
+        default: {
+            return 0u;
+        }
+    }
+}
+
+// Cascades: how far (0..1) `p` lies into the blend band at the end of its cascade `face`,
+// where the lookup fades into the next cascade; 0 elsewhere.
+fn cascade_blend(p: vec3<f32>, face: u32) -> f32 {
+    if layout_of() != LAYOUT_CASCADES || face + 1u >= u32(shadow.faces.y) {
+        return 0.0;
+    }
+    let start = select(0.0, shadow.cascade_ends[max(face, 1u) - 1u], face > 0u);
+    let end = shadow.cascade_ends[face];
+    let band = shadow.faces.z * (end - start);
+    return clamp((view_depth(p) - (end - band)) / max(band, 1e-6), 0.0, 1.0);
+}
+
 // Where a receiver lands in its face: (u, v, depth), the depth gradient of its tangent plane
 // over (u, v), and the face's texel origin in the atlas.
 struct Lookup {
+    face: u32,
     uvz: vec3<f32>,
     grad: vec2<f32>,
     origin: vec2<f32>,
     // The normal-offset lookup point.
     ws: vec3<f32>,
+    // World-space size of one texel at the receiver.
+    texel_world: f32,
     // World-space depth change of the receiver's plane across one texel, along the light.
     texel_slope: f32,
 };
 
-// Depth along the light's axis (perspective) or from a fixed plane (orthographic).
-fn linear_depth(z: f32) -> f32 {
-    if shadow.depth.w > 0.5 {
-        return shadow.depth.y / max(z - shadow.depth.x, 1e-30);
-    }
-    return (z - shadow.depth.x) / shadow.depth.y;
+// The world point at texture coordinates (u, v, z) of `face`.
+fn unproject(face: u32, uvz: vec3<f32>) -> vec3<f32> {
+    let h = shadow.world_from_texture[face] * vec4<f32>(uvz, 1.0);
+    return h.xyz / h.w;
 }
 
-fn lookup_at(p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Lookup {
-    var face = 0u;
-    if shadow.ws_position.w > 0.5 {
-        face = cube_face(p - shadow.ws_position.xyz);
+// Distance from the light (perspective maps) or along it (directional), in metres.
+fn light_depth(p: vec3<f32>) -> f32 {
+    if shadow.depth.w > 0.5 {
+        return length(p - shadow.ws_position.xyz);
     }
+    return dot(shadow.depth_plane, vec4<f32>(p, 1.0));
+}
+
+fn lookup_at(face: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Lookup {
     let m = shadow.texture_from_world[face];
     let q0 = m * vec4<f32>(p, 1.0);
-    // Normal offset, scaled by the texel's world size here and by sin θ (none facing the light).
+    let uvz0 = q0.xyz / q0.w;
+    // The texel's world size here, the larger of its two sides: warped maps' texels are
+    // neither square nor the same size across the map.
+    let texel = 1.0 / shadow.bias.w;
+    let c = unproject(face, uvz0);
+    let texel_world = max(length(unproject(face, uvz0 + vec3<f32>(texel, 0.0, 0.0)) - c), length(unproject(face, uvz0 + vec3<f32>(0.0, texel, 0.0)) - c));
+    // Normal offset, scaled by sin θ (none facing the light).
     let cos_theta = clamp(dot(n, to_light), 0.0, 1.0);
     let sin_theta = sqrt(1.0 - cos_theta * cos_theta);
-    let texel_world = shadow.bias.x * q0.w;
     let offset = shadow.bias.y * texel_world * sin_theta;
     let ps = p + n * offset;
     let q = m * vec4<f32>(ps, 1.0);
@@ -95,7 +159,9 @@ fn lookup_at(p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Lookup {
     let grad = -plane_t.xy / select(plane_t.z, 1e-30, abs(plane_t.z) < 1e-30);
     let size = shadow.bias.w;
     let texel_slope = texel_world * min(sin_theta / max(cos_theta, 1e-4), 10.0);
-    return Lookup(uvz, grad, vec2<f32>(f32(face % 3u), f32(face / 3u)) * size, ps, texel_slope);
+    let columns = u32(shadow.faces.x);
+    let origin = vec2<f32>(f32(face % columns), f32(face / columns)) * size;
+    return Lookup(face, uvz, grad, origin, ps, texel_world, texel_slope);
 }
 
 // The texel under `uv` (in face texture space): x 1 when it is inside the face, y the
@@ -149,15 +215,17 @@ fn poisson_pcf(l: Lookup, rotation: mat2x2<f32>, radius_texels: f32) -> f32 {
     return sum / f32(min(TAPS, MAX_POISSON));
 }
 
-// The radius in texels, at the map, of the cone from a receiver at linear depth `receiver`
-// to the light, cut at depth `at`: where casters at that depth can hide part of the light.
-fn light_cone_texels(receiver: f32, at: f32) -> f32 {
+// The radius in texels, at the map, of the cone from a receiver at depth `receiver` (metres
+// from the light, or along it) to the light, cut at depth `at`: where casters at that depth
+// can hide part of the light. `texel_world` is a texel's size at the receiver.
+fn light_cone_texels(receiver: f32, at: f32, texel_world: f32) -> f32 {
     let size = 0.5 * shadow.kernel.w * max(receiver - at, 0.0);
     if shadow.depth.w > 0.5 {
-        // Perspective: in tangent units (the map's u, v are angles), per texel at w = 1.
-        return size / (receiver * max(at, 1e-6) * shadow.bias.x);
+        // Perspective: the cone's radius at `at`, size / receiver, over the texel's size
+        // there, texel_world · at / receiver.
+        return size / (texel_world * max(at, 1e-6));
     }
-    return size / shadow.bias.x;
+    return size / texel_world;
 }
 
 // PCSS (Fernando 05): the mean depth of the casters found in the light's cone from the
@@ -165,22 +233,24 @@ fn light_cone_texels(receiver: f32, at: f32) -> f32 {
 // Blockers are searched at half the receiver's depth, a bound that keeps the search within
 // an eighth of the map. Cost: 2 · TAPS depth reads per pixel.
 fn pcss(l: Lookup, rotation: mat2x2<f32>) -> f32 {
-    let receiver = linear_depth(l.uvz.z);
+    let receiver = light_depth(l.ws);
+    let texel_world = l.texel_world;
     let max_texels = shadow.bias.w / 8.0;
-    let search = clamp(light_cone_texels(receiver, 0.5 * receiver), 1.0, max_texels) / shadow.bias.w;
+    let search = clamp(light_cone_texels(receiver, 0.5 * receiver, texel_world), 1.0, max_texels) / shadow.bias.w;
     var blockers = 0.0;
     var depth_sum = 0.0;
     for (var i = 0u; i < min(TAPS, MAX_POISSON); i++) {
-        let d = texel_depths(l, l.uvz.xy + rotation * poisson_tap(i) * search);
+        let uv = l.uvz.xy + rotation * poisson_tap(i) * search;
+        let d = texel_depths(l, uv);
         if d.x > 0.5 && d.y < d.z {
             blockers += 1.0;
-            depth_sum += linear_depth(d.z);
+            depth_sum += light_depth(unproject(l.face, vec3<f32>(uv, d.z)));
         }
     }
     if blockers == 0.0 {
         return 1.0;
     }
-    let radius = clamp(light_cone_texels(receiver, depth_sum / blockers), 1.0, max_texels);
+    let radius = clamp(light_cone_texels(receiver, depth_sum / blockers, texel_world), 1.0, max_texels);
     return poisson_pcf(l, rotation, radius);
 }
 
@@ -202,13 +272,8 @@ fn moments_at(l: Lookup) -> vec2<f32> {
 // far its own plane recedes across the blur kernel (the blurred moments of a sloped receiver
 // average depths on both sides of it) and by the relative bias.
 fn moments_depth(l: Lookup) -> f32 {
-    var d = 1.0 - l.uvz.z;
-    // World metres → linear depth units: 1 / far, or the orthographic map's |dz/dd|.
-    var per_metre = abs(shadow.depth.y);
-    if shadow.depth.w > 0.5 {
-        d = length(l.ws - shadow.ws_position.xyz) * shadow.depth.z;
-        per_metre = shadow.depth.z;
-    }
+    let per_metre = shadow.depth.x;
+    let d = light_depth(l.ws) * per_metre;
     let kernel_slope = l.texel_slope * (shadow.kernel.x + 1.0) * per_metre;
     return d * (1.0 - 50.0 * shadow.bias.z) - kernel_slope;
 }
@@ -292,8 +357,14 @@ fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
         // object, which the centre's map would report as a shadow.
         return 1.0;
     }
-    let l = lookup_at(surface.ws_position, surface.ws_normal, to_light);
-    return filtered(l, pixel);
+    let face = face_of(surface.ws_position);
+    let s = filtered(lookup_at(face, surface.ws_position, surface.ws_normal, to_light), pixel);
+    let blend = cascade_blend(surface.ws_position, face);
+    if blend > 0.0 {
+        // Fade into the next cascade, so the switch in resolution leaves no visible seam.
+        return mix(s, filtered(lookup_at(face + 1u, surface.ws_position, surface.ws_normal, to_light), pixel), blend);
+    }
+    return s;
 }
 
 // Debug AOVs (`Technique::debug_aovs`): 0 `shadow_map`, the atlas resampled over the frame as
@@ -308,7 +379,7 @@ fn fs_debug(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     if light.info.x != LIGHT_DIRECTIONAL {
         to_light = normalize(shadow.ws_position.xyz - surface.ws_position);
     }
-    let l = lookup_at(surface.ws_position, surface.ws_normal, to_light);
+    let l = lookup_at(face_of(surface.ws_position), surface.ws_position, surface.ws_normal, to_light);
     // Derivatives before any branch on the pixel's own data (uniform control flow).
     let texels = l.uvz.xy * shadow.bias.w;
     let dx = dpdx(texels);
@@ -318,12 +389,13 @@ fn fs_debug(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     }
     let atlas = vec2<f32>(textureDimensions(shadow_atlas));
     let frame_size = vec2<f32>(f32(frame.size.x), f32(frame.size.y));
-    let z = textureLoad(shadow_atlas, vec2<i32>(frag.xy / frame_size * atlas), 0);
-    if z <= 0.0 {
+    let texel = frag.xy / frame_size * atlas;
+    let z = textureLoad(shadow_atlas, vec2<i32>(texel), 0);
+    let cell = floor(texel / shadow.bias.w);
+    let face = u32(cell.y) * u32(shadow.faces.x) + u32(cell.x);
+    if z <= 0.0 || face >= u32(shadow.faces.y) {
         return 1.0;
     }
-    if shadow.depth.w > 0.5 {
-        return linear_depth(z) * shadow.depth.z;
-    }
-    return 1.0 - z;
+    let uv = texel / shadow.bias.w - cell;
+    return clamp(light_depth(unproject(face, vec3<f32>(uv, z))) * shadow.depth.x, 0.0, 1.0);
 }

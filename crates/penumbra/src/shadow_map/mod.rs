@@ -87,34 +87,46 @@ struct GpuShadowLight {
     bias: [f32; 4],
     kernel: [f32; 4],
     depth: [f32; 4],
+    depth_plane: [f32; 4],
+    faces: [f32; 4],
+    cascade_ends: [f32; 4],
+    ws_forward: [f32; 4],
     poisson: [[f32; 4]; 16],
 }
 
 impl GpuShadowLight {
-    fn to_gpu(projection: &LightProjection, bias: &Bias, filter: &Filter, light_size: f32, size: u32, atlas: [u32; 2]) -> GpuShadowLight {
+    fn to_gpu(projection: &LightProjection, bias: &Bias, filter: &Filter, light_size: f32, size: u32, atlas: &Atlas, view: &View) -> GpuShadowLight {
         let mut g = GpuShadowLight::zeroed();
         for (i, face) in projection.faces.iter().enumerate() {
             let texture_from_world = texture_from_clip() * face.clip_from_world;
             g.texture_from_world[i] = texture_from_world.to_cols_array_2d();
-            g.world_from_texture[i] = texture_from_world.inverse().to_cols_array_2d();
+            // f64: warped and near-plane-heavy projections lose digits in an f32 inverse.
+            g.world_from_texture[i] = texture_from_world.as_dmat4().inverse().as_mat4().to_cols_array_2d();
         }
         let p = projection.ws_position;
-        g.ws_position = [p.x, p.y, p.z, projection.cube as u32 as f32];
-        g.bias = [projection.texel_at_unit_w, bias.normal_offset_texels, bias.relative, size as f32];
+        g.ws_position = [p.x, p.y, p.z, projection.layout as u32 as f32];
+        g.bias = [0.0, bias.normal_offset_texels, bias.relative, size as f32];
         let radius = match *filter {
             Filter::Poisson { radius, .. } => radius,
             Filter::Vsm { radius } | Filter::Esm { radius } => radius as f32,
             _ => 0.0,
         };
-        g.kernel = [radius, atlas[0] as f32, atlas[1] as f32, light_size];
-        let (a, b) = light_space::linear_depth_coefficients(&projection.faces[0], projection.perspective);
-        g.depth = [a, b, projection.inverse_far(), projection.perspective as u32 as f32];
+        g.kernel = [radius, atlas.size[0] as f32, atlas.size[1] as f32, light_size];
+        let depth_scale = if projection.perspective { projection.inverse_far() } else { 1.0 / projection.depth_extent };
+        g.depth = [depth_scale, 0.0, 0.0, projection.perspective as u32 as f32];
+        g.depth_plane = projection.depth_plane.to_array();
+        g.faces = [atlas.columns as f32, projection.faces.len() as f32, CASCADE_BLEND, 0.0];
+        g.cascade_ends = projection.cascade_ends;
+        g.ws_forward = view.ws_forward.extend(0.0).to_array();
         for (i, tap) in filter::poisson_disk(filter::MAX_POISSON).iter().enumerate() {
             g.poisson[i / 2][2 * (i % 2)..2 * (i % 2) + 2].copy_from_slice(&tap.to_array());
         }
         g
     }
 }
+
+/// The fraction of each cascade, at its far end, over which the lookup blends into the next.
+const CASCADE_BLEND: f32 = 0.1;
 
 /// `Caster` in caster.wgsl and moments.wgsl: one face's projection and, for the moments'
 /// linear depth, the light.
@@ -123,17 +135,45 @@ impl GpuShadowLight {
 struct GpuCaster {
     clip_from_world: [[f32; 4]; 4],
     ws_light: [f32; 4],
+    depth_plane: [f32; 4],
 }
 
 impl GpuCaster {
     fn to_gpu(face: &light_space::Face, projection: &LightProjection) -> GpuCaster {
         let p = projection.ws_position;
-        GpuCaster { clip_from_world: face.clip_from_world.to_cols_array_2d(), ws_light: [p.x, p.y, p.z, projection.inverse_far()] }
+        // Directional: depth along the light in [0, 1] over the scene.
+        let plane = projection.depth_plane / projection.depth_extent.max(1e-6);
+        GpuCaster { clip_from_world: face.clip_from_world.to_cols_array_2d(), ws_light: [p.x, p.y, p.z, projection.inverse_far()], depth_plane: plane.to_array() }
     }
 }
 
-/// Each face's atlas texel origin (3 × 2 faces for a cube) and caster bind group.
-fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projection: &LightProjection, size: u32) -> Vec<([u32; 2], wgpu::BindGroup)> {
+/// The depth atlas: every light's faces side by side, `columns` faces per row (3 × 2 for a
+/// cube, 2 × 2 for up to four cascades, one face otherwise), each `face` texels square.
+struct Atlas {
+    columns: u32,
+    size: [u32; 2],
+    face: u32,
+}
+
+impl Atlas {
+    fn new(max_faces: usize, face: u32) -> Atlas {
+        let columns = match max_faces {
+            0 | 1 => 1,
+            2..=4 => 2,
+            _ => 3,
+        };
+        let rows = max_faces.max(1).div_ceil(columns as usize) as u32;
+        Atlas { columns, size: [columns * face, rows * face], face }
+    }
+
+    /// Face `i`'s texel origin.
+    fn origin(&self, i: usize) -> [u32; 2] {
+        [(i as u32 % self.columns) * self.face, (i as u32 / self.columns) * self.face]
+    }
+}
+
+/// Each face's atlas texel origin and caster bind group.
+fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projection: &LightProjection, atlas: &Atlas) -> Vec<([u32; 2], wgpu::BindGroup)> {
     projection
         .faces
         .iter()
@@ -145,7 +185,7 @@ fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projecti
                 layout,
                 entries: &[wgpu::BindGroupEntry { binding: 0, resource: buffer.as_entire_binding() }],
             });
-            ([(i as u32 % 3) * size, (i as u32 / 3) * size], group)
+            (atlas.origin(i), group)
         })
         .collect()
 }
@@ -255,13 +295,16 @@ impl ShadowMap {
         // Without DEPTH_CLIP_CONTROL casters in front of the near plane would be clipped, so the
         // directional map's depth range then reaches the scene's end instead of pancaking.
         let unclipped_depth = device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL);
-        let cube = setup.scene.lights.iter().any(|l| !matches!(l.kind, LightKind::Directional { .. } | LightKind::Spot { .. }));
-        let atlas_size = if cube { [3 * size, 2 * size] } else { [size, size] };
+        let margin = filter.reach_texels() + bias.normal_offset_texels;
+        let projections: Vec<LightProjection> =
+            setup.scene.lights.iter().map(|light| projection(setup.scene, &light.kind, setup.view, size, margin, unclipped_depth)).collect();
+        let atlas = Atlas::new(projections.iter().map(|p| p.faces.len()).max().unwrap_or(1), size);
+        let atlas_size = atlas.size;
         let limit = device.limits().max_texture_dimension_2d;
-        if atlas_size[0] > limit {
+        if atlas_size[0].max(atlas_size[1]) > limit {
             return Err(Error::Invalid(format!("shadow_map: size={size} needs a {}×{} atlas; this device allows {limit}", atlas_size[0], atlas_size[1])));
         }
-        let atlas = device.create_texture(&wgpu::TextureDescriptor {
+        let atlas_texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("shadow_map atlas"),
             size: wgpu::Extent3d { width: atlas_size[0], height: atlas_size[1], depth_or_array_layers: 1 },
             mip_level_count: 1,
@@ -271,7 +314,7 @@ impl ShadowMap {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
-        let atlas_view = atlas.create_view(&Default::default());
+        let atlas_view = atlas_texture.create_view(&Default::default());
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("shadow_map compare"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -297,15 +340,14 @@ impl ShadowMap {
         constants.push(("RECEIVER_PLANE", bias.receiver_plane as u32 as f64));
         let screen = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), Some(&layouts.lookup)];
         let lookup = pipelines::lookup(device, &source(), "fs_visibility", &screen, &constants);
-        let margin = filter.reach_texels() + bias.normal_offset_texels;
         let lights = setup
             .scene
             .lights
             .iter()
-            .map(|light| {
-                let projection = projection(setup.scene, &light.kind, setup.view, size, margin, unclipped_depth);
+            .zip(&projections)
+            .map(|(light, projection)| {
                 let light_size = light_size(params, setup.scene, &light.kind);
-                let uniform = GpuShadowLight::to_gpu(&projection, &bias, &filter, light_size, size, atlas_size);
+                let uniform = GpuShadowLight::to_gpu(projection, &bias, &filter, light_size, size, &atlas, setup.view);
                 let buffer = uniform_buffer(device, "shadow_map light", bytemuck::bytes_of(&uniform));
                 let lookup_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("shadow_map lookup"),
@@ -317,7 +359,7 @@ impl ShadowMap {
                         wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(moments_view) },
                     ],
                 });
-                let faces = caster_groups(device, &layouts.caster, &projection, size);
+                let faces = caster_groups(device, &layouts.caster, projection, &atlas);
                 let excluded = area_centre(setup.scene, &light.kind).map(|(_, mesh)| mesh);
                 LightMaps { faces, lookup_group, draws: caster_ranges(setup, excluded) }
             })

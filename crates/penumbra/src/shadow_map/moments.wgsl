@@ -1,6 +1,7 @@
 // Technique `shadow_map`, filterable maps (VSM, ESM): the caster pass's colour output and the
 // separable blur of the atlas. Depth here is linear, in [0, 1]: distance / far for
-// perspective faces, 1 − reversed-Z depth for orthographic ones (already linear).
+// perspective faces, the distance along the light over the scene's extent for directional
+// ones (whose warped maps' z is not linear).
 
 // 1: VSM (Donnelly & Lauritzen 06) stores (d, d²); 2: ESM (Annen et al. 08) stores exp(c·d).
 override MOMENTS: u32 = 1u;
@@ -10,8 +11,10 @@ override HORIZONTAL: bool = true;
 
 struct Caster {
     clip_from_world: mat4x4<f32>,
-    // xyz: light position; w: 1 / far for perspective faces, 0 for orthographic ones.
+    // xyz: light position; w: 1 / far for perspective faces, 0 for directional ones.
     ws_light: vec4<f32>,
+    // Directional: depth in [0, 1] along the light is dot(depth_plane, (p, 1)).
+    depth_plane: vec4<f32>,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;
@@ -28,7 +31,7 @@ fn vs_moments(@location(0) ws_position: vec3<f32>) -> CasterOut {
 
 @fragment
 fn fs_moments(in: CasterOut) -> @location(0) vec2<f32> {
-    var d = 1.0 - in.clip_position.z;
+    var d = dot(caster.depth_plane, vec4<f32>(in.ws_position, 1.0));
     if caster.ws_light.w > 0.0 {
         d = length(in.ws_position - caster.ws_light.xyz) * caster.ws_light.w;
     }
