@@ -10,7 +10,11 @@ use penumbra_scene::{Scene, builtin};
 const SIZE: u32 = 192;
 
 fn render(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &str)]) -> FrameImages {
-    let settings = FrameSettings { width: SIZE, height: SIZE, camera: 0, spp: 1, seed: 7 };
+    render_at(gpu, scene, technique, sets, SIZE)
+}
+
+fn render_at(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &str)], size: u32) -> FrameImages {
+    let settings = FrameSettings { width: size, height: size, camera: 0, spp: 1, seed: 7 };
     let renderer = Renderer::new(gpu, scene, &settings).unwrap();
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     let mut technique = penumbra::build_technique(technique, &sets, &renderer.setup()).unwrap();
@@ -63,6 +67,14 @@ const BOUNDS: &[(&str, Sets, f64)] = &[
     ("spot-room", &[("filter", "esm"), ("size", "1024")], 0.0032),
     ("columns", &[("filter", "vsm"), ("size", "1024")], 0.040),
     ("plane-sphere", MANUAL_WITHOUT_RECEIVER_PLANE, 0.0012),
+    // The warps, on the one scene with a sun: each below uniform's 0.35 %.
+    ("columns", &[("warp", "lispsm")], 0.0030),
+    ("columns", &[("warp", "psm")], 0.0026),
+    ("columns", &[("warp", "cascades")], 0.0024),
+    ("columns", &[("warp", "cascades"), ("cascades", "2")], 0.0036),
+    ("columns", &[("warp", "cascades"), ("filter", "pcf"), ("taps", "9")], 0.0027),
+    ("columns", &[("warp", "lispsm"), ("filter", "pcss")], 0.0024),
+    ("columns", &[("warp", "psm"), ("filter", "vsm"), ("size", "1024")], 0.017),
 ];
 
 /// `--set` assignments.
@@ -132,7 +144,13 @@ fn auto_bias_leaves_no_acne_on_any_built_in_scene() {
             &[("filter", "vsm"), ("size", "1024")],
             &[("filter", "esm"), ("size", "1024")],
         ];
-        for sets in variants {
+        // The warps change the directional map only.
+        let warps: &[&[(&str, &str)]] = if name == "columns" {
+            &[&[("warp", "lispsm")], &[("warp", "psm")], &[("warp", "cascades")], &[("warp", "cascades"), ("filter", "pcf"), ("taps", "9")], &[("warp", "psm"), ("filter", "esm"), ("size", "1024")]]
+        } else {
+            &[]
+        };
+        for &sets in variants.iter().chain(warps) {
             if !scene.lights[0].is_punctual() && sets == [("filter", "pcss")] {
                 // PCSS's penumbra estimate from an area light reaches past the 11 × 11 window;
                 // it is judged by its RMSE below instead.
@@ -226,13 +244,75 @@ fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
         let drawn = map.iter().filter(|d| **d > 0.0 && **d < 1.0).count();
         assert!(drawn > map.len() / 10 && map.iter().all(|d| (0.0..=1.0).contains(d)), "{name}: {drawn} drawn texels of {}", map.len());
         // Texels per pixel: the median over the surface pixels doubles with the map's side.
-        let median = |d: &[f32]| {
-            let mut v: Vec<f32> = d.iter().copied().filter(|x| *x > 0.0 && x.is_finite()).collect();
-            v.sort_by(f32::total_cmp);
-            v[v.len() / 2]
-        };
         let (d1, d2) = (median(&small[1].1[0]), median(&big[1].1[0]));
         eprintln!("{name}: median texel density {d1:.3} at 1024, {d2:.3} at 2048; {drawn} drawn map texels");
         assert!((d2 / d1 - 2.0).abs() < 0.05, "{name}: density ratio {}", d2 / d1);
     }
+}
+
+/// The median of the positive, finite values.
+fn median(values: &[f32]) -> f32 {
+    let mut v: Vec<f32> = values.iter().copied().filter(|x| *x > 0.0 && x.is_finite()).collect();
+    v.sort_by(f32::total_cmp);
+    v[v.len() / 2]
+}
+
+#[test]
+fn warps_beat_the_uniform_map_on_columns_under_the_low_sun() {
+    // `columns`: a 200 m ground seen from 1.7 m, a sun 10° up behind the viewer. The uniform
+    // map spreads its texels over 130 m of visible ground, so near shadows are coarse.
+    let gpu = GpuContext::new().unwrap();
+    let scene = builtin::by_name("columns").unwrap();
+    let reference = render(&gpu, &scene, "reference", &[]);
+    let unshadowed = render(&gpu, &scene, "none", &[]);
+    let size = "1024";
+    let measure = |warp: &str| {
+        let sets = [("size", size), ("warp", warp)];
+        let (wrong, rmse) = errors(&render(&gpu, &scene, "shadow_map", &sets), &reference, &unshadowed);
+        let aovs = debug_aovs(&gpu, &scene, &sets);
+        let density = median(&aovs[1].1[0]);
+        eprintln!("columns warp={warp} size={size}: misclassified {:.3} %, RMSE {rmse:.4}, median texel density {density:.3}", 100.0 * wrong);
+        (wrong, density)
+    };
+    let uniform = measure("uniform");
+    for warp in ["lispsm", "psm", "cascades"] {
+        let (wrong, density) = measure(warp);
+        assert!(wrong < uniform.0, "{warp}: misclassified {wrong} not below uniform {}", uniform.0);
+        assert!(density > uniform.1, "{warp}: texel density {density} not above uniform {}", uniform.1);
+    }
+}
+
+#[test]
+fn column_shadows_touch_the_columns_under_every_warp() {
+    // columns: 0.3 m square columns centred on a 6 m grid from (−15, −15); the sun casts their
+    // shadows along the ground from the base. Contact pixels: ground within 10 cm behind a
+    // column and at least 5 cm inside its shadow's sides (a texel or so of the maps, so what
+    // is judged is contact, not the resolution of the shadow's long edges).
+    let gpu = GpuContext::new().unwrap();
+    let scene = builtin::by_name("columns").unwrap();
+    let penumbra_scene::LightKind::Directional { ws_direction, .. } = scene.lights[0].kind else { panic!("columns has a sun") };
+    let toward_sun = glam::Vec2::new(-ws_direction.x, -ws_direction.z).normalize();
+    let side = glam::Vec2::new(-toward_sun.y, toward_sun.x);
+    let half_width = 0.15 * (side.x.abs() + side.y.abs());
+    let contact_point = |p: Vec3| {
+        let cell = |x: f32| ((x + 15.0) / 6.0).round().clamp(0.0, 5.0) * 6.0 - 15.0;
+        let q = glam::Vec2::new(p.x - cell(p.x), p.z - cell(p.z));
+        let outside = glam::Vec2::new((q.x.abs() - 0.15).max(0.0), (q.y.abs() - 0.15).max(0.0)).length();
+        p.y.abs() < 1e-4 && outside > 0.0 && outside < 0.1 && q.dot(toward_sun) < 0.0 && q.dot(side).abs() < half_width - 0.05
+    };
+    // 512²: the near columns' bases span a few pixels.
+    let reference = render_at(&gpu, &scene, "reference", &[], 512);
+    let contact: Vec<usize> =
+        (0..reference.ws_position.len()).filter(|&i| reference.ws_position[i].is_some_and(contact_point) && reference.visibility[0][i] == 0.0).collect();
+    assert!(contact.len() >= 15, "only {} shadowed ground pixels next to a column", contact.len());
+    let mut failures = Vec::new();
+    for warp in ["uniform", "lispsm", "psm", "cascades"] {
+        let images = render_at(&gpu, &scene, "shadow_map", &[("warp", warp)], 512);
+        let detached = contact.iter().filter(|&&i| images.visibility[0][i] > 0.5).count();
+        eprintln!("warp={warp}: {detached} of {} contact pixels lit", contact.len());
+        if detached > 0 {
+            failures.push(format!("warp={warp}: {detached} pixels"));
+        }
+    }
+    assert!(failures.is_empty(), "the shadow leaves the columns (peter-panning): {failures:?}");
 }

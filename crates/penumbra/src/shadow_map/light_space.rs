@@ -140,56 +140,6 @@ pub fn cube(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) -> Light
     LightProjection::around_point(faces, Layout::Cube, ws_position, 2.0 * tan_half / size as f32, far)
 }
 
-/// The corners of the camera frustum, cut at the depth (along `ws_forward`) of the farthest
-/// corner of `bounds`: the region whose receivers the camera can see.
-pub fn view_frustum_corners(world_from_clip: Mat4, ws_eye: Vec3, ws_forward: Vec3, bounds: &Bounds) -> [Vec3; 8] {
-    let depth = |p: Vec3| (p - ws_eye).dot(ws_forward);
-    let far = corners(bounds).iter().map(|&c| depth(c)).fold(f32::MIN, f32::max);
-    let unproject = |x: f32, y: f32, z: f32| world_from_clip.project_point3(Vec3::new(x, y, z));
-    std::array::from_fn(|i| {
-        let (x, y) = ([-1.0, 1.0][i & 1], [-1.0, 1.0][(i >> 1) & 1]);
-        // Two points on the corner ray: the near plane (reversed-Z 1) and a deeper one.
-        let (a, b) = (unproject(x, y, 1.0), unproject(x, y, 0.5));
-        if i < 4 {
-            a
-        } else {
-            let (da, db) = (depth(a), depth(b));
-            let t = if db > da { ((far - da) / (db - da)).max(0.0) } else { 0.0 };
-            a + (b - a) * t
-        }
-    })
-}
-
-/// Directional light: an orthographic map whose x, y range is the light-space box of the view
-/// frustum ∩ the scene bounds (the receivers), and whose depth range covers those receivers
-/// only when `pancake` (casters nearer the light are clamped onto the near plane by
-/// `unclipped_depth`, so they still cast), or everything up to the scene's end toward the light
-/// otherwise.
-pub fn directional(ws_direction: Vec3, view_corners: &[Vec3; 8], bounds: &Bounds, size: u32, margin: f32, pancake: bool) -> LightProjection {
-    let light_from_world = Mat4::look_at_rh(Vec3::ZERO, ws_direction, up_for(ws_direction));
-    let box_of = |points: &[Vec3]| {
-        let mut b = Bounds::EMPTY;
-        points.iter().for_each(|&p| b.grow(light_from_world.transform_point3(p)));
-        b
-    };
-    let scene = box_of(&corners(bounds));
-    let view = box_of(view_corners);
-    let mut receivers = Bounds { min: scene.min.max(view.min), max: scene.max.min(view.max) };
-    if receivers.is_empty() || receivers.min.y > receivers.max.y || receivers.min.z > receivers.max.z {
-        receivers = scene;
-    }
-    // Light space looks down −z: the scene's largest z is nearest the light.
-    let near_z = if pancake { receivers.max.z } else { scene.max.z };
-    let (near, far) = (-near_z, -receivers.min.z);
-    let half = 0.5 * (receivers.max - receivers.min).truncate().max_element().max(1e-3);
-    let half = half * (1.0 + 2.0 * margin / size as f32);
-    let c = 0.5 * (receivers.min + receivers.max);
-    let pad = 1e-3 * (far - near).abs().max(1e-3);
-    let clip_from_light = Mat4::orthographic_rh(c.x - half, c.x + half, c.y - half, c.y + half, far + pad, near - pad);
-    let faces = vec![Face { clip_from_world: clip_from_light * light_from_world }];
-    LightProjection::directional(faces, Layout::Single, ws_direction, bounds, 2.0 * half / size as f32, [0.0; 4])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -256,34 +206,9 @@ mod tests {
     }
 
     #[test]
-    fn directional_map_holds_every_visible_receiver_and_pancakes_casters() {
-        let bounds = Bounds { min: Vec3::new(-100.0, 0.0, -100.0), max: Vec3::new(100.0, 6.0, 100.0) };
-        let camera_from_world = Mat4::look_at_rh(Vec3::new(0.0, 1.7, 26.0), Vec3::new(0.0, 1.0, 0.0), Vec3::Y);
-        let clip_from_world = Mat4::perspective_rh(50f32.to_radians(), 1.5, 400.0, 0.1) * camera_from_world;
-        let eye = Vec3::new(0.0, 1.7, 26.0);
-        let forward = (Vec3::new(0.0, 1.0, 0.0) - eye).normalize();
-        let corners = view_frustum_corners(clip_from_world.inverse(), eye, forward, &bounds);
-        let dir = Vec3::new(-0.85, -0.17, -0.49).normalize();
-        let p = directional(dir, &corners, &bounds, 2048, 0.0, true);
-        // Visible ground points (inside the view frustum and the bounds) are in the map.
-        for (x, z) in [(0.0, 20.0), (-10.0, 0.0), (15.0, -40.0), (0.0, -70.0)] {
-            let ws = Vec3::new(x, 0.0, z);
-            let ndc = clip_from_world.project_point3(ws);
-            assert!(ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0, "test point {ws} not in view");
-            let uvz = to_texture(&p.faces[0], ws);
-            assert!((0.0..=1.0).contains(&uvz.x) && (0.0..=1.0).contains(&uvz.y) && (0.0..=1.0).contains(&uvz.z), "{ws} → {uvz}");
-        }
-        // Far from the view and behind the camera: outside the fitted map.
-        let behind = to_texture(&p.faces[0], Vec3::new(0.0, 0.0, 95.0));
-        assert!(behind.x < 0.0 || behind.x > 1.0 || behind.y < 0.0 || behind.y > 1.0 || behind.z < 0.0 || behind.z > 1.0);
-        // The map is much smaller than the 200 m scene: receivers only, not the whole ground.
-        assert!(p.texel_at_unit_w * 2048.0 < 190.0, "map width {}", p.texel_at_unit_w * 2048.0);
-    }
-
-    #[test]
     fn directional_depth_plane_runs_from_the_light_side_of_the_scene() {
         let sun = Vec3::new(-0.3, -1.0, 0.2).normalize();
-        let o = directional(sun, &corners(&room()), &room(), 1024, 0.0, true);
+        let o = LightProjection::directional(Vec::new(), Layout::Single, sun, &room(), 1.0, [0.0; 4]);
         let depth = |p: Vec3| o.depth_plane.dot(p.extend(1.0));
         let along: Vec<f32> = corners(&room()).iter().map(|&c| depth(c)).collect();
         assert!(along.iter().all(|&d| d > -1e-4 && d < o.depth_extent + 1e-4), "{along:?}");

@@ -2,18 +2,21 @@
 //! its own position; a pixel is lit where nothing in the map is nearer the light than it.
 //!
 //! Spot lights get one perspective face fitted to the cone, point lights (and, as a hard
-//! approximation from their centre, area lights) a cube map of six 90° faces, directional
-//! lights an orthographic face fitted to the visible receivers (light_space.rs). Every face of a
-//! light lives in one depth atlas (3 × 2 faces for a cube), drawn in one pass with a viewport
-//! per face. Cost: one depth pass per light over every triangle (six viewports for a cube) and
-//! one full-screen lookup of 1 (hard, hardware) to `taps` (2 · `taps` for PCSS) depth reads
-//! per pixel; VSM and ESM add two blur passes over the atlas (moments.rs).
+//! approximation from their centre, area lights) a cube map of six 90° faces (light_space.rs),
+//! directional lights a map over the receivers the camera sees, uniform or warped (PSM,
+//! LiSPSM) or split into cascades (warp.rs). Every face of a light lives in one depth atlas
+//! (3 × 2 faces for a cube, 2 × 2 for cascades), drawn in one pass with a viewport per face.
+//! Cost: one depth pass per light over every triangle (one viewport per face) and one
+//! full-screen lookup of 1 (hard, hardware) to `taps` (2 · `taps` for PCSS) depth reads per
+//! pixel, twice in the band where cascades blend; VSM and ESM add two blur passes over the
+//! atlas (moments.rs).
 
 mod bias;
 mod filter;
 mod light_space;
 mod moments;
 mod pipelines;
+mod warp;
 
 use crate::Error;
 use crate::frame::{View, draw_fullscreen};
@@ -25,6 +28,7 @@ use bytemuck::{Pod, Zeroable};
 use filter::Filter;
 use glam::Vec3;
 use light_space::LightProjection;
+use warp::Warp;
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
 use penumbra_scene::{AreaShape, LightKind, Scene};
 use std::ops::Range;
@@ -56,6 +60,19 @@ const PARAMS: &[ParamDesc] = &[
     ParamDesc { key: "constant_bias", kind: ParamKind::Float { min: 0.0, max: 0.1 }, default: "0.00002", doc: "bias=manual: relative depth tolerance of the comparison" },
     ParamDesc { key: "slope_bias", kind: ParamKind::Float { min: 0.0, max: 64.0 }, default: "1", doc: "bias=manual: rasterizer slope-scaled depth bias of the caster pass" },
     ParamDesc { key: "normal_offset", kind: ParamKind::Float { min: 0.0, max: 16.0 }, default: "1", doc: "bias=manual: lookup offset along the normal, in texels (× sin θ)" },
+    ParamDesc {
+        key: "warp",
+        kind: ParamKind::Choice(&["uniform", "psm", "lispsm", "cascades"]),
+        default: "uniform",
+        doc: "directional lights: uniform: one orthographic map over the visible receivers; psm: perspective shadow map in the camera's post-perspective space (Stamminger & Drettakis 02); lispsm: light-space perspective warp with the optimal n (Wimmer 04); cascades: `cascades` maps over the practical splits, texel-snapped and blended. Spot and point maps are perspective already and ignore it",
+    },
+    ParamDesc { key: "cascades", kind: ParamKind::Int { min: 1, max: 4 }, default: "4", doc: "warp=cascades: the number of cascades" },
+    ParamDesc {
+        key: "lambda",
+        kind: ParamKind::Float { min: 0.0, max: 1.0 },
+        default: "0.8",
+        doc: "warp=cascades: the practical split scheme's blend, 0 uniform splits, 1 logarithmic",
+    },
     ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" },
 ];
 
@@ -229,12 +246,21 @@ fn light_size(params: &Params, scene: &Scene, kind: &LightKind) -> f32 {
     }
 }
 
-fn projection(scene: &Scene, kind: &LightKind, view: &View, size: u32, margin: f32, pancake: bool) -> LightProjection {
+fn warp_from_params(params: &Params) -> Warp {
+    match params.choice("warp") {
+        "psm" => Warp::Psm,
+        "lispsm" => Warp::Lispsm,
+        "cascades" => Warp::Cascades { count: params.int("cascades") as usize, lambda: params.float("lambda") as f32 },
+        _ => Warp::Uniform,
+    }
+}
+
+fn projection(scene: &Scene, kind: &LightKind, view: &View, warp: Warp, size: u32, margin: f32, pancake: bool) -> LightProjection {
     let bounds = scene.bounds();
     match *kind {
         LightKind::Directional { ws_direction, .. } => {
-            let corners = light_space::view_frustum_corners(view.clip_from_world.inverse(), view.ws_eye, view.ws_forward, &bounds);
-            light_space::directional(ws_direction, &corners, &bounds, size, margin, pancake)
+            let eye = warp::Eye { world_from_clip: view.clip_from_world.inverse(), ws_eye: view.ws_eye, ws_forward: view.ws_forward, perspective: view.perspective };
+            warp::directional(warp, ws_direction, &eye, &bounds, size, margin, pancake)
         }
         LightKind::Point { ws_position, .. } => light_space::cube(ws_position, &bounds, size, margin),
         LightKind::Spot { ws_position, ws_direction, outer_cone, .. } => light_space::spot(ws_position, ws_direction, outer_cone, &bounds, size, margin),
@@ -296,8 +322,9 @@ impl ShadowMap {
         // directional map's depth range then reaches the scene's end instead of pancaking.
         let unclipped_depth = device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL);
         let margin = filter.reach_texels() + bias.normal_offset_texels;
+        let warp = warp_from_params(params);
         let projections: Vec<LightProjection> =
-            setup.scene.lights.iter().map(|light| projection(setup.scene, &light.kind, setup.view, size, margin, unclipped_depth)).collect();
+            setup.scene.lights.iter().map(|light| projection(setup.scene, &light.kind, setup.view, warp, size, margin, unclipped_depth)).collect();
         let atlas = Atlas::new(projections.iter().map(|p| p.faces.len()).max().unwrap_or(1), size);
         let atlas_size = atlas.size;
         let limit = device.limits().max_texture_dimension_2d;
