@@ -22,6 +22,11 @@ pub struct CompareArgs {
     /// A parameter of one technique, TECH.KEY=VALUE (e.g. reference.light_samples=64); repeatable.
     #[arg(long = "set", value_name = "TECH.KEY=VALUE")]
     pub sets: Vec<String>,
+    /// One more entry: a technique with parameters of its own (over its TECH.KEY=VALUE sets),
+    /// e.g. --variant "shadow_map warp=lispsm filter=pcf"; repeatable. Compared after
+    /// --techniques, which may then be empty (--techniques "").
+    #[arg(long = "variant", value_name = "\"TECH KEY=VALUE ...\"")]
+    pub variants: Vec<String>,
     #[command(flatten)]
     pub image: crate::image_args::ImageArgs,
     /// Output directory (created if missing).
@@ -29,9 +34,36 @@ pub struct CompareArgs {
     pub out: PathBuf,
 }
 
+/// One entry to render: a technique, what the report calls it, and its `KEY=VALUE` sets.
+struct Entry {
+    name: &'static str,
+    label: String,
+    sets: Vec<(String, String)>,
+}
+
+/// `TECH KEY=VALUE ...`: the technique and its own sets, over `TECH.KEY=VALUE` ones.
+fn variant(spec: &str, sets: &[(String, String)]) -> anyhow::Result<Entry> {
+    let mut words = spec.split_whitespace();
+    let name = words.next().with_context(|| "--variant: empty; expected \"TECH KEY=VALUE ...\"")?;
+    let desc = penumbra::technique::find(name)?;
+    if desc.name == REFERENCE {
+        bail!("--variant {spec:?}: the reference is always rendered once; set its parameters with --set reference.KEY=VALUE");
+    }
+    let own: Vec<String> = words.map(str::to_string).collect();
+    if own.is_empty() {
+        bail!("--variant {spec:?}: no KEY=VALUE; list the technique in --techniques instead");
+    }
+    let own_sets = crate::parse_sets(&own).with_context(|| format!("--variant {spec:?}"))?;
+    let mut merged = sets_for(desc.name, sets);
+    merged.retain(|(k, _)| !own_sets.iter().any(|(o, _)| o == k));
+    merged.extend(own_sets);
+    Ok(Entry { name: desc.name, label: format!("{} {}", desc.name, own.join(" ")), sets: merged })
+}
+
 /// One rendered technique: its name, parameters, frame and pass times.
 struct Run {
     name: String,
+    label: String,
     params: Vec<Param>,
     images: FrameImages,
     timings: Timings,
@@ -44,7 +76,7 @@ fn sets_for(technique: &str, sets: &[(String, String)]) -> Vec<(String, String)>
         .collect()
 }
 
-fn chosen_techniques(list: &str) -> anyhow::Result<Vec<&'static str>> {
+fn chosen_techniques(list: &str, variants: usize) -> anyhow::Result<Vec<&'static str>> {
     if list == "all" {
         return Ok(penumbra::REGISTRY.iter().map(|t| t.name).filter(|n| *n != REFERENCE).collect());
     }
@@ -59,7 +91,7 @@ fn chosen_techniques(list: &str) -> anyhow::Result<Vec<&'static str>> {
         }
         names.push(desc.name);
     }
-    if names.is_empty() {
+    if names.is_empty() && variants == 0 {
         bail!("--techniques: no technique named");
     }
     Ok(names)
@@ -87,18 +119,26 @@ fn buffers(images: &FrameImages) -> Buffers<'_> {
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     args.image.check()?;
-    let names = chosen_techniques(&args.techniques)?;
+    let names = chosen_techniques(&args.techniques, args.variants.len())?;
     let sets: Vec<(String, String)> = crate::parse_sets(&args.sets)?;
+    let mut entries: Vec<Entry> = std::iter::once(REFERENCE)
+        .chain(names.iter().copied())
+        .map(|name| Entry { name, label: name.to_string(), sets: sets_for(name, &sets) })
+        .collect();
+    for spec in &args.variants {
+        entries.push(variant(spec, &sets)?);
+    }
     for (key, _) in &sets {
         let (technique, _) = key.split_once('.').with_context(|| format!("--set {key}: expected TECH.KEY=VALUE"))?;
-        if technique != REFERENCE && !names.contains(&technique) {
-            bail!("--set {key}: '{technique}' is not among the compared techniques ({REFERENCE}, {})", names.join(", "));
+        if !entries.iter().any(|e| e.name == technique) {
+            let compared: Vec<&str> = entries.iter().map(|e| e.name).collect();
+            bail!("--set {key}: '{technique}' is not among the compared techniques ({})", compared.join(", "));
         }
     }
-    // Every technique's parameters are checked before any rendering starts.
-    for name in std::iter::once(REFERENCE).chain(names.iter().copied()) {
-        let desc = penumbra::technique::find(name)?;
-        penumbra::Params::parse(desc.name, desc.params, &sets_for(name, &sets))?;
+    // Every entry's parameters are checked before any rendering starts.
+    for entry in &entries {
+        let desc = penumbra::technique::find(entry.name)?;
+        penumbra::Params::parse(desc.name, desc.params, &entry.sets).with_context(|| format!("{}", entry.label))?;
     }
     let scene = crate::load_scene(&args.scene)?;
     let (width, height) = image_size(&scene.cameras[0], args.image.width, args.image.height);
@@ -107,19 +147,19 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: 0, spp: args.image.spp, seed: args.image.seed };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
-    let progress = indicatif::ProgressBar::new(names.len() as u64 + 1)
+    let progress = indicatif::ProgressBar::new(entries.len() as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg:30} {bar:30} {pos}/{len} techniques").expect("valid template"));
     let mut runs = Vec::new();
-    for name in std::iter::once(REFERENCE).chain(names.iter().copied()) {
-        progress.set_message(format!("compare: {name}"));
-        let technique_sets = sets_for(name, &sets);
-        let desc = penumbra::technique::find(name)?;
-        let params = penumbra::Params::parse(desc.name, desc.params, &technique_sets)?;
-        let mut technique = penumbra::build_technique(name, &technique_sets, &renderer.setup())?;
+    for entry in &entries {
+        progress.set_message(format!("compare: {}", entry.label));
+        let desc = penumbra::technique::find(entry.name)?;
+        let params = penumbra::Params::parse(desc.name, desc.params, &entry.sets)?;
+        let mut technique = penumbra::build_technique(entry.name, &entry.sets, &renderer.setup())?;
         let frame = renderer.render(technique.as_mut())?;
         let timings = timings(&frame.timings);
         runs.push(Run {
-            name: name.to_string(),
+            name: entry.name.to_string(),
+            label: entry.label.clone(),
             params: params.describe().into_iter().map(|(k, v)| Param::new(k, v)).collect(),
             images: renderer.read_images(frame)?,
             timings,
@@ -143,7 +183,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         let evaluation = comparer.evaluate(buffers(&run.images))?;
         let stem = format!("{i}-{}", run.name);
         let images = comparer.write_technique_images(&args.out, &stem, buffers(&run.images), &evaluation)?;
-        techniques.push(TechniqueEntry { name: run.name, params: run.params, images, metrics: evaluation.metrics, timings: run.timings });
+        techniques.push(TechniqueEntry { name: run.name, label: run.label, params: run.params, images, metrics: evaluation.metrics, timings: run.timings });
     }
     let comparison = Comparison {
         scene: scene.name.clone(),
@@ -159,8 +199,8 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     for t in &comparison.techniques {
         let v = &t.metrics.visibility.all_lights;
         println!(
-            "  {:<20} misclassified {:>7.3} %  RMSE {:.4}  FLIP {:.4}  {:>9.2} ms",
-            t.name,
+            "  {:<36} misclassified {:>7.3} %  RMSE {:.4}  FLIP {:.4}  {:>9.2} ms",
+            t.label,
             100.0 * v.misclassified_fraction,
             v.rmse,
             t.metrics.image.flip_mean,

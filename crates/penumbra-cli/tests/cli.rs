@@ -369,3 +369,31 @@ fn compare_writes_a_report_of_the_reference_and_every_technique() {
     fails(&["compare", "--scene", "area-light", "--set", "none.taps=4", "--out", s(&out)]);
     fails(&["compare", "--scene", "area-light", "--set", "shadow_map.size=4", "--out", s(&out)]);
 }
+
+#[test]
+fn compare_variants_are_entries_of_their_own() {
+    let dir = temp_dir("compare-variants");
+    let out = dir.join("report");
+    ok(&[
+        "compare", "--scene", "columns", "--width", "64", "--techniques", "", "--set", "shadow_map.size=512",
+        "--variant", "shadow_map warp=uniform", "--variant", "shadow_map warp=cascades cascades=2", "--out", s(&out),
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let techniques = json["techniques"].as_array().unwrap();
+    let labels: Vec<&str> = techniques.iter().map(|t| t["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["shadow_map warp=uniform", "shadow_map warp=cascades cascades=2"]);
+    assert!(techniques.iter().all(|t| t["name"] == "shadow_map"));
+    // The variant's own sets and the shared shadow_map.* ones both reach the technique.
+    let params = |i: usize| -> Vec<String> {
+        techniques[i]["params"].as_array().unwrap().iter().map(|p| format!("{}={}", p["key"].as_str().unwrap(), p["value"].as_str().unwrap())).collect()
+    };
+    assert!(params(1).contains(&"warp=cascades".to_string()) && params(1).contains(&"cascades=2".to_string()), "{:?}", params(1));
+    assert!(params(0).contains(&"size=512".to_string()) && params(1).contains(&"size=512".to_string()));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("shadow_map warp=cascades cascades=2"));
+
+    fails(&["compare", "--scene", "columns", "--variant", "shadow_map", "--out", s(&out)]);
+    fails(&["compare", "--scene", "columns", "--variant", "shadow_map warp=nope", "--out", s(&out)]);
+    fails(&["compare", "--scene", "columns", "--variant", "reference points=traced", "--out", s(&out)]);
+    fails(&["compare", "--scene", "columns", "--techniques", "", "--out", s(&out)]);
+}

@@ -34,7 +34,7 @@ fn json_has_the_documented_keys() {
     assert_eq!(keys(&json["reference"]["params"][0]), sorted(vec!["key", "value"]));
 
     let t = &json["techniques"][0];
-    assert_eq!(keys(t), sorted(vec!["name", "params", "images", "metrics", "timings"]));
+    assert_eq!(keys(t), sorted(vec!["name", "label", "params", "images", "metrics", "timings"]));
     assert_eq!(keys(&t["images"]), sorted(vec!["image", "visibility", "difference", "flip"]));
     assert_eq!(keys(&t["metrics"]), sorted(vec!["visibility", "image"]));
     assert_eq!(keys(&t["metrics"]["visibility"]), sorted(vec!["per_light", "all_lights"]));

@@ -60,7 +60,11 @@ const BOUNDS: &[(&str, Sets, f64)] = &[
     ("plane-sphere", &[("filter", "hardware")], 0.0011),
     ("area-light", &[("filter", "pcss")], 0.0025),
     ("area-light", &[("filter", "pcf"), ("taps", "25")], 0.0039),
-    ("cornell", &[("filter", "pcss")], 0.0008),
+    ("cornell", &[("filter", "pcss")], 0.0009),
+    // Point lights: the box's shadow on plane-sphere crosses the cube's −Y/−X seam.
+    ("plane-sphere", &[("filter", "pcss")], 0.0011),
+    ("mesh-on-plane", &[("filter", "pcss")], 0.0056),
+    ("mesh-on-plane", &[("filter", "pcf"), ("taps", "16")], 0.0057),
     ("plane-sphere", &[("filter", "vsm"), ("size", "1024")], 0.0012),
     ("plane-sphere", &[("filter", "esm"), ("size", "1024")], 0.0016),
     ("spot-room", &[("filter", "vsm"), ("size", "1024")], 0.0014),

@@ -166,8 +166,9 @@ fn summary(c: &Comparison) -> String {
     for (i, t) in c.techniques.iter().enumerate() {
         s += &format!(
             "<tr class=\"summary-row\" data-technique=\"{name}\">\
-             <td class=\"name\">{swatch}<a href=\"#technique-{i}\">{name}</a></td><td class=\"params\">{params}</td>",
+             <td class=\"name\">{swatch}<a href=\"#technique-{i}\">{label}</a></td><td class=\"params\">{params}</td>",
             name = escape(&t.name),
+            label = escape(&t.label),
             swatch = swatch(i),
             params = params_inline(&t.params),
         );
@@ -192,7 +193,7 @@ fn summary(c: &Comparison) -> String {
 
 /// The headline columns as bar panels.
 fn chart(techniques: &[TechniqueEntry]) -> String {
-    let names: Vec<String> = techniques.iter().map(|t| t.name.clone()).collect();
+    let names: Vec<String> = techniques.iter().map(|t| t.label.clone()).collect();
     let panels: Vec<Panel> = COLUMNS
         .iter()
         .filter_map(|col| {
@@ -215,7 +216,7 @@ fn verdict(techniques: &[TechniqueEntry]) -> String {
             let names: Vec<String> = techniques
                 .iter()
                 .filter(|t| (col.value)(t) == v)
-                .map(|t| format!("<b>{}</b>", escape(&t.name)))
+                .map(|t| format!("<b>{}</b>", escape(&t.label)))
                 .collect();
             Some(format!("{what}: {} ({})", names.join(", "), (col.format)(v)))
         })
@@ -243,7 +244,7 @@ fn reference_section(c: &Comparison) -> String {
 }
 
 fn technique_section(c: &Comparison, i: usize, t: &TechniqueEntry) -> String {
-    let name = escape(&t.name);
+    let name = escape(&t.label);
     let mut s = format!("<section class=\"entry\" id=\"technique-{i}\">\n<h2>{}{name}</h2>\n", swatch(i));
     s += &params_line(&t.params);
     s += &format!(

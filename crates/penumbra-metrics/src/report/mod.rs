@@ -77,7 +77,11 @@ pub struct ReferenceEntry {
 /// One technique's run, measured.
 #[derive(Clone, Debug, Serialize)]
 pub struct TechniqueEntry {
+    /// The technique's name in the technique table.
     pub name: String,
+    /// What the report calls this entry: the name, and for a variant (`compare --variant`)
+    /// the parameters that set it apart, e.g. `shadow_map warp=lispsm`.
+    pub label: String,
     pub params: Vec<Param>,
     pub images: TechniqueImages,
     pub metrics: Metrics,

@@ -83,7 +83,7 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
                 timing(&format!("{name}/visibility/light1"), ms * 0.5, TimingSource::GpuTimestamps),
                 timing("shade", 0.31, TimingSource::GpuTimestamps),
             ]);
-            TechniqueEntry { name: name.into(), params, images, metrics: evaluation.metrics, timings }
+            TechniqueEntry { name: name.into(), label: name.into(), params, images, metrics: evaluation.metrics, timings }
         })
         .collect();
     Comparison {

@@ -75,7 +75,9 @@ impl Filter {
             Filter::Pcf { side } => 0.5 * (side - 1) as f32 + 1.0,
             Filter::Poisson { radius, .. } => radius + 1.0,
             Filter::Hardware => 1.5,
-            // PCSS kernels reach up to an eighth of the map; past a face's edge they read lit.
+            // PCSS kernels reach up to an eighth of the map: a cube's faces continue into each
+            // other (lookup.wgsl's texel_depths); a spot map's edge is the cone's, where no
+            // light reaches; a directional map's kernels past its edge read lit.
             Filter::Pcss { .. } => 1.0,
             Filter::Vsm { radius } | Filter::Esm { radius } => radius as f32 + 1.0,
         }

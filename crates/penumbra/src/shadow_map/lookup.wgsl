@@ -121,6 +121,8 @@ struct Lookup {
     texel_world: f32,
     // World-space depth change of the receiver's plane across one texel, along the light.
     texel_slope: f32,
+    // The receiver's tangent plane through `ws`: (n, −n · ws).
+    plane: vec4<f32>,
 };
 
 // The world point at texture coordinates (u, v, z) of `face`.
@@ -155,38 +157,72 @@ fn lookup_at(face: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Look
     let uvz = q.xyz / q.w;
     // The tangent plane in texture space (planes map to planes under a projective map):
     // π_t = transpose(world_from_texture) π_w, and π_t · (u, v, z, 1) = 0 solves for z.
-    let plane_t = transpose(shadow.world_from_texture[face]) * vec4<f32>(n, -dot(n, ps));
+    let plane = vec4<f32>(n, -dot(n, ps));
+    let plane_t = transpose(shadow.world_from_texture[face]) * plane;
     let grad = -plane_t.xy / select(plane_t.z, 1e-30, abs(plane_t.z) < 1e-30);
-    let size = shadow.bias.w;
     let texel_slope = texel_world * min(sin_theta / max(cos_theta, 1e-4), 10.0);
-    let columns = u32(shadow.faces.x);
-    let origin = vec2<f32>(f32(face % columns), f32(face / columns)) * size;
-    return Lookup(face, uvz, grad, origin, ps, texel_world, texel_slope);
+    return Lookup(face, uvz, grad, face_origin(face), ps, texel_world, texel_slope, plane);
 }
 
-// The texel under `uv` (in face texture space): x 1 when it is inside the face, y the
-// receiver's depth there, z the stored caster depth.
-fn texel_depths(l: Lookup, uv: vec2<f32>) -> vec3<f32> {
+// One depth texel a kernel tap reads.
+struct Tap {
+    // False outside the map: nothing was rendered there, so nothing casts.
+    inside: bool,
+    // The receiver's depth at the texel, and the caster depth stored there.
+    receiver: f32,
+    stored: f32,
+    // Where the stored depth lies: its face and its texel centre in (u, v).
+    face: u32,
+    uv: vec2<f32>,
+};
+
+fn face_origin(face: u32) -> vec2<f32> {
+    let columns = u32(shadow.faces.x);
+    return vec2<f32>(f32(face % columns), f32(face / columns)) * shadow.bias.w;
+}
+
+// The texel of `face` under `uv`, for a receiver at `uvz` whose plane has depth gradient `grad`.
+fn read_texel(face: u32, grad: vec2<f32>, uvz: vec3<f32>, uv: vec2<f32>) -> Tap {
     let size = shadow.bias.w;
     let texel = floor(uv * size);
+    let centre = (texel + 0.5) / size;
     if any(texel < vec2<f32>(0.0)) || any(texel >= vec2<f32>(size)) {
-        return vec3<f32>(0.0);
+        return Tap(false, 0.0, 0.0, face, centre);
     }
-    var z = l.uvz.z;
+    var z = uvz.z;
     if RECEIVER_PLANE {
         // Only toward the light: where the plane runs on past a crease (a wall meeting the
         // floor) its extension lies behind the other surface and would shadow the wall.
-        z = max(z, z + dot(l.grad, (texel + 0.5) / size - l.uvz.xy));
+        z = max(z, z + dot(grad, centre - uvz.xy));
     }
-    let stored = textureLoad(shadow_atlas, vec2<i32>(l.origin + texel), 0);
-    return vec3<f32>(1.0, z * (1.0 + shadow.bias.z), stored);
+    let stored = textureLoad(shadow_atlas, vec2<i32>(face_origin(face) + texel), 0);
+    return Tap(true, z * (1.0 + shadow.bias.z), stored, face, centre);
 }
 
-// 1 where the texel under `uv` does not hide the receiver; outside the face nothing was
-// rendered, so nothing casts there.
+// The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless:
+// past the face's edge the tap's direction from the light is looked up in the face that
+// holds it, with the receiver (and its plane) projected into that face, so kernels (PCF,
+// PCSS's wide blocker search) need no margin there.
+fn texel_depths(l: Lookup, uv: vec2<f32>) -> Tap {
+    let outside = any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0));
+    if outside && layout_of() == LAYOUT_CUBE {
+        // Any depth in (0, 1] is a point in front of the light on the tap's ray.
+        let on_ray = unproject(l.face, vec3<f32>(uv, 0.5));
+        let face = cube_face(on_ray - shadow.ws_position.xyz);
+        let m = shadow.texture_from_world[face];
+        let tap_q = m * vec4<f32>(on_ray, 1.0);
+        let receiver_q = m * vec4<f32>(l.ws, 1.0);
+        let plane_t = transpose(shadow.world_from_texture[face]) * l.plane;
+        let grad = -plane_t.xy / select(plane_t.z, 1e-30, abs(plane_t.z) < 1e-30);
+        return read_texel(face, grad, receiver_q.xyz / receiver_q.w, tap_q.xy / tap_q.w);
+    }
+    return read_texel(l.face, l.grad, l.uvz, uv);
+}
+
+// 1 where the texel under `uv` does not hide the receiver.
 fn tap(l: Lookup, uv: vec2<f32>) -> f32 {
-    let d = texel_depths(l, uv);
-    return select(0.0, 1.0, d.x < 0.5 || d.y >= d.z);
+    let t = texel_depths(l, uv);
+    return select(0.0, 1.0, !t.inside || t.receiver >= t.stored);
 }
 
 fn hash(pixel: vec2<u32>) -> f32 {
@@ -241,10 +277,10 @@ fn pcss(l: Lookup, rotation: mat2x2<f32>) -> f32 {
     var depth_sum = 0.0;
     for (var i = 0u; i < min(TAPS, MAX_POISSON); i++) {
         let uv = l.uvz.xy + rotation * poisson_tap(i) * search;
-        let d = texel_depths(l, uv);
-        if d.x > 0.5 && d.y < d.z {
+        let t = texel_depths(l, uv);
+        if t.inside && t.receiver < t.stored {
             blockers += 1.0;
-            depth_sum += light_depth(unproject(l.face, vec3<f32>(uv, d.z)));
+            depth_sum += light_depth(unproject(t.face, vec3<f32>(t.uv, t.stored)));
         }
     }
     if blockers == 0.0 {
