@@ -5,7 +5,7 @@
 use glam::Vec3;
 use penumbra::{FrameImages, FrameSettings, Renderer};
 use penumbra_gpu::GpuContext;
-use penumbra_scene::{Scene, builtin};
+use penumbra_scene::{LightKind, Scene, builtin};
 
 const SIZE: u32 = 192;
 
@@ -63,6 +63,23 @@ const BOUNDS: &[(&str, Sets, f64)] = &[
     ("spot-room", &[("filter", "esm"), ("size", "1024")], 0.0032),
     ("columns", &[("filter", "vsm"), ("size", "1024")], 0.040),
     ("plane-sphere", MANUAL_WITHOUT_RECEIVER_PLANE, 0.0012),
+    ("cornell", &[("filter", "pcf"), ("taps", "9")], 0.0019),
+    // Dual paraboloids: about the cube's error, though a texel straight below the light spans
+    // twice the cube's angle at the same size (2.4 to 3.2 times at plane-sphere's box), which
+    // ESM's blur turns into twice the cube's leak at contact edges (at size 2048 the paraboloid
+    // leaks on as many pixels as the cube at 1024). Cornell's PCSS beats the cube's because the
+    // paraboloid drops the ceiling behind the one-sided light (`emitter_plane` in mod.rs).
+    ("plane-sphere", &[("omni", "paraboloid")], 0.0013),
+    ("cornell", &[("omni", "paraboloid")], 0.0023),
+    ("area-light", &[("omni", "paraboloid")], 0.0047),
+    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "9")], 0.0012),
+    ("cornell", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "9")], 0.0016),
+    ("area-light", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "25")], 0.0031),
+    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "hardware")], 0.0012),
+    ("area-light", &[("omni", "paraboloid"), ("filter", "pcss")], 0.0025),
+    ("cornell", &[("omni", "paraboloid"), ("filter", "pcss")], 0.00012),
+    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "vsm"), ("size", "1024")], 0.0016),
+    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "esm"), ("size", "1024")], 0.0037),
 ];
 
 /// `--set` assignments.
@@ -132,8 +149,11 @@ fn auto_bias_leaves_no_acne_on_any_built_in_scene() {
             &[("filter", "vsm"), ("size", "1024")],
             &[("filter", "esm"), ("size", "1024")],
         ];
-        for sets in variants {
-            if !scene.lights[0].is_punctual() && sets == [("filter", "pcss")] {
+        // Point and area lights again with dual paraboloids instead of cubes.
+        let omni = matches!(scene.lights[0].kind, LightKind::Point { .. } | LightKind::Area(_));
+        let paraboloid: Vec<Vec<(&str, &str)>> = variants.iter().filter(|_| omni).map(|v| [&[("omni", "paraboloid")], *v].concat()).collect();
+        for sets in variants.iter().copied().chain(paraboloid.iter().map(Vec::as_slice)) {
+            if !scene.lights[0].is_punctual() && sets.contains(&("filter", "pcss")) {
                 // PCSS's penumbra estimate from an area light reaches past the 11 × 11 window;
                 // it is judged by its RMSE below instead.
                 continue;
@@ -162,13 +182,24 @@ fn the_box_shadow_touches_the_box() {
         .filter(|&i| reference.ws_position[i].is_some_and(|p| p.y.abs() < 1e-4 && gap(p) > 0.0 && gap(p) < 0.08) && reference.visibility[0][i] == 0.0)
         .collect();
     assert!(contact.len() >= 15, "only {} shadowed ground pixels next to the box", contact.len());
-    let variants: [&[(&str, &str)]; 6] = [
+    // plane-sphere's light is a point light: cube and dual-paraboloid maps.
+    let variants: [&[(&str, &str)]; 12] = [
         &[],
         &[("size", "512")],
         &[("filter", "pcf"), ("taps", "9")],
         &[("filter", "hardware")],
         &[("filter", "vsm"), ("size", "1024")],
         &[("filter", "esm"), ("size", "1024")],
+        &[("omni", "paraboloid")],
+        &[("omni", "paraboloid"), ("size", "512")],
+        &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "9")],
+        &[("omni", "paraboloid"), ("filter", "hardware")],
+        &[("omni", "paraboloid"), ("filter", "vsm"), ("size", "1024")],
+        // ESM's contact leak is as wide as its blur in the world: a paraboloid texel at the box
+        // spans 2.4 to 3.2 times the angle of a cube texel at the same size (1.64 mrad at 2048
+        // against 1.0 to 1.4 at 1024), so the paraboloid blurs 3 texels at size 2048 (4.9 mrad)
+        // for the cube's 5 at 1024 (5.1 to 6.8 mrad).
+        &[("omni", "paraboloid"), ("filter", "esm"), ("size", "2048"), ("radius", "1")],
     ];
     for sets in variants {
         let images = render(&gpu, &scene, "shadow_map", sets);
@@ -217,14 +248,15 @@ fn debug_aovs(gpu: &GpuContext, scene: &Scene, sets: &[(&str, &str)]) -> Vec<(St
 #[test]
 fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
     let gpu = GpuContext::new().unwrap();
-    for name in ["columns", "plane-sphere", "spot-room"] {
+    let paraboloid: Sets = &[("omni", "paraboloid")];
+    for (name, sets) in [("columns", &[] as Sets), ("plane-sphere", &[]), ("plane-sphere", paraboloid), ("spot-room", &[])] {
         let scene = builtin::by_name(name).unwrap();
-        let small = debug_aovs(&gpu, &scene, &[("size", "1024")]);
-        let big = debug_aovs(&gpu, &scene, &[("size", "2048")]);
+        let small = debug_aovs(&gpu, &scene, &[sets, &[("size", "1024")]].concat());
+        let big = debug_aovs(&gpu, &scene, &[sets, &[("size", "2048")]].concat());
         assert_eq!(small.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["shadow_map", "texel_density"]);
         let map = &big[0].1[0];
         let drawn = map.iter().filter(|d| **d > 0.0 && **d < 1.0).count();
-        assert!(drawn > map.len() / 10 && map.iter().all(|d| (0.0..=1.0).contains(d)), "{name}: {drawn} drawn texels of {}", map.len());
+        assert!(drawn > map.len() / 10 && map.iter().all(|d| (0.0..=1.0).contains(d)), "{name} {sets:?}: {drawn} drawn texels of {}", map.len());
         // Texels per pixel: the median over the surface pixels doubles with the map's side.
         let median = |d: &[f32]| {
             let mut v: Vec<f32> = d.iter().copied().filter(|x| *x > 0.0 && x.is_finite()).collect();
@@ -232,7 +264,7 @@ fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
             v[v.len() / 2]
         };
         let (d1, d2) = (median(&small[1].1[0]), median(&big[1].1[0]));
-        eprintln!("{name}: median texel density {d1:.3} at 1024, {d2:.3} at 2048; {drawn} drawn map texels");
-        assert!((d2 / d1 - 2.0).abs() < 0.05, "{name}: density ratio {}", d2 / d1);
+        eprintln!("{name} {sets:?}: median texel density {d1:.3} at 1024, {d2:.3} at 2048; {drawn} drawn map texels");
+        assert!((d2 / d1 - 2.0).abs() < 0.05, "{name} {sets:?}: density ratio {}", d2 / d1);
     }
 }

@@ -1,17 +1,31 @@
 // Technique `shadow_map`, caster pass: every mesh but the light's own emitter, depth only, from
 // one face of the light (reversed-Z; the viewport places the face in the atlas).
 
+// The face is a paraboloid (paraboloid.wgsl): `clip_from_world` is then its light_from_world
+// and the vertices are the caster tessellation's.
+override PARABOLOID: bool = false;
+
 struct Caster {
     clip_from_world: mat4x4<f32>,
-    // Read by moments.wgsl only: xyz light position, w 1 / far (0 for directional faces);
-    // directional depth in [0, 1] along the light, dot(depth_plane, (p, 1)).
+    // xyz light position, w 1 / far (0 for directional faces), read by moments.wgsl and
+    // paraboloids; directional depth in [0, 1] along the light, dot(depth_plane, (p, 1)),
+    // read by moments.wgsl.
     ws_light: vec4<f32>,
     depth_plane: vec4<f32>,
+    // x: the paraboloid's (x, y) scale.
+    paraboloid: vec4<f32>,
+    // Paraboloids of one-sided flat area lights: the emitter's plane, (n, −n · centre),
+    // behind which nothing casts; zero otherwise.
+    ws_emitter_plane: vec4<f32>,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;
 
 @vertex
 fn vs_caster(@location(0) ws_position: vec3<f32>) -> @builtin(position) vec4<f32> {
-    return caster.clip_from_world * vec4<f32>(ws_position, 1.0);
+    let q = caster.clip_from_world * vec4<f32>(ws_position, 1.0);
+    if PARABOLOID {
+        return paraboloid_clip(q.xyz, caster.paraboloid.x, caster.ws_light.w, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0);
+    }
+    return q;
 }

@@ -5,6 +5,10 @@
 //! plane), stored in Depth32Float. For the perspective maps (spot, point) this spreads float
 //! precision evenly over distance, as for the camera; for the orthographic map (directional)
 //! depth is linear and the float exponent only refines the far end, which costs nothing.
+//! Dual-paraboloid maps (point lights with `omni=paraboloid`) store reversed *linear*
+//! distance, depth = 1 − |p − light| / far in [0, 1]: their mapping is not projective, so no
+//! perspective z exists, and the rasterizer interpolates this depth linearly over the small
+//! tessellated triangles (tessellate.rs) without a w to divide by.
 
 use glam::{Mat4, Vec3, Vec4};
 use penumbra_scene::Bounds;
@@ -18,6 +22,9 @@ pub fn texture_from_clip() -> Mat4 {
 /// One face of a light's shadow map.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Face {
+    /// Layout::Paraboloid: the face's `light_from_world` (rotation and translation, the
+    /// paraboloid's axis +z); its mapping to clip space is not a matrix but
+    /// `paraboloid_from_light` (and paraboloid.wgsl on the GPU).
     pub clip_from_world: Mat4,
 }
 
@@ -30,6 +37,9 @@ pub enum Layout {
     Cube = 1,
     /// Directional cascades, chosen by the receiver's view depth against `cascade_ends`.
     Cascades = 2,
+    /// Two paraboloid hemispheres (Brabec et al. 02) around +Y (face 0) and −Y (face 1),
+    /// chosen by the sign of `p − ws_position` along the face's light-space z.
+    Paraboloid = 3,
 }
 
 /// A light's shadow-map projection: one face (spot, directional), six (cube) or one per
@@ -55,12 +65,26 @@ pub struct LightProjection {
     pub depth_extent: f32,
     /// Cascades: the view depth (along the camera's forward axis) where each face ends.
     pub cascade_ends: [f32; 4],
+    /// Layout::Paraboloid: the scale 1 / (1 + ε) of the paraboloid's (x, y), which leaves the
+    /// filter's margin in texels between the 90° rim and the face's edge; 0 otherwise.
+    pub paraboloid_scale: f32,
 }
 
 impl LightProjection {
     /// A perspective projection around `ws_position` (spot, cube) with `far` as its far plane.
     fn around_point(faces: Vec<Face>, layout: Layout, ws_position: Vec3, texel_at_unit_w: f32, far: f32) -> LightProjection {
-        LightProjection { faces, layout, ws_position, texel_at_unit_w, perspective: true, far, depth_plane: Vec4::ZERO, depth_extent: 0.0, cascade_ends: [0.0; 4] }
+        LightProjection {
+            faces,
+            layout,
+            ws_position,
+            texel_at_unit_w,
+            perspective: true,
+            far,
+            depth_plane: Vec4::ZERO,
+            depth_extent: 0.0,
+            cascade_ends: [0.0; 4],
+            paraboloid_scale: 0.0,
+        }
     }
 
     /// A directional light's projection: `faces` (one, or one per cascade ending at
@@ -79,6 +103,7 @@ impl LightProjection {
             depth_plane: d.extend(-first),
             depth_extent: (last - first).max(1e-3),
             cascade_ends,
+            paraboloid_scale: 0.0,
         }
     }
 
@@ -138,6 +163,58 @@ pub fn cube(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) -> Light
         .map(|&axis| Face { clip_from_world: clip_from_light * Mat4::look_at_rh(ws_position, ws_position + axis, up_for(axis)) })
         .collect();
     LightProjection::around_point(faces, Layout::Cube, ws_position, 2.0 * tan_half / size as f32, far)
+}
+
+/// The paraboloid faces' light-space axes (x, y, z) in world space, z the face's axis: +Y
+/// then −Y, both right-handed. ±Y because lights mostly hang above what they light: the
+/// lower hemisphere then holds the whole ground without a seam, and the rim, where the two
+/// faces meet and a texel spans half the angle it does at the pole, lies on the light's
+/// horizontal plane, where the built-in scenes have no lit receivers (a ceiling there faces
+/// away from a downward area light).
+const PARABOLOID_AXES: [[Vec3; 3]; 2] = [[Vec3::X, Vec3::NEG_Z, Vec3::Y], [Vec3::X, Vec3::Z, Vec3::NEG_Y]];
+
+/// The smallest paraboloid scale (the widest margin): at 0.75 every direction more than 135°
+/// from a face's axis still lands outside the face (tan(67.5°) · 0.75 > √2), which is where the
+/// caster shader stops drawing.
+const MIN_PARABOLOID_SCALE: f32 = 0.75;
+
+/// The face's clip-space (x, y) of a light-space point `ls` (the face's axis +z): the
+/// paraboloid (Brabec et al. 02) maps direction d̂ to d̂.xy / (1 + d̂.z), the stereographic
+/// projection, so the hemisphere fills the unit disk; `scale` shrinks it inside the face.
+/// The shaders' mapping (paraboloid.wgsl), here for the tests.
+#[cfg(test)]
+pub fn paraboloid_from_light(ls: Vec3, scale: f32) -> glam::Vec2 {
+    let d = ls.normalize();
+    d.truncate() / (1.0 + d.z) * scale
+}
+
+/// The unit light-space direction at a face's clip-space (x, y): the inverse of
+/// `paraboloid_from_light`, (2a, 2b, 1 − r²) / (1 + r²) for (a, b) = xy / scale.
+#[cfg(test)]
+pub fn light_from_paraboloid(clip_xy: glam::Vec2, scale: f32) -> Vec3 {
+    let a = clip_xy / scale;
+    let r2 = a.length_squared();
+    (2.0 * a).extend(1.0 - r2) / (1.0 + r2)
+}
+
+/// Point light as two paraboloid faces around ±Y (Brabec, Annen & Seidel 02) over the distance
+/// range of `bounds`. The rim of each hemisphere sits `margin` texels inside the face's edge
+/// (scale 1 / (1 + ε) = 1 − 2 · margin / size), and the texels between hold what lies just
+/// past 90°, so kernels at the rim read real casters. Half the cube's resolution at the pole
+/// (4 / (size · scale) radians a texel), the cube's at the rim; one third of its texels.
+pub fn paraboloid(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) -> LightProjection {
+    let (_, far) = depth_range(ws_position, bounds);
+    let scale = (1.0 - 2.0 * margin / size as f32).max(MIN_PARABOLOID_SCALE);
+    let faces = PARABOLOID_AXES
+        .iter()
+        .map(|[x, y, z]| {
+            let light_from_world_rotation = Mat4::from_cols(x.extend(0.0), y.extend(0.0), z.extend(0.0), Vec4::W).transpose();
+            Face { clip_from_world: light_from_world_rotation * Mat4::from_translation(-ws_position) }
+        })
+        .collect();
+    let mut projection = LightProjection::around_point(faces, Layout::Paraboloid, ws_position, 4.0 / (size as f32 * scale), far);
+    projection.paraboloid_scale = scale;
+    projection
 }
 
 /// The corners of the camera frustum, cut at the depth (along `ws_forward`) of the farthest
@@ -252,6 +329,67 @@ mod tests {
             assert!(uvz.x > 0.0 && uvz.x < 1.0 && uvz.y > 0.0 && uvz.y < 1.0 && uvz.z > 0.0 && uvz.z < 1.0, "{d} → {uvz}");
             // The margin: one texel's worth of room at every edge.
             assert!(uvz.x.min(uvz.y).min(1.0 - uvz.x).min(1.0 - uvz.y) > 1.0 / 512.0);
+        }
+    }
+
+    /// The paraboloid face the shader picks for `ws_point`: the sign along face 0's axis.
+    fn paraboloid_face(p: &LightProjection, ws_point: Vec3) -> usize {
+        if p.faces[0].clip_from_world.transform_point3(ws_point).z >= 0.0 { 0 } else { 1 }
+    }
+
+    /// Texture coordinates (u, v, reversed linear depth) of `ws_point` in paraboloid `face`.
+    fn paraboloid_texture(p: &LightProjection, face: usize, ws_point: Vec3) -> Vec3 {
+        let ls = p.faces[face].clip_from_world.transform_point3(ws_point);
+        let xy = paraboloid_from_light(ls, p.paraboloid_scale);
+        Vec3::new(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y, 1.0 - ls.length() / p.far)
+    }
+
+    #[test]
+    fn every_direction_falls_inside_its_paraboloid_face_with_the_margin() {
+        let (pos, size, margin) = (Vec3::new(3.0, 2.0, 1.0), 512, 2.0);
+        let p = paraboloid(pos, &room(), size, margin);
+        assert_eq!((p.faces.len(), p.layout), (2, Layout::Paraboloid));
+        for i in 0..400 {
+            let t = i as f32 * 0.7;
+            // Every tenth direction exactly on the rim, where the faces meet.
+            let y = if i % 10 == 0 { 0.0 } else { (1.7 * t).cos() };
+            let d = Vec3::new(t.sin() * (3.1 * t).cos(), y, (2.3 * t).sin() + 0.1).normalize();
+            let ws = pos + d * 2.0;
+            let face = paraboloid_face(&p, ws);
+            let uvz = paraboloid_texture(&p, face, ws);
+            let edge = uvz.x.min(uvz.y).min(1.0 - uvz.x).min(1.0 - uvz.y);
+            assert!(edge >= margin / size as f32 - 1e-5, "{d} → face {face} {uvz}: within {} texels of the edge", edge * size as f32);
+            assert!(uvz.z > 0.0 && uvz.z < 1.0 && (uvz.z - (1.0 - 2.0 / p.far)).abs() < 1e-5, "{d} → depth {}", uvz.z);
+            // The other face sees it at or past its rim only.
+            let other = paraboloid_texture(&p, 1 - face, ws);
+            let r = (other.truncate() - glam::Vec2::splat(0.5)).length() * 2.0;
+            assert!(r >= p.paraboloid_scale - 1e-5, "{d}: face {} holds it at radius {r}", 1 - face);
+        }
+    }
+
+    #[test]
+    fn paraboloid_rims_agree_and_the_mapping_inverts() {
+        let pos = Vec3::new(-1.0, 3.0, 0.5);
+        let p = paraboloid(pos, &room(), 1024, 3.0);
+        assert!((p.paraboloid_scale - (1.0 - 6.0 / 1024.0)).abs() < 1e-6);
+        for k in 0..64 {
+            let phi = k as f32 * std::f32::consts::TAU / 64.0;
+            let rim = Vec3::new(phi.cos(), 0.0, phi.sin());
+            let uv: Vec<glam::Vec2> = (0..2).map(|f| paraboloid_texture(&p, f, pos + rim).truncate()).collect();
+            for (f, uv) in uv.iter().enumerate() {
+                let xy = glam::Vec2::new(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y);
+                assert!((xy.length() - p.paraboloid_scale).abs() < 1e-5, "face {f}: rim at radius {}", xy.length());
+                // Both faces' texels on the rim look along the same world direction.
+                let ls = light_from_paraboloid(xy, p.paraboloid_scale);
+                let ws = p.faces[f].clip_from_world.inverse().transform_vector3(ls);
+                assert!((ws - rim).length() < 1e-5, "face {f}: rim texel looks along {ws}, not {rim}");
+            }
+        }
+        for i in 0..100 {
+            let t = i as f32 * 1.3;
+            let d = Vec3::new(t.cos(), (0.9 * t).sin(), (1.9 * t).sin()).normalize();
+            let back = light_from_paraboloid(paraboloid_from_light(d, 0.9), 0.9);
+            assert!((back - d).length() < 1e-4 || d.z < -0.99, "{d} → {back}");
         }
     }
 

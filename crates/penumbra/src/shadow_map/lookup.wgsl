@@ -1,6 +1,6 @@
 // Technique `shadow_map`, lookup pass: S_l at each G-buffer point from the light's depth atlas.
-// Needs common/frame.wgsl and common/lights.wgsl. Depth is reversed-Z (larger is nearer the
-// light), so a receiver is lit where its depth is at least the stored caster depth.
+// Needs common/frame.wgsl, common/lights.wgsl and paraboloid.wgsl. Depth is reversed-Z (larger
+// is nearer the light), so a receiver is lit where its depth is at least the stored caster depth.
 
 // 0 none (hard, one texel), 1 pcf (TAPS = k² texels on a grid), 2 poisson (TAPS rotated
 // Poisson-disk taps), 3 hardware (the comparison sampler's 2×2 bilinear), 4 pcss (TAPS-tap
@@ -13,11 +13,13 @@ override RECEIVER_PLANE: bool = true;
 const MAX_POISSON: u32 = 32u;
 
 struct ShadowLight {
-    // Per face: texture (u, v, reversed-Z depth) from world, and its inverse.
+    // Per face: texture (u, v, reversed-Z depth) from world, and its inverse; paraboloid
+    // faces: light from world and its inverse (the mapping is not a matrix, see to_texture).
     texture_from_world: array<mat4x4<f32>, 6>,
     world_from_texture: array<mat4x4<f32>, 6>,
     // xyz: light position (perspective maps); w: layout (0 one face, 1 cube: faces by the
-    // major axis from the light, 2 cascades: faces by view depth).
+    // major axis from the light, 2 cascades: faces by view depth, 3 paraboloid: faces by the
+    // side of the light's plane).
     ws_position: vec4<f32>,
     // y: normal offset [texels], z: relative depth bias, w: face size [texels].
     bias: vec4<f32>,
@@ -25,11 +27,12 @@ struct ShadowLight {
     // for perspective maps, the tangent of the angular diameter for directional ones).
     kernel: vec4<f32>,
     // x: moments depth units per metre (1 / far, or 1 / the scene's extent along a directional
-    // light); w: 1 for perspective maps.
+    // light; paraboloids' depth is 1 − x · distance); w: 1 for perspective maps.
     depth: vec4<f32>,
     // Directional: metres along the light from the scene's extent nearest it, dot(plane, (p, 1)).
     depth_plane: vec4<f32>,
-    // x: atlas columns, y: face count, z: the fraction of a cascade blended into the next.
+    // x: atlas columns, y: face count, z: the fraction of a cascade blended into the next,
+    // w: the paraboloid's (x, y) scale.
     faces: vec4<f32>,
     // Cascades: the view depth where each ends.
     cascade_ends: vec4<f32>,
@@ -41,6 +44,7 @@ struct ShadowLight {
 
 const LAYOUT_CUBE: u32 = 1u;
 const LAYOUT_CASCADES: u32 = 2u;
+const LAYOUT_PARABOLOID: u32 = 3u;
 
 @group(1) @binding(0) var<uniform> light: Light;
 @group(2) @binding(0) var<uniform> shadow: ShadowLight;
@@ -79,6 +83,9 @@ fn face_of(p: vec3<f32>) -> u32 {
     switch layout_of() {
         case LAYOUT_CUBE: {
             return cube_face(p - shadow.ws_position.xyz);
+        }
+        case LAYOUT_PARABOLOID: {
+            return select(1u, 0u, (shadow.texture_from_world[0] * vec4<f32>(p, 1.0)).z >= 0.0);
         }
         case LAYOUT_CASCADES: {
             let depth = view_depth(p);
@@ -121,12 +128,47 @@ struct Lookup {
     texel_world: f32,
     // World-space depth change of the receiver's plane across one texel, along the light.
     texel_slope: f32,
+    // The receiver's tangent plane through `ws`, (n, −n · ws) (paraboloids' receiver plane).
+    ws_plane: vec4<f32>,
 };
+
+fn is_paraboloid() -> bool {
+    return layout_of() == LAYOUT_PARABOLOID;
+}
+
+// Texture coordinates (u, v, reversed-Z depth) of world point `p` in `face`.
+fn to_texture(face: u32, p: vec3<f32>) -> vec3<f32> {
+    let q = shadow.texture_from_world[face] * vec4<f32>(p, 1.0);
+    if is_paraboloid() {
+        let xy = paraboloid_from_light(q.xyz, shadow.faces.w);
+        return vec3<f32>(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y, 1.0 - length(q.xyz) * shadow.depth.x);
+    }
+    return q.xyz / q.w;
+}
+
+// A paraboloid face's world-space direction at texture (u, v).
+fn paraboloid_ws_direction(face: u32, uv: vec2<f32>) -> vec3<f32> {
+    let ls = light_from_paraboloid(vec2<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y), shadow.faces.w);
+    return (shadow.world_from_texture[face] * vec4<f32>(ls, 0.0)).xyz;
+}
 
 // The world point at texture coordinates (u, v, z) of `face`.
 fn unproject(face: u32, uvz: vec3<f32>) -> vec3<f32> {
+    if is_paraboloid() {
+        return shadow.ws_position.xyz + paraboloid_ws_direction(face, uvz.xy) * (1.0 - uvz.z) / shadow.depth.x;
+    }
     let h = shadow.world_from_texture[face] * vec4<f32>(uvz, 1.0);
     return h.xyz / h.w;
+}
+
+// The depth of plane `ws_plane` along a paraboloid face's ray through texture (u, v): exact,
+// since the paraboloid maps planes to no plane a gradient could hold. -1 (behind everything)
+// where the ray misses the plane.
+fn paraboloid_plane_depth(face: u32, ws_plane: vec4<f32>, uv: vec2<f32>) -> f32 {
+    let d = paraboloid_ws_direction(face, uv);
+    let along = dot(ws_plane.xyz, d);
+    let distance = -dot(ws_plane, vec4<f32>(shadow.ws_position.xyz, 1.0)) / along;
+    return select(-1.0, 1.0 - distance * shadow.depth.x, along < 0.0 && distance > 0.0);
 }
 
 // Distance from the light (perspective maps) or along it (directional), in metres.
@@ -138,9 +180,7 @@ fn light_depth(p: vec3<f32>) -> f32 {
 }
 
 fn lookup_at(face: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Lookup {
-    let m = shadow.texture_from_world[face];
-    let q0 = m * vec4<f32>(p, 1.0);
-    let uvz0 = q0.xyz / q0.w;
+    let uvz0 = to_texture(face, p);
     // The texel's world size here, the larger of its two sides: warped maps' texels are
     // neither square nor the same size across the map.
     let texel = 1.0 / shadow.bias.w;
@@ -151,17 +191,27 @@ fn lookup_at(face: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Look
     let sin_theta = sqrt(1.0 - cos_theta * cos_theta);
     let offset = shadow.bias.y * texel_world * sin_theta;
     let ps = p + n * offset;
-    let q = m * vec4<f32>(ps, 1.0);
-    let uvz = q.xyz / q.w;
+    let uvz = to_texture(face, ps);
+    let ws_plane = vec4<f32>(n, -dot(n, ps));
     // The tangent plane in texture space (planes map to planes under a projective map):
     // π_t = transpose(world_from_texture) π_w, and π_t · (u, v, z, 1) = 0 solves for z.
-    let plane_t = transpose(shadow.world_from_texture[face]) * vec4<f32>(n, -dot(n, ps));
-    let grad = -plane_t.xy / select(plane_t.z, 1e-30, abs(plane_t.z) < 1e-30);
+    let plane_t = transpose(shadow.world_from_texture[face]) * ws_plane;
+    var grad = -plane_t.xy / select(plane_t.z, 1e-30, abs(plane_t.z) < 1e-30);
+    if is_paraboloid() {
+        // Only the hardware filter's 2×2 footprint reads the gradient here: the plane's
+        // depth one texel either side (texel_depths evaluates the plane exactly instead).
+        let du = vec2<f32>(texel, 0.0);
+        let dv = vec2<f32>(0.0, texel);
+        grad = vec2<f32>(
+            paraboloid_plane_depth(face, ws_plane, uvz.xy + du) - paraboloid_plane_depth(face, ws_plane, uvz.xy - du),
+            paraboloid_plane_depth(face, ws_plane, uvz.xy + dv) - paraboloid_plane_depth(face, ws_plane, uvz.xy - dv),
+        ) / (2.0 * texel);
+    }
     let size = shadow.bias.w;
     let texel_slope = texel_world * min(sin_theta / max(cos_theta, 1e-4), 10.0);
     let columns = u32(shadow.faces.x);
     let origin = vec2<f32>(f32(face % columns), f32(face / columns)) * size;
-    return Lookup(face, uvz, grad, origin, ps, texel_world, texel_slope);
+    return Lookup(face, uvz, grad, origin, ps, texel_world, texel_slope, ws_plane);
 }
 
 // The texel under `uv` (in face texture space): x 1 when it is inside the face, y the
@@ -176,7 +226,12 @@ fn texel_depths(l: Lookup, uv: vec2<f32>) -> vec3<f32> {
     if RECEIVER_PLANE {
         // Only toward the light: where the plane runs on past a crease (a wall meeting the
         // floor) its extension lies behind the other surface and would shadow the wall.
-        z = max(z, z + dot(l.grad, (texel + 0.5) / size - l.uvz.xy));
+        let centre = (texel + 0.5) / size;
+        if is_paraboloid() {
+            z = max(z, paraboloid_plane_depth(l.face, l.ws_plane, centre));
+        } else {
+            z = max(z, z + dot(l.grad, centre - l.uvz.xy));
+        }
     }
     let stored = textureLoad(shadow_atlas, vec2<i32>(l.origin + texel), 0);
     return vec3<f32>(1.0, z * (1.0 + shadow.bias.z), stored);

@@ -2,18 +2,29 @@
 //! its own position; a pixel is lit where nothing in the map is nearer the light than it.
 //!
 //! Spot lights get one perspective face fitted to the cone, point lights (and, as a hard
-//! approximation from their centre, area lights) a cube map of six 90° faces, directional
+//! approximation from their centre, area lights) a cube map of six 90° faces or, with
+//! `omni=paraboloid`, two paraboloid hemispheres (Brabec, Annen & Seidel 02), directional
 //! lights an orthographic face fitted to the visible receivers (light_space.rs). Every face of a
-//! light lives in one depth atlas (3 × 2 faces for a cube), drawn in one pass with a viewport
-//! per face. Cost: one depth pass per light over every triangle (six viewports for a cube) and
-//! one full-screen lookup of 1 (hard, hardware) to `taps` (2 · `taps` for PCSS) depth reads
-//! per pixel; VSM and ESM add two blur passes over the atlas (moments.rs).
+//! light lives in one depth atlas (3 × 2 faces for a cube, 2 × 1 for a paraboloid), drawn in
+//! one pass with a viewport per face. Cost: one depth pass per light over every triangle (six
+//! viewports for a cube, two for a paraboloid over its casters tessellated on the CPU so their
+//! curved images stay within a twentieth of a texel, tessellate.rs) and one full-screen lookup
+//! of 1 (hard, hardware) to `taps` (2 · `taps` for PCSS) depth reads per pixel; VSM and ESM add
+//! two blur passes over the atlas (moments.rs).
+//!
+//! Paraboloids store reversed linear distance and map non-linearly (paraboloid.wgsl), so the
+//! lookup evaluates the receiver plane exactly along each texel's ray rather than through a
+//! texture-space gradient, and unprojects (PCSS blockers, texel sizes, the `shadow_map` AOV)
+//! through the inverse mapping. They use a third of the cube's texels, at half its resolution
+//! straight down and up, and draw each caster twice instead of six times; behind a one-sided
+//! flat area light they draw nothing (`emitter_plane`).
 
 mod bias;
 mod filter;
 mod light_space;
 mod moments;
 mod pipelines;
+mod tessellate;
 
 use crate::Error;
 use crate::frame::{View, draw_fullscreen};
@@ -23,8 +34,8 @@ use crate::technique::{DebugImage, FrameContext, Technique, TechniqueDesc, Techn
 use bias::Bias;
 use bytemuck::{Pod, Zeroable};
 use filter::Filter;
-use glam::Vec3;
-use light_space::LightProjection;
+use glam::{Vec3, Vec4};
+use light_space::{Layout, LightProjection};
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
 use penumbra_scene::{AreaShape, LightKind, Scene};
 use std::ops::Range;
@@ -32,7 +43,13 @@ use std::ops::Range;
 use light_space::texture_from_clip;
 
 const PARAMS: &[ParamDesc] = &[
-    ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces)" },
+    ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces, a paraboloid's 2 × 1)" },
+    ParamDesc {
+        key: "omni",
+        kind: ParamKind::Choice(&["cube", "paraboloid"]),
+        default: "cube",
+        doc: "point and area lights: cube: six 90° perspective faces; paraboloid: two hemispheres around ±Y (Brabec, Annen & Seidel 02), a third of the texels and two caster passes over tessellated casters instead of six",
+    },
     ParamDesc {
         key: "filter",
         kind: ParamKind::Choice(&["none", "pcf", "poisson", "hardware", "pcss", "vsm", "esm"]),
@@ -61,15 +78,15 @@ const PARAMS: &[ParamDesc] = &[
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "shadow_map",
-    description: "Shadow maps (Williams 78): spot, cube (point) and fitted orthographic (sun) depth maps; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering",
+    description: "Shadow maps (Williams 78): spot, cube or dual-paraboloid (point; Brabec 02) and fitted orthographic (sun) depth maps; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering",
     params: PARAMS,
     construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
 };
 
-const CASTER: &str = include_str!("caster.wgsl");
+const CASTER: &str = concat!(include_str!("caster.wgsl"), "\n", include_str!("paraboloid.wgsl"));
 
 pub fn source() -> String {
-    crate::shaders::screen_space_source(include_str!("lookup.wgsl"))
+    crate::shaders::screen_space_source(concat!(include_str!("lookup.wgsl"), "\n", include_str!("paraboloid.wgsl")))
 }
 
 /// The composed modules, for naga validation.
@@ -97,8 +114,10 @@ struct GpuShadowLight {
 impl GpuShadowLight {
     fn to_gpu(projection: &LightProjection, bias: &Bias, filter: &Filter, light_size: f32, size: u32, atlas: &Atlas, view: &View) -> GpuShadowLight {
         let mut g = GpuShadowLight::zeroed();
+        let paraboloid = projection.layout == Layout::Paraboloid;
         for (i, face) in projection.faces.iter().enumerate() {
-            let texture_from_world = texture_from_clip() * face.clip_from_world;
+            // Paraboloids: light_from_world, the non-linear rest is the shader's.
+            let texture_from_world = if paraboloid { face.clip_from_world } else { texture_from_clip() * face.clip_from_world };
             g.texture_from_world[i] = texture_from_world.to_cols_array_2d();
             // f64: warped and near-plane-heavy projections lose digits in an f32 inverse.
             g.world_from_texture[i] = texture_from_world.as_dmat4().inverse().as_mat4().to_cols_array_2d();
@@ -115,7 +134,7 @@ impl GpuShadowLight {
         let depth_scale = if projection.perspective { projection.inverse_far() } else { 1.0 / projection.depth_extent };
         g.depth = [depth_scale, 0.0, 0.0, projection.perspective as u32 as f32];
         g.depth_plane = projection.depth_plane.to_array();
-        g.faces = [atlas.columns as f32, projection.faces.len() as f32, CASCADE_BLEND, 0.0];
+        g.faces = [atlas.columns as f32, projection.faces.len() as f32, CASCADE_BLEND, projection.paraboloid_scale];
         g.cascade_ends = projection.cascade_ends;
         g.ws_forward = view.ws_forward.extend(0.0).to_array();
         for (i, tap) in filter::poisson_disk(filter::MAX_POISSON).iter().enumerate() {
@@ -129,26 +148,35 @@ impl GpuShadowLight {
 const CASCADE_BLEND: f32 = 0.1;
 
 /// `Caster` in caster.wgsl and moments.wgsl: one face's projection and, for the moments'
-/// linear depth, the light.
+/// linear depth and paraboloids, the light.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct GpuCaster {
     clip_from_world: [[f32; 4]; 4],
     ws_light: [f32; 4],
     depth_plane: [f32; 4],
+    paraboloid: [f32; 4],
+    ws_emitter_plane: [f32; 4],
 }
 
 impl GpuCaster {
-    fn to_gpu(face: &light_space::Face, projection: &LightProjection) -> GpuCaster {
+    fn to_gpu(face: &light_space::Face, projection: &LightProjection, ws_emitter_plane: Vec4) -> GpuCaster {
         let p = projection.ws_position;
         // Directional: depth along the light in [0, 1] over the scene.
         let plane = projection.depth_plane / projection.depth_extent.max(1e-6);
-        GpuCaster { clip_from_world: face.clip_from_world.to_cols_array_2d(), ws_light: [p.x, p.y, p.z, projection.inverse_far()], depth_plane: plane.to_array() }
+        GpuCaster {
+            clip_from_world: face.clip_from_world.to_cols_array_2d(),
+            ws_light: [p.x, p.y, p.z, projection.inverse_far()],
+            depth_plane: plane.to_array(),
+            paraboloid: [projection.paraboloid_scale, 0.0, 0.0, 0.0],
+            ws_emitter_plane: ws_emitter_plane.to_array(),
+        }
     }
 }
 
 /// The depth atlas: every light's faces side by side, `columns` faces per row (3 × 2 for a
-/// cube, 2 × 2 for up to four cascades, one face otherwise), each `face` texels square.
+/// cube, 2 × 1 for a paraboloid, 2 × 2 for up to four cascades, one face otherwise), each
+/// `face` texels square.
 struct Atlas {
     columns: u32,
     size: [u32; 2],
@@ -173,13 +201,13 @@ impl Atlas {
 }
 
 /// Each face's atlas texel origin and caster bind group.
-fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projection: &LightProjection, atlas: &Atlas) -> Vec<([u32; 2], wgpu::BindGroup)> {
+fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projection: &LightProjection, ws_emitter_plane: Vec4, atlas: &Atlas) -> Vec<([u32; 2], wgpu::BindGroup)> {
     projection
         .faces
         .iter()
         .enumerate()
         .map(|(i, face)| {
-            let buffer = uniform_buffer(device, "shadow_map face", bytemuck::bytes_of(&GpuCaster::to_gpu(face, projection)));
+            let buffer = uniform_buffer(device, "shadow_map face", bytemuck::bytes_of(&GpuCaster::to_gpu(face, projection, ws_emitter_plane)));
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("shadow_map caster"),
                 layout,
@@ -190,7 +218,7 @@ fn caster_groups(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, projecti
         .collect()
 }
 
-/// Where the light's shadow map comes from: the point the cube is centred on for area lights
+/// Where the light's shadow map comes from: the point the cube (or paraboloid) is centred on for area lights
 /// (a hard approximation), and the emitter mesh, which must not cast onto its own light.
 fn area_centre(scene: &Scene, kind: &LightKind) -> Option<(Vec3, usize)> {
     let LightKind::Area(area) = kind else { return None };
@@ -204,6 +232,21 @@ fn area_centre(scene: &Scene, kind: &LightKind) -> Option<(Vec3, usize)> {
         }
     };
     Some((centre, area.mesh))
+}
+
+/// A one-sided flat emitter's plane (n, −n · centre), n the side it emits toward; zero for
+/// every other light. Nothing behind it can shadow a point it lights (a segment from the front
+/// to the plane stays in front), so the paraboloid caster drops it: otherwise a ceiling just
+/// above the light's centre fills the margin past the rim, where PCSS's wide blocker search
+/// finds it (cornell's PCSS: 0.39 % misclassified with the ceiling, none without it).
+fn emitter_plane(kind: &LightKind) -> Vec4 {
+    let LightKind::Area(area) = kind else { return Vec4::ZERO };
+    let (centre, normal) = match area.shape {
+        AreaShape::Rect { center, u_half, v_half } => (center, u_half.cross(v_half).normalize()),
+        AreaShape::Disk { center, normal, .. } => (center, normal),
+        AreaShape::Sphere { .. } | AreaShape::Mesh => return Vec4::ZERO,
+    };
+    if area.two_sided { Vec4::ZERO } else { normal.extend(-normal.dot(centre)) }
 }
 
 /// The PCSS light size: `light_size` when set, else the area light's extent (a rectangle's
@@ -229,18 +272,33 @@ fn light_size(params: &Params, scene: &Scene, kind: &LightKind) -> f32 {
     }
 }
 
-fn projection(scene: &Scene, kind: &LightKind, view: &View, size: u32, margin: f32, pancake: bool) -> LightProjection {
+/// The map settings every light's projection shares.
+struct MapSettings {
+    size: u32,
+    /// Texels each face keeps around what it covers, for filter kernels and the normal offset.
+    margin: f32,
+    /// Directional maps clamp casters nearer the light onto the near plane.
+    pancake: bool,
+    /// Point and area lights get dual paraboloids instead of cubes.
+    paraboloid: bool,
+}
+
+fn projection(scene: &Scene, kind: &LightKind, view: &View, settings: &MapSettings) -> LightProjection {
     let bounds = scene.bounds();
+    let &MapSettings { size, margin, pancake, paraboloid } = settings;
+    let omni = |ws_position: Vec3| {
+        if paraboloid { light_space::paraboloid(ws_position, &bounds, size, margin) } else { light_space::cube(ws_position, &bounds, size, margin) }
+    };
     match *kind {
         LightKind::Directional { ws_direction, .. } => {
             let corners = light_space::view_frustum_corners(view.clip_from_world.inverse(), view.ws_eye, view.ws_forward, &bounds);
             light_space::directional(ws_direction, &corners, &bounds, size, margin, pancake)
         }
-        LightKind::Point { ws_position, .. } => light_space::cube(ws_position, &bounds, size, margin),
+        LightKind::Point { ws_position, .. } => omni(ws_position),
         LightKind::Spot { ws_position, ws_direction, outer_cone, .. } => light_space::spot(ws_position, ws_direction, outer_cone, &bounds, size, margin),
         LightKind::Area(_) => {
             let (centre, _) = area_centre(scene, kind).expect("an area light");
-            light_space::cube(centre, &bounds, size, margin)
+            omni(centre)
         }
     }
 }
@@ -264,12 +322,37 @@ struct LightMaps {
     /// Atlas texel origin and caster bind group of each face.
     faces: Vec<([u32; 2], wgpu::BindGroup)>,
     lookup_group: wgpu::BindGroup,
+    /// The index ranges that cast: into the scene's index buffer, or `tessellated`'s.
     draws: Vec<Range<u32>>,
+    /// Paraboloid lights: their own tessellated casters instead of the scene's.
+    tessellated: Option<TessellatedCasters>,
+}
+
+/// A paraboloid light's casters, tessellated for it (tessellate.rs): position-only vertices.
+struct TessellatedCasters {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+impl TessellatedCasters {
+    /// Every mesh but `excluded` and what lies behind `ws_emitter_plane`, split for a
+    /// paraboloid of `size` texels and `scale` at `ws_light`.
+    fn new(device: &wgpu::Device, scene: &Scene, excluded: Option<usize>, ws_emitter_plane: Vec4, ws_light: Vec3, size: u32, scale: f32) -> TessellatedCasters {
+        let meshes = scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded).map(|(_, m)| (m.ws_positions.as_slice(), m.triangles.as_slice()));
+        let t = tessellate::tessellate(meshes, ws_light, ws_emitter_plane, tessellate::max_edge_angle(size, scale));
+        let buffer = |label, contents: &[u8], usage| device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage });
+        TessellatedCasters {
+            vertices: buffer("shadow_map paraboloid casters", bytemuck::cast_slice(&t.ws_positions), wgpu::BufferUsages::VERTEX),
+            indices: buffer("shadow_map paraboloid caster indices", bytemuck::cast_slice(&t.indices), wgpu::BufferUsages::INDEX),
+            count: t.indices.len() as u32,
+        }
+    }
 }
 
 struct ShadowMap {
     size: u32,
-    caster: wgpu::RenderPipeline,
+    casters: pipelines::Casters,
     lookup: wgpu::RenderPipeline,
     atlas_view: wgpu::TextureView,
     /// VSM and ESM only.
@@ -282,7 +365,7 @@ struct ShadowMap {
 
 /// The debug AOVs, in fs_debug's `AOV` order.
 const AOVS: &[(&str, &str)] = &[
-    ("shadow_map", "each light's depth atlas (a cube's 3 × 2 faces) over the frame, linear depth in [0, 1], 1 where empty; one channel per light"),
+    ("shadow_map", "each light's depth atlas (a cube's 3 × 2 faces, a paraboloid's 2 × 1) over the frame, linear depth in [0, 1], 1 where empty; one channel per light"),
     ("texel_density", "shadow-map texels per screen pixel at each surface (the aliasing measure warps improve); one channel per light"),
 ];
 
@@ -296,8 +379,9 @@ impl ShadowMap {
         // directional map's depth range then reaches the scene's end instead of pancaking.
         let unclipped_depth = device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL);
         let margin = filter.reach_texels() + bias.normal_offset_texels;
-        let projections: Vec<LightProjection> =
-            setup.scene.lights.iter().map(|light| projection(setup.scene, &light.kind, setup.view, size, margin, unclipped_depth)).collect();
+        let settings = MapSettings { size, margin, pancake: unclipped_depth, paraboloid: params.choice("omni") == "paraboloid" };
+        let projections: Vec<LightProjection> = setup.scene.lights.iter().map(|light| projection(setup.scene, &light.kind, setup.view, &settings)).collect();
+        let any_paraboloid = projections.iter().any(|p| p.layout == Layout::Paraboloid);
         let atlas = Atlas::new(projections.iter().map(|p| p.faces.len()).max().unwrap_or(1), size);
         let atlas_size = atlas.size;
         let limit = device.limits().max_texture_dimension_2d;
@@ -327,13 +411,13 @@ impl ShadowMap {
             label: Some("shadow_map caster"),
             source: wgpu::ShaderSource::Wgsl(CASTER.into()),
         });
-        let caster = pipelines::caster(device, &caster_module, &layouts.caster, &bias, unclipped_depth);
+        let casters = pipelines::Casters::new(device, &caster_module, &layouts.caster, bias.rasterizer(), unclipped_depth, any_paraboloid, None);
         let moments = match filter {
             Filter::Vsm { radius } => Some((moments::Kind::Vsm, radius)),
             Filter::Esm { radius } => Some((moments::Kind::Esm, radius)),
             _ => None,
         }
-        .map(|(kind, radius)| moments::Moments::new(device, kind, &layouts.caster, atlas_size, radius, bias.rasterizer(), unclipped_depth));
+        .map(|(kind, radius)| moments::Moments::new(device, kind, &layouts.caster, atlas_size, radius, bias.rasterizer(), unclipped_depth, any_paraboloid));
         let placeholder = moments::placeholder(device);
         let moments_view = moments.as_ref().map_or(&placeholder, |m| &m.views[0]);
         let mut constants = filter.constants().to_vec();
@@ -359,12 +443,16 @@ impl ShadowMap {
                         wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(moments_view) },
                     ],
                 });
-                let faces = caster_groups(device, &layouts.caster, projection, &atlas);
+                let ws_emitter_plane = if projection.layout == Layout::Paraboloid { emitter_plane(&light.kind) } else { Vec4::ZERO };
+                let faces = caster_groups(device, &layouts.caster, projection, ws_emitter_plane, &atlas);
                 let excluded = area_centre(setup.scene, &light.kind).map(|(_, mesh)| mesh);
-                LightMaps { faces, lookup_group, draws: caster_ranges(setup, excluded) }
+                let tessellated = (projection.layout == Layout::Paraboloid)
+                    .then(|| TessellatedCasters::new(device, setup.scene, excluded, ws_emitter_plane, projection.ws_position, size, projection.paraboloid_scale));
+                let draws = tessellated.as_ref().map_or_else(|| caster_ranges(setup, excluded), |t| std::iter::once(0..t.count).collect());
+                LightMaps { faces, lookup_group, draws, tessellated }
             })
             .collect();
-        Ok(ShadowMap { size, caster, lookup, atlas_view, moments, lights, lookup_layout: layouts.lookup, constants })
+        Ok(ShadowMap { size, casters, lookup, atlas_view, moments, lights, lookup_layout: layouts.lookup, constants })
     }
 
     fn record_casters(&self, encoder: &mut wgpu::CommandEncoder, gpu_scene: &GpuScene, maps: &LightMaps, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
@@ -383,9 +471,11 @@ impl ShadowMap {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(self.moments.as_ref().map_or(&self.caster, |m| &m.caster));
-        pass.set_vertex_buffer(0, gpu_scene.vertices.slice(..));
-        pass.set_index_buffer(gpu_scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        let casters = self.moments.as_ref().map_or(&self.casters, |m| &m.casters);
+        pass.set_pipeline(casters.get(maps.tessellated.is_some()));
+        let (vertices, indices) = maps.tessellated.as_ref().map_or((&gpu_scene.vertices, &gpu_scene.indices), |t| (&t.vertices, &t.indices));
+        pass.set_vertex_buffer(0, vertices.slice(..));
+        pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
         let s = self.size;
         for ([x, y], group) in &maps.faces {
             pass.set_viewport(*x as f32, *y as f32, s as f32, s as f32, 0.0, 1.0);

@@ -3,13 +3,12 @@
 //! (two passes of 2·radius + 1 taps) prefilters before the lookup reads it. Cost per light:
 //! two full-atlas blur passes on top of the depth pass; one bilinear (4 loads) lookup per pixel.
 
-use super::pipelines::SHADOW_FORMAT;
+use super::pipelines::{CasterFragment, Casters};
 use crate::frame::{float_texture_entry, uniform_entry};
-use crate::gpu_scene::GpuVertex;
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
 
 pub const MOMENTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
-const SOURCE: &str = include_str!("moments.wgsl");
+const SOURCE: &str = concat!(include_str!("moments.wgsl"), "\n", include_str!("paraboloid.wgsl"));
 /// ESM's exponent: sharp enough to keep contact shadows, small enough that exp(c) fits f32.
 pub const ESM_C: f32 = 80.0;
 
@@ -36,7 +35,7 @@ impl Kind {
 /// The moments atlas (`views[0]`, read by the lookup) and its blur partner (`views[1]`).
 pub struct Moments {
     kind: Kind,
-    pub caster: wgpu::RenderPipeline,
+    pub casters: Casters,
     blur: [wgpu::RenderPipeline; 2],
     pub views: [wgpu::TextureView; 2],
     /// [atlas → partner, partner → atlas].
@@ -64,51 +63,26 @@ pub fn placeholder(device: &wgpu::Device) -> wgpu::TextureView {
 }
 
 impl Moments {
-    pub fn new(device: &wgpu::Device, kind: Kind, caster_layout: &wgpu::BindGroupLayout, atlas: [u32; 2], radius: u32, bias: wgpu::DepthBiasState, unclipped_depth: bool) -> Moments {
+    /// `paraboloid`: also a caster pipeline for paraboloid faces.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        device: &wgpu::Device,
+        kind: Kind,
+        caster_layout: &wgpu::BindGroupLayout,
+        atlas: [u32; 2],
+        radius: u32,
+        bias: wgpu::DepthBiasState,
+        unclipped_depth: bool,
+        paraboloid: bool,
+    ) -> Moments {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_map moments"), source: wgpu::ShaderSource::Wgsl(SOURCE.into()) });
         let moments = match kind {
             Kind::Vsm => 1.0,
             Kind::Esm => 2.0,
         };
         let caster_constants = [("MOMENTS", moments), ("ESM_C", ESM_C as f64)];
-        let caster_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow_map moments caster"),
-            bind_group_layouts: &[None, None, Some(caster_layout)],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3];
-        let caster = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("shadow_map moments caster"),
-            layout: Some(&caster_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_moments"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: SHADOW_FORMAT,
-                depth_write_enabled: Some(true),
-                // reversed-Z: nearer is larger
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias,
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_moments"),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &caster_constants, ..Default::default() },
-                targets: &[Some(MOMENTS_FORMAT.into())],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let fragment = CasterFragment { entry: "fs_moments", constants: &caster_constants, format: MOMENTS_FORMAT };
+        let casters = Casters::new(device, &module, caster_layout, bias, unclipped_depth, paraboloid, Some(fragment));
         let blur_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow_map blur"),
             entries: &[uniform_entry(0), float_texture_entry(1, wgpu::TextureViewDimension::D2)],
@@ -154,7 +128,7 @@ impl Moments {
             })
         };
         let blur_groups = [group(&views[0]), group(&views[1])];
-        Moments { kind, caster, blur, views, blur_groups }
+        Moments { kind, casters, blur, views, blur_groups }
     }
 
     /// The caster pass's colour attachment: the atlas, cleared to the far plane.

@@ -8,6 +8,8 @@ override MOMENTS: u32 = 1u;
 override ESM_C: f32 = 80.0;
 // Blur direction: true along x, false along y.
 override HORIZONTAL: bool = true;
+// The face is a paraboloid (paraboloid.wgsl) and `clip_from_world` its light_from_world.
+override PARABOLOID: bool = false;
 
 struct Caster {
     clip_from_world: mat4x4<f32>,
@@ -15,6 +17,11 @@ struct Caster {
     ws_light: vec4<f32>,
     // Directional: depth in [0, 1] along the light is dot(depth_plane, (p, 1)).
     depth_plane: vec4<f32>,
+    // x: the paraboloid's (x, y) scale.
+    paraboloid: vec4<f32>,
+    // Paraboloids of one-sided flat area lights: the emitter's plane, (n, −n · centre),
+    // behind which nothing casts; zero otherwise.
+    ws_emitter_plane: vec4<f32>,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;
@@ -26,7 +33,11 @@ struct CasterOut {
 
 @vertex
 fn vs_moments(@location(0) ws_position: vec3<f32>) -> CasterOut {
-    return CasterOut(caster.clip_from_world * vec4<f32>(ws_position, 1.0), ws_position);
+    let q = caster.clip_from_world * vec4<f32>(ws_position, 1.0);
+    if PARABOLOID {
+        return CasterOut(paraboloid_clip(q.xyz, caster.paraboloid.x, caster.ws_light.w, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0), ws_position);
+    }
+    return CasterOut(q, ws_position);
 }
 
 @fragment

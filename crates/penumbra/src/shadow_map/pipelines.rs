@@ -1,7 +1,6 @@
 //! The render pipelines of `shadow_map`: the caster pass (depth only, from the light) and the
 //! screen-space lookup.
 
-use super::bias::Bias;
 use crate::frame::{VISIBILITY_FORMAT, float_texture_entry, uniform_entry};
 use crate::gpu_scene::GpuVertex;
 use penumbra_gpu::wgpu;
@@ -51,42 +50,84 @@ impl Layouts {
     }
 }
 
-/// The caster pipeline: both faces drawn (a closed room's walls and single-sided quads cast
-/// whichever side faces the light), depth clamped instead of clipped when `unclipped_depth`.
-pub fn caster(device: &wgpu::Device, module: &wgpu::ShaderModule, layout: &wgpu::BindGroupLayout, bias: &Bias, unclipped_depth: bool) -> wgpu::RenderPipeline {
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("shadow_map caster"),
-        bind_group_layouts: &[None, None, Some(layout)],
-        immediate_size: 0,
-    });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3];
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("shadow_map caster"),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_caster"),
-            compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &attributes,
-            })],
-        },
-        primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth, ..Default::default() },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: SHADOW_FORMAT,
-            depth_write_enabled: Some(true),
-            // reversed-Z: nearer is larger
-            depth_compare: Some(wgpu::CompareFunction::Greater),
-            stencil: Default::default(),
-            bias: bias.rasterizer(),
-        }),
-        multisample: Default::default(),
-        fragment: None,
-        multiview_mask: None,
-        cache: None,
-    })
+/// A caster pipeline's colour output (the moments of VSM and ESM): fragment entry point,
+/// its override constants, the target format.
+pub struct CasterFragment<'a> {
+    pub entry: &'a str,
+    pub constants: &'a [(&'a str, f64)],
+    pub format: wgpu::TextureFormat,
+}
+
+/// The caster pipelines of one instance: through each face's matrix (spot, cube,
+/// directional), and onto paraboloids (`omni=paraboloid`) when a light has paraboloid faces.
+pub struct Casters {
+    matrix: wgpu::RenderPipeline,
+    paraboloid: Option<wgpu::RenderPipeline>,
+}
+
+impl Casters {
+    /// Both faces drawn (a closed room's walls and single-sided quads cast whichever side faces
+    /// the light), depth clamped instead of clipped when `unclipped_depth`, except on
+    /// paraboloids, whose vertex shader culls what lies behind the face by depth clipping.
+    /// The paraboloid pipeline reads tessellated position-only vertices (tessellate.rs).
+    /// With a `fragment` (moments.wgsl) the vertex entry point is `vs_moments`, else the
+    /// depth-only `vs_caster` (caster.wgsl).
+    pub fn new(
+        device: &wgpu::Device,
+        module: &wgpu::ShaderModule,
+        layout: &wgpu::BindGroupLayout,
+        bias: wgpu::DepthBiasState,
+        unclipped_depth: bool,
+        paraboloid: bool,
+        fragment: Option<CasterFragment<'_>>,
+    ) -> Casters {
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shadow_map caster"),
+            bind_group_layouts: &[None, None, Some(layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3];
+        let entry = if fragment.is_some() { "vs_moments" } else { "vs_caster" };
+        let targets: [Option<wgpu::ColorTargetState>; 1] = [fragment.as_ref().map(|f| f.format.into())];
+        let build = |on_paraboloid: bool| {
+            let stride = if on_paraboloid { std::mem::size_of::<[f32; 3]>() } else { std::mem::size_of::<GpuVertex>() };
+            let constants = [("PARABOLOID", on_paraboloid as u32 as f64)];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(if on_paraboloid { "shadow_map paraboloid caster" } else { "shadow_map caster" }),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                    buffers: &[Some(wgpu::VertexBufferLayout { array_stride: stride as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
+                },
+                primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_depth && !on_paraboloid, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: SHADOW_FORMAT,
+                    depth_write_enabled: Some(true),
+                    // reversed-Z: nearer is larger
+                    depth_compare: Some(wgpu::CompareFunction::Greater),
+                    stencil: Default::default(),
+                    bias,
+                }),
+                multisample: Default::default(),
+                fragment: fragment.as_ref().map(|f| wgpu::FragmentState {
+                    module,
+                    entry_point: Some(f.entry),
+                    compilation_options: wgpu::PipelineCompilationOptions { constants: f.constants, ..Default::default() },
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Casters { matrix: build(false), paraboloid: paraboloid.then(|| build(true)) }
+    }
+
+    /// The pipeline for a light's faces.
+    pub fn get(&self, paraboloid: bool) -> &wgpu::RenderPipeline {
+        if paraboloid { self.paraboloid.as_ref().expect("built for paraboloid lights") } else { &self.matrix }
+    }
 }
 
 /// The full-screen lookup (`fs_visibility`) or debug pass (`fs_debug`) with the filter's
