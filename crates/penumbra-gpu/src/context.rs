@@ -27,8 +27,20 @@ impl GpuContext {
     }
 
     async fn new_async() -> Result<Self, GpuError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle().with_env());
+        // Native APIs first, GL only when they offer no adapter (or WGPU_BACKEND asks for it):
+        // starting GL where it has no driver logs EGL errors on every run.
+        let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+        if std::env::var_os("WGPU_BACKEND").is_none() {
+            descriptor.backends = wgpu::Backends::PRIMARY;
+        }
+        let mut instance = wgpu::Instance::new(descriptor.with_env());
         let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        if adapters.is_empty() && std::env::var_os("WGPU_BACKEND").is_none() {
+            let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
+            descriptor.backends = wgpu::Backends::SECONDARY;
+            instance = wgpu::Instance::new(descriptor.with_env());
+            adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        }
         if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
             let wanted = wanted.to_lowercase();
             let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
@@ -39,6 +51,22 @@ impl GpuContext {
                     names.join(", ")
                 )));
             }
+        }
+        // Adapters below WebGPU's baseline (GL on llvmpipe, old GLES drivers) cannot render
+        // to the G-buffer's float targets; say so instead of failing in the first frame.
+        let unable: Vec<String> = adapters
+            .iter()
+            .filter(|a| !a.get_downlevel_capabilities().is_webgpu_compliant())
+            .map(|a| format!("{} ({:?})", a.get_info().name, a.get_info().backend))
+            .collect();
+        adapters.retain(|a| a.get_downlevel_capabilities().is_webgpu_compliant());
+        if adapters.is_empty() && !unable.is_empty() {
+            return Err(GpuError::NoAdapter(format!(
+                "no GPU adapter found that penumbra can use: [{}] lack WebGPU's baseline (float render \
+                 targets, compute); on Linux without a GPU install mesa-vulkan-drivers \
+                 (apt-get install mesa-vulkan-drivers), or check WGPU_BACKEND",
+                unable.join(", ")
+            )));
         }
         adapters.sort_by_key(|a| adapter_rank(&a.get_info()));
         let adapter = adapters.into_iter().next().ok_or_else(|| {
