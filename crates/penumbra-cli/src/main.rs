@@ -93,6 +93,7 @@ fn techniques(json: bool) -> anyhow::Result<()> {
                         "default": p.default,
                         "doc": p.doc,
                     })).collect::<Vec<_>>(),
+                    "debug_aovs": t.debug_aovs.iter().map(|(name, doc)| serde_json::json!({ "name": name, "doc": doc })).collect::<Vec<_>>(),
                 })
             })
             .collect();
@@ -106,6 +107,9 @@ fn techniques(json: bool) -> anyhow::Result<()> {
         }
         for p in t.params {
             println!("    --set {}=<{}>  (default {})\n        {}", p.key, p.kind, p.default, p.doc);
+        }
+        for (name, doc) in t.debug_aovs {
+            println!("    --aov {name}=FILE.exr  (debug)\n        {doc}");
         }
     }
     Ok(())

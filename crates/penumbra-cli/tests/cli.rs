@@ -78,6 +78,12 @@ fn techniques_lists_the_registry_as_text_and_json() {
     let names: Vec<&str> = json.as_array().unwrap().iter().map(|t| t["name"].as_str().unwrap()).collect();
     let registry: Vec<&str> = penumbra::REGISTRY.iter().map(|t| t.name).collect();
     assert_eq!(names, registry);
+    // Debug AOVs are listed with their technique.
+    let shadow_map = json.as_array().unwrap().iter().find(|t| t["name"] == "shadow_map").unwrap();
+    let aovs: Vec<&str> = shadow_map["debug_aovs"].as_array().unwrap().iter().map(|a| a["name"].as_str().unwrap()).collect();
+    assert_eq!(aovs, ["shadow_map", "texel_density"]);
+    let text = String::from_utf8(ok(&["techniques"]).stdout).unwrap();
+    assert!(text.contains("--aov texel_density=FILE.exr") && text.contains("warp=<one of uniform|psm|lispsm|cascades>"), "{text}");
 }
 
 #[test]

@@ -132,6 +132,8 @@ pub struct TechniqueDesc {
     /// One line: what it is and whom it is from.
     pub description: &'static str,
     pub params: &'static [ParamDesc],
+    /// The debug AOVs `render --aov NAME=FILE.exr` can ask for: (name, what it shows).
+    pub debug_aovs: &'static [(&'static str, &'static str)],
     /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
     pub construct: for<'a> fn(&Params, &TechniqueSetup<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
 }

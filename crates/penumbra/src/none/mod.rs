@@ -11,6 +11,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "none",
     description: "No shadows: S_l = 1 wherever the surface faces the light (local illumination only)",
     params: &[],
+    debug_aovs: &[],
     construct: |_, setup| Ok(Box::new(NoShadows::new(setup))),
 };
 

@@ -57,6 +57,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             doc: "smallest receiver, as a fraction of its mesh's area (drops the facets of curved surfaces)",
         },
     ],
+    debug_aovs: &[],
     construct: |params, setup| Ok(Box::new(PlanarProjection::new(params, setup)?)),
 };
 

@@ -54,6 +54,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             doc: "box blur radius in texels over the projected shadow, for a soft edge ((2·blur+1)² filtered taps)",
         },
     ],
+    debug_aovs: &[],
     construct: |params, setup| Ok(Box::new(ProjectiveTexture::new(params, setup)?)),
 };
 

@@ -36,6 +36,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             doc: "stratified emitter samples per pixel and area light (a perfect square stratifies fully)",
         },
     ],
+    debug_aovs: &[],
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };
 

@@ -94,8 +94,9 @@ const PARAMS: &[ParamDesc] = &[
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "shadow_map",
-    description: "Shadow maps (Williams 78): spot, cube or dual-paraboloid (point; Brabec 02) and fitted orthographic (sun) depth maps; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering",
+    description: "Shadow maps (Williams 78): spot, cube or dual-paraboloid (point; Brabec 02) and directional maps, uniform, PSM (Stamminger & Drettakis 02), LiSPSM (Wimmer 04) or cascaded; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering",
     params: PARAMS,
+    debug_aovs: AOVS,
     construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
 };
 
@@ -412,7 +413,7 @@ struct ShadowMap {
 
 /// The debug AOVs, in fs_debug's `AOV` order.
 const AOVS: &[(&str, &str)] = &[
-    ("shadow_map", "each light's depth atlas (a cube's 3 × 2 faces, a paraboloid's 2 × 1) over the frame, linear depth in [0, 1], 1 where empty; one channel per light"),
+    ("shadow_map", "each light's depth atlas (a cube's 3 × 2 faces, cascades' 2 × 2, a paraboloid's 2 × 1) over the frame, linear depth in [0, 1], 1 where empty; one channel per light"),
     ("texel_density", "shadow-map texels per screen pixel at each surface (the aliasing measure warps improve); one channel per light"),
 ];
 

@@ -68,6 +68,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
                   plane) or clamp (depth clamping, needs DEPTH_CLIP_CONTROL; orthographic cameras always clamp)",
         },
     ],
+    debug_aovs: debug::AOVS,
     construct: |params, setup| Ok(Box::new(ShadowVolume::new(params, setup)?)),
 };
 
