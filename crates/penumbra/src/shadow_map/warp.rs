@@ -240,10 +240,10 @@ pub fn directional(warp: Warp, ws_direction: Vec3, eye: &Eye, bounds: &Bounds, s
 
 fn single(clip_from_world: Mat4, ws_direction: Vec3, bounds: &Bounds, size: u32, receivers: &[Vec3]) -> LightProjection {
     // The mean texel size over the receivers, for information (the shader measures its own).
+    let world_from_clip = clip_from_world.inverse();
     let texture_width = |p: Vec3| {
-        let step = clip_from_world.inverse();
         let q = clip_from_world.project_point3(p);
-        (step.project_point3(q + Vec3::new(2.0 / size as f32, 0.0, 0.0)) - p).length()
+        (world_from_clip.project_point3(q + Vec3::new(2.0 / size as f32, 0.0, 0.0)) - p).length()
     };
     let texel = receivers.iter().map(|&p| texture_width(p)).sum::<f32>() / receivers.len().max(1) as f32;
     LightProjection::directional(vec![Face { clip_from_world }], Layout::Single, ws_direction, bounds, texel, [0.0; 4])
