@@ -272,7 +272,9 @@ fn debug_aovs(gpu: &GpuContext, scene: &Scene, sets: &[(&str, &str)]) -> Vec<(St
 fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
     let gpu = GpuContext::new().unwrap();
     let paraboloid: Sets = &[("omni", "paraboloid")];
-    for (name, sets) in [("columns", &[] as Sets), ("plane-sphere", &[]), ("plane-sphere", paraboloid), ("spot-room", &[])] {
+    let (lispsm, cascades): (Sets, Sets) = (&[("warp", "lispsm")], &[("warp", "cascades")]);
+    let variants = [("columns", &[] as Sets), ("columns", lispsm), ("columns", cascades), ("plane-sphere", &[]), ("plane-sphere", paraboloid), ("spot-room", &[])];
+    for (name, sets) in variants {
         let scene = builtin::by_name(name).unwrap();
         let small = debug_aovs(&gpu, &scene, &[sets, &[("size", "1024")]].concat());
         let big = debug_aovs(&gpu, &scene, &[sets, &[("size", "2048")]].concat());
