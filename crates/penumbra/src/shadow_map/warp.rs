@@ -630,6 +630,21 @@ mod tests {
     }
 
     #[test]
+    fn an_orthographic_camera_gets_uniform_maps_and_cascades_that_still_cover_it() {
+        let (bounds, _, sun) = columns();
+        let (ws_eye, target) = (Vec3::new(0.0, 30.0, 60.0), Vec3::new(0.0, 0.0, 0.0));
+        let clip_from_world = Mat4::orthographic_rh(-40.0, 40.0, -40.0, 40.0, 200.0, 0.1) * Mat4::look_at_rh(ws_eye, target, Vec3::Y);
+        let eye = Eye { world_from_clip: clip_from_world.inverse(), ws_eye, ws_forward: (target - ws_eye).normalize(), perspective: false };
+        // No perspective aliasing to undo: PSM and LiSPSM are the uniform map.
+        let flat = directional(Warp::Uniform, sun, &eye, &bounds, 1024, 1.0, true);
+        assert_eq!(directional(Warp::Psm, sun, &eye, &bounds, 1024, 1.0, true).faces, flat.faces);
+        assert_eq!(directional(Warp::Lispsm, sun, &eye, &bounds, 1024, 1.0, true).faces, flat.faces);
+        assert_casts(&flat, &eye, &bounds, sun, 1024, "orthographic uniform");
+        let c = directional(Warp::Cascades { count: 3, lambda: 0.8 }, sun, &eye, &bounds, 1024, 1.0, true);
+        assert_casts(&c, &eye, &bounds, sun, 1024, "orthographic cascades");
+    }
+
+    #[test]
     fn receiver_body_is_the_frustum_clipped_to_the_box() {
         let (bounds, eye, _) = columns();
         let (near, far) = eye.visible_depths(&bounds).unwrap();
