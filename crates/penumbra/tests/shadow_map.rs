@@ -355,3 +355,30 @@ fn column_shadows_touch_the_columns_under_every_warp() {
     }
     assert!(failures.is_empty(), "the shadow leaves the columns (peter-panning): {failures:?}");
 }
+
+#[test]
+fn a_point_light_and_a_sun_share_the_atlas() {
+    // plane-sphere's point light (a 3 × 2 cube) with a sun added (four cascades, or one
+    // paraboloid's 2 × 1 beside it): every light's faces sit in one atlas grid and each light's
+    // S_l stays near the single-light errors (at most 0.106 % measured; bound 1.2 ×).
+    let gpu = GpuContext::new().unwrap();
+    let mut scene = builtin::by_name("plane-sphere").unwrap();
+    let ws_direction = Vec3::new(0.4, -1.0, -0.3).normalize();
+    scene.lights.push(penumbra_scene::Light { name: "sun".into(), kind: LightKind::Directional { ws_direction, irradiance: Vec3::splat(2.0) } });
+    let reference = render(&gpu, &scene, "reference", &[]);
+    for sets in [&[("warp", "cascades")] as Sets, &[("warp", "psm"), ("omni", "paraboloid")], &[("filter", "pcf"), ("taps", "9")]] {
+        let images = render(&gpu, &scene, "shadow_map", sets);
+        for light in 0..2 {
+            let (mut n, mut wrong) = (0usize, 0usize);
+            for i in 0..images.ws_position.len() {
+                if images.ws_position[i].is_some() {
+                    n += 1;
+                    wrong += ((images.visibility[light][i] - reference.visibility[light][i]).abs() > 0.5) as usize;
+                }
+            }
+            let fraction = wrong as f64 / n as f64;
+            eprintln!("{sets:?} light {light}: misclassified {:.3} %", 100.0 * fraction);
+            assert!(fraction < 0.0013, "{sets:?} light {light}: {:.3} % misclassified", 100.0 * fraction);
+        }
+    }
+}
