@@ -138,7 +138,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     // Every entry's parameters are checked before any rendering starts.
     for entry in &entries {
         let desc = penumbra::technique::find(entry.name)?;
-        penumbra::Params::parse(desc.name, desc.params, &entry.sets).with_context(|| format!("{}", entry.label))?;
+        penumbra::Params::parse(desc.name, desc.params, &entry.sets).with_context(|| entry.label.clone())?;
     }
     let scene = crate::load_scene(&args.scene)?;
     let (width, height) = image_size(&scene.cameras[0], args.image.width, args.image.height);

@@ -50,10 +50,6 @@ pub struct LightProjection {
     pub layout: Layout,
     /// The light's position for perspective maps (face selection, distances).
     pub ws_position: Vec3,
-    /// World-space size of one texel at clip w = 1: the map's width at unit distance / size
-    /// for perspective faces (scaled by w, the distance along the axis), the map's width /
-    /// size for orthographic ones (w = 1).
-    pub texel_at_unit_w: f32,
     /// Perspective faces around a point (spot, cube) or a directional light's faces.
     pub perspective: bool,
     /// The far plane's distance for perspective faces (0 for directional ones).
@@ -72,12 +68,11 @@ pub struct LightProjection {
 
 impl LightProjection {
     /// A perspective projection around `ws_position` (spot, cube) with `far` as its far plane.
-    fn around_point(faces: Vec<Face>, layout: Layout, ws_position: Vec3, texel_at_unit_w: f32, far: f32) -> LightProjection {
+    fn around_point(faces: Vec<Face>, layout: Layout, ws_position: Vec3, far: f32) -> LightProjection {
         LightProjection {
             faces,
             layout,
             ws_position,
-            texel_at_unit_w,
             perspective: true,
             far,
             depth_plane: Vec4::ZERO,
@@ -89,7 +84,7 @@ impl LightProjection {
 
     /// A directional light's projection: `faces` (one, or one per cascade ending at
     /// `cascade_ends`) and the depth plane along `ws_direction` through `bounds`.
-    pub fn directional(faces: Vec<Face>, layout: Layout, ws_direction: Vec3, bounds: &Bounds, texel_at_unit_w: f32, cascade_ends: [f32; 4]) -> LightProjection {
+    pub fn directional(faces: Vec<Face>, layout: Layout, ws_direction: Vec3, bounds: &Bounds, cascade_ends: [f32; 4]) -> LightProjection {
         let d = ws_direction.normalize();
         let along: Vec<f32> = corners(bounds).iter().map(|c| c.dot(d)).collect();
         let (first, last) = along.iter().fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
@@ -97,7 +92,6 @@ impl LightProjection {
             faces,
             layout,
             ws_position: Vec3::ZERO,
-            texel_at_unit_w,
             perspective: false,
             far: 0.0,
             depth_plane: d.extend(-first),
@@ -126,7 +120,7 @@ pub fn corners(b: &Bounds) -> [Vec3; 8] {
 }
 
 /// An up vector not parallel to `forward`.
-fn up_for(forward: Vec3) -> Vec3 {
+pub fn up_for(forward: Vec3) -> Vec3 {
     if forward.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y }
 }
 
@@ -146,7 +140,7 @@ pub fn spot(ws_position: Vec3, ws_direction: Vec3, outer_cone: f32, bounds: &Bou
     // glam's perspective with near and far swapped is the reversed-Z projection.
     let clip_from_light = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, far, near);
     let faces = vec![Face { clip_from_world: clip_from_light * light_from_world }];
-    LightProjection::around_point(faces, Layout::Single, ws_position, 2.0 * tan_half / size as f32, far)
+    LightProjection::around_point(faces, Layout::Single, ws_position, far)
 }
 
 /// The six axes of a cube map, in the order the shader's face selection uses: +X −X +Y −Y +Z −Z.
@@ -162,7 +156,7 @@ pub fn cube(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) -> Light
         .iter()
         .map(|&axis| Face { clip_from_world: clip_from_light * Mat4::look_at_rh(ws_position, ws_position + axis, up_for(axis)) })
         .collect();
-    LightProjection::around_point(faces, Layout::Cube, ws_position, 2.0 * tan_half / size as f32, far)
+    LightProjection::around_point(faces, Layout::Cube, ws_position, far)
 }
 
 /// The paraboloid faces' light-space axes (x, y, z) in world space, z the face's axis: +Y
@@ -212,7 +206,7 @@ pub fn paraboloid(ws_position: Vec3, bounds: &Bounds, size: u32, margin: f32) ->
             Face { clip_from_world: light_from_world_rotation * Mat4::from_translation(-ws_position) }
         })
         .collect();
-    let mut projection = LightProjection::around_point(faces, Layout::Paraboloid, ws_position, 4.0 / (size as f32 * scale), far);
+    let mut projection = LightProjection::around_point(faces, Layout::Paraboloid, ws_position, far);
     projection.paraboloid_scale = scale;
     projection
 }
@@ -346,7 +340,7 @@ mod tests {
     #[test]
     fn directional_depth_plane_runs_from_the_light_side_of_the_scene() {
         let sun = Vec3::new(-0.3, -1.0, 0.2).normalize();
-        let o = LightProjection::directional(Vec::new(), Layout::Single, sun, &room(), 1.0, [0.0; 4]);
+        let o = LightProjection::directional(Vec::new(), Layout::Single, sun, &room(), [0.0; 4]);
         let depth = |p: Vec3| o.depth_plane.dot(p.extend(1.0));
         let along: Vec<f32> = corners(&room()).iter().map(|&c| depth(c)).collect();
         assert!(along.iter().all(|&d| d > -1e-4 && d < o.depth_extent + 1e-4), "{along:?}");

@@ -21,7 +21,8 @@ struct ShadowLight {
     // major axis from the light, 2 cascades: faces by view depth, 3 paraboloid: faces by the
     // side of the light's plane).
     ws_position: vec4<f32>,
-    // y: normal offset [texels], z: relative depth bias, w: face size [texels].
+    // x: unused (texel sizes are measured per receiver, `lookup_at`); y: normal offset
+    // [texels], z: relative depth bias, w: face size [texels].
     bias: vec4<f32>,
     // x: Poisson disk or blur radius [texels]; y, z: atlas size [texels]; w: light size (PCSS: metres
     // for perspective maps, the tangent of the angular diameter for directional ones).
@@ -425,6 +426,15 @@ fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
     }
 }
 
+// Unit vector from `p` toward the point the map is rendered from (the sun's direction for
+// directional lights; an area light's centre).
+fn to_map_light(p: vec3<f32>) -> vec3<f32> {
+    if light.info.x == LIGHT_DIRECTIONAL {
+        return -light.direction.xyz;
+    }
+    return normalize(shadow.ws_position.xyz - p);
+}
+
 @fragment
 fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let pixel = vec2<u32>(frag.xy);
@@ -435,10 +445,7 @@ fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     if !light_faces_surface(light, surface.ws_position, surface.ws_normal) {
         return 0.0;
     }
-    var to_light = -light.direction.xyz;
-    if light.info.x != LIGHT_DIRECTIONAL {
-        to_light = normalize(shadow.ws_position.xyz - surface.ws_position);
-    }
+    let to_light = to_map_light(surface.ws_position);
     if is_area_light(light) && dot(surface.ws_normal, to_light) <= 0.0 {
         // The map is a hard approximation from the light's centre. With the centre below this
         // surface's horizon the part of the light above it is seen past the surface's own
@@ -463,10 +470,7 @@ override AOV: u32 = 0u;
 @fragment
 fn fs_debug(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let surface = load_surface(vec2<u32>(frag.xy));
-    var to_light = -light.direction.xyz;
-    if light.info.x != LIGHT_DIRECTIONAL {
-        to_light = normalize(shadow.ws_position.xyz - surface.ws_position);
-    }
+    let to_light = to_map_light(surface.ws_position);
     let l = lookup_at(face_of(surface.ws_position), surface.ws_position, surface.ws_normal, to_light);
     // Derivatives before any branch on the pixel's own data (uniform control flow).
     let texels = l.uvz.xy * shadow.bias.w;

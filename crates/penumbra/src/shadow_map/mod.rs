@@ -76,6 +76,7 @@ const PARAMS: &[ParamDesc] = &[
     ParamDesc { key: "constant_bias", kind: ParamKind::Float { min: 0.0, max: 0.1 }, default: "0.00002", doc: "bias=manual: relative depth tolerance of the comparison" },
     ParamDesc { key: "slope_bias", kind: ParamKind::Float { min: 0.0, max: 64.0 }, default: "1", doc: "bias=manual: rasterizer slope-scaled depth bias of the caster pass" },
     ParamDesc { key: "normal_offset", kind: ParamKind::Float { min: 0.0, max: 16.0 }, default: "1", doc: "bias=manual: lookup offset along the normal, in texels (× sin θ)" },
+    ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" },
     ParamDesc {
         key: "warp",
         kind: ParamKind::Choice(&["uniform", "psm", "lispsm", "cascades"]),
@@ -89,7 +90,6 @@ const PARAMS: &[ParamDesc] = &[
         default: "0.8",
         doc: "warp=cascades: the practical split scheme's blend, 0 uniform splits, 1 logarithmic",
     },
-    ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" },
 ];
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
@@ -360,6 +360,12 @@ struct LightMaps {
     in_front: Option<wgpu::Buffer>,
 }
 
+/// Whether triangle `t` of `ws_positions` can cast for a light with `emitter_plane`: not
+/// wholly behind it (always, for a zero plane).
+fn can_cast(ws_emitter_plane: Vec4, ws_positions: &[Vec3], t: &[u32; 3]) -> bool {
+    !t.iter().all(|&v| ws_emitter_plane.dot(ws_positions[v as usize].extend(1.0)) < 0.0)
+}
+
 /// Indices into the scene's vertex buffer (GpuScene's layout: meshes in order, each from the
 /// vertex count before it) of every triangle of every mesh but `excluded` that is not wholly
 /// behind `ws_emitter_plane`.
@@ -368,8 +374,8 @@ fn indices_in_front(scene: &Scene, excluded: Option<usize>, ws_emitter_plane: Ve
     let mut base = 0u32;
     for (i, mesh) in scene.meshes.iter().enumerate() {
         if Some(i) != excluded {
-            let behind = |v: u32| ws_emitter_plane.dot(mesh.ws_positions[v as usize].extend(1.0)) < 0.0;
-            out.extend(mesh.triangles.iter().filter(|t| !t.iter().all(|&v| behind(v))).flat_map(|t| t.map(|v| base + v)));
+            let casting = mesh.triangles.iter().filter(|t| can_cast(ws_emitter_plane, &mesh.ws_positions, t));
+            out.extend(casting.flat_map(|t| t.map(|v| base + v)));
         }
         base += mesh.ws_positions.len() as u32;
     }

@@ -45,9 +45,8 @@ pub struct Tessellation {
 pub fn tessellate<'a>(meshes: impl Iterator<Item = (&'a [Vec3], &'a [[u32; 3]])>, ws_light: Vec3, ws_emitter_plane: Vec4, max_angle: f32) -> Tessellation {
     let mut positions: Vec<Vec3> = Vec::new();
     let mut indices = Vec::new();
-    let behind = |p: Vec3| ws_emitter_plane.dot(p.extend(1.0)) < 0.0;
     let meshes: Vec<(&[Vec3], Vec<[u32; 3]>)> =
-        meshes.map(|(p, t)| (p, t.iter().filter(|t| !t.iter().all(|&i| behind(p[i as usize]))).copied().collect())).collect();
+        meshes.map(|(p, t)| (p, t.iter().filter(|t| super::can_cast(ws_emitter_plane, p, t)).copied().collect())).collect();
     let mut count: usize = meshes.iter().map(|(_, t)| t.len()).sum();
     for (ws_positions, triangles) in meshes {
         let base = positions.len() as u32;

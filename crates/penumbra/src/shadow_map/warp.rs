@@ -20,7 +20,7 @@
 //! (`receiver_body`). Casters between them and the light are kept by pancaking (depth clamp,
 //! `pancake`) or, without it, by extending the depth range to the scene's end toward the light.
 
-use super::light_space::{Face, Layout, LightProjection, corners};
+use super::light_space::{Face, Layout, LightProjection, corners, up_for};
 use glam::{Mat4, Vec3, Vec4, Vec4Swizzles};
 use penumbra_scene::Bounds;
 
@@ -71,17 +71,24 @@ impl Eye {
         })
     }
 
-    /// The view depth range of the visible part of `bounds`: from the near plane (or the
-    /// nearest visible point) to the farthest visible point. None when nothing is visible.
-    pub fn visible_depths(&self, bounds: &Bounds) -> Option<(f32, f32)> {
+    /// The visible part of `bounds`: the frustum from the near plane to the depth of the
+    /// farthest corner, clipped to the box (`receiver_body`); empty when nothing is visible.
+    pub fn visible_body(&self, bounds: &Bounds) -> Vec<Vec3> {
         let near = self.near();
         let far = corners(bounds).iter().map(|&c| self.depth(c)).fold(f32::MIN, f32::max);
         if far <= near {
-            return None;
+            return Vec::new();
         }
-        let body = receiver_body(&self.slice_corners(near, far), bounds);
+        receiver_body(&self.slice_corners(near, far), bounds)
+    }
+
+    /// The view depth range of the visible part of `bounds`: from the near plane (or the
+    /// nearest visible point) to the farthest visible point. None when nothing is visible.
+    pub fn visible_depths(&self, bounds: &Bounds) -> Option<(f32, f32)> {
+        let body = self.visible_body(bounds);
         let (first, last) = body.iter().map(|&p| self.depth(p)).fold((f32::MAX, f32::MIN), |(a, b), d| (a.min(d), b.max(d)));
-        (!body.is_empty()).then_some((first.max(near), last.max(first.max(near) * 1.001)))
+        let first = first.max(self.near());
+        (!body.is_empty()).then_some((first, last.max(first * 1.001)))
     }
 }
 
@@ -158,11 +165,6 @@ fn projected_view(ws_direction: Vec3, ws_forward: Vec3) -> Option<Vec3> {
 /// post-perspective light then sits on the view axis, where it adds nothing either).
 pub const MIN_SIN_GAMMA: f32 = 0.05;
 
-/// An up vector not parallel to `forward`.
-fn any_up(forward: Vec3) -> Vec3 {
-    if forward.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y }
-}
-
 /// The scale-and-offset that maps the box of `points` (already in the map's projective
 /// space, dehomogenised) onto NDC x, y ∈ [-1, 1] with `margin` texels to spare and
 /// reversed-Z depth (the largest z, nearest the light, to 1). `depth_points` widen only the
@@ -216,13 +218,8 @@ fn casters_toward_light(receivers: &[Vec3], ws_direction: Vec3, bounds: &Bounds)
 
 /// The receivers the whole view sees, or the scene's corners when it sees none of it.
 fn visible_receivers(eye: &Eye, bounds: &Bounds) -> Vec<Vec3> {
-    match eye.visible_depths(bounds) {
-        Some((near, far)) => {
-            let body = receiver_body(&eye.slice_corners(near, far * 1.001), bounds);
-            if body.is_empty() { corners(bounds).to_vec() } else { body }
-        }
-        None => corners(bounds).to_vec(),
-    }
+    let body = eye.visible_body(bounds);
+    if body.is_empty() { corners(bounds).to_vec() } else { body }
 }
 
 /// A directional light's map under `warp` (`Uniform`, `Psm` and `Lispsm` give one face,
@@ -238,26 +235,19 @@ pub fn directional(warp: Warp, ws_direction: Vec3, eye: &Eye, bounds: &Bounds, s
     }
 }
 
-fn single(clip_from_world: Mat4, ws_direction: Vec3, bounds: &Bounds, size: u32, receivers: &[Vec3]) -> LightProjection {
-    // The mean texel size over the receivers, for information (the shader measures its own).
-    let world_from_clip = clip_from_world.inverse();
-    let texture_width = |p: Vec3| {
-        let q = clip_from_world.project_point3(p);
-        (world_from_clip.project_point3(q + Vec3::new(2.0 / size as f32, 0.0, 0.0)) - p).length()
-    };
-    let texel = receivers.iter().map(|&p| texture_width(p)).sum::<f32>() / receivers.len().max(1) as f32;
-    LightProjection::directional(vec![Face { clip_from_world }], Layout::Single, ws_direction, bounds, texel, [0.0; 4])
+fn single(clip_from_world: Mat4, ws_direction: Vec3, bounds: &Bounds) -> LightProjection {
+    LightProjection::directional(vec![Face { clip_from_world }], Layout::Single, ws_direction, bounds, [0.0; 4])
 }
 
 /// The uniform orthographic map over the visible receivers, its y axis along the projected
 /// view direction (the frustum's long side) when there is one.
 pub fn uniform(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margin: f32, pancake: bool) -> LightProjection {
     let receivers = visible_receivers(eye, bounds);
-    let up = projected_view(ws_direction, eye.ws_forward).unwrap_or_else(|| any_up(ws_direction));
+    let up = projected_view(ws_direction, eye.ws_forward).unwrap_or_else(|| up_for(ws_direction));
     let light = light_from_world(ws_direction, up);
     let casters = if pancake { Vec::new() } else { casters_toward_light(&receivers, ws_direction, bounds) };
     let clip_from_world = fit(&through(light, &receivers), &through(light, &casters), size, margin) * light;
-    single(clip_from_world, ws_direction, bounds, size, &receivers)
+    single(clip_from_world, ws_direction, bounds)
 }
 
 /// LiSPSM's warp in light space: a perspective along +y with its centre of projection `n`
@@ -299,7 +289,7 @@ pub fn lispsm(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margin:
     let warp = lispsm_warp(n, d) * Mat4::from_translation(-centre) * light;
     let casters = if pancake { Vec::new() } else { casters_toward_light(&receivers, ws_direction, bounds) };
     let clip_from_world = fit(&through(warp, &receivers), &through(warp, &casters), size, margin) * warp;
-    single(clip_from_world, ws_direction, bounds, size, &receivers)
+    single(clip_from_world, ws_direction, bounds)
 }
 
 /// PSM: the camera's post-perspective space (a virtual camera, slid back so every caster of
@@ -334,14 +324,14 @@ pub fn psm(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margin: f3
     let light_from_pps = if l.w.abs() < 1e-3 * l.xyz().length() {
         // At infinity: parallel light in post-perspective space, along −l.xyz.
         let dir = -l.xyz().normalize();
-        let light = Mat4::look_at_rh(Vec3::ZERO, dir, any_up(dir));
+        let light = Mat4::look_at_rh(Vec3::ZERO, dir, up_for(dir));
         fit(&through(light, &pp_receivers), &through(light, &pp_casters), size, margin) * light
     } else {
         let at = l.xyz() / l.w;
         let mut b = Bounds::EMPTY;
         pp_receivers.iter().for_each(|&p| b.grow(p));
         let look = (b.center() - at).normalize();
-        let light = Mat4::look_at_rh(at, at + look, any_up(look));
+        let light = Mat4::look_at_rh(at, at + look, up_for(look));
         // A 90° perspective (x/−z, y/−z) then a fit of its NDC; depth from the distance −z.
         let t = |p: Vec3| {
             let q = light.transform_point3(p);
@@ -377,7 +367,7 @@ pub fn psm(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margin: f3
         m
     };
     let clip_from_world = light_from_pps * pps_from_world;
-    single(clip_from_world, ws_direction, bounds, size, &receivers)
+    single(clip_from_world, ws_direction, bounds)
 }
 
 /// The camera's up axis in world space.
@@ -428,7 +418,7 @@ pub fn practical_splits(near: f32, far: f32, count: usize, lambda: f32) -> Vec<f
 pub fn cascades(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margin: f32, pancake: bool, count: usize, lambda: f32) -> LightProjection {
     let (near, far) = cascade_range(eye, bounds);
     let splits = practical_splits(near, far, count, lambda);
-    let light = light_from_world(ws_direction, any_up(ws_direction));
+    let light = light_from_world(ws_direction, up_for(ws_direction));
     let scene_ls: Vec<Vec3> = through(light, &corners(bounds));
     let (scene_z_min, scene_z_max) = scene_ls.iter().fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p.z), b.max(p.z)));
     let mut faces = Vec::new();
@@ -452,12 +442,7 @@ pub fn cascades(ws_direction: Vec3, eye: &Eye, bounds: &Bounds, size: u32, margi
         faces.push(Face { clip_from_world: clip_from_light * light });
         ends[i] = splits[i + 1];
     }
-    // The nearest cascade's texel size, for information (the shader measures its own).
-    let first_texel = {
-        let m = faces[0].clip_from_world.inverse();
-        (m.project_point3(Vec3::new(2.0 / size as f32, 0.0, 0.5)) - m.project_point3(Vec3::new(0.0, 0.0, 0.5))).length()
-    };
-    LightProjection::directional(faces, Layout::Cascades, ws_direction, bounds, first_texel, ends)
+    LightProjection::directional(faces, Layout::Cascades, ws_direction, bounds, ends)
 }
 
 #[cfg(test)]
