@@ -132,12 +132,12 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let sets = crate::parse_sets(&args.sets)?;
     let scene = crate::load_scene(&scene_name)?;
     let (width, height) = image_size(&scene.cameras[0], Some(args.width), Some(args.height));
-    let desc = penumbra::technique::find(&args.technique)?;
-    let params = penumbra::Params::parse(desc.name, desc.params, &sets)?;
+    let desc = penumbra::registry::find(&args.technique)?;
+    let params = desc.parse(&sets)?;
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: 0, spp: 1, seed: 0 };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
-    let mut technique = penumbra::build_technique(&args.technique, &sets, &renderer.setup())?;
+    let mut technique = desc.build(params, &renderer)?;
 
     let progress = indicatif::ProgressBar::new((args.warmup + args.frames) as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames").expect("valid template"))
@@ -147,7 +147,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let mut frame_ms = Vec::new();
     let mut source = None;
     for frame in 0..args.warmup + args.frames {
-        let times = renderer.render(technique.as_mut())?.timings;
+        let times = renderer.render(&mut technique)?.timings;
         progress.inc(1);
         if frame < args.warmup {
             continue;
@@ -178,7 +178,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
         let report = serde_json::json!({
             "scene": scene_name,
             "technique": args.technique,
-            "params": params.describe().into_iter().collect::<BTreeMap<_, _>>(),
+            "params": technique.params.describe().into_iter().collect::<BTreeMap<_, _>>(),
             "width": width,
             "height": height,
             "frames": args.frames,

@@ -4,7 +4,7 @@
 use anyhow::{Context, bail};
 use clap::Args;
 use penumbra::frame::image_size;
-use penumbra::{FrameImages, FrameSettings, Renderer};
+use penumbra::{FrameImages, FrameSettings, Params, Renderer, TechniqueDesc};
 use penumbra_metrics::{Buffers, Comparer, Comparison, MetricsOptions, Param, PassTiming, ReferenceEntry, TechniqueEntry, Timings};
 use std::path::PathBuf;
 
@@ -34,18 +34,26 @@ pub struct CompareArgs {
     pub out: PathBuf,
 }
 
-/// One entry to render: a technique, what the report calls it, and its `KEY=VALUE` sets.
+/// One entry to render: a technique, what the report calls it, and its parameters (parsed
+/// once, before any rendering starts).
 struct Entry {
-    name: &'static str,
+    desc: &'static TechniqueDesc,
     label: String,
-    sets: Vec<(String, String)>,
+    params: Params,
+}
+
+impl Entry {
+    fn new(desc: &'static TechniqueDesc, label: String, sets: &[(String, String)]) -> anyhow::Result<Entry> {
+        let params = desc.parse(sets).with_context(|| label.clone())?;
+        Ok(Entry { desc, label, params })
+    }
 }
 
 /// `TECH KEY=VALUE ...`: the technique and its own sets, over `TECH.KEY=VALUE` ones.
 fn variant(spec: &str, sets: &[(String, String)]) -> anyhow::Result<Entry> {
     let mut words = spec.split_whitespace();
     let name = words.next().with_context(|| "--variant: empty; expected \"TECH KEY=VALUE ...\"")?;
-    let desc = penumbra::technique::find(name)?;
+    let desc = penumbra::registry::find(name)?;
     if desc.name == REFERENCE {
         bail!("--variant {spec:?}: the reference is always rendered once; set its parameters with --set reference.KEY=VALUE");
     }
@@ -57,7 +65,7 @@ fn variant(spec: &str, sets: &[(String, String)]) -> anyhow::Result<Entry> {
     let mut merged = sets_for(desc.name, sets);
     merged.retain(|(k, _)| !own_sets.iter().any(|(o, _)| o == k));
     merged.extend(own_sets);
-    Ok(Entry { name: desc.name, label: format!("{} {}", desc.name, own.join(" ")), sets: merged })
+    Entry::new(desc, format!("{} {}", desc.name, own.join(" ")), &merged)
 }
 
 /// One rendered technique: its name, parameters, frame and pass times.
@@ -82,7 +90,7 @@ fn chosen_techniques(list: &str, variants: usize) -> anyhow::Result<Vec<&'static
     }
     let mut names = Vec::new();
     for name in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let desc = penumbra::technique::find(name)?;
+        let desc = penumbra::registry::find(name)?;
         if desc.name == REFERENCE {
             bail!("--techniques: the reference is always rendered; list the techniques to compare with it");
         }
@@ -121,24 +129,21 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     args.image.check()?;
     let names = chosen_techniques(&args.techniques, args.variants.len())?;
     let sets: Vec<(String, String)> = crate::parse_sets(&args.sets)?;
-    let mut entries: Vec<Entry> = std::iter::once(REFERENCE)
-        .chain(names.iter().copied())
-        .map(|name| Entry { name, label: name.to_string(), sets: sets_for(name, &sets) })
-        .collect();
-    for spec in &args.variants {
-        entries.push(variant(spec, &sets)?);
-    }
     for (key, _) in &sets {
         let (technique, _) = key.split_once('.').with_context(|| format!("--set {key}: expected TECH.KEY=VALUE"))?;
-        if !entries.iter().any(|e| e.name == technique) {
-            let compared: Vec<&str> = entries.iter().map(|e| e.name).collect();
+        let variant_names: Vec<&str> = args.variants.iter().filter_map(|v| v.split_whitespace().next()).collect();
+        if technique != REFERENCE && !names.contains(&technique) && !variant_names.contains(&technique) {
+            let compared: Vec<&str> = std::iter::once(REFERENCE).chain(names.iter().copied()).chain(variant_names).collect();
             bail!("--set {key}: '{technique}' is not among the compared techniques ({})", compared.join(", "));
         }
     }
-    // Every entry's parameters are checked before any rendering starts.
-    for entry in &entries {
-        let desc = penumbra::technique::find(entry.name)?;
-        penumbra::Params::parse(desc.name, desc.params, &entry.sets).with_context(|| entry.label.clone())?;
+    // Every entry's parameters are parsed and checked, once, before any rendering starts.
+    let mut entries = Vec::new();
+    for name in std::iter::once(REFERENCE).chain(names.iter().copied()) {
+        entries.push(Entry::new(penumbra::registry::find(name)?, name.to_string(), &sets_for(name, &sets))?);
+    }
+    for spec in &args.variants {
+        entries.push(variant(spec, &sets)?);
     }
     let scene = crate::load_scene(&args.scene)?;
     let (width, height) = image_size(&scene.cameras[0], args.image.width, args.image.height);
@@ -150,17 +155,15 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let progress = indicatif::ProgressBar::new(entries.len() as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg:30} {bar:30} {pos}/{len} techniques").expect("valid template"));
     let mut runs = Vec::new();
-    for entry in &entries {
+    for entry in entries {
         progress.set_message(format!("compare: {}", entry.label));
-        let desc = penumbra::technique::find(entry.name)?;
-        let params = penumbra::Params::parse(desc.name, desc.params, &entry.sets)?;
-        let mut technique = penumbra::build_technique(entry.name, &entry.sets, &renderer.setup())?;
-        let frame = renderer.render(technique.as_mut())?;
+        let mut technique = entry.desc.build(entry.params, &renderer)?;
+        let frame = renderer.render(&mut technique)?;
         let timings = timings(&frame.timings);
         runs.push(Run {
-            name: entry.name.to_string(),
-            label: entry.label.clone(),
-            params: params.describe().into_iter().map(|(k, v)| Param::new(k, v)).collect(),
+            name: entry.desc.name.to_string(),
+            label: entry.label,
+            params: technique.params.describe().into_iter().map(|(k, v)| Param::new(k, v)).collect(),
             images: renderer.read_images(frame)?,
             timings,
         });

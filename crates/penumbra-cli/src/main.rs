@@ -80,20 +80,37 @@ fn techniques(json: bool) -> anyhow::Result<()> {
                 serde_json::json!({
                     "name": t.name,
                     "description": t.description,
-                    "params": t.params.iter().map(|p| serde_json::json!({
-                        "key": p.key,
-                        "type": match p.kind {
-                            ParamKind::Int { .. } => "int",
-                            ParamKind::Float { .. } => "float",
-                            ParamKind::Bool => "bool",
-                            ParamKind::Choice(_) => "choice",
-                            ParamKind::Text => "text",
-                        },
-                        "accepts": p.kind.to_string(),
-                        "default": p.default,
-                        "doc": p.doc,
-                    })).collect::<Vec<_>>(),
-                    "debug_aovs": t.debug_aovs.iter().map(|(name, doc)| serde_json::json!({ "name": name, "doc": doc })).collect::<Vec<_>>(),
+                    "params": t.params.iter().map(|p| {
+                        let mut row = serde_json::json!({
+                            "key": p.key,
+                            "type": match p.kind {
+                                ParamKind::Int { .. } => "int",
+                                ParamKind::Float { .. } => "float",
+                                ParamKind::Bool => "bool",
+                                ParamKind::Choice(_) => "choice",
+                                ParamKind::Text => "text",
+                            },
+                            "accepts": p.kind.to_string(),
+                            "default": p.default,
+                            "doc": p.doc,
+                        });
+                        match p.kind {
+                            ParamKind::Int { min, max } => {
+                                row["min"] = min.into();
+                                row["max"] = max.into();
+                            }
+                            ParamKind::Float { min, max } => {
+                                row["min"] = min.into();
+                                row["max"] = max.into();
+                            }
+                            ParamKind::Choice(words) => row["choices"] = words.into(),
+                            ParamKind::Bool | ParamKind::Text => {}
+                        }
+                        row
+                    }).collect::<Vec<_>>(),
+                    "rules": t.rules.iter().map(|r| serde_json::json!({ "keys": r.keys, "doc": r.doc })).collect::<Vec<_>>(),
+                    "frame_inputs": t.frame_inputs.iter().map(|f| f.name()).collect::<Vec<_>>(),
+                    "debug_aovs": t.debug_aovs.iter().map(|a| serde_json::json!({ "name": a.name, "doc": a.doc })).collect::<Vec<_>>(),
                 })
             })
             .collect();
@@ -108,8 +125,11 @@ fn techniques(json: bool) -> anyhow::Result<()> {
         for p in t.params {
             println!("    --set {}=<{}>  (default {})\n        {}", p.key, p.kind, p.default, p.doc);
         }
-        for (name, doc) in t.debug_aovs {
-            println!("    --aov {name}=FILE.exr  (debug)\n        {doc}");
+        for r in t.rules {
+            println!("    rule on {}: {}", r.keys.join(", "), r.doc);
+        }
+        for a in t.debug_aovs {
+            println!("    --aov {}=FILE.exr  (debug)\n        {}", a.name, a.doc);
         }
     }
     Ok(())

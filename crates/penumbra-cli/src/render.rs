@@ -84,19 +84,20 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         format!("--camera {}: the scene has {} camera(s)", args.camera, scene.cameras.len())
     })?;
     let (width, height) = image_size(camera, args.image.width, args.image.height);
-    // Check parameters before touching the GPU, so a typo fails fast and without a device.
-    let desc = penumbra::technique::find(&args.technique)?;
-    penumbra::Params::parse(desc.name, desc.params, &sets)?;
+    // Parameters (and the AOVs they allow) are checked before touching the GPU, so a typo fails
+    // fast and without a device; they are parsed here once.
+    let desc = penumbra::registry::find(&args.technique)?;
+    let params = desc.parse(&sets)?;
+    let debug_kinds = technique_aovs(&outputs, desc)?;
 
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: args.camera, spp: args.image.spp, seed: args.image.seed };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
-    let mut technique = penumbra::build_technique(&args.technique, &sets, &renderer.setup())?;
-    let debug_kinds = technique_aovs(&outputs, technique.debug_aovs(), &args.technique)?;
-    let frame = renderer.render(technique.as_mut())?;
+    let mut technique = desc.build(params, &renderer)?;
+    let frame = renderer.render(&mut technique)?;
     let total: f64 = frame.timings.iter().map(|t| t.milliseconds).sum();
     let images = renderer.read_images(frame)?;
-    let debug_images = if debug_kinds.is_empty() { Vec::new() } else { renderer.debug_aovs(technique.as_mut(), &debug_kinds)? };
+    let debug_images = if debug_kinds.is_empty() { Vec::new() } else { renderer.debug_aovs(&mut technique, &debug_kinds)? };
     write_outputs(&images, &outputs, args.image.exposure)?;
     for image in debug_images {
         for (_, path) in outputs.aovs.iter().filter(|(kind, _)| kind == image.name) {
@@ -108,16 +109,16 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 }
 
 /// The requested AOV kinds that are not the frame's: each must be one of the technique's own
-/// debug AOVs (`Technique::debug_aovs`).
-fn technique_aovs<'k>(outputs: &'k Outputs, debug: &[(&str, &str)], technique: &str) -> anyhow::Result<Vec<&'k str>> {
+/// debug AOVs (its row's `debug_aovs`).
+fn technique_aovs<'k>(outputs: &'k Outputs, desc: &penumbra::TechniqueDesc) -> anyhow::Result<Vec<&'k str>> {
     let mut kinds = Vec::new();
     for (kind, _) in &outputs.aovs {
         if AOV_KINDS.iter().any(|(k, _)| k == kind) || kinds.contains(&kind.as_str()) {
             continue;
         }
-        if !debug.iter().any(|(k, _)| k == kind) {
-            let known: Vec<_> = AOV_KINDS.iter().chain(debug).map(|(k, _)| *k).collect();
-            bail!("unknown AOV kind '{kind}'; known kinds for {technique}: {}", known.join(", "));
+        if desc.debug_aov(kind).is_none() {
+            let known: Vec<_> = AOV_KINDS.iter().map(|(k, _)| *k).chain(desc.debug_aovs.iter().map(|a| a.name)).collect();
+            bail!("unknown AOV kind '{kind}'; known kinds for {}: {}", desc.name, known.join(", "));
         }
         kinds.push(kind.as_str());
     }

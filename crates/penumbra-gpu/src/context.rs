@@ -6,7 +6,8 @@ use std::sync::Arc;
 /// Optional features penumbra uses when the adapter has them; nothing here is required.
 const WANTED_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::DEPTH_CLIP_CONTROL)
-    .union(wgpu::Features::FLOAT32_FILTERABLE);
+    .union(wgpu::Features::FLOAT32_FILTERABLE)
+    .union(wgpu::Features::DEPTH32FLOAT_STENCIL8);
 
 /// The adapter, device and queue, plus what the frame needs to know about them.
 pub struct GpuContext {

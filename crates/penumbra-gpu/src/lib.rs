@@ -1,13 +1,21 @@
 //! penumbra-gpu: the wgpu context (headless adapter selection with a clear error when there is
-//! none), texture readback, and per-pass timing. Techniques and the frame live in `penumbra`.
+//! none), texture readback, per-pass timing, and the GPU helpers every pass shares (textures and
+//! buffers, layout entries, full-screen pipelines, WGSL constants generated from Rust).
+//! Techniques and the frame live in `penumbra`.
 
 mod context;
+mod fullscreen;
+pub mod layout;
 mod profiler;
 mod readback;
+mod resources;
+pub mod wgsl;
 
 pub use context::GpuContext;
+pub use fullscreen::{FULLSCREEN_WGSL, Fullscreen, color_attachment, color_pass, draw_fullscreen, fullscreen_pipeline, shader_module};
 pub use profiler::{PassProfiler, PassTime, PassTimestamps, TimingSource};
 pub use readback::{map_read, read_f32_layer, read_texture_layer};
+pub use resources::{TARGET_USAGE, buffer_init, layer_view, render_target, texture_2d, uniform_buffer};
 pub use wgpu;
 
 #[derive(Debug, thiserror::Error)]

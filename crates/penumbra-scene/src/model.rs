@@ -9,7 +9,7 @@
 //!   `irradiance` is irradiance on a surface facing the light [W/m²], area-light and emissive
 //!   `radiance` is radiance [W/(m²·sr)]. All three are RGB.
 
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 /// An indexed triangle mesh in world space.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +23,20 @@ pub struct Mesh {
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`Scene::materials`].
     pub material: usize,
+}
+
+impl Mesh {
+    /// The area-weighted centroid of the triangles (the first vertex when they have no area).
+    pub fn area_weighted_centroid(&self) -> Vec3 {
+        let (mut weighted, mut total) = (Vec3::ZERO, 0.0);
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.ws_positions[i as usize]);
+            let area = 0.5 * (b - a).cross(c - a).length();
+            weighted += area * (a + b + c) / 3.0;
+            total += area;
+        }
+        if total > 0.0 { weighted / total } else { self.ws_positions.first().copied().unwrap_or(Vec3::ZERO) }
+    }
 }
 
 /// A Lambertian, optionally emissive material.
@@ -90,6 +104,29 @@ impl Light {
     /// Punctual lights (point, spot, directional) cast hard shadows: S_l ∈ {0, 1}.
     pub fn is_punctual(&self) -> bool {
         !matches!(self.kind, LightKind::Area(_))
+    }
+
+    /// The point a hard-shadow technique casts this light from, homogeneous: (position, 1) for
+    /// point and spot lights, (−direction, 0) at infinity for directional ones, and for area
+    /// lights their centre (a mesh emitter's area-weighted centroid), where they stand in as a
+    /// point light: hard shadows, not soft.
+    pub fn ws_hard_shadow_point(&self, scene: &Scene) -> Vec4 {
+        match &self.kind {
+            LightKind::Directional { ws_direction, .. } => (-*ws_direction).extend(0.0),
+            LightKind::Point { ws_position, .. } | LightKind::Spot { ws_position, .. } => ws_position.extend(1.0),
+            LightKind::Area(area) => match area.shape {
+                AreaShape::Rect { center, .. } | AreaShape::Disk { center, .. } | AreaShape::Sphere { center, .. } => center.extend(1.0),
+                AreaShape::Mesh => scene.meshes[area.mesh].area_weighted_centroid().extend(1.0),
+            },
+        }
+    }
+
+    /// An area light's emitter mesh, which casts nothing onto what its own light reaches.
+    pub fn emitter_mesh(&self) -> Option<usize> {
+        match &self.kind {
+            LightKind::Area(area) => Some(area.mesh),
+            _ => None,
+        }
     }
 }
 

@@ -27,9 +27,10 @@ pub struct ReferenceSettings {
     pub seed: u64,
 }
 
+/// The `reference` technique's defaults (its `light_samples` parameter, tested to agree).
 impl Default for ReferenceSettings {
     fn default() -> Self {
-        ReferenceSettings { light_samples: 64, seed: 0 }
+        ReferenceSettings { light_samples: 256, seed: 0 }
     }
 }
 

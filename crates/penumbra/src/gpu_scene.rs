@@ -2,55 +2,82 @@
 //! the emitter triangles of mesh lights.
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
 use penumbra_gpu::GpuContext;
-use penumbra_gpu::wgpu::{self, util::DeviceExt};
+use penumbra_gpu::wgpu;
 use penumbra_scene::{AreaShape, Light, LightKind, Scene};
 
-/// One vertex of the G-buffer pass.
+/// One vertex of the G-buffer pass (and of every pass that draws the scene's vertex buffer).
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuVertex {
     pub ws_position: [f32; 3],
     pub ws_normal: [f32; 3],
     pub material: u32,
+    /// The index of the vertex's mesh in `scene.meshes` (the G-buffer stores it per pixel).
+    pub mesh: u32,
 }
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuMaterial {
-    /// rgb: albedo.
-    pub base_color: [f32; 4],
-    /// rgb: emitted radiance; w: 1 when double-sided.
-    pub emission: [f32; 4],
+    pub base_color: [f32; 3],
+    /// 1 when both faces are drawn (glTF's doubleSided).
+    pub double_sided: u32,
+    pub emission: [f32; 3],
+    pub _pad: u32,
 }
 
-/// A light as `common/frame.wgsl`'s `Light` reads it.
+/// The kind of a light, shared with WGSL as the generated `LIGHT_*` constants
+/// ([`crate::shaders::shared_constants`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum LightCode {
+    Directional = 0,
+    Point = 1,
+    Spot = 2,
+    Rect = 3,
+    Disk = 4,
+    Sphere = 5,
+    Mesh = 6,
+}
+
+impl LightCode {
+    pub const ALL: [LightCode; 7] =
+        [LightCode::Directional, LightCode::Point, LightCode::Spot, LightCode::Rect, LightCode::Disk, LightCode::Sphere, LightCode::Mesh];
+
+    /// The WGSL constant's name.
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            LightCode::Directional => "LIGHT_DIRECTIONAL",
+            LightCode::Point => "LIGHT_POINT",
+            LightCode::Spot => "LIGHT_SPOT",
+            LightCode::Rect => "LIGHT_RECT",
+            LightCode::Disk => "LIGHT_DISK",
+            LightCode::Sphere => "LIGHT_SPHERE",
+            LightCode::Mesh => "LIGHT_MESH",
+        }
+    }
+}
+
+/// A light as `common/frame.wgsl`'s `Light` reads it (see there); fields a kind does not use
+/// are zero.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
 pub struct GpuLight {
-    pub position: [f32; 4],
-    pub direction: [f32; 4],
-    pub color: [f32; 4],
-    pub u_half: [f32; 4],
-    pub v_half: [f32; 4],
-    /// kind, two-sided, first emitter vertex, emitter triangle count.
-    pub info: [u32; 4],
-}
-
-/// Kind codes shared with WGSL (`LIGHT_*` in common/frame.wgsl).
-pub mod light_kind {
-    pub const DIRECTIONAL: u32 = 0;
-    pub const POINT: u32 = 1;
-    pub const SPOT: u32 = 2;
-    pub const RECT: u32 = 3;
-    pub const DISK: u32 = 4;
-    pub const SPHERE: u32 = 5;
-    pub const MESH: u32 = 6;
-}
-
-fn v4(v: Vec3, w: f32) -> [f32; 4] {
-    [v.x, v.y, v.z, w]
+    pub ws_position: [f32; 3],
+    pub radius: f32,
+    pub ws_direction: [f32; 3],
+    /// A [`LightCode`].
+    pub kind: u32,
+    pub color: [f32; 3],
+    pub two_sided: u32,
+    pub ws_u_half: [f32; 3],
+    pub spot_cos_outer: f32,
+    pub ws_v_half: [f32; 3],
+    pub spot_scale: f32,
+    pub first_emitter_vertex: u32,
+    pub emitter_triangles: u32,
+    pub _pad: [u32; 2],
 }
 
 impl GpuLight {
@@ -58,50 +85,53 @@ impl GpuLight {
     /// (mesh lights only).
     pub fn to_gpu(light: &Light, scene: &Scene, first_emitter_vertex: u32) -> GpuLight {
         let mut g = GpuLight::zeroed();
+        let code = |g: &mut GpuLight, code: LightCode| g.kind = code as u32;
         match light.kind {
             LightKind::Directional { ws_direction, irradiance } => {
-                g.direction = v4(ws_direction, 0.0);
-                g.color = v4(irradiance, 0.0);
-                g.info[0] = light_kind::DIRECTIONAL;
+                g.ws_direction = ws_direction.to_array();
+                g.color = irradiance.to_array();
+                code(&mut g, LightCode::Directional);
             }
             LightKind::Point { ws_position, intensity } => {
-                g.position = v4(ws_position, 1.0);
-                g.color = v4(intensity, 0.0);
-                g.info[0] = light_kind::POINT;
+                g.ws_position = ws_position.to_array();
+                g.color = intensity.to_array();
+                code(&mut g, LightCode::Point);
             }
             LightKind::Spot { ws_position, ws_direction, intensity, inner_cone, outer_cone } => {
-                g.position = v4(ws_position, 1.0);
-                g.direction = v4(ws_direction, 0.0);
-                g.color = v4(intensity, 0.0);
+                g.ws_position = ws_position.to_array();
+                g.ws_direction = ws_direction.to_array();
+                g.color = intensity.to_array();
                 // The same cone constants as radiometry::spot_attenuation.
                 let cos_outer = outer_cone.cos();
-                g.u_half = [cos_outer, 1.0 / (inner_cone.cos() - cos_outer).max(1e-3), 0.0, 0.0];
-                g.info[0] = light_kind::SPOT;
+                g.spot_cos_outer = cos_outer;
+                g.spot_scale = 1.0 / (inner_cone.cos() - cos_outer).max(1e-3);
+                code(&mut g, LightCode::Spot);
             }
             LightKind::Area(ref area) => {
-                g.color = v4(area.radiance, 0.0);
-                g.info[1] = area.two_sided as u32;
+                g.color = area.radiance.to_array();
+                g.two_sided = area.two_sided as u32;
                 match area.shape {
                     AreaShape::Rect { center, u_half, v_half } => {
-                        g.position = v4(center, 1.0);
-                        g.u_half = v4(u_half, 0.0);
-                        g.v_half = v4(v_half, 0.0);
-                        g.info[0] = light_kind::RECT;
+                        g.ws_position = center.to_array();
+                        g.ws_u_half = u_half.to_array();
+                        g.ws_v_half = v_half.to_array();
+                        code(&mut g, LightCode::Rect);
                     }
                     AreaShape::Disk { center, normal, radius } => {
-                        g.position = v4(center, 1.0);
-                        g.direction = v4(normal, radius);
-                        g.info[0] = light_kind::DISK;
+                        g.ws_position = center.to_array();
+                        g.ws_direction = normal.to_array();
+                        g.radius = radius;
+                        code(&mut g, LightCode::Disk);
                     }
                     AreaShape::Sphere { center, radius } => {
-                        g.position = v4(center, 1.0);
-                        g.direction = v4(Vec3::ZERO, radius);
-                        g.info[0] = light_kind::SPHERE;
+                        g.ws_position = center.to_array();
+                        g.radius = radius;
+                        code(&mut g, LightCode::Sphere);
                     }
                     AreaShape::Mesh => {
-                        g.info[0] = light_kind::MESH;
-                        g.info[2] = first_emitter_vertex;
-                        g.info[3] = scene.meshes[area.mesh].triangles.len() as u32;
+                        code(&mut g, LightCode::Mesh);
+                        g.first_emitter_vertex = first_emitter_vertex;
+                        g.emitter_triangles = scene.meshes[area.mesh].triangles.len() as u32;
                     }
                 }
             }
@@ -125,6 +155,9 @@ pub struct GpuScene {
     pub double_sided: std::ops::Range<u32>,
     /// Where each of `scene.meshes` lies in the index buffer, for per-mesh draws.
     pub mesh_indices: Vec<MeshDraw>,
+    /// Where each of `scene.meshes` starts in the vertex buffer: index buffers of the
+    /// techniques' own (receivers, casters) add it to the mesh's vertex numbers.
+    pub mesh_first_vertex: Vec<u32>,
     pub materials: wgpu::Buffer,
     pub lights: wgpu::Buffer,
     pub emitter_vertices: wgpu::Buffer,
@@ -137,12 +170,15 @@ impl GpuScene {
         let (mut single, mut double) = (Vec::new(), Vec::new());
         // (double-sided, start within its group, end) per mesh, made absolute below.
         let mut ranges = Vec::new();
-        for mesh in &scene.meshes {
+        let mut mesh_first_vertex = Vec::with_capacity(scene.meshes.len());
+        for (mesh_index, mesh) in scene.meshes.iter().enumerate() {
             let base = vertices.len() as u32;
+            mesh_first_vertex.push(base);
             vertices.extend(mesh.ws_positions.iter().zip(&mesh.ws_normals).map(|(p, n)| GpuVertex {
                 ws_position: p.to_array(),
                 ws_normal: n.to_array(),
                 material: mesh.material as u32,
+                mesh: mesh_index as u32,
             }));
             let double_sided = scene.materials[mesh.material].double_sided;
             let out = if double_sided { &mut double } else { &mut single };
@@ -164,7 +200,7 @@ impl GpuScene {
         let materials: Vec<GpuMaterial> = scene
             .materials
             .iter()
-            .map(|m| GpuMaterial { base_color: v4(m.base_color, 1.0), emission: v4(m.emission, m.double_sided as u32 as f32) })
+            .map(|m| GpuMaterial { base_color: m.base_color.to_array(), double_sided: m.double_sided as u32, emission: m.emission.to_array(), _pad: 0 })
             .collect();
 
         let mut emitter = Vec::new();
@@ -175,7 +211,7 @@ impl GpuScene {
                 && area.shape == AreaShape::Mesh
             {
                 let mesh = &scene.meshes[area.mesh];
-                emitter.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| v4(mesh.ws_positions[i as usize], 1.0))));
+                emitter.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| mesh.ws_positions[i as usize].extend(1.0).to_array())));
             }
         }
 
@@ -185,6 +221,7 @@ impl GpuScene {
             single_sided: 0..single_len,
             double_sided: single_len..single_len + double_len,
             mesh_indices,
+            mesh_first_vertex,
             materials: buffer(gpu, "materials", &materials, wgpu::BufferUsages::STORAGE),
             lights: buffer(gpu, "lights", &gpu_lights, wgpu::BufferUsages::STORAGE),
             emitter_vertices: buffer(gpu, "emitter vertices", &emitter, wgpu::BufferUsages::STORAGE),
@@ -193,19 +230,19 @@ impl GpuScene {
     }
 }
 
-/// A buffer holding `data`; never empty, since wgpu forbids zero-sized bindings.
 fn buffer<T: Pod>(gpu: &GpuContext, label: &str, data: &[T], usage: wgpu::BufferUsages) -> wgpu::Buffer {
-    let bytes: &[u8] = bytemuck::cast_slice(data);
-    let padded;
-    let contents = if bytes.is_empty() {
-        padded = vec![0u8; std::mem::size_of::<T>().max(16)];
-        &padded[..]
-    } else {
-        bytes
-    };
-    gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents,
-        usage: usage | wgpu::BufferUsages::COPY_DST,
-    })
+    penumbra_gpu::buffer_init(&gpu.device, label, data, usage | wgpu::BufferUsages::COPY_DST)
+}
+
+impl GpuScene {
+    /// Draws every mesh of the bound vertex and index buffers as the G-buffer does: single-sided
+    /// meshes with `culled` (back faces culled), double-sided ones with `unculled`.
+    pub fn draw_culled_and_unculled(&self, pass: &mut wgpu::RenderPass<'_>, culled: &wgpu::RenderPipeline, unculled: &wgpu::RenderPipeline) {
+        for (pipeline, range) in [(culled, &self.single_sided), (unculled, &self.double_sided)] {
+            if !range.is_empty() {
+                pass.set_pipeline(pipeline);
+                pass.draw_indexed(range.clone(), 0, 0..1);
+            }
+        }
+    }
 }

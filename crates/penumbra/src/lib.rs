@@ -11,13 +11,15 @@ pub mod params;
 pub mod planar_projection;
 pub mod projective_texture;
 pub mod reference;
+pub mod registry;
 pub mod shadow_map;
 pub mod shadow_volume;
 pub mod technique;
 
 pub use frame::{FrameImages, FrameSettings, Renderer};
 pub use params::{ParamDesc, ParamError, ParamKind, Params};
-pub use technique::{REGISTRY, Technique, TechniqueDesc};
+pub use registry::REGISTRY;
+pub use technique::{BuiltTechnique, Technique, TechniqueDesc};
 
 use std::path::PathBuf;
 
@@ -56,23 +58,50 @@ pub mod cancel {
     }
 }
 
-/// WGSL composition: screen-space passes share the frame bindings and the light code.
+/// WGSL composition: screen-space passes share the frame bindings and the light code; camera
+/// passes share the frame uniform and its one camera transform.
 pub mod shaders {
+    use crate::gpu_scene::LightCode;
+    use penumbra_gpu::wgsl::{self, Value};
+
+    pub const FRAME_UNIFORM: &str = include_str!("common/frame_uniform.wgsl");
     pub const FRAME: &str = include_str!("common/frame.wgsl");
     pub const LIGHTS: &str = include_str!("common/lights.wgsl");
 
-    /// common/frame.wgsl + common/lights.wgsl + the pass's own source.
-    pub fn screen_space_source(own: &str) -> String {
-        [FRAME, LIGHTS, own].join("\n")
+    /// The Rust constants the shared WGSL reads: the `LIGHT_*` kinds, π, and the sides of
+    /// the polygon that stands in for a disk light.
+    pub fn shared_constants() -> String {
+        let mut values: Vec<(&str, Value)> = LightCode::ALL.iter().map(|&c| (c.wgsl_name(), Value::U32(c as u32))).collect();
+        values.push(("PI", Value::F32(std::f32::consts::PI)));
+        values.push(("DISK_SEGMENTS", Value::U32(penumbra_scene::radiometry::DISK_SEGMENTS as u32)));
+        wgsl::constants(&values)
     }
 
-    /// Every shader module penumbra builds, composed, by name (validated by naga in tests).
+    /// `const PREFIX_WORD: u32 = code;` for every word of choice `T` (`FILTER_PCF`), the codes
+    /// [`crate::params::code`] gives the variants: a pass's `override` constant set to a
+    /// variant's code is compared with these, so the words and their numbers live only in Rust.
+    pub fn choice_constants<T: crate::params::Choice>(prefix: &str) -> String {
+        let names: Vec<String> = crate::params::words::<T>().iter().map(|w| format!("{prefix}_{}", w.to_uppercase())).collect();
+        let values: Vec<(&str, Value)> = names.iter().enumerate().map(|(i, n)| (n.as_str(), Value::U32(i as u32))).collect();
+        wgsl::constants(&values)
+    }
+
+    /// A screen-space pass: `vs_fullscreen`, the shared constants, the frame uniform, group 0,
+    /// the light code, then the pass's own source.
+    pub fn screen_space_source(own: &str) -> String {
+        [penumbra_gpu::FULLSCREEN_WGSL, &shared_constants(), FRAME_UNIFORM, FRAME, LIGHTS, own].join("\n")
+    }
+
+    /// A pass that draws the scene from the camera and reads only the frame uniform.
+    pub fn camera_source(own: &str) -> String {
+        [FRAME_UNIFORM, own].join("\n")
+    }
+
+    /// Every shader module penumbra builds, composed, by name: the frame's and each registered
+    /// technique's (validated by naga in a test).
     pub fn all() -> Vec<(&'static str, String)> {
-        let mut all = crate::frame::shader_sources();
-        all.push(("none/visibility", crate::none::source()));
-        all.extend(crate::shadow_volume::sources());
-        all.extend(crate::shadow_map::sources());
-        all.extend([("planar_projection", crate::planar_projection::source()), ("projective_texture", crate::projective_texture::source())]);
+        let mut all = crate::frame::shaders();
+        all.extend(crate::REGISTRY.iter().flat_map(|t| (t.shaders)()));
         all
     }
 
@@ -81,8 +110,7 @@ pub mod shaders {
         #[test]
         fn every_wgsl_module_validates_with_naga() {
             for (name, source) in super::all() {
-                let module = naga::front::wgsl::parse_str(&source)
-                    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
+                let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
                 naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
                     .validate(&module)
                     .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&source)));
@@ -91,13 +119,9 @@ pub mod shaders {
     }
 }
 
-/// Builds a technique by name with `KEY=VALUE` assignments, checked against its parameters.
-pub fn build_technique<'a>(
-    name: &str,
-    assignments: &[(String, String)],
-    setup: &technique::TechniqueSetup<'a>,
-) -> Result<Box<dyn Technique + 'a>, Error> {
-    let desc = technique::find(name)?;
-    let params = Params::parse(desc.name, desc.params, assignments)?;
-    (desc.construct)(&params, setup)
+/// Builds a technique by name with `KEY=VALUE` assignments, checked against its parameters:
+/// [`registry::find`], [`TechniqueDesc::parse`] and [`TechniqueDesc::build`] in one call.
+pub fn build_technique<'a>(name: &str, assignments: &[(String, String)], renderer: &'a Renderer<'_>) -> Result<BuiltTechnique<'a>, Error> {
+    let desc = registry::find(name)?;
+    desc.build(desc.parse(assignments)?, renderer)
 }

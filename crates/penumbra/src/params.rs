@@ -1,20 +1,50 @@
-//! Typed, documented technique parameters, set from the command line as `KEY=VALUE`.
+//! Typed, documented technique parameters, set from the command line as `KEY=VALUE` and parsed
+//! once, before any GPU work, into one checked [`Params`] that the CLI, `compare`, `bench` and
+//! the technique's constructor all read.
 //!
-//! Like pbrt's `ReportUnused()`, a key a technique does not declare is an error that lists the
-//! keys it does declare: a misspelt parameter never silently falls back to a default.
+//! - Like pbrt's `ReportUnused()`, a key a technique does not declare is an error that lists the
+//!   keys it does declare: a misspelt parameter never silently falls back to a default.
+//! - A choice is an enum declared beside its technique (deriving strum's `VariantArray` and
+//!   `VariantNames`, so its words are written once, on its variants); the parsed value is the
+//!   variant, read with [`Params::choice`], never matched again as a string.
+//! - Rules between parameters ([`Rule`], e.g. PCF's `taps` must be a square) run in
+//!   [`Params::parse`], so a bad combination fails with an error naming both parameters before a
+//!   device is opened.
 
 use std::collections::BTreeMap;
 use std::fmt;
+use strum::{VariantArray, VariantNames};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParamKind {
     Int { min: i64, max: i64 },
     Float { min: f64, max: f64 },
     Bool,
-    /// One of a fixed set of words.
+    /// One of a fixed set of words: a [`Choice`] enum's, from [`words`].
     Choice(&'static [&'static str]),
-    /// Free text the technique checks itself when it is built (names, lists of names).
+    /// Free text the technique checks itself against the scene when it is built (mesh names).
     Text,
+}
+
+/// An enum whose variants are a parameter's words. Derive `strum::VariantArray` and
+/// `strum::VariantNames` (with `#[strum(serialize_all = "snake_case")]`) and it is one.
+pub trait Choice: VariantArray + VariantNames + Copy + 'static {}
+impl<T: VariantArray + VariantNames + Copy + 'static> Choice for T {}
+
+/// A choice's words, in variant order, for [`ParamKind::Choice`] in a `const` parameter table.
+pub const fn words<T: VariantNames>() -> &'static [&'static str] {
+    T::VARIANTS
+}
+
+/// The word of a choice's variant (its position in [`words`]).
+pub fn word<T: Choice + PartialEq>(value: T) -> &'static str {
+    <T as VariantNames>::VARIANTS[code(value) as usize]
+}
+
+/// A choice's position among its words: the code WGSL reads it as (see
+/// [`crate::shaders::choice_constants`]).
+pub fn code<T: Choice + PartialEq>(value: T) -> u32 {
+    <T as VariantArray>::VARIANTS.iter().position(|v| *v == value).expect("a variant of its own enum") as u32
 }
 
 /// A declared parameter: its key, type and range, default (as it would be typed) and doc line.
@@ -26,23 +56,34 @@ pub struct ParamDesc {
     pub doc: &'static str,
 }
 
+/// A rule between parameters, checked by [`Params::parse`]: `check` returns why the values of
+/// `keys` do not go together. The error names every key with its value.
+#[derive(Clone, Copy, Debug)]
+pub struct Rule {
+    pub keys: &'static [&'static str],
+    /// What the rule requires, in one line (for `penumbra techniques`).
+    pub doc: &'static str,
+    pub check: fn(&Params) -> Result<(), String>,
+}
+
 #[derive(Clone, Debug, PartialEq)]
-pub enum ParamValue {
+enum Value {
     Int(i64),
     Float(f64),
     Bool(bool),
-    Choice(String),
+    /// The index of the word in `words`, the choice's words.
+    Choice { index: usize, words: &'static [&'static str] },
     Text(String),
 }
 
-impl fmt::Display for ParamValue {
+impl fmt::Display for Value {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParamValue::Int(v) => write!(f, "{v}"),
-            ParamValue::Float(v) => write!(f, "{v}"),
-            ParamValue::Bool(v) => write!(f, "{v}"),
-            ParamValue::Choice(v) => write!(f, "{v}"),
-            ParamValue::Text(v) => write!(f, "{v}"),
+            Value::Int(v) => write!(f, "{v}"),
+            Value::Float(v) => write!(f, "{v}"),
+            Value::Bool(v) => write!(f, "{v}"),
+            Value::Choice { index, words } => write!(f, "{}", words[*index]),
+            Value::Text(v) => write!(f, "{v}"),
         }
     }
 }
@@ -69,6 +110,8 @@ pub enum ParamError {
     Repeated { key: String },
     #[error("'{0}' is not KEY=VALUE")]
     Syntax(String),
+    #[error("{technique}: {assignments}: {reason}")]
+    Rule { technique: String, assignments: String, reason: String },
 }
 
 /// Splits `KEY=VALUE`.
@@ -79,22 +122,31 @@ pub fn split_assignment(text: &str) -> Result<(String, String), ParamError> {
     }
 }
 
-/// Every declared parameter with its value: the default unless it was set.
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq)]
+struct Entry {
+    value: Value,
+    /// Given by the user rather than the default.
+    set: bool,
+}
+
+/// Every declared parameter of one technique with its checked value: the default unless it was
+/// set. Built only by [`Params::parse`].
+#[derive(Clone, Debug, PartialEq)]
 pub struct Params {
-    values: BTreeMap<&'static str, ParamValue>,
+    technique: &'static str,
+    values: BTreeMap<&'static str, Entry>,
 }
 
 impl Params {
-    /// Checks `assignments` against `descs` and fills in defaults.
-    pub fn parse(technique: &str, descs: &[ParamDesc], assignments: &[(String, String)]) -> Result<Params, ParamError> {
+    /// Checks `assignments` against `descs` (keys, types, ranges, words) and `rules`, and fills
+    /// in defaults.
+    pub fn parse(technique: &'static str, descs: &[ParamDesc], rules: &[Rule], assignments: &[(String, String)]) -> Result<Params, ParamError> {
         let mut values = BTreeMap::new();
         for desc in descs {
             let value = parse_value(technique, desc, desc.default)
                 .unwrap_or_else(|e| panic!("default of {technique}.{} does not parse: {e}", desc.key));
-            values.insert(desc.key, value);
+            values.insert(desc.key, Entry { value, set: false });
         }
-        let mut seen = Vec::new();
         for (key, text) in assignments {
             let desc = descs.iter().find(|d| d.key == key).ok_or_else(|| ParamError::UnknownKey {
                 technique: technique.to_string(),
@@ -105,62 +157,85 @@ impl Params {
                     descs.iter().map(|d| d.key).collect::<Vec<_>>().join(", ")
                 },
             })?;
-            if seen.contains(&desc.key) {
+            let entry = values.get_mut(desc.key).expect("every declared key has a default");
+            if entry.set {
                 return Err(ParamError::Repeated { key: key.clone() });
             }
-            seen.push(desc.key);
-            values.insert(desc.key, parse_value(technique, desc, text)?);
+            *entry = Entry { value: parse_value(technique, desc, text)?, set: true };
         }
-        Ok(Params { values })
+        let params = Params { technique, values };
+        for rule in rules {
+            (rule.check)(&params).map_err(|reason| ParamError::Rule {
+                technique: technique.to_string(),
+                assignments: rule.keys.iter().map(|k| format!("{k}={}", params.entry(k).value)).collect::<Vec<_>>().join(" with "),
+                reason,
+            })?;
+        }
+        Ok(params)
     }
 
-    pub fn get(&self, key: &str) -> Option<&ParamValue> {
-        self.values.get(key)
+    /// The technique these parameters were parsed for.
+    pub fn technique(&self) -> &'static str {
+        self.technique
+    }
+
+    fn entry(&self, key: &str) -> &Entry {
+        self.values.get(key).unwrap_or_else(|| panic!("{}: '{key}' is not a declared parameter", self.technique))
     }
 
     /// The value of a declared integer parameter (a technique reading its own declared key).
     pub fn int(&self, key: &str) -> i64 {
-        match self.values.get(key) {
-            Some(ParamValue::Int(v)) => *v,
-            other => panic!("parameter '{key}' is not a declared integer: {other:?}"),
+        match self.entry(key).value {
+            Value::Int(v) => v,
+            ref other => panic!("{}: parameter '{key}' is not an integer: {other:?}", self.technique),
         }
     }
 
     pub fn float(&self, key: &str) -> f64 {
-        match self.values.get(key) {
-            Some(ParamValue::Float(v)) => *v,
-            other => panic!("parameter '{key}' is not a declared number: {other:?}"),
+        match self.entry(key).value {
+            Value::Float(v) => v,
+            ref other => panic!("{}: parameter '{key}' is not a number: {other:?}", self.technique),
         }
     }
 
-    pub fn bool(&self, key: &str) -> bool {
-        match self.values.get(key) {
-            Some(ParamValue::Bool(v)) => *v,
-            other => panic!("parameter '{key}' is not a declared flag: {other:?}"),
+    pub fn flag(&self, key: &str) -> bool {
+        match self.entry(key).value {
+            Value::Bool(v) => v,
+            ref other => panic!("{}: parameter '{key}' is not a flag: {other:?}", self.technique),
         }
     }
 
-    pub fn choice(&self, key: &str) -> &str {
-        match self.values.get(key) {
-            Some(ParamValue::Choice(v)) => v,
-            other => panic!("parameter '{key}' is not a declared choice: {other:?}"),
+    /// The variant of a declared choice; `T` must be the enum whose [`words`] the parameter
+    /// was declared with.
+    pub fn choice<T: Choice>(&self, key: &str) -> T {
+        match self.entry(key).value {
+            Value::Choice { index, words } => {
+                assert!(words == <T as VariantNames>::VARIANTS, "{}: parameter '{key}' is not a choice of {}", self.technique, std::any::type_name::<T>());
+                <T as VariantArray>::VARIANTS[index]
+            }
+            ref other => panic!("{}: parameter '{key}' is not a choice: {other:?}", self.technique),
         }
     }
 
     pub fn text(&self, key: &str) -> &str {
-        match self.values.get(key) {
-            Some(ParamValue::Text(v)) => v,
-            other => panic!("parameter '{key}' is not a declared text: {other:?}"),
+        match &self.entry(key).value {
+            Value::Text(v) => v,
+            other => panic!("{}: parameter '{key}' is not text: {other:?}", self.technique),
         }
     }
 
-    /// `key=value` pairs, for reports.
+    /// Whether the user set `key` (rather than leaving its default).
+    pub fn is_set(&self, key: &str) -> bool {
+        self.entry(key).set
+    }
+
+    /// `key=value` pairs in key order, for reports.
     pub fn describe(&self) -> Vec<(String, String)> {
-        self.values.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+        self.values.iter().map(|(k, e)| (k.to_string(), e.value.to_string())).collect()
     }
 }
 
-fn parse_value(technique: &str, desc: &ParamDesc, text: &str) -> Result<ParamValue, ParamError> {
+fn parse_value(technique: &str, desc: &ParamDesc, text: &str) -> Result<Value, ParamError> {
     let bad = || ParamError::BadValue {
         technique: technique.to_string(),
         key: desc.key.to_string(),
@@ -173,24 +248,22 @@ fn parse_value(technique: &str, desc: &ParamDesc, text: &str) -> Result<ParamVal
             if v < min || v > max {
                 return Err(bad());
             }
-            Ok(ParamValue::Int(v))
+            Ok(Value::Int(v))
         }
         ParamKind::Float { min, max } => {
             let v: f64 = text.parse().map_err(|_| bad())?;
             if !v.is_finite() || v < min || v > max {
                 return Err(bad());
             }
-            Ok(ParamValue::Float(v))
+            Ok(Value::Float(v))
         }
         ParamKind::Bool => match text {
-            "true" | "1" | "on" | "yes" => Ok(ParamValue::Bool(true)),
-            "false" | "0" | "off" | "no" => Ok(ParamValue::Bool(false)),
+            "true" | "1" | "on" | "yes" => Ok(Value::Bool(true)),
+            "false" | "0" | "off" | "no" => Ok(Value::Bool(false)),
             _ => Err(bad()),
         },
-        ParamKind::Choice(words) => {
-            words.iter().find(|w| **w == text).map(|w| ParamValue::Choice(w.to_string())).ok_or_else(bad)
-        }
-        ParamKind::Text => Ok(ParamValue::Text(text.to_string())),
+        ParamKind::Choice(words) => words.iter().position(|w| *w == text).map(|index| Value::Choice { index, words }).ok_or_else(bad),
+        ParamKind::Text => Ok(Value::Text(text.to_string())),
     }
 }
 
@@ -198,39 +271,73 @@ fn parse_value(technique: &str, desc: &ParamDesc, text: &str) -> Result<ParamVal
 mod tests {
     use super::*;
 
+    #[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]
+    #[strum(serialize_all = "snake_case")]
+    enum Filter {
+        None,
+        Pcf,
+    }
+
     const DESCS: &[ParamDesc] = &[
         ParamDesc { key: "taps", kind: ParamKind::Int { min: 1, max: 64 }, default: "16", doc: "taps" },
         ParamDesc { key: "bias", kind: ParamKind::Float { min: 0.0, max: 1.0 }, default: "0.005", doc: "bias" },
         ParamDesc { key: "blur", kind: ParamKind::Bool, default: "false", doc: "blur" },
-        ParamDesc { key: "filter", kind: ParamKind::Choice(&["none", "pcf"]), default: "pcf", doc: "filter" },
+        ParamDesc { key: "filter", kind: ParamKind::Choice(words::<Filter>()), default: "pcf", doc: "filter" },
     ];
 
-    fn set(pairs: &[(&str, &str)]) -> Vec<(String, String)> {
-        pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+    const RULES: &[Rule] = &[Rule {
+        keys: &["filter", "taps"],
+        doc: "pcf takes an even number of taps",
+        check: |p| if p.choice::<Filter>("filter") == Filter::Pcf && p.int("taps") % 2 == 1 { Err("pcf takes an even number of taps".into()) } else { Ok(()) },
+    }];
+
+    fn parse(pairs: &[(&str, &str)]) -> Result<Params, ParamError> {
+        let sets: Vec<(String, String)> = pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        Params::parse("t", DESCS, RULES, &sets)
     }
 
     #[test]
     fn defaults_fill_in_and_assignments_override() {
-        let p = Params::parse("t", DESCS, &set(&[("taps", "4"), ("filter", "none")])).unwrap();
+        let p = parse(&[("taps", "4"), ("filter", "none")]).unwrap();
         assert_eq!(p.int("taps"), 4);
         assert_eq!(p.float("bias"), 0.005);
-        assert!(!p.bool("blur"));
-        assert_eq!(p.choice("filter"), "none");
+        assert!(!p.flag("blur"));
+        assert_eq!(p.choice::<Filter>("filter"), Filter::None);
+        assert!(p.is_set("taps") && !p.is_set("bias"));
+        assert_eq!(word(Filter::Pcf), "pcf");
     }
 
     #[test]
     fn unknown_key_lists_known_keys() {
-        let e = Params::parse("t", DESCS, &set(&[("tap", "4")])).unwrap_err();
+        let e = parse(&[("tap", "4")]).unwrap_err();
         assert_eq!(e.to_string(), "technique 't' has no parameter 'tap'; known keys: taps, bias, blur, filter");
     }
 
     #[test]
     fn wrong_types_and_ranges_are_errors() {
         for (k, v) in [("taps", "four"), ("taps", "0"), ("bias", "nan"), ("bias", "2"), ("blur", "maybe"), ("filter", "vsm")] {
-            let e = Params::parse("t", DESCS, &set(&[(k, v)])).unwrap_err();
+            let e = parse(&[(k, v)]).unwrap_err();
             assert!(matches!(e, ParamError::BadValue { .. }), "{k}={v}: {e}");
         }
-        assert!(matches!(Params::parse("t", DESCS, &set(&[("taps", "4"), ("taps", "9")])), Err(ParamError::Repeated { .. })));
+        assert!(matches!(parse(&[("taps", "4"), ("taps", "8")]), Err(ParamError::Repeated { .. })));
+    }
+
+    #[test]
+    fn a_broken_rule_names_both_parameters() {
+        let e = parse(&[("taps", "5")]).unwrap_err();
+        assert_eq!(e.to_string(), "t: filter=pcf with taps=5: pcf takes an even number of taps");
+        assert!(parse(&[("taps", "5"), ("filter", "none")]).is_ok());
+    }
+
+    #[test]
+    #[should_panic(expected = "not a choice of")]
+    fn a_choice_read_as_another_enum_panics() {
+        #[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]
+        enum Other {
+            A,
+            B,
+        }
+        parse(&[]).unwrap().choice::<Other>("filter");
     }
 
     #[test]

@@ -1,19 +1,93 @@
-//! The technique interface and the one table that lists every technique.
+//! The technique interface: what a technique is told when it is built and each frame, and the
+//! row ([`TechniqueDesc`]) it contributes to the registry ([`crate::registry`]).
 //!
 //! A technique answers one question per light: the illumination function S_l at every pixel's
 //! G-buffer surface point (1 lit, 0 shadowed, the visible fraction of an area light). The
-//! frame owns the G-buffer and the shading; a technique only fills its S_l layer. The CLI's
-//! `penumbra techniques`, the comparison report and the test matrix all read [`REGISTRY`].
+//! frame owns the G-buffer, the camera depth-stencil and the shading; a technique only fills its
+//! S_l layer.
 
-use crate::frame::{CpuGbuffer, FrameBindings, FrameSettings, FrameTargets, View};
+use crate::frame::{CameraDepthStencil, CpuGbuffer, FrameBindings, FrameSettings, FrameTargets, View};
 use crate::gpu_scene::GpuScene;
-use crate::params::{ParamDesc, Params};
-use crate::{Error, none, reference};
-use penumbra_gpu::{GpuContext, PassProfiler};
+use crate::params::{ParamDesc, ParamError, Params, Rule};
+use crate::{Error, Renderer};
 use glam::Vec3;
 use penumbra_gpu::wgpu;
+use penumbra_gpu::{GpuContext, PassProfiler};
 use penumbra_scene::Scene;
 use std::cell::OnceCell;
+
+/// What a technique reads of the frame besides group 0 (the frame uniform and the G-buffer),
+/// declared in its [`TechniqueDesc`] so that the frame hands it over and a reader of the table
+/// sees what each technique depends on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameInput {
+    /// The camera's depth-stencil target of the G-buffer pass ([`CameraDepthStencil`]): depth to
+    /// test against (read-only), and a stencil the technique may clear and count in.
+    CameraDepthStencil,
+    /// The G-buffer read back to the CPU ([`FrameContext::cpu_gbuffer`]).
+    CpuGbuffer,
+}
+
+impl FrameInput {
+    /// The name `penumbra techniques` prints.
+    pub fn name(self) -> &'static str {
+        match self {
+            FrameInput::CameraDepthStencil => "camera_depth_stencil",
+            FrameInput::CpuGbuffer => "cpu_gbuffer",
+        }
+    }
+}
+
+/// A debug AOV a technique can render: `penumbra render --aov NAME=FILE.exr`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DebugAov {
+    pub name: &'static str,
+    /// What it shows, channel by channel.
+    pub doc: &'static str,
+}
+
+/// One row of the technique table.
+pub struct TechniqueDesc {
+    pub name: &'static str,
+    /// One line: what it is and whom it is from.
+    pub description: &'static str,
+    pub params: &'static [ParamDesc],
+    /// Rules between parameters, checked when they are parsed (before any GPU work).
+    pub rules: &'static [Rule],
+    pub debug_aovs: &'static [DebugAov],
+    /// What it reads of the frame besides group 0.
+    pub frame_inputs: &'static [FrameInput],
+    /// Every WGSL module it builds, composed, by name (validated with naga in a unit test).
+    pub shaders: fn() -> Vec<(&'static str, String)>,
+    /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
+    pub construct: for<'a> fn(&Params, &TechniqueSetup<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
+}
+
+impl TechniqueDesc {
+    /// Checks `assignments` (`KEY=VALUE` pairs) against the declared parameters and rules.
+    pub fn parse(&self, assignments: &[(String, String)]) -> Result<Params, ParamError> {
+        Params::parse(self.name, self.params, self.rules, assignments)
+    }
+
+    /// Builds the technique for `renderer`'s scene, camera and size.
+    pub fn build<'a>(&'static self, params: Params, renderer: &'a Renderer<'_>) -> Result<BuiltTechnique<'a>, Error> {
+        assert_eq!(params.technique(), self.name, "parameters parsed for another technique");
+        let setup = renderer.setup(self);
+        let technique = renderer.gpu.scoped(|| (self.construct)(&params, &setup))??;
+        Ok(BuiltTechnique { desc: self, params, technique })
+    }
+
+    pub fn debug_aov(&self, name: &str) -> Option<&'static DebugAov> {
+        self.debug_aovs.iter().find(|a| a.name == name)
+    }
+}
+
+/// A technique built for one renderer, with the row and the parameters it was built from.
+pub struct BuiltTechnique<'a> {
+    pub desc: &'static TechniqueDesc,
+    pub params: Params,
+    pub(crate) technique: Box<dyn Technique + 'a>,
+}
 
 /// What a technique sees when it is built: enough to create its pipelines once.
 pub struct TechniqueSetup<'a> {
@@ -24,6 +98,24 @@ pub struct TechniqueSetup<'a> {
     pub view: &'a View,
     pub gpu_scene: &'a GpuScene,
     pub bindings: &'a FrameBindings,
+    pub(crate) desc: &'static TechniqueDesc,
+    pub(crate) targets: &'a FrameTargets,
+}
+
+/// The frame's camera depth-stencil, for a technique that declares
+/// [`FrameInput::CameraDepthStencil`].
+fn declared<'t>(desc: &TechniqueDesc, targets: &'t FrameTargets) -> Result<&'t CameraDepthStencil, Error> {
+    if desc.frame_inputs.contains(&FrameInput::CameraDepthStencil) {
+        Ok(&targets.depth_stencil)
+    } else {
+        Err(Error::Invalid(format!("technique '{}' reads the camera depth-stencil without declaring it in its frame_inputs", desc.name)))
+    }
+}
+
+impl<'a> TechniqueSetup<'a> {
+    pub fn camera_depth_stencil(&self) -> Result<&'a CameraDepthStencil, Error> {
+        declared(self.desc, self.targets)
+    }
 }
 
 /// What a technique sees each frame. For light l it renders S_l into
@@ -39,12 +131,20 @@ pub struct FrameContext<'a> {
     pub targets: &'a FrameTargets,
     pub bindings: &'a FrameBindings,
     pub profiler: &'a mut PassProfiler,
+    pub(crate) desc: &'static TechniqueDesc,
     pub(crate) cpu_gbuffer: &'a OnceCell<CpuGbuffer>,
 }
 
-impl FrameContext<'_> {
+impl<'a> FrameContext<'a> {
+    pub fn camera_depth_stencil(&self) -> Result<&'a CameraDepthStencil, Error> {
+        declared(self.desc, self.targets)
+    }
+
     /// The G-buffer on the CPU, read back once per frame on first use (timed as its own section).
     pub fn cpu_gbuffer(&mut self) -> Result<&CpuGbuffer, Error> {
+        if !self.desc.frame_inputs.contains(&FrameInput::CpuGbuffer) {
+            return Err(Error::Invalid(format!("technique '{}' reads the G-buffer on the CPU without declaring it in its frame_inputs", self.desc.name)));
+        }
         if self.cpu_gbuffer.get().is_none() {
             let (gpu, targets) = (self.gpu, self.targets);
             let gbuffer = self.profiler.cpu_section(gpu, "gbuffer/readback", || CpuGbuffer::read(gpu, targets))?;
@@ -107,14 +207,8 @@ pub trait Technique {
         None
     }
 
-    /// The technique's own debug AOVs, (name, what it holds); `penumbra render --aov
-    /// NAME=FILE.exr` writes them. None by default.
-    fn debug_aovs(&self) -> &'static [(&'static str, &'static str)] {
-        &[]
-    }
-
-    /// Renders the named debug AOVs (names from `debug_aovs`) for the frame just rendered,
-    /// through [`crate::Renderer::debug_aovs`], so frames that do not ask pay nothing.
+    /// Renders the named debug AOVs (names from the row's `debug_aovs`) for the frame just
+    /// rendered, through [`crate::Renderer::debug_aovs`], so frames that do not ask pay nothing.
     fn render_debug_aovs(&mut self, _ctx: &mut FrameContext<'_>, _names: &[&str]) -> Result<Vec<DebugImage>, Error> {
         Ok(Vec::new())
     }
@@ -124,27 +218,4 @@ pub trait Technique {
 pub struct DebugImage {
     pub name: &'static str,
     pub channels: Vec<(String, Vec<f32>)>,
-}
-
-/// One row of the technique table.
-pub struct TechniqueDesc {
-    pub name: &'static str,
-    /// One line: what it is and whom it is from.
-    pub description: &'static str,
-    pub params: &'static [ParamDesc],
-    /// The debug AOVs `render --aov NAME=FILE.exr` can ask for: (name, what it shows).
-    pub debug_aovs: &'static [(&'static str, &'static str)],
-    /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
-    pub construct: for<'a> fn(&Params, &TechniqueSetup<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
-}
-
-/// Every technique penumbra has, by name.
-pub static REGISTRY: &[TechniqueDesc] = &[reference::DESC, none::DESC, crate::planar_projection::DESC, crate::projective_texture::DESC, crate::shadow_volume::DESC, crate::shadow_map::DESC];
-
-/// Finds a technique by name; the error lists the known names.
-pub fn find(name: &str) -> Result<&'static TechniqueDesc, Error> {
-    REGISTRY.iter().find(|t| t.name == name).ok_or_else(|| Error::UnknownTechnique {
-        name: name.to_string(),
-        known: REGISTRY.iter().map(|t| t.name).collect::<Vec<_>>().join(", "),
-    })
 }

@@ -16,8 +16,8 @@ fn render(gpu: &GpuContext, scene: &Scene, width: u32, height: u32, technique: &
     let settings = FrameSettings { width, height, camera: 0, spp: 1, seed: 7 };
     let renderer = Renderer::new(gpu, scene, &settings).unwrap();
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique(technique, &sets, &renderer.setup()).unwrap();
-    let frame = renderer.render(technique.as_mut()).unwrap();
+    let mut technique = penumbra::build_technique(technique, &sets, &renderer).unwrap();
+    let frame = renderer.render(&mut technique).unwrap();
     renderer.read_images(frame).unwrap()
 }
 
@@ -247,7 +247,7 @@ fn named_receivers_limit_the_shadows_to_those_meshes() {
     let settings = FrameSettings { width: 32, height: 32, camera: 0, spp: 1, seed: 0 };
     let renderer = Renderer::new(&gpu, &scene, &settings).unwrap();
     let sets = [("receivers".to_string(), "ground,roof".to_string())];
-    let e = penumbra::build_technique("planar_projection", &sets, &renderer.setup()).err().expect("an unknown mesh is an error");
+    let e = penumbra::build_technique("planar_projection", &sets, &renderer).err().expect("an unknown mesh is an error");
     assert!(e.to_string().contains("no mesh 'roof'"), "{e}");
 }
 

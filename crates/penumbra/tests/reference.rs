@@ -10,8 +10,8 @@ fn render(gpu: &GpuContext, scene: &Scene, size: u32, technique: &str, sets: &[(
     let settings = FrameSettings { width: size, height: size, camera: 0, spp: 1, seed: 7 };
     let renderer = Renderer::new(gpu, scene, &settings).unwrap();
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique(technique, &sets, &renderer.setup()).unwrap();
-    let frame = renderer.render(technique.as_mut()).unwrap();
+    let mut technique = penumbra::build_technique(technique, &sets, &renderer).unwrap();
+    let frame = renderer.render(&mut technique).unwrap();
     renderer.read_images(frame).unwrap()
 }
 

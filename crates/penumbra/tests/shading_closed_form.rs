@@ -55,8 +55,8 @@ fn check(scene: &Scene, expected: impl Fn(Vec3, Vec3) -> Vec3) {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
     let settings = FrameSettings { width: SIZE, height: SIZE, camera: 0, spp: 1, seed: 0 };
     let renderer = Renderer::new(&gpu, scene, &settings).unwrap();
-    let mut technique = penumbra::build_technique("none", &[], &renderer.setup()).unwrap();
-    let frame = renderer.render(technique.as_mut()).unwrap();
+    let mut technique = penumbra::build_technique("none", &[], &renderer).unwrap();
+    let frame = renderer.render(&mut technique).unwrap();
     let images = renderer.read_images(frame).unwrap();
     let mut checked = 0;
     let mut worst = 0.0f32;

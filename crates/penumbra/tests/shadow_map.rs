@@ -17,8 +17,8 @@ fn render_at(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &s
     let settings = FrameSettings { width: size, height: size, camera: 0, spp: 1, seed: 7 };
     let renderer = Renderer::new(gpu, scene, &settings).unwrap();
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique(technique, &sets, &renderer.setup()).unwrap();
-    let frame = renderer.render(technique.as_mut()).unwrap();
+    let mut technique = penumbra::build_technique(technique, &sets, &renderer).unwrap();
+    let frame = renderer.render(&mut technique).unwrap();
     renderer.read_images(frame).unwrap()
 }
 
@@ -262,9 +262,9 @@ fn debug_aovs(gpu: &GpuContext, scene: &Scene, sets: &[(&str, &str)]) -> Vec<(St
     let settings = FrameSettings { width: SIZE, height: SIZE, camera: 0, spp: 1, seed: 7 };
     let renderer = Renderer::new(gpu, scene, &settings).unwrap();
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique("shadow_map", &sets, &renderer.setup()).unwrap();
-    renderer.render(technique.as_mut()).unwrap();
-    let images = renderer.debug_aovs(technique.as_mut(), &["shadow_map", "texel_density"]).unwrap();
+    let mut technique = penumbra::build_technique("shadow_map", &sets, &renderer).unwrap();
+    renderer.render(&mut technique).unwrap();
+    let images = renderer.debug_aovs(&mut technique, &["shadow_map", "texel_density"]).unwrap();
     images.into_iter().map(|i| (i.name.to_string(), i.channels.into_iter().map(|(_, c)| c).collect())).collect()
 }
 

@@ -30,16 +30,16 @@ impl<'a> Bench<'a> {
     }
 
     fn render(&self, technique: &str, params: &[(&str, &str)]) -> FrameImages {
-        let mut t = penumbra::build_technique(technique, &sets(params), &self.renderer.setup()).unwrap();
-        let frame = self.renderer.render(t.as_mut()).unwrap();
+        let mut t = penumbra::build_technique(technique, &sets(params), &self.renderer).unwrap();
+        let frame = self.renderer.render(&mut t).unwrap();
         self.renderer.read_images(frame).unwrap()
     }
 
     /// The signed stencil count of every light (debug AOV `stencil`) and S_l.
     fn stencil(&self, params: &[(&str, &str)]) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
-        let mut t = penumbra::build_technique("shadow_volume", &sets(params), &self.renderer.setup()).unwrap();
-        let frame = self.renderer.render(t.as_mut()).unwrap();
-        let images = self.renderer.debug_aovs(t.as_mut(), &["stencil"]).unwrap();
+        let mut t = penumbra::build_technique("shadow_volume", &sets(params), &self.renderer).unwrap();
+        let frame = self.renderer.render(&mut t).unwrap();
+        let images = self.renderer.debug_aovs(&mut t, &["stencil"]).unwrap();
         let counts = images[0].channels.iter().filter(|(name, _)| name.starts_with("light")).map(|(_, c)| c.clone()).collect();
         (counts, self.renderer.read_images(frame).unwrap().visibility)
     }
@@ -328,11 +328,11 @@ fn debug_aovs_show_the_count_and_the_volumes_fill() {
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("plane-sphere").unwrap();
     let bench = Bench::new(&gpu, &scene);
-    let mut t = penumbra::build_technique("shadow_volume", &[], &bench.renderer.setup()).unwrap();
-    assert_eq!(t.debug_aovs().iter().map(|(n, _)| *n).collect::<Vec<_>>(), ["stencil", "volumes"]);
-    let frame = bench.renderer.render(t.as_mut()).unwrap();
+    let mut t = penumbra::build_technique("shadow_volume", &[], &bench.renderer).unwrap();
+    assert_eq!(t.desc.debug_aovs.iter().map(|a| a.name).collect::<Vec<_>>(), ["stencil", "volumes"]);
+    let frame = bench.renderer.render(&mut t).unwrap();
     let s = bench.renderer.read_images(frame).unwrap().visibility.remove(0);
-    let images = bench.renderer.debug_aovs(t.as_mut(), &["stencil", "volumes"]).unwrap();
+    let images = bench.renderer.debug_aovs(&mut t, &["stencil", "volumes"]).unwrap();
     let channel = |image: usize, name: &str| images[image].channels.iter().find(|(n, _)| n == name).unwrap().1.clone();
     // The count is 0 exactly where the frame is lit (or on background) and positive in shadow.
     let count = channel(0, "light0");

@@ -1,9 +1,6 @@
 // Unshadowed direct lighting, the WGSL twin of `penumbra_scene::radiometry` (see there for the
-// derivations and the tests). Needs common/frame.wgsl.
-
-const PI: f32 = 3.14159265358979;
-// Sides of the polygon standing in for a disk (radiometry::DISK_SEGMENTS).
-const DISK_SEGMENTS: u32 = 64u;
+// derivations and the tests). Needs common/frame.wgsl, and PI and DISK_SEGMENTS (the sides of
+// the polygon standing in for a disk, radiometry::DISK_SEGMENTS) from shaders::shared_constants.
 
 // A convex polygon to integrate, produced vertex by vertex so no array is needed.
 struct Polygon {
@@ -116,28 +113,28 @@ fn on_emitting_side(p: vec3<f32>, on_plane: vec3<f32>, emit_normal: vec3<f32>, t
 
 // Projected solid angle of an area light's emitting side seen from (p, n); 0 for punctual lights.
 fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let kind = light.info.x;
-    let two_sided = light.info.y != 0u;
-    let center = light.position.xyz;
+    let kind = light.kind;
+    let two_sided = light.two_sided != 0u;
+    let center = light.ws_position;
     switch kind {
         case LIGHT_RECT: {
-            let u = light.u_half.xyz;
-            let v = light.v_half.xyz;
+            let u = light.ws_u_half;
+            let v = light.ws_v_half;
             if !on_emitting_side(p, center, cross(u, v), two_sided) {
                 return 0.0;
             }
             return polygon_projected_solid_angle(p, n, Polygon(POLY_QUAD, center, u, v, 0u));
         }
         case LIGHT_DISK: {
-            let normal = light.direction.xyz;
+            let normal = light.ws_direction;
             if !on_emitting_side(p, center, normal, two_sided) {
                 return 0.0;
             }
-            return polygon_projected_solid_angle(p, n, disk_polygon(center, normal, light.direction.w));
+            return polygon_projected_solid_angle(p, n, disk_polygon(center, normal, light.radius));
         }
         case LIGHT_SPHERE: {
             // The sphere's silhouette disk subtends the same directions (radiometry::sphere_silhouette_disk).
-            let radius = light.direction.w;
+            let radius = light.radius;
             let to_center = center - p;
             let d2 = dot(to_center, to_center);
             if d2 <= radius * radius {
@@ -151,8 +148,8 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
         }
         case LIGHT_MESH: {
             var total = 0.0;
-            for (var t = 0u; t < light.info.w; t++) {
-                let first = light.info.z + 3u * t;
+            for (var t = 0u; t < light.emitter_triangles; t++) {
+                let first = light.first_emitter_vertex + 3u * t;
                 let v0 = emitter_vertices[first].xyz;
                 let emit_normal = cross(emitter_vertices[first + 1u].xyz - v0, emitter_vertices[first + 2u].xyz - v0);
                 if on_emitting_side(p, v0, emit_normal, two_sided) {
@@ -166,15 +163,15 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
 }
 
 fn is_area_light(light: Light) -> bool {
-    return light.info.x >= LIGHT_RECT;
+    return light.kind >= LIGHT_RECT;
 }
 
 // Unit vector from p toward a punctual light.
 fn punctual_direction(light: Light, p: vec3<f32>) -> vec3<f32> {
-    if light.info.x == LIGHT_DIRECTIONAL {
-        return -light.direction.xyz;
+    if light.kind == LIGHT_DIRECTIONAL {
+        return -light.ws_direction;
     }
-    return normalize(light.position.xyz - p);
+    return normalize(light.ws_position - p);
 }
 
 // Does any of the light reach the front of the surface geometrically (ignoring occluders)?
@@ -188,23 +185,23 @@ fn light_faces_surface(light: Light, p: vec3<f32>, n: vec3<f32>) -> bool {
 
 // Unshadowed irradiance [W/m²] at (p, n) (radiometry::punctual_irradiance and area_light_irradiance).
 fn unshadowed_irradiance(light: Light, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    switch light.info.x {
+    switch light.kind {
         case LIGHT_DIRECTIONAL: {
-            return light.color.rgb * max(dot(n, -light.direction.xyz), 0.0);
+            return light.color * max(dot(n, -light.ws_direction), 0.0);
         }
         case LIGHT_POINT, LIGHT_SPOT: {
-            let to_light = light.position.xyz - p;
+            let to_light = light.ws_position - p;
             let r2 = dot(to_light, to_light);
             let l = to_light / sqrt(r2);
             var cone = 1.0;
-            if light.info.x == LIGHT_SPOT {
-                let t = clamp((dot(light.direction.xyz, -l) - light.u_half.x) * light.u_half.y, 0.0, 1.0);
+            if light.kind == LIGHT_SPOT {
+                let t = clamp((dot(light.ws_direction, -l) - light.spot_cos_outer) * light.spot_scale, 0.0, 1.0);
                 cone = t * t;
             }
-            return light.color.rgb * cone * max(dot(n, l), 0.0) / r2;
+            return light.color * cone * max(dot(n, l), 0.0) / r2;
         }
         default: {
-            return light.color.rgb * area_projected_solid_angle(light, p, n);
+            return light.color * area_projected_solid_angle(light, p, n);
         }
     }
 }

@@ -6,9 +6,14 @@ use penumbra_scene::{Camera, Projection};
 /// The camera of one frame.
 #[derive(Clone, Copy, Debug)]
 pub struct View {
-    /// Reversed-Z: depth 1.0 is the near plane, 0.0 the far plane (or infinity); see
-    /// [`Camera::clip_from_camera`].
+    /// The rasteriser's projection, which every camera pass (the G-buffer, stencil marks,
+    /// shadow volumes) draws through: reversed-Z (depth 1.0 at the near plane) with the far
+    /// plane at infinity for a perspective camera, so that shadow volumes' caps at infinity
+    /// are never clipped; an orthographic camera's own projection.
     pub clip_from_world: Mat4,
+    /// The camera's own projection with its far plane ([`Camera::clip_from_camera`]): the
+    /// frustum it sees, which shadow maps are fitted to.
+    pub frustum_clip_from_world: Mat4,
     pub camera_from_world: Mat4,
     pub ws_eye: Vec3,
     /// Unit view direction (the camera's -Z in world space).
@@ -20,8 +25,13 @@ impl View {
     pub fn new(camera: &Camera, aspect: f32) -> View {
         let camera_from_world = camera.world_from_camera.inverse();
         let clip_from_camera = camera.clip_from_camera(aspect);
+        let raster_from_camera = match camera.projection {
+            Projection::Perspective { yfov, znear, .. } => Mat4::perspective_infinite_reverse_rh(yfov, aspect, znear),
+            Projection::Orthographic { .. } => clip_from_camera,
+        };
         View {
-            clip_from_world: clip_from_camera * camera_from_world,
+            clip_from_world: raster_from_camera * camera_from_world,
+            frustum_clip_from_world: clip_from_camera * camera_from_world,
             camera_from_world,
             ws_eye: camera.ws_position(),
             ws_forward: camera.world_from_camera.transform_vector3(-Vec3::Z).normalize(),
@@ -61,9 +71,16 @@ mod tests {
         let projection = Projection::Perspective { yfov: 1.0, aspect: None, znear: 0.5, zfar: Some(100.0) };
         let camera = Camera::look_at("c", Vec3::ZERO, -Vec3::Z, Vec3::Y, projection);
         let view = View::new(&camera, 1.0);
-        let near = view.clip_from_world.project_point3(Vec3::new(0.0, 0.0, -0.5));
-        let far = view.clip_from_world.project_point3(Vec3::new(0.0, 0.0, -100.0));
+        let near = view.frustum_clip_from_world.project_point3(Vec3::new(0.0, 0.0, -0.5));
+        let far = view.frustum_clip_from_world.project_point3(Vec3::new(0.0, 0.0, -100.0));
         assert!((near.z - 1.0).abs() < 1e-5 && far.z.abs() < 1e-5, "near {near} far {far}");
+        // The rasteriser's far plane is at infinity; x and y are the camera's.
+        let raster_near = view.clip_from_world.project_point3(Vec3::new(0.0, 0.0, -0.5));
+        let at_infinity = view.clip_from_world * glam::Vec4::new(0.3, 0.2, -1.0, 0.0);
+        assert!((raster_near.z - 1.0).abs() < 1e-5 && at_infinity.z.abs() < 1e-7, "near {raster_near} infinity {at_infinity}");
+        let p = Vec3::new(0.3, -0.2, -7.0);
+        let (a, b) = (view.clip_from_world.project_point3(p), view.frustum_clip_from_world.project_point3(p));
+        assert!((a.x - b.x).abs() < 1e-6 && (a.y - b.y).abs() < 1e-6);
     }
 
     #[test]

@@ -1,54 +1,41 @@
-//! The G-buffer pass: every mesh drawn once from the camera.
+//! The G-buffer pass: every mesh drawn once from the camera into the G-buffer and the frame's
+//! camera depth-stencil, the one camera depth pass of the frame (techniques that test against
+//! camera depth load it, [`crate::technique::FrameInput::CameraDepthStencil`]).
 
-use super::{DEPTH_FORMAT, FrameTargets, GBUFFER_FORMAT, View, storage_entry, uniform_entry};
+use super::{FrameTargets, GBUFFER_FORMAT};
 use crate::gpu_scene::{GpuScene, GpuVertex};
-use penumbra_gpu::wgpu::{self, util::DeviceExt};
+use penumbra_gpu::layout::{self, ALL_STAGES};
+use penumbra_gpu::wgpu;
 use penumbra_gpu::{GpuContext, PassTimestamps};
 
-pub const SOURCE: &str = include_str!("gbuffer.wgsl");
+pub fn source() -> String {
+    [crate::shaders::FRAME_UNIFORM, include_str!("gbuffer.wgsl")].join("\n")
+}
 
 pub struct GbufferPass {
     /// Back faces culled: single-sided materials (glTF's default).
     culled: wgpu::RenderPipeline,
     /// Both faces drawn: double-sided materials.
     unculled: wgpu::RenderPipeline,
+    /// The frame uniform and the materials.
     group: wgpu::BindGroup,
 }
 
 impl GbufferPass {
-    pub fn new(gpu: &GpuContext, scene: &GpuScene, view: &View) -> GbufferPass {
+    /// `frame_uniform`: the frame's uniform buffer (group 0, binding 0 of every pass).
+    pub fn new(gpu: &GpuContext, scene: &GpuScene, frame_uniform: &wgpu::Buffer, depth_format: wgpu::TextureFormat) -> GbufferPass {
         let device = &gpu.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("gbuffer"),
-            source: wgpu::ShaderSource::Wgsl(SOURCE.into()),
-        });
-        let vertex_stage = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("gbuffer group 0"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry { visibility: vertex_stage, ..uniform_entry(0) },
-                wgpu::BindGroupLayoutEntry { visibility: vertex_stage, ..storage_entry(1) },
-            ],
-        });
-        let camera = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("gbuffer camera"),
-            contents: bytemuck::bytes_of(&view.clip_from_world.to_cols_array()),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("gbuffer group 0"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: scene.materials.as_entire_binding() },
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("gbuffer"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32];
+        let module = penumbra_gpu::shader_module(device, "gbuffer", &source());
+        // Not the frame's group 0: that one samples the G-buffer this pass writes.
+        let group_layout = layout::bind_group_layout(
+            device,
+            "gbuffer group 0",
+            &[layout::uniform(0, ALL_STAGES), layout::storage(1, wgpu::ShaderStages::FRAGMENT)],
+        );
+        let group = layout::bind_group(device, "gbuffer group 0", &group_layout, &[frame_uniform.as_entire_binding(), scene.materials.as_entire_binding()]);
+        let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout)]);
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32];
+        let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into())];
         let pipeline = |cull_mode| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("gbuffer"),
@@ -65,7 +52,7 @@ impl GbufferPass {
                 },
                 primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode, ..Default::default() },
                 depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
+                    format: depth_format,
                     depth_write_enabled: Some(true),
                     // reversed-Z: nearer is larger
                     depth_compare: Some(wgpu::CompareFunction::Greater),
@@ -73,12 +60,7 @@ impl GbufferPass {
                     bias: Default::default(),
                 }),
                 multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_gbuffer"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into())],
-                }),
+                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some("fs_gbuffer"), compilation_options: Default::default(), targets: &targets }),
                 multiview_mask: None,
                 cache: None,
             })
@@ -87,23 +69,17 @@ impl GbufferPass {
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
-        let clear = |view| {
-            Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store },
-            })
-        };
+        let clear = |view| Some(penumbra_gpu::color_attachment(view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)));
         let v = &targets.gbuffer_views;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gbuffer"),
             color_attachments: &[clear(&v[0]), clear(&v[1]), clear(&v[2]), clear(&v[3])],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &targets.depth_view,
+                view: &targets.depth_stencil.view,
                 // reversed-Z: clear to the far plane
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
+                // Scratch for the techniques, which clear it in their own passes.
+                stencil_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Discard }),
             }),
             timestamp_writes: stamps.as_ref().map(|t| t.render()),
             occlusion_query_set: None,
@@ -112,13 +88,6 @@ impl GbufferPass {
         pass.set_bind_group(0, &self.group, &[]);
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        if !scene.single_sided.is_empty() {
-            pass.set_pipeline(&self.culled);
-            pass.draw_indexed(scene.single_sided.clone(), 0, 0..1);
-        }
-        if !scene.double_sided.is_empty() {
-            pass.set_pipeline(&self.unculled);
-            pass.draw_indexed(scene.double_sided.clone(), 0, 0..1);
-        }
+        scene.draw_culled_and_unculled(&mut pass, &self.culled, &self.unculled);
     }
 }

@@ -1,38 +1,40 @@
-// G-buffer pass: one draw of every mesh from the camera, writing the surface each pixel sees.
+// G-buffer pass: one draw of every mesh from the camera, writing the surface each pixel sees and
+// the frame's camera depth-stencil. Needs common/frame_uniform.wgsl (group 0, binding 0).
 
-struct Camera {
-    clip_from_world: mat4x4<f32>,
-};
-
+// `penumbra::gpu_scene::GpuMaterial`.
 struct Material {
-    base_color: vec4<f32>,
-    // rgb: emitted radiance; w: 1 when double-sided.
-    emission: vec4<f32>,
+    base_color: vec3<f32>,
+    // 1 when both faces are drawn.
+    double_sided: u32,
+    // Emitted radiance.
+    emission: vec3<f32>,
 };
 
-@group(0) @binding(0) var<uniform> camera: Camera;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
 
 struct VertexIn {
     @location(0) ws_position: vec3<f32>,
     @location(1) ws_normal: vec3<f32>,
     @location(2) material: u32,
+    @location(3) mesh: u32,
 };
 
 struct VertexOut {
-    @builtin(position) clip_position: vec4<f32>,
+    @invariant @builtin(position) clip_position: vec4<f32>,
     @location(0) ws_position: vec3<f32>,
     @location(1) ws_normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
+    @location(3) @interpolate(flat) mesh: u32,
 };
 
 @vertex
 fn vs_gbuffer(v: VertexIn) -> VertexOut {
     var out: VertexOut;
-    out.clip_position = camera.clip_from_world * vec4<f32>(v.ws_position, 1.0);
+    out.clip_position = camera_clip(vec4<f32>(v.ws_position, 1.0));
     out.ws_position = v.ws_position;
     out.ws_normal = v.ws_normal;
     out.material = v.material;
+    out.mesh = v.mesh;
     return out;
 }
 
@@ -52,7 +54,7 @@ fn fs_gbuffer(in: VertexOut, @builtin(front_facing) front_facing: bool) -> Gbuff
     var out: GbufferOut;
     out.ws_position = vec4<f32>(in.ws_position, 1.0);
     out.ws_normal = vec4<f32>(ws_normal, 0.0);
-    out.albedo = vec4<f32>(material.base_color.rgb, 1.0);
-    out.emission = vec4<f32>(material.emission.rgb, 1.0);
+    out.albedo = vec4<f32>(material.base_color, f32(in.mesh));
+    out.emission = vec4<f32>(material.emission, 1.0);
     return out;
 }

@@ -56,10 +56,10 @@ impl CpuGbuffer {
 }
 
 impl FrameImages {
-    pub(super) fn read(gpu: &GpuContext, targets: &FrameTargets, view: &View, lights: usize) -> Result<FrameImages, Error> {
+    /// The frame's buffers, with `visibility` (S_l per light) read by the caller.
+    pub(super) fn read(gpu: &GpuContext, targets: &FrameTargets, view: &View, visibility: Vec<Vec<f32>>) -> Result<FrameImages, Error> {
         let gbuffer = CpuGbuffer::read(gpu, targets)?;
         let depth = gbuffer.ws_position.iter().map(|p| p.map_or(f32::INFINITY, |p| view.distance(p))).collect();
-        let visibility = (0..lights).map(|l| read_f32_layer(gpu, &targets.visibility, l as u32, 1)).collect::<Result<_, _>>()?;
         Ok(FrameImages {
             width: targets.width,
             height: targets.height,

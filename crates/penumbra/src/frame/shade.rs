@@ -1,6 +1,7 @@
 //! The shading pass: sums every light's unshadowed Lambertian contribution weighted by S_l.
 
-use super::{FrameBindings, FrameTargets, RADIANCE_FORMAT, draw_fullscreen, float_texture_entry, fullscreen_pipeline};
+use super::{FrameBindings, FrameTargets, RADIANCE_FORMAT};
+use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::{GpuContext, PassTimestamps};
 
@@ -16,24 +17,27 @@ pub struct ShadePass {
 
 impl ShadePass {
     pub fn new(gpu: &GpuContext, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
-        let layout = gpu.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shade group 1: S_l"),
-            entries: &[float_texture_entry(0, wgpu::TextureViewDimension::D2Array)],
-        });
-        let view = targets.visibility.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(wgpu::TextureViewDimension::D2Array),
-            ..Default::default()
-        });
-        let visibility_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shade group 1: S_l"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) }],
-        });
-        let pipeline = fullscreen_pipeline(gpu, "shade", &source(), "fs_shade", &[Some(&bindings.frame_layout), Some(&layout)], RADIANCE_FORMAT);
+        let device = &gpu.device;
+        let layout = layout::bind_group_layout(device, "shade group 1: S_l", &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array)]);
+        let view = targets.visibility.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+        let visibility_group = layout::bind_group(device, "shade group 1: S_l", &layout, &[wgpu::BindingResource::TextureView(&view)]);
+        let module = penumbra_gpu::shader_module(device, "shade", &source());
+        let pipeline = penumbra_gpu::fullscreen_pipeline(
+            device,
+            &penumbra_gpu::Fullscreen {
+                label: "shade",
+                module: &module,
+                fragment: "fs_shade",
+                groups: &[Some(&bindings.frame_layout), Some(&layout)],
+                targets: &[Some(RADIANCE_FORMAT.into())],
+                constants: &[],
+            },
+        );
         ShadePass { pipeline, visibility_group, radiance_view: targets.radiance.create_view(&Default::default()) }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, bindings: &FrameBindings, stamps: Option<PassTimestamps<'_>>) {
-        draw_fullscreen(encoder, "shade", &self.radiance_view, &self.pipeline, &[&bindings.frame_group, &self.visibility_group], stamps);
+        let groups = [Some(&bindings.frame_group), Some(&self.visibility_group)];
+        penumbra_gpu::draw_fullscreen(encoder, "shade", &self.radiance_view, &self.pipeline, &groups, stamps);
     }
 }

@@ -13,7 +13,7 @@ fn fs_shade(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     }
     let albedo = textureLoad(gbuffer_albedo, pixel, 0).rgb;
     var radiance = textureLoad(gbuffer_emission, pixel, 0).rgb + albedo * frame.ambient.rgb;
-    for (var l = 0u; l < frame.size.z; l++) {
+    for (var l = 0u; l < frame.light_count; l++) {
         let s = textureLoad(visibility, pixel, l, 0).r;
         if s > 0.0 {
             radiance += s * albedo / PI * unshadowed_irradiance(lights[l], surface.ws_position, surface.ws_normal);

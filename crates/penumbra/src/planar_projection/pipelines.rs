@@ -1,24 +1,18 @@
-//! The render pipelines of `planar_projection`: depth pre-pass, receiver marking, the lit
-//! base, the stencil reset between batches and the projected occluders.
+//! The render pipelines of `planar_projection`: receiver marking, the stencil reset between
+//! batches and the projected occluders, all against the frame's camera depth-stencil.
 
 use crate::frame::VISIBILITY_FORMAT;
 use crate::gpu_scene::GpuVertex;
 use penumbra_gpu::wgpu;
-
-/// Camera depth and receiver ids; Depth24PlusStencil8 is guaranteed by WebGPU.
-pub const DEPTH_STENCIL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth24PlusStencil8;
 
 /// Pushes the projected occluders toward the camera (reversed-Z: larger is nearer), so that
 /// they pass the depth test against the receiver they lie on instead of z-fighting with it.
 const SHADOW_DEPTH_BIAS: wgpu::DepthBiasState = wgpu::DepthBiasState { constant: 8, slope_scale: 2.0, clamp: 0.0 };
 
 pub struct Pipelines {
-    /// Camera depth of every mesh: [back faces culled, both faces] as the G-buffer draws them.
-    pub prepass: [wgpu::RenderPipeline; 2],
-    /// Stencil = receiver id where the receiver is the visible surface (equal-depth test).
+    /// Stencil = receiver id where the receiver is the visible surface (equal-depth test):
+    /// [back faces culled, both faces] as the G-buffer draws them.
     pub mark: [wgpu::RenderPipeline; 2],
-    /// S_l = the lit term on every pixel.
-    pub base: wgpu::RenderPipeline,
     /// Stencil = 0 everywhere, before the next batch of receiver ids.
     pub stencil_reset: wgpu::RenderPipeline,
     /// Occluders through the shadow matrix: S_l = 0 where the stencil holds the receiver's id,
@@ -32,18 +26,17 @@ struct Stencil {
     write_mask: u32,
 }
 
-const KEEP: Stencil = Stencil { face: wgpu::StencilFaceState::IGNORE, write_mask: 0 };
-
 fn stencil_op(compare: wgpu::CompareFunction, pass_op: wgpu::StencilOperation) -> Stencil {
     let face =
         wgpu::StencilFaceState { compare, fail_op: wgpu::StencilOperation::Keep, depth_fail_op: wgpu::StencilOperation::Keep, pass_op };
     Stencil { face, write_mask: 0xff }
 }
 
-fn depth_stencil(compare: wgpu::CompareFunction, write: bool, stencil: Stencil, bias: wgpu::DepthBiasState) -> wgpu::DepthStencilState {
+/// The camera depth is read-only here: every state tests it and none writes it.
+fn depth_stencil(format: wgpu::TextureFormat, compare: wgpu::CompareFunction, stencil: Stencil, bias: wgpu::DepthBiasState) -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
-        format: DEPTH_STENCIL_FORMAT,
-        depth_write_enabled: Some(write),
+        format,
+        depth_write_enabled: Some(false),
         depth_compare: Some(compare),
         stencil: wgpu::StencilState { front: stencil.face, back: stencil.face, read_mask: 0xff, write_mask: stencil.write_mask },
         bias,
@@ -52,84 +45,50 @@ fn depth_stencil(compare: wgpu::CompareFunction, write: bool, stencil: Stencil, 
 
 struct Stage<'a> {
     vs: &'a str,
-    fs: Option<&'a str>,
+    fs: &'a str,
     color_writes: wgpu::ColorWrites,
     cull_mode: Option<wgpu::Face>,
     depth_stencil: wgpu::DepthStencilState,
 }
 
 impl Pipelines {
-    /// `layouts`: groups 0 (frame), 1 (light) and 2 (the technique's); the depth pre-pass
-    /// uses group 2 only.
-    pub fn new(device: &wgpu::Device, source: &str, layouts: [&wgpu::BindGroupLayout; 3]) -> Pipelines {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("planar_projection"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let pipeline_layout = |groups: &[Option<&wgpu::BindGroupLayout>]| {
-            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("planar_projection"),
-                bind_group_layouts: groups,
-                immediate_size: 0,
-            })
-        };
-        let layout = pipeline_layout(&layouts.map(Some));
-        let prepass_layout = pipeline_layout(&[None, None, Some(layouts[2])]);
+    /// `layout`: groups 0 (frame), 1 (light) and 2 (the projections); `depth_format` the
+    /// camera depth-stencil's.
+    pub fn new(device: &wgpu::Device, source: &str, layout: &wgpu::PipelineLayout, depth_format: wgpu::TextureFormat) -> Pipelines {
+        let module = penumbra_gpu::shader_module(device, "planar_projection", source);
         let no_bias = wgpu::DepthBiasState::default();
         use wgpu::{ColorWrites as W, CompareFunction as C, StencilOperation as S};
-        let build = |label: &str, vs, fs: Option<&str>, color_writes, cull_mode, depth_stencil| {
-            let layout = if fs.is_none() { &prepass_layout } else { &layout };
-            pipeline(device, &module, layout, label, Stage { vs, fs, color_writes, cull_mode, depth_stencil })
-        };
+        let build = |label: &str, vs, fs, color_writes, cull_mode, depth_stencil| pipeline(device, &module, layout, label, Stage { vs, fs, color_writes, cull_mode, depth_stencil });
         let culled = Some(wgpu::Face::Back);
-        let prepass_state = || depth_stencil(C::Greater, true, KEEP, no_bias);
-        let mark_state = || depth_stencil(C::Equal, false, stencil_op(C::Always, S::Replace), no_bias);
+        let mark_state = || depth_stencil(depth_format, C::Equal, stencil_op(C::Always, S::Replace), no_bias);
         // The marking and the stencil reset share the S_l pass but write no colour.
-        let quiet = Some("fs_stencil_only");
+        let quiet = "fs_stencil_only";
         Pipelines {
-            prepass: [
-                build("planar_projection prepass", "vs_camera", None, W::empty(), culled, prepass_state()),
-                build("planar_projection prepass", "vs_camera", None, W::empty(), None, prepass_state()),
-            ],
             mark: [
                 build("planar_projection mark", "vs_camera", quiet, W::empty(), culled, mark_state()),
                 build("planar_projection mark", "vs_camera", quiet, W::empty(), None, mark_state()),
             ],
-            base: build(
-                "planar_projection base",
-                "vs_fullscreen",
-                Some("fs_base"),
-                W::ALL,
-                None,
-                depth_stencil(C::Always, false, KEEP, no_bias),
-            ),
             stencil_reset: build(
                 "planar_projection stencil reset",
                 "vs_fullscreen",
                 quiet,
                 W::empty(),
                 None,
-                depth_stencil(C::Always, false, stencil_op(C::Always, S::Zero), no_bias),
+                depth_stencil(depth_format, C::Always, stencil_op(C::Always, S::Zero), no_bias),
             ),
             project: build(
                 "planar_projection project",
                 "vs_project",
-                Some("fs_project"),
+                "fs_project",
                 W::ALL,
                 None,
-                depth_stencil(C::GreaterEqual, false, stencil_op(C::Equal, S::Zero), SHADOW_DEPTH_BIAS),
+                depth_stencil(depth_format, C::GreaterEqual, stencil_op(C::Equal, S::Zero), SHADOW_DEPTH_BIAS),
             ),
         }
     }
 }
 
-fn pipeline(
-    device: &wgpu::Device,
-    module: &wgpu::ShaderModule,
-    layout: &wgpu::PipelineLayout,
-    label: &str,
-    stage: Stage,
-) -> wgpu::RenderPipeline {
+fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, layout: &wgpu::PipelineLayout, label: &str, stage: Stage) -> wgpu::RenderPipeline {
     // Positions only (location 0 of GpuVertex); the full-screen passes take no vertex buffer.
     let attributes = wgpu::vertex_attr_array![0 => Float32x3];
     let vertex_buffer = wgpu::VertexBufferLayout {
@@ -146,12 +105,7 @@ fn pipeline(
         primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode: stage.cull_mode, ..Default::default() },
         depth_stencil: Some(stage.depth_stencil),
         multisample: Default::default(),
-        fragment: stage.fs.map(|fs| wgpu::FragmentState {
-            module,
-            entry_point: Some(fs),
-            compilation_options: Default::default(),
-            targets: &targets,
-        }),
+        fragment: Some(wgpu::FragmentState { module, entry_point: Some(stage.fs), compilation_options: Default::default(), targets: &targets }),
         multiview_mask: None,
         cache: None,
     })

@@ -2,7 +2,7 @@
 //! and the occluder meshes that can cast onto it.
 
 use super::receivers::Receiver;
-use super::shadow_matrix::{homogeneous_light, plane_facing_light, shadow_matrix};
+use super::shadow_matrix::{plane_facing_light, shadow_matrix};
 use crate::frame::View;
 use crate::gpu_scene::GpuScene;
 use bytemuck::{Pod, Zeroable};
@@ -21,10 +21,15 @@ const PLANE_EPSILON_RELATIVE: f32 = 1e-5;
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable, Debug, PartialEq)]
 pub struct GpuPlanarProjection {
+    /// The camera's clip_from_world × the receiver's shadow matrix for this light.
     pub clip_from_world: [[f32; 4]; 4],
+    /// The receiver's plane, oriented so the light is on its positive side.
     pub ws_plane: [f32; 4],
-    pub light: [f32; 4],
-    pub params: [f32; 4],
+    /// The light as a homogeneous point (w = 0: directional).
+    pub ws_light: [f32; 4],
+    /// Occluder points at most this far in front of the plane cast nothing on it.
+    pub plane_epsilon: f32,
+    pub _pad: [f32; 3],
 }
 
 impl GpuPlanarProjection {
@@ -33,8 +38,9 @@ impl GpuPlanarProjection {
         GpuPlanarProjection {
             clip_from_world: (view.clip_from_world * shadow).to_cols_array_2d(),
             ws_plane: ws_plane.to_array(),
-            light: light.to_array(),
-            params: [epsilon, 0.0, 0.0, 0.0],
+            ws_light: light.to_array(),
+            plane_epsilon: epsilon,
+            _pad: [0.0; 3],
         }
     }
 }
@@ -82,7 +88,7 @@ pub fn plan(scene: &Scene, gpu_scene: &GpuScene, view: &View, receivers: &[Recei
     let mut projections = Vec::new();
     let mut lights = Vec::new();
     for light in &scene.lights {
-        let ws_light = homogeneous_light(light, scene);
+        let ws_light = light.ws_hard_shadow_point(scene);
         // An area light stands in as a point at its centre; its own emitter casts nothing.
         let emitter = match &light.kind {
             LightKind::Area(area) => Some(area.mesh),

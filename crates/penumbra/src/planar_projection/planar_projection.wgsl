@@ -1,45 +1,29 @@
 // Technique `planar_projection` (Blinn 88): occluders flattened onto each planar receiver by
-// its shadow matrix, kept to the receiver's visible pixels by the stencil.
-// Needs common/frame.wgsl and common/lights.wgsl.
+// its shadow matrix, kept to the receiver's visible pixels by the stencil of the frame's camera
+// depth-stencil. Needs common/frame.wgsl and common/lights.wgsl.
 
 @group(1) @binding(0) var<uniform> light: Light;
 
-struct PlanarCamera {
-    clip_from_world: mat4x4<f32>,
-};
-
-// One (light, receiver) pair, `GpuPlanarProjection` in mod.rs.
+// One (light, receiver) pair, `GpuPlanarProjection` in plan.rs.
 struct Projection {
-    // clip_from_world · S, S the receiver's shadow matrix for this light.
+    // frame.clip_from_world · S, S the receiver's shadow matrix for this light.
     clip_from_world: mat4x4<f32>,
     // The receiver's plane, oriented so the light is on its positive side.
     ws_plane: vec4<f32>,
     // The light as a homogeneous point (w = 0: directional).
-    light: vec4<f32>,
-    // x: occluder points at most this far in front of the plane cast nothing (the receiver's
-    // own triangles, and what rests on it, within float noise and the planarity tolerance).
-    params: vec4<f32>,
+    ws_light: vec4<f32>,
+    // Occluder points at most this far in front of the plane cast nothing (the receiver's own
+    // triangles, and what rests on it, within float noise and the planarity tolerance).
+    plane_epsilon: f32,
 };
 
-@group(2) @binding(0) var<uniform> camera: PlanarCamera;
-@group(2) @binding(1) var<storage, read> projections: array<Projection>;
+@group(2) @binding(0) var<storage, read> projections: array<Projection>;
 
-// The lit term every pixel starts from: S_l = 1 where the surface faces the light (0 behind
-// it, 1 for background); the projected occluders then write 0 on the receivers.
-@fragment
-fn fs_base(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
-    let surface = load_surface(vec2<u32>(frag.xy));
-    if !surface.valid {
-        return 1.0;
-    }
-    return select(0.0, 1.0, light_faces_surface(light, surface.ws_position, surface.ws_normal));
-}
-
-// Camera depth for the stencil marking; invariant, so that the receivers drawn again with an
-// equal-depth test reproduce the depth pre-pass exactly.
+// The receivers redrawn for the stencil marking: invariant and through the frame's camera
+// transform, so that the equal-depth test reproduces the G-buffer pass's depth exactly.
 @vertex
 fn vs_camera(@location(0) ws_position: vec3<f32>) -> @invariant @builtin(position) vec4<f32> {
-    return camera.clip_from_world * vec4<f32>(ws_position, 1.0);
+    return camera_clip(vec4<f32>(ws_position, 1.0));
 }
 
 struct ProjectedOut {
@@ -60,7 +44,7 @@ fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) proj
     var out: ProjectedOut;
     out.clip_position = p.clip_from_world * x;
     out.plane_distance = dot(p.ws_plane, x);
-    out.shadow_w = dot(p.ws_plane, p.light) - out.plane_distance * p.light.w;
+    out.shadow_w = dot(p.ws_plane, p.ws_light) - out.plane_distance * p.ws_light.w;
     out.projection = projection;
     return out;
 }
@@ -71,7 +55,7 @@ fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) proj
 // keeps the rule from depending on where it lands.
 @fragment
 fn fs_project(in: ProjectedOut) -> @location(0) f32 {
-    if in.plane_distance <= projections[in.projection].params.x || in.shadow_w <= 0.0 {
+    if in.plane_distance <= projections[in.projection].plane_epsilon || in.shadow_w <= 0.0 {
         discard;
     }
     return 0.0;

@@ -2,7 +2,6 @@
 //! homogeneous light through every point onto a plane.
 
 use glam::{Mat4, Vec3, Vec4};
-use penumbra_scene::{AreaShape, Light, LightKind, Scene};
 
 /// A light as a homogeneous point: `(position, 1)` for point and spot lights, `(toward the
 /// light, 0)` for a directional light (the point at infinity it shines from).
@@ -12,29 +11,6 @@ pub fn homogeneous_light_directional(ws_direction: Vec3) -> Vec4 {
 
 pub fn homogeneous_light_point(ws_position: Vec3) -> Vec4 {
     ws_position.extend(1.0)
-}
-
-/// A scene light as a homogeneous point. An area light stands in as a point light at its centre
-/// (the area-weighted centroid of a mesh light's emitter): its shadow is hard, not soft.
-pub fn homogeneous_light(light: &Light, scene: &Scene) -> Vec4 {
-    match &light.kind {
-        LightKind::Directional { ws_direction, .. } => homogeneous_light_directional(*ws_direction),
-        LightKind::Point { ws_position, .. } | LightKind::Spot { ws_position, .. } => homogeneous_light_point(*ws_position),
-        LightKind::Area(area) => homogeneous_light_point(match area.shape {
-            AreaShape::Rect { center, .. } | AreaShape::Disk { center, .. } | AreaShape::Sphere { center, .. } => center,
-            AreaShape::Mesh => {
-                let mesh = &scene.meshes[area.mesh];
-                let (mut weighted, mut total) = (Vec3::ZERO, 0.0);
-                for t in &mesh.triangles {
-                    let [a, b, c] = t.map(|i| mesh.ws_positions[i as usize]);
-                    let area = 0.5 * (b - a).cross(c - a).length();
-                    weighted += area * (a + b + c) / 3.0;
-                    total += area;
-                }
-                weighted / total.max(f32::MIN_POSITIVE)
-            }
-        }),
-    }
 }
 
 /// The plane `ws_plane` (n, d with n·x + d = 0) oriented so that the light lies on its positive

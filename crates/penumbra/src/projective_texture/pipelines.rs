@@ -1,8 +1,10 @@
-//! The render pipelines of `projective_texture`: the id passes (camera and light) and the
-//! projection of the shadow texture onto the receivers.
+//! The render pipelines of `projective_texture`: the light's id pass and the projection of
+//! its id texture onto the receivers.
 
-use crate::frame::{VISIBILITY_FORMAT, uniform_entry};
+use crate::frame::visibility_pipeline;
 use crate::gpu_scene::GpuVertex;
+use crate::technique::TechniqueSetup;
+use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 
 pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
@@ -10,81 +12,45 @@ pub const ID_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Flo
 
 /// The technique's two group-2 layouts.
 pub struct Layouts {
-    /// The id passes: the view's clip_from_world (vertex stage).
+    /// The id pass: the light's clip_from_world (vertex stage).
     pub ids: wgpu::BindGroupLayout,
-    /// The projection pass: the light's projection, the shadow texture and the camera ids.
+    /// The projection pass: the light's projection and its id texture.
     pub lookup: wgpu::BindGroupLayout,
 }
 
 impl Layouts {
     pub fn new(device: &wgpu::Device) -> Layouts {
-        let uint_texture = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Uint,
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
         Layouts {
-            ids: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("projective_texture id view"),
-                entries: &[wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::VERTEX, ..uniform_entry(0) }],
-            }),
-            lookup: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("projective_texture lookup"),
-                entries: &[uniform_entry(1), uint_texture(2), uint_texture(3)],
-            }),
+            ids: layout::bind_group_layout(device, "projective_texture id view", &[layout::uniform(0, wgpu::ShaderStages::VERTEX)]),
+            lookup: layout::bind_group_layout(device, "projective_texture lookup", &[layout::uniform(0, SCREEN), layout::uint_texture(1, SCREEN)]),
         }
     }
 }
 
 pub struct Pipelines {
-    /// [back faces culled, both faces]: the camera id pass culls as the G-buffer does; the
-    /// light's pass draws both faces.
-    pub ids: [wgpu::RenderPipeline; 2],
+    /// The light's id pass: both faces drawn (a single-sided quad casts whichever side faces
+    /// the light), nearest the light wins.
+    pub ids: wgpu::RenderPipeline,
     pub lookup: wgpu::RenderPipeline,
 }
 
 impl Pipelines {
-    /// `screen_layouts`: groups 0 (frame) and 1 (light); `constants`: the WGSL overrides
-    /// FILTER and BLUR.
-    pub fn new(
-        device: &wgpu::Device,
-        source: &str,
-        layouts: &Layouts,
-        screen_layouts: [&wgpu::BindGroupLayout; 2],
-        constants: &[(&str, f64)],
-    ) -> Pipelines {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("projective_texture"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let lookup_layouts = [Some(screen_layouts[0]), Some(screen_layouts[1]), Some(&layouts.lookup)];
+    /// `constants`: the lookup's WGSL overrides FILTER and BLUR.
+    pub fn new(setup: &TechniqueSetup<'_>, lookup_source: &str, ids_source: &str, layouts: &Layouts, constants: &[(&str, f64)]) -> Pipelines {
+        let device = &setup.gpu.device;
         Pipelines {
-            ids: [Some(wgpu::Face::Back), None].map(|cull| id_pipeline(device, &module, &layouts.ids, cull)),
-            lookup: lookup_pipeline(device, &module, &lookup_layouts, constants),
+            ids: id_pipeline(device, &penumbra_gpu::shader_module(device, "projective_texture ids", ids_source), &layouts.ids),
+            lookup: visibility_pipeline(setup, "projective_texture lookup", lookup_source, "fs_project", Some(&layouts.lookup), constants),
         }
     }
 }
 
-fn id_pipeline(
-    device: &wgpu::Device,
-    module: &wgpu::ShaderModule,
-    layout: &wgpu::BindGroupLayout,
-    cull_mode: Option<wgpu::Face>,
-) -> wgpu::RenderPipeline {
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("projective_texture ids"),
-        bind_group_layouts: &[None, None, Some(layout)],
-        immediate_size: 0,
-    });
+fn id_pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, layout: &wgpu::BindGroupLayout) -> wgpu::RenderPipeline {
+    let pipeline_layout = layout::pipeline_layout(device, "projective_texture ids", &[None, None, Some(layout)]);
     let attributes = wgpu::vertex_attr_array![0 => Float32x3];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("projective_texture ids"),
-        layout: Some(&layout),
+        layout: Some(&pipeline_layout),
         vertex: wgpu::VertexState {
             module,
             entry_point: Some("vs_ids"),
@@ -95,7 +61,7 @@ fn id_pipeline(
                 attributes: &attributes,
             })],
         },
-        primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode, ..Default::default() },
+        primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode: None, ..Default::default() },
         depth_stencil: Some(wgpu::DepthStencilState {
             format: ID_DEPTH_FORMAT,
             depth_write_enabled: Some(true),
@@ -105,42 +71,7 @@ fn id_pipeline(
             bias: Default::default(),
         }),
         multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_ids"),
-            compilation_options: Default::default(),
-            targets: &[Some(ID_FORMAT.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
-}
-
-fn lookup_pipeline(
-    device: &wgpu::Device,
-    module: &wgpu::ShaderModule,
-    layouts: &[Option<&wgpu::BindGroupLayout>],
-    constants: &[(&str, f64)],
-) -> wgpu::RenderPipeline {
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("projective_texture lookup"),
-        bind_group_layouts: layouts,
-        immediate_size: 0,
-    });
-    let options = wgpu::PipelineCompilationOptions { constants, ..Default::default() };
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("projective_texture lookup"),
-        layout: Some(&layout),
-        vertex: wgpu::VertexState { module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_project"),
-            compilation_options: options,
-            targets: &[Some(VISIBILITY_FORMAT.into())],
-        }),
+        fragment: Some(wgpu::FragmentState { module, entry_point: Some("fs_ids"), compilation_options: Default::default(), targets: &[Some(ID_FORMAT.into())] }),
         multiview_mask: None,
         cache: None,
     })

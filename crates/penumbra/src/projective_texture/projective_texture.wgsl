@@ -1,55 +1,31 @@
 // Technique `projective_texture` (Segal et al. 92): the occluders as the light sees them,
 // projected onto the receivers through the light's projection and the bias matrix.
-// Needs common/frame.wgsl and common/lights.wgsl.
+// Needs common/frame.wgsl and common/lights.wgsl, and FILTER_* (the `filter` words'
+// codes, generated).
 
-// 0: nearest texel; 1: bilinear weights of the four nearest texels.
-override FILTER: u32 = 1u;
+// FILTER_NEAREST: the nearest texel; FILTER_BILINEAR: bilinear weights of the four nearest.
+override FILTER: u32 = FILTER_BILINEAR;
 // Box blur radius in texels: (2·BLUR + 1)² filtered taps, for a soft edge.
 override BLUR: i32 = 0;
 
 @group(1) @binding(0) var<uniform> light: Light;
 
-// `GpuLightProjection` in mod.rs; the id passes read only its first matrix.
+// `GpuLightProjection` in mod.rs.
 struct LightProjection {
     clip_from_world: mat4x4<f32>,
     // Segal's bias matrix · clip_from_world: (s, t, ·, q) with s/q, t/q in [0, 1].
     texture_from_world: mat4x4<f32>,
-    // x: texture side in texels.
-    params: vec4<f32>,
+    // The texture's side in texels.
+    texels: f32,
 };
 
-struct Clip {
-    clip_from_world: mat4x4<f32>,
-};
-
-struct IdOut {
-    @builtin(position) clip_position: vec4<f32>,
-    @location(0) @interpolate(flat) id: u32,
-};
-
-// The id passes (camera and light) draw each mesh with first_instance = mesh index + 1.
-@group(2) @binding(0) var<uniform> id_view: Clip;
-
-@vertex
-fn vs_ids(@location(0) ws_position: vec3<f32>, @builtin(instance_index) id: u32) -> IdOut {
-    return IdOut(id_view.clip_from_world * vec4<f32>(ws_position, 1.0), id);
-}
-
-@fragment
-fn fs_ids(in: IdOut) -> @location(0) u32 {
-    return in.id;
-}
-
-// The lookup pass's group 2 (a different layout from the id passes' group 2).
-@group(2) @binding(1) var<uniform> projection: LightProjection;
-// Per texel: the id of the mesh nearest the light, 0 where the light sees nothing.
-@group(2) @binding(2) var light_ids: texture_2d<u32>;
-// Per pixel: the id of the mesh the camera sees.
-@group(2) @binding(3) var camera_ids: texture_2d<u32>;
+@group(2) @binding(0) var<uniform> projection: LightProjection;
+// Per texel: the id (mesh index + 1) of the mesh nearest the light, 0 where it sees nothing.
+@group(2) @binding(1) var light_ids: texture_2d<u32>;
 
 // 1 where the texel holds an occluder other than the receiver itself (no self-shadowing).
 fn occludes(texel: vec2<i32>, own: u32) -> f32 {
-    let size = i32(projection.params.x);
+    let size = i32(projection.texels);
     if any(texel < vec2<i32>(0)) || any(texel >= vec2<i32>(size)) {
         return 0.0;
     }
@@ -60,7 +36,7 @@ fn occludes(texel: vec2<i32>, own: u32) -> f32 {
 // Ids cannot be interpolated, so the filter weighs the occlusion test of each texel instead
 // (as PCF does with depth comparisons).
 fn filtered_occlusion(st: vec2<f32>, own: u32) -> f32 {
-    if FILTER == 0u {
+    if FILTER == FILTER_NEAREST {
         return occludes(vec2<i32>(floor(st)), own);
     }
     let corner = st - 0.5;
@@ -78,6 +54,7 @@ fn fs_project(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     if !surface.valid {
         return 1.0;
     }
+    // An early out: the frame zeroes these pixels anyway (S_l's local term).
     if !light_faces_surface(light, surface.ws_position, surface.ws_normal) {
         return 0.0;
     }
@@ -90,8 +67,9 @@ fn fs_project(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
         return 1.0;
     }
-    let own = textureLoad(camera_ids, pixel, 0).r;
-    let st = uv * projection.params.x;
+    // The light's ids are mesh index + 1.
+    let own = load_mesh(pixel) + 1u;
+    let st = uv * projection.texels;
     var occlusion = 0.0;
     for (var dy = -BLUR; dy <= BLUR; dy++) {
         for (var dx = -BLUR; dx <= BLUR; dx++) {

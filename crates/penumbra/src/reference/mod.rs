@@ -11,8 +11,8 @@
 //! stratified emitter samples per pixel (S_l = visible fraction of the emitter area above the
 //! tangent plane).
 
-use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{FrameContext, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, TechniqueSetup};
+use crate::params::{ParamDesc, ParamKind, Params, words};
+use crate::technique::{FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, TechniqueSetup};
 use crate::{Error, cancel};
 use glam::Vec3;
 use penumbra_scene::Scene;
@@ -24,7 +24,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     params: &[
         ParamDesc {
             key: "points",
-            kind: ParamKind::Choice(&["gbuffer", "traced"]),
+            kind: ParamKind::Choice(words::<Points>()),
             default: "gbuffer",
             doc: "gbuffer: trace from the raster G-buffer's surface points (per-pixel exact comparison); \
                   traced: primary rays too, --spp samples per pixel (box filter)",
@@ -36,13 +36,20 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             doc: "stratified emitter samples per pixel and area light (a perfect square stratifies fully)",
         },
     ],
+    rules: &[],
     debug_aovs: &[],
+    frame_inputs: &[FrameInput::CpuGbuffer],
+    shaders: Vec::new,
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };
 
-#[derive(Clone, Copy, PartialEq)]
+/// Where the reference traces from (`points`).
+#[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
 enum Points {
+    /// The raster G-buffer's surface points: a per-pixel exact comparison.
     Gbuffer,
+    /// Its own primary rays, `--spp` per pixel.
     Traced,
 }
 
@@ -61,7 +68,7 @@ impl<'a> Reference<'a> {
         let s = setup.settings;
         Ok(Reference {
             tracer: ReferenceScene::new(setup.scene)?,
-            points: if params.choice("points") == "traced" { Points::Traced } else { Points::Gbuffer },
+            points: params.choice("points"),
             settings: ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: s.seed },
             spp: s.spp,
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
@@ -135,5 +142,15 @@ impl Technique for Reference<'_> {
 
     fn replaced_outputs(&mut self) -> Option<ReplacedOutputs> {
         self.frame.take().map(|(_, outputs)| outputs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_parameter_defaults_are_the_tracer_defaults() {
+        let params = super::DESC.parse(&[]).unwrap();
+        let defaults = penumbra_trace::ReferenceSettings::default();
+        assert_eq!(params.int("light_samples"), defaults.light_samples as i64);
     }
 }

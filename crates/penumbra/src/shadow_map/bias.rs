@@ -13,6 +13,14 @@
 use crate::params::Params;
 use penumbra_gpu::wgpu;
 
+/// `bias`: the automatic terms, or the four manual parameters.
+#[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
+pub enum BiasMode {
+    Auto,
+    Manual,
+}
+
 /// The bias terms of one technique instance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bias {
@@ -33,14 +41,14 @@ impl Bias {
     /// `receiver_plane` parameters.
     pub fn from_params(params: &Params) -> Bias {
         match params.choice("bias") {
-            "manual" => Bias {
+            BiasMode::Manual => Bias {
                 relative: params.float("constant_bias") as f32,
                 slope: params.float("slope_bias") as f32,
                 constant: 0,
                 normal_offset_texels: params.float("normal_offset") as f32,
-                receiver_plane: params.bool("receiver_plane"),
+                receiver_plane: params.flag("receiver_plane"),
             },
-            _ => Bias::AUTO,
+            BiasMode::Auto => Bias::AUTO,
         }
     }
 

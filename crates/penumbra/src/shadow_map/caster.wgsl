@@ -5,19 +5,22 @@
 // and the vertices are the caster tessellation's.
 override PARABOLOID: bool = false;
 
+// `GpuCaster` in gpu.rs (as in moments.wgsl).
 struct Caster {
     clip_from_world: mat4x4<f32>,
-    // xyz light position, w 1 / far (0 for directional faces), read by moments.wgsl and
-    // paraboloids; directional depth in [0, 1] along the light, dot(depth_plane, (p, 1)),
-    // read by moments.wgsl.
-    ws_light: vec4<f32>,
+    // Read by moments.wgsl and paraboloids.
+    ws_light: vec3<f32>,
+    // 1 / far for perspective faces, 0 for directional ones.
+    inverse_far: f32,
+    // Directional depth in [0, 1] along the light, dot(depth_plane, (p, 1)), read by
+    // moments.wgsl.
     depth_plane: vec4<f32>,
-    // x: the paraboloid's (x, y) scale.
-    paraboloid: vec4<f32>,
     // One-sided flat area lights: the emitter's plane, (n, −n · centre), behind which nothing
     // casts; zero otherwise. Read by paraboloids (cube maps leave those triangles out of
     // their index buffer instead).
     ws_emitter_plane: vec4<f32>,
+    // The paraboloid's (x, y) scale.
+    paraboloid_scale: f32,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;
@@ -26,7 +29,7 @@ struct Caster {
 fn vs_caster(@location(0) ws_position: vec3<f32>) -> @builtin(position) vec4<f32> {
     let q = caster.clip_from_world * vec4<f32>(ws_position, 1.0);
     if PARABOLOID {
-        return paraboloid_clip(q.xyz, caster.paraboloid.x, caster.ws_light.w, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0);
+        return paraboloid_clip(q.xyz, caster.paraboloid_scale, caster.inverse_far, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0);
     }
     return q;
 }

@@ -1,12 +1,44 @@
 //! Filters of the depth comparison, chosen with `--set filter=...` and given to lookup.wgsl as
 //! the `FILTER` and `TAPS` override constants (one dispatcher, no copied entry points).
 
-use crate::Error;
-use crate::params::Params;
+use crate::params::{Params, Rule, code};
 use glam::Vec2;
 
 /// The most Poisson taps the uniform holds (`MAX_POISSON` in lookup.wgsl).
 pub const MAX_POISSON: usize = 32;
+
+/// `filter`: the words, in the order of their WGSL codes (`FILTER_*`).
+#[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
+pub enum FilterKind {
+    None,
+    Pcf,
+    Poisson,
+    Hardware,
+    Pcss,
+    Vsm,
+    Esm,
+}
+
+/// What `taps` may be for each filter, checked before any GPU work.
+pub const TAPS_RULE: Rule = Rule {
+    keys: &["filter", "taps"],
+    doc: "filter=pcf takes a square number of taps (4, 9, 16, 25, …); poisson and pcss take at most 32",
+    check: |params| {
+        let taps = params.int("taps");
+        match params.choice("filter") {
+            FilterKind::Pcf if pcf_side(taps).is_none() => Err("PCF takes a square number of taps (4, 9, 16, 25, …)".into()),
+            FilterKind::Poisson | FilterKind::Pcss if taps as usize > MAX_POISSON => Err(format!("poisson and pcss take at most {MAX_POISSON} taps")),
+            _ => Ok(()),
+        }
+    },
+};
+
+/// The grid side of a square number of PCF taps, at least 2.
+fn pcf_side(taps: i64) -> Option<u32> {
+    let side = (taps as f64).sqrt().round() as i64;
+    (side * side == taps && side >= 2).then_some(side as u32)
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Filter {
@@ -31,40 +63,50 @@ pub enum Filter {
 }
 
 impl Filter {
-    pub fn from_params(params: &Params) -> Result<Filter, Error> {
-        let taps = params.int("taps") as u32;
-        Ok(match params.choice("filter") {
-            "pcf" => {
-                let side = (taps as f64).sqrt().round() as u32;
-                if side * side != taps || side < 2 {
-                    return Err(Error::Invalid(format!("shadow_map: filter=pcf takes a square number of taps (4, 9, 16, 25, …), not {taps}")));
-                }
-                Filter::Pcf { side }
-            }
-            "poisson" | "pcss" if taps as usize > MAX_POISSON => {
-                return Err(Error::Invalid(format!("shadow_map: filter=poisson and pcss take at most {MAX_POISSON} taps, not {taps}")));
-            }
-            "poisson" => Filter::Poisson { taps, radius: params.float("radius") as f32 },
-            "pcss" => Filter::Pcss { taps },
-            "vsm" => Filter::Vsm { radius: params.float("radius").round() as u32 },
-            "esm" => Filter::Esm { radius: params.float("radius").round() as u32 },
-            "hardware" => Filter::Hardware,
-            _ => Filter::None,
-        })
+    /// The filter the parameters ask for ([`TAPS_RULE`] has checked `taps`).
+    pub fn from_params(params: &Params) -> Filter {
+        let taps = params.int("taps");
+        let radius = params.float("radius");
+        match params.choice("filter") {
+            FilterKind::None => Filter::None,
+            FilterKind::Pcf => Filter::Pcf { side: pcf_side(taps).expect("checked by TAPS_RULE") },
+            FilterKind::Poisson => Filter::Poisson { taps: taps as u32, radius: radius as f32 },
+            FilterKind::Hardware => Filter::Hardware,
+            FilterKind::Pcss => Filter::Pcss { taps: taps as u32 },
+            FilterKind::Vsm => Filter::Vsm { radius: radius.round() as u32 },
+            FilterKind::Esm => Filter::Esm { radius: radius.round() as u32 },
+        }
     }
 
-    /// The WGSL override constants FILTER and TAPS.
+    pub fn kind(&self) -> FilterKind {
+        match self {
+            Filter::None => FilterKind::None,
+            Filter::Pcf { .. } => FilterKind::Pcf,
+            Filter::Poisson { .. } => FilterKind::Poisson,
+            Filter::Hardware => FilterKind::Hardware,
+            Filter::Pcss { .. } => FilterKind::Pcss,
+            Filter::Vsm { .. } => FilterKind::Vsm,
+            Filter::Esm { .. } => FilterKind::Esm,
+        }
+    }
+
+    /// The WGSL override constants FILTER (a `FILTER_*` code) and TAPS.
     pub fn constants(&self) -> [(&'static str, f64); 2] {
-        let (filter, taps) = match *self {
-            Filter::None => (0, 1),
-            Filter::Pcf { side } => (1, side * side),
-            Filter::Poisson { taps, .. } => (2, taps),
-            Filter::Hardware => (3, 1),
-            Filter::Pcss { taps, .. } => (4, taps),
-            Filter::Vsm { .. } => (5, 1),
-            Filter::Esm { .. } => (6, 1),
+        let taps = match *self {
+            Filter::Pcf { side } => side * side,
+            Filter::Poisson { taps, .. } | Filter::Pcss { taps } => taps,
+            Filter::None | Filter::Hardware | Filter::Vsm { .. } | Filter::Esm { .. } => 1,
         };
-        [("FILTER", filter as f64), ("TAPS", taps as f64)]
+        [("FILTER", code(self.kind()) as f64), ("TAPS", taps as f64)]
+    }
+
+    /// The Poisson disk's radius or the moments' blur radius, in texels; 0 for the others.
+    pub fn kernel_radius_texels(&self) -> f32 {
+        match *self {
+            Filter::Poisson { radius, .. } => radius,
+            Filter::Vsm { radius } | Filter::Esm { radius } => radius as f32,
+            _ => 0.0,
+        }
     }
 
     /// How far past a texel the kernel reads, in texels: the margin a face keeps around the

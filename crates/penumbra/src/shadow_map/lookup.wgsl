@@ -2,50 +2,55 @@
 // Needs common/frame.wgsl, common/lights.wgsl and paraboloid.wgsl. Depth is reversed-Z (larger
 // is nearer the light), so a receiver is lit where its depth is at least the stored caster depth.
 
-// 0 none (hard, one texel), 1 pcf (TAPS = k² texels on a grid), 2 poisson (TAPS rotated
-// Poisson-disk taps), 3 hardware (the comparison sampler's 2×2 bilinear), 4 pcss (TAPS-tap
-// blocker search, then TAPS Poisson taps over the estimated penumbra), 5 vsm, 6 esm (the
-// blurred moments of moments.wgsl).
-override FILTER: u32 = 0u;
+// FILTER is one of the generated FILTER_* codes (the `filter` words): FILTER_NONE (hard, one
+// texel), FILTER_PCF (TAPS = k² texels on a grid), FILTER_POISSON (TAPS rotated Poisson-disk
+// taps), FILTER_HARDWARE (the comparison sampler's 2×2 bilinear), FILTER_PCSS (TAPS-tap
+// blocker search, then TAPS Poisson taps over the estimated penumbra), FILTER_VSM and
+// FILTER_ESM (the blurred moments of moments.wgsl). LAYOUT_*, MAX_POISSON and ESM_C are
+// generated from Rust too (gpu::shared_constants).
+override FILTER: u32 = FILTER_NONE;
 override TAPS: u32 = 1u;
 override RECEIVER_PLANE: bool = true;
 
-const MAX_POISSON: u32 = 32u;
-
+// `GpuShadowLight` in gpu.rs.
 struct ShadowLight {
     // Per face: texture (u, v, reversed-Z depth) from world, and its inverse; paraboloid
     // faces: light from world and its inverse (the mapping is not a matrix, see to_texture).
     texture_from_world: array<mat4x4<f32>, 6>,
     world_from_texture: array<mat4x4<f32>, 6>,
-    // xyz: light position (perspective maps); w: layout (0 one face, 1 cube: faces by the
-    // major axis from the light, 2 cascades: faces by view depth, 3 paraboloid: faces by the
-    // side of the light's plane).
-    ws_position: vec4<f32>,
-    // x: unused (texel sizes are measured per receiver, `lookup_at`); y: normal offset
-    // [texels], z: relative depth bias, w: face size [texels].
-    bias: vec4<f32>,
-    // x: Poisson disk or blur radius [texels]; y, z: atlas size [texels]; w: light size (PCSS: metres
-    // for perspective maps, the tangent of the angular diameter for directional ones).
-    kernel: vec4<f32>,
-    // x: moments depth units per metre (1 / far, or 1 / the scene's extent along a directional
-    // light; paraboloids' depth is 1 − x · distance); w: 1 for perspective maps.
-    depth: vec4<f32>,
+    // Perspective maps: the light's position.
+    ws_position: vec3<f32>,
+    // How faces are chosen: LAYOUT_SINGLE one face; LAYOUT_CUBE by the major axis from the
+    // light; LAYOUT_CASCADES by view depth; LAYOUT_PARABOLOID by the side of the light's plane.
+    face_layout: u32,
+    normal_offset_texels: f32,
+    // The comparison's relative depth tolerance.
+    relative_bias: f32,
+    face_texels: f32,
+    // Poisson disk or blur radius.
+    kernel_radius_texels: f32,
+    atlas_texels: vec2<f32>,
+    // PCSS: metres for perspective maps, the tangent of the angular diameter for directional ones.
+    light_size: f32,
+    // Moments depth units per metre (1 / far, or 1 / the scene's extent along a directional
+    // light); paraboloids' depth is 1 − depth_per_metre · distance.
+    depth_per_metre: f32,
     // Directional: metres along the light from the scene's extent nearest it, dot(plane, (p, 1)).
     depth_plane: vec4<f32>,
-    // x: atlas columns, y: face count, z: the fraction of a cascade blended into the next,
-    // w: the paraboloid's (x, y) scale.
-    faces: vec4<f32>,
+    // 1 for perspective maps.
+    perspective: u32,
+    atlas_columns: u32,
+    face_count: u32,
+    // The fraction of a cascade blended into the next.
+    cascade_blend: f32,
     // Cascades: the view depth where each ends.
     cascade_ends: vec4<f32>,
-    // xyz: the camera's forward axis (cascade selection; the eye is frame.ws_camera).
-    ws_forward: vec4<f32>,
+    // The camera's forward axis (cascade selection; the eye is frame.ws_camera).
+    ws_forward: vec3<f32>,
+    paraboloid_scale: f32,
     // Unit-disk Poisson taps, two per element.
-    poisson: array<vec4<f32>, 16>,
+    poisson: array<vec4<f32>, MAX_POISSON / 2u>,
 };
-
-const LAYOUT_CUBE: u32 = 1u;
-const LAYOUT_CASCADES: u32 = 2u;
-const LAYOUT_PARABOLOID: u32 = 3u;
 
 @group(1) @binding(0) var<uniform> light: Light;
 @group(2) @binding(0) var<uniform> shadow: ShadowLight;
@@ -54,13 +59,12 @@ const LAYOUT_PARABOLOID: u32 = 3u;
 // VSM: (d, d²); ESM: exp(c·d); of linear depth d (moments.wgsl), blurred.
 @group(2) @binding(3) var shadow_moments: texture_2d<f32>;
 
-// Moments.wgsl's ESM_C and the VSM light-bleeding cut (Lauritzen 07: p below it is
-// bleeding through a nearer caster and maps to 0).
-const ESM_C: f32 = 80.0;
+// The VSM light-bleeding cut (Lauritzen 07: p below it is bleeding through a nearer caster
+// and maps to 0).
 const VSM_BLEEDING: f32 = 0.2;
 
 fn layout_of() -> u32 {
-    return u32(shadow.ws_position.w);
+    return shadow.face_layout;
 }
 
 fn cube_face(d: vec3<f32>) -> u32 {
@@ -76,21 +80,21 @@ fn cube_face(d: vec3<f32>) -> u32 {
 
 // The receiver's depth along the camera's forward axis (cascade selection).
 fn view_depth(p: vec3<f32>) -> f32 {
-    return dot(p - frame.ws_camera.xyz, shadow.ws_forward.xyz);
+    return dot(p - frame.ws_camera.xyz, shadow.ws_forward);
 }
 
 // The face that holds world point `p`.
 fn face_of(p: vec3<f32>) -> u32 {
     switch layout_of() {
         case LAYOUT_CUBE: {
-            return cube_face(p - shadow.ws_position.xyz);
+            return cube_face(p - shadow.ws_position);
         }
         case LAYOUT_PARABOLOID: {
             return select(1u, 0u, (shadow.texture_from_world[0] * vec4<f32>(p, 1.0)).z >= 0.0);
         }
         case LAYOUT_CASCADES: {
             let depth = view_depth(p);
-            let last = u32(shadow.faces.y) - 1u;
+            let last = shadow.face_count - 1u;
             for (var i = 0u; i < last; i++) {
                 if depth < shadow.cascade_ends[i] {
                     return i;
@@ -107,12 +111,12 @@ fn face_of(p: vec3<f32>) -> u32 {
 // Cascades: how far (0..1) `p` lies into the blend band at the end of its cascade `face`,
 // where the lookup fades into the next cascade; 0 elsewhere.
 fn cascade_blend(p: vec3<f32>, face: u32) -> f32 {
-    if layout_of() != LAYOUT_CASCADES || face + 1u >= u32(shadow.faces.y) {
+    if layout_of() != LAYOUT_CASCADES || face + 1u >= shadow.face_count {
         return 0.0;
     }
     let start = select(0.0, shadow.cascade_ends[max(face, 1u) - 1u], face > 0u);
     let end = shadow.cascade_ends[face];
-    let band = shadow.faces.z * (end - start);
+    let band = shadow.cascade_blend * (end - start);
     return clamp((view_depth(p) - (end - band)) / max(band, 1e-6), 0.0, 1.0);
 }
 
@@ -141,22 +145,22 @@ fn is_paraboloid() -> bool {
 fn to_texture(face: u32, p: vec3<f32>) -> vec3<f32> {
     let q = shadow.texture_from_world[face] * vec4<f32>(p, 1.0);
     if is_paraboloid() {
-        let xy = paraboloid_from_light(q.xyz, shadow.faces.w);
-        return vec3<f32>(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y, 1.0 - length(q.xyz) * shadow.depth.x);
+        let xy = paraboloid_from_light(q.xyz, shadow.paraboloid_scale);
+        return vec3<f32>(0.5 + 0.5 * xy.x, 0.5 - 0.5 * xy.y, 1.0 - length(q.xyz) * shadow.depth_per_metre);
     }
     return q.xyz / q.w;
 }
 
 // A paraboloid face's world-space direction at texture (u, v).
 fn paraboloid_ws_direction(face: u32, uv: vec2<f32>) -> vec3<f32> {
-    let ls = light_from_paraboloid(vec2<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y), shadow.faces.w);
+    let ls = light_from_paraboloid(vec2<f32>(2.0 * uv.x - 1.0, 1.0 - 2.0 * uv.y), shadow.paraboloid_scale);
     return (shadow.world_from_texture[face] * vec4<f32>(ls, 0.0)).xyz;
 }
 
 // The world point at texture coordinates (u, v, z) of `face`.
 fn unproject(face: u32, uvz: vec3<f32>) -> vec3<f32> {
     if is_paraboloid() {
-        return shadow.ws_position.xyz + paraboloid_ws_direction(face, uvz.xy) * (1.0 - uvz.z) / shadow.depth.x;
+        return shadow.ws_position + paraboloid_ws_direction(face, uvz.xy) * (1.0 - uvz.z) / shadow.depth_per_metre;
     }
     let h = shadow.world_from_texture[face] * vec4<f32>(uvz, 1.0);
     return h.xyz / h.w;
@@ -168,14 +172,14 @@ fn unproject(face: u32, uvz: vec3<f32>) -> vec3<f32> {
 fn paraboloid_plane_depth(face: u32, ws_plane: vec4<f32>, uv: vec2<f32>) -> f32 {
     let d = paraboloid_ws_direction(face, uv);
     let along = dot(ws_plane.xyz, d);
-    let distance = -dot(ws_plane, vec4<f32>(shadow.ws_position.xyz, 1.0)) / along;
-    return select(-1.0, 1.0 - distance * shadow.depth.x, along < 0.0 && distance > 0.0);
+    let distance = -dot(ws_plane, vec4<f32>(shadow.ws_position, 1.0)) / along;
+    return select(-1.0, 1.0 - distance * shadow.depth_per_metre, along < 0.0 && distance > 0.0);
 }
 
 // Distance from the light (perspective maps) or along it (directional), in metres.
 fn light_depth(p: vec3<f32>) -> f32 {
-    if shadow.depth.w > 0.5 {
-        return length(p - shadow.ws_position.xyz);
+    if shadow.perspective != 0u {
+        return length(p - shadow.ws_position);
     }
     return dot(shadow.depth_plane, vec4<f32>(p, 1.0));
 }
@@ -184,13 +188,13 @@ fn lookup_at(face: u32, p: vec3<f32>, n: vec3<f32>, to_light: vec3<f32>) -> Look
     let uvz0 = to_texture(face, p);
     // The texel's world size here, the larger of its two sides: warped maps' texels are
     // neither square nor the same size across the map.
-    let texel = 1.0 / shadow.bias.w;
+    let texel = 1.0 / shadow.face_texels;
     let c = unproject(face, uvz0);
     let texel_world = max(length(unproject(face, uvz0 + vec3<f32>(texel, 0.0, 0.0)) - c), length(unproject(face, uvz0 + vec3<f32>(0.0, texel, 0.0)) - c));
     // Normal offset, scaled by sin θ (none facing the light).
     let cos_theta = clamp(dot(n, to_light), 0.0, 1.0);
     let sin_theta = sqrt(1.0 - cos_theta * cos_theta);
-    let offset = shadow.bias.y * texel_world * sin_theta;
+    let offset = shadow.normal_offset_texels * texel_world * sin_theta;
     let ps = p + n * offset;
     let uvz = to_texture(face, ps);
     let ws_plane = vec4<f32>(n, -dot(n, ps));
@@ -225,14 +229,14 @@ struct Tap {
 };
 
 fn face_origin(face: u32) -> vec2<f32> {
-    let columns = u32(shadow.faces.x);
-    return vec2<f32>(f32(face % columns), f32(face / columns)) * shadow.bias.w;
+    let columns = shadow.atlas_columns;
+    return vec2<f32>(f32(face % columns), f32(face / columns)) * shadow.face_texels;
 }
 
 // The texel of `face` under `uv`, for a receiver at `uvz` whose plane `ws_plane` has depth
 // gradient `grad` there (paraboloids evaluate the plane itself).
 fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, uv: vec2<f32>) -> Tap {
-    let size = shadow.bias.w;
+    let size = shadow.face_texels;
     let texel = floor(uv * size);
     let centre = (texel + 0.5) / size;
     if any(texel < vec2<f32>(0.0)) || any(texel >= vec2<f32>(size)) {
@@ -249,7 +253,7 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
         }
     }
     let stored = textureLoad(shadow_atlas, vec2<i32>(face_origin(face) + texel), 0);
-    return Tap(true, z * (1.0 + shadow.bias.z), stored, face, centre);
+    return Tap(true, z * (1.0 + shadow.relative_bias), stored, face, centre);
 }
 
 // The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless:
@@ -261,7 +265,7 @@ fn texel_depths(l: Lookup, uv: vec2<f32>) -> Tap {
     if outside && layout_of() == LAYOUT_CUBE {
         // Any depth in (0, 1] is a point in front of the light on the tap's ray.
         let on_ray = unproject(l.face, vec3<f32>(uv, 0.5));
-        let face = cube_face(on_ray - shadow.ws_position.xyz);
+        let face = cube_face(on_ray - shadow.ws_position);
         let m = shadow.texture_from_world[face];
         let tap_q = m * vec4<f32>(on_ray, 1.0);
         let receiver_q = m * vec4<f32>(l.ws, 1.0);
@@ -296,7 +300,7 @@ fn rotation(pixel: vec2<u32>) -> mat2x2<f32> {
 }
 
 fn poisson_pcf(l: Lookup, rotation: mat2x2<f32>, radius_texels: f32) -> f32 {
-    let scale = radius_texels / shadow.bias.w;
+    let scale = radius_texels / shadow.face_texels;
     var sum = 0.0;
     for (var i = 0u; i < min(TAPS, MAX_POISSON); i++) {
         sum += tap(l, l.uvz.xy + rotation * poisson_tap(i) * scale);
@@ -308,8 +312,8 @@ fn poisson_pcf(l: Lookup, rotation: mat2x2<f32>, radius_texels: f32) -> f32 {
 // from the light, or along it) to the light, cut at depth `at`: where casters at that depth
 // can hide part of the light. `texel_world` is a texel's size at the receiver.
 fn light_cone_texels(receiver: f32, at: f32, texel_world: f32) -> f32 {
-    let size = 0.5 * shadow.kernel.w * max(receiver - at, 0.0);
-    if shadow.depth.w > 0.5 {
+    let size = 0.5 * shadow.light_size * max(receiver - at, 0.0);
+    if shadow.perspective != 0u {
         // Perspective: the cone's radius at `at`, size / receiver, over the texel's size
         // there, texel_world · at / receiver.
         return size / (texel_world * max(at, 1e-6));
@@ -324,8 +328,8 @@ fn light_cone_texels(receiver: f32, at: f32, texel_world: f32) -> f32 {
 fn pcss(l: Lookup, rotation: mat2x2<f32>) -> f32 {
     let receiver = light_depth(l.ws);
     let texel_world = l.texel_world;
-    let max_texels = shadow.bias.w / 8.0;
-    let search = clamp(light_cone_texels(receiver, 0.5 * receiver, texel_world), 1.0, max_texels) / shadow.bias.w;
+    let max_texels = shadow.face_texels / 8.0;
+    let search = clamp(light_cone_texels(receiver, 0.5 * receiver, texel_world), 1.0, max_texels) / shadow.face_texels;
     var blockers = 0.0;
     var depth_sum = 0.0;
     for (var i = 0u; i < min(TAPS, MAX_POISSON); i++) {
@@ -345,7 +349,7 @@ fn pcss(l: Lookup, rotation: mat2x2<f32>) -> f32 {
 
 // Bilinear moments at the point (RG32Float need not be filterable, so four loads).
 fn moments_at(l: Lookup) -> vec2<f32> {
-    let size = shadow.bias.w;
+    let size = shadow.face_texels;
     let t = clamp(l.uvz.xy * size - 0.5, vec2<f32>(0.0), vec2<f32>(size - 1.001));
     let base = floor(t);
     let f = t - base;
@@ -361,10 +365,10 @@ fn moments_at(l: Lookup) -> vec2<f32> {
 // far its own plane recedes across the blur kernel (the blurred moments of a sloped receiver
 // average depths on both sides of it) and by the relative bias.
 fn moments_depth(l: Lookup) -> f32 {
-    let per_metre = shadow.depth.x;
+    let per_metre = shadow.depth_per_metre;
     let d = light_depth(l.ws) * per_metre;
-    let kernel_slope = l.texel_slope * (shadow.kernel.x + 1.0) * per_metre;
-    return d * (1.0 - 50.0 * shadow.bias.z) - kernel_slope;
+    let kernel_slope = l.texel_slope * (shadow.kernel_radius_texels + 1.0) * per_metre;
+    return d * (1.0 - 50.0 * shadow.relative_bias) - kernel_slope;
 }
 
 fn vsm(l: Lookup) -> f32 {
@@ -383,9 +387,9 @@ fn esm(l: Lookup) -> f32 {
 }
 
 fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
-    let texel = 1.0 / shadow.bias.w;
+    let texel = 1.0 / shadow.face_texels;
     switch FILTER {
-        case 1u: {
+        case FILTER_PCF: {
             let k = u32(round(sqrt(f32(TAPS))));
             var sum = 0.0;
             for (var j = 0u; j < k; j++) {
@@ -396,28 +400,28 @@ fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
             }
             return sum / f32(k * k);
         }
-        case 2u: {
-            return poisson_pcf(l, rotation(pixel), shadow.kernel.x);
+        case FILTER_POISSON: {
+            return poisson_pcf(l, rotation(pixel), shadow.kernel_radius_texels);
         }
-        case 4u: {
+        case FILTER_PCSS: {
             return pcss(l, rotation(pixel));
         }
-        case 5u, 6u: {
+        case FILTER_VSM, FILTER_ESM: {
             if any(l.uvz.xy < vec2<f32>(0.0)) || any(l.uvz.xy > vec2<f32>(1.0)) {
                 return 1.0;
             }
-            return select(esm(l), vsm(l), FILTER == 5u);
+            return select(esm(l), vsm(l), FILTER == FILTER_VSM);
         }
-        case 3u: {
+        case FILTER_HARDWARE: {
             if any(l.uvz.xy < vec2<f32>(0.0)) || any(l.uvz.xy > vec2<f32>(1.0)) {
                 return 1.0;
             }
-            var z = l.uvz.z * (1.0 + shadow.bias.z);
+            var z = l.uvz.z * (1.0 + shadow.relative_bias);
             if RECEIVER_PLANE {
                 // The four texels lie within one texel of the point on each axis.
                 z += (abs(l.grad.x) + abs(l.grad.y)) * texel;
             }
-            let uv = (l.origin + l.uvz.xy * shadow.bias.w) / shadow.kernel.yz;
+            let uv = (l.origin + l.uvz.xy * shadow.face_texels) / shadow.atlas_texels;
             return textureSampleCompareLevel(shadow_atlas, shadow_compare, uv, z);
         }
         default: {
@@ -429,10 +433,10 @@ fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
 // Unit vector from `p` toward the point the map is rendered from (the sun's direction for
 // directional lights; an area light's centre).
 fn to_map_light(p: vec3<f32>) -> vec3<f32> {
-    if light.info.x == LIGHT_DIRECTIONAL {
-        return -light.direction.xyz;
+    if light.kind == LIGHT_DIRECTIONAL {
+        return -light.ws_direction;
     }
-    return normalize(shadow.ws_position.xyz - p);
+    return normalize(shadow.ws_position - p);
 }
 
 @fragment
@@ -473,21 +477,21 @@ fn fs_debug(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let to_light = to_map_light(surface.ws_position);
     let l = lookup_at(face_of(surface.ws_position), surface.ws_position, surface.ws_normal, to_light);
     // Derivatives before any branch on the pixel's own data (uniform control flow).
-    let texels = l.uvz.xy * shadow.bias.w;
+    let texels = l.uvz.xy * shadow.face_texels;
     let dx = dpdx(texels);
     let dy = dpdy(texels);
     if AOV == 1u {
         return select(0.0, sqrt(abs(dx.x * dy.y - dx.y * dy.x)), surface.valid);
     }
     let atlas = vec2<f32>(textureDimensions(shadow_atlas));
-    let frame_size = vec2<f32>(f32(frame.size.x), f32(frame.size.y));
+    let frame_size = vec2<f32>(f32(frame.width), f32(frame.height));
     let texel = frag.xy / frame_size * atlas;
     let z = textureLoad(shadow_atlas, vec2<i32>(texel), 0);
-    let cell = floor(texel / shadow.bias.w);
-    let face = u32(cell.y) * u32(shadow.faces.x) + u32(cell.x);
-    if z <= 0.0 || face >= u32(shadow.faces.y) {
+    let cell = floor(texel / shadow.face_texels);
+    let face = u32(cell.y) * shadow.atlas_columns + u32(cell.x);
+    if z <= 0.0 || face >= shadow.face_count {
         return 1.0;
     }
-    let uv = texel / shadow.bias.w - cell;
-    return clamp(light_depth(unproject(face, vec3<f32>(uv, z))) * shadow.depth.x, 0.0, 1.0);
+    let uv = texel / shadow.face_texels - cell;
+    return clamp(light_depth(unproject(face, vec3<f32>(uv, z))) * shadow.depth_per_metre, 0.0, 1.0);
 }

@@ -3,25 +3,27 @@
 // perspective faces, the distance along the light over the scene's extent for directional
 // ones (whose warped maps' z is not linear).
 
-// 1: VSM (Donnelly & Lauritzen 06) stores (d, d²); 2: ESM (Annen et al. 08) stores exp(c·d).
-override MOMENTS: u32 = 1u;
-override ESM_C: f32 = 80.0;
+// MOMENTS_VSM (Donnelly & Lauritzen 06) stores (d, d²); MOMENTS_ESM (Annen et al. 08)
+// exp(ESM_C·d). Both, and ESM_C, are generated from Rust (gpu::shared_constants).
+override MOMENTS: u32 = MOMENTS_VSM;
 // Blur direction: true along x, false along y.
 override HORIZONTAL: bool = true;
 // The face is a paraboloid (paraboloid.wgsl) and `clip_from_world` its light_from_world.
 override PARABOLOID: bool = false;
 
+// `GpuCaster` in gpu.rs (as in caster.wgsl).
 struct Caster {
     clip_from_world: mat4x4<f32>,
-    // xyz: light position; w: 1 / far for perspective faces, 0 for directional ones.
-    ws_light: vec4<f32>,
+    ws_light: vec3<f32>,
+    // 1 / far for perspective faces, 0 for directional ones.
+    inverse_far: f32,
     // Directional: depth in [0, 1] along the light is dot(depth_plane, (p, 1)).
     depth_plane: vec4<f32>,
-    // x: the paraboloid's (x, y) scale.
-    paraboloid: vec4<f32>,
     // Paraboloids of one-sided flat area lights: the emitter's plane, (n, −n · centre),
     // behind which nothing casts; zero otherwise.
     ws_emitter_plane: vec4<f32>,
+    // The paraboloid's (x, y) scale.
+    paraboloid_scale: f32,
 };
 
 @group(2) @binding(0) var<uniform> caster: Caster;
@@ -35,7 +37,7 @@ struct CasterOut {
 fn vs_moments(@location(0) ws_position: vec3<f32>) -> CasterOut {
     let q = caster.clip_from_world * vec4<f32>(ws_position, 1.0);
     if PARABOLOID {
-        return CasterOut(paraboloid_clip(q.xyz, caster.paraboloid.x, caster.ws_light.w, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0), ws_position);
+        return CasterOut(paraboloid_clip(q.xyz, caster.paraboloid_scale, caster.inverse_far, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0), ws_position);
     }
     return CasterOut(q, ws_position);
 }
@@ -43,34 +45,30 @@ fn vs_moments(@location(0) ws_position: vec3<f32>) -> CasterOut {
 @fragment
 fn fs_moments(in: CasterOut) -> @location(0) vec2<f32> {
     var d = dot(caster.depth_plane, vec4<f32>(in.ws_position, 1.0));
-    if caster.ws_light.w > 0.0 {
-        d = length(in.ws_position - caster.ws_light.xyz) * caster.ws_light.w;
+    if caster.inverse_far > 0.0 {
+        d = length(in.ws_position - caster.ws_light) * caster.inverse_far;
     }
-    if MOMENTS == 2u {
+    if MOMENTS == MOMENTS_ESM {
         return vec2<f32>(exp(ESM_C * d), 0.0);
     }
     return vec2<f32>(d, d * d);
 }
 
+// `GpuBlur` in moments.rs.
 struct Blur {
-    // x: radius in texels; y, z: atlas size.
-    params: vec4<f32>,
+    radius_texels: f32,
+    // The atlas's width and height in texels.
+    atlas_texels: vec2<f32>,
 };
 
 @group(0) @binding(0) var<uniform> blur: Blur;
 @group(0) @binding(1) var blur_source: texture_2d<f32>;
 
-@vertex
-fn vs_blur(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
-
 // A box filter of 2·radius + 1 texels along one axis (two passes make it separable).
 @fragment
 fn fs_blur(@builtin(position) frag: vec4<f32>) -> @location(0) vec2<f32> {
-    let radius = i32(blur.params.x);
-    let size = vec2<i32>(blur.params.yz);
+    let radius = i32(blur.radius_texels);
+    let size = vec2<i32>(blur.atlas_texels);
     let step = select(vec2<i32>(0, 1), vec2<i32>(1, 0), HORIZONTAL);
     let centre = vec2<i32>(frag.xy);
     var sum = vec2<f32>(0.0);

@@ -1,8 +1,8 @@
 //! The render pipelines of `shadow_map`: the caster pass (depth only, from the light) and the
 //! screen-space lookup.
 
-use crate::frame::{VISIBILITY_FORMAT, float_texture_entry, uniform_entry};
 use crate::gpu_scene::GpuVertex;
+use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 
 /// Reversed-Z float depth: precision relative to the depth itself (see light_space.rs).
@@ -19,33 +19,17 @@ impl Layouts {
     pub fn new(device: &wgpu::Device) -> Layouts {
         let fragment = wgpu::ShaderStages::FRAGMENT;
         Layouts {
-            caster: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("shadow_map caster"),
-                entries: &[wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT, ..uniform_entry(0) }],
-            }),
-            lookup: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("shadow_map lookup"),
-                entries: &[
-                    uniform_entry(0),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: fragment,
-                        ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Depth,
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                            multisampled: false,
-                        },
-                        count: None,
-                    },
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: fragment,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
-                        count: None,
-                    },
-                    float_texture_entry(3, wgpu::TextureViewDimension::D2),
+            caster: layout::bind_group_layout(device, "shadow_map caster", &[layout::uniform(0, wgpu::ShaderStages::VERTEX | fragment)]),
+            lookup: layout::bind_group_layout(
+                device,
+                "shadow_map lookup",
+                &[
+                    layout::uniform(0, SCREEN),
+                    layout::depth_texture(1, fragment),
+                    layout::comparison_sampler(2, fragment),
+                    layout::float_texture(3, SCREEN, wgpu::TextureViewDimension::D2),
                 ],
-            }),
+            ),
         }
     }
 }
@@ -75,17 +59,13 @@ impl Casters {
     pub fn new(
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
-        layout: &wgpu::BindGroupLayout,
+        caster_layout: &wgpu::BindGroupLayout,
         bias: wgpu::DepthBiasState,
         unclipped_depth: bool,
         paraboloid: bool,
         fragment: Option<CasterFragment<'_>>,
     ) -> Casters {
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow_map caster"),
-            bind_group_layouts: &[None, None, Some(layout)],
-            immediate_size: 0,
-        });
+        let pipeline_layout = layout::pipeline_layout(device, "shadow_map caster", &[None, None, Some(caster_layout)]);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3];
         let entry = if fragment.is_some() { "vs_moments" } else { "vs_caster" };
         let targets: [Option<wgpu::ColorTargetState>; 1] = [fragment.as_ref().map(|f| f.format.into())];
@@ -130,33 +110,3 @@ impl Casters {
     }
 }
 
-/// The full-screen lookup (`fs_visibility`) or debug pass (`fs_debug`) with the filter's
-/// override constants.
-pub fn lookup(device: &wgpu::Device, source: &str, entry: &str, layouts: &[Option<&wgpu::BindGroupLayout>], constants: &[(&str, f64)]) -> wgpu::RenderPipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("shadow_map lookup"),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
-    });
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("shadow_map lookup"),
-        bind_group_layouts: layouts,
-        immediate_size: 0,
-    });
-    let options = wgpu::PipelineCompilationOptions { constants, ..Default::default() };
-    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("shadow_map lookup"),
-        layout: Some(&layout),
-        vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_fullscreen"), compilation_options: Default::default(), buffers: &[] },
-        primitive: wgpu::PrimitiveState::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: options,
-            targets: &[Some(VISIBILITY_FORMAT.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    })
-}

@@ -46,7 +46,7 @@ pub fn tessellate<'a>(meshes: impl Iterator<Item = (&'a [Vec3], &'a [[u32; 3]])>
     let mut positions: Vec<Vec3> = Vec::new();
     let mut indices = Vec::new();
     let meshes: Vec<(&[Vec3], Vec<[u32; 3]>)> =
-        meshes.map(|(p, t)| (p, t.iter().filter(|t| super::can_cast(ws_emitter_plane, p, t)).copied().collect())).collect();
+        meshes.map(|(p, t)| (p, t.iter().filter(|t| super::casters::can_cast(ws_emitter_plane, p, t)).copied().collect())).collect();
     let mut count: usize = meshes.iter().map(|(_, t)| t.len()).sum();
     for (ws_positions, triangles) in meshes {
         let base = positions.len() as u32;
@@ -117,17 +117,14 @@ mod tests {
     fn built_in_scenes_stay_far_below_the_budget() {
         for name in ["plane-sphere", "area-light", "cornell", "mesh-on-plane"] {
             let scene = penumbra_scene::builtin::by_name(name).unwrap();
-            let kind = &scene.lights[0].kind;
-            let (ws_light, excluded) = match *kind {
-                penumbra_scene::LightKind::Point { ws_position, .. } => (ws_position, None),
-                _ => super::super::area_centre(&scene, kind).map(|(c, mesh)| (c, Some(mesh))).unwrap(),
-            };
+            let light = &scene.lights[0];
+            let (ws_light, excluded) = (light.ws_hard_shadow_point(&scene).truncate(), light.emitter_mesh());
             let input: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
             let counts: Vec<usize> = [512, 2048, 8192]
                 .iter()
                 .map(|&size| {
                     let meshes = scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded).map(|(_, m)| (m.ws_positions.as_slice(), m.triangles.as_slice()));
-                    tessellate(meshes, ws_light, super::super::emitter_plane(kind), max_edge_angle(size, 1.0)).indices.len() / 3
+                    tessellate(meshes, ws_light, super::super::casters::emitter_plane(&light.kind), max_edge_angle(size, 1.0)).indices.len() / 3
                 })
                 .collect();
             eprintln!("{name}: {input} triangles → {counts:?} at sizes 512, 2048, 8192");

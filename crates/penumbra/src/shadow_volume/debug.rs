@@ -8,60 +8,39 @@
 
 use super::ShadowVolume;
 use crate::Error;
-use crate::frame::fullscreen_pipeline;
-use crate::technique::{DebugImage, FrameContext};
+use crate::technique::{DebugAov, DebugImage, FrameContext};
+use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::{GpuContext, read_f32_layer};
 
-pub const SOURCE: &str = include_str!("debug.wgsl");
+pub fn source() -> String {
+    crate::shaders::camera_source(include_str!("debug.wgsl"))
+}
 
-pub const AOVS: &[(&str, &str)] = &[
-    ("stencil", "shadow-volume count per light (channels lightN) and its heat map in R, G, B"),
-    ("volumes", "shadow-volume wireframe over the radiance in R, G, B; volume fragments per pixel in A"),
+pub const AOVS: &[DebugAov] = &[
+    DebugAov { name: "stencil", doc: "shadow-volume count per light (channels lightN) and its heat map in R, G, B" },
+    DebugAov { name: "volumes", doc: "shadow-volume wireframe over the radiance in R, G, B; volume fragments per pixel in A" },
 ];
 
 const WIRE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 fn texture(gpu: &GpuContext, label: &str, width: u32, height: u32, format: wgpu::TextureFormat) -> wgpu::Texture {
-    gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
-}
-
-fn texture_entry(binding: u32, sample_type: wgpu::TextureSampleType, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Texture { sample_type, view_dimension: wgpu::TextureViewDimension::D2, multisampled: false },
-        count: None,
-    }
+    let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+    penumbra_gpu::texture_2d(&gpu.device, label, [width, height], 1, format, usage)
 }
 
 /// A full-screen draw into `target` with only the technique's group 2 bound.
 fn fullscreen(encoder: &mut wgpu::CommandEncoder, target: &wgpu::TextureView, pipeline: &wgpu::RenderPipeline, group: &wgpu::BindGroup) {
-    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some("shadow_volume debug"),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view: target,
-            depth_slice: None,
-            resolve_target: None,
-            ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-        })],
-        depth_stencil_attachment: None,
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
-    });
-    pass.set_pipeline(pipeline);
-    pass.set_bind_group(2, group, &[]);
-    pass.draw(0..3, 0..1);
+    penumbra_gpu::draw_fullscreen(encoder, "shadow_volume debug", target, pipeline, &[None, None, Some(group)], None);
+}
+
+/// A full-screen pipeline of the resolve module with only group 2 (`layout`).
+fn debug_pipeline(gpu: &GpuContext, label: &str, fragment: &str, layout: &wgpu::BindGroupLayout, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+    let module = penumbra_gpu::shader_module(&gpu.device, label, &super::passes::resolve_source());
+    penumbra_gpu::fullscreen_pipeline(
+        &gpu.device,
+        &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups: &[None, None, Some(layout)], targets: &[Some(format.into())], constants: &[] },
+    )
 }
 
 pub struct DebugPasses {
@@ -76,32 +55,18 @@ pub struct DebugPasses {
 }
 
 impl DebugPasses {
-    fn new(sv: &ShadowVolume<'_>, ctx: &FrameContext<'_>) -> DebugPasses {
+    fn new(sv: &ShadowVolume<'_>, ctx: &FrameContext<'_>) -> Result<DebugPasses, Error> {
         let (gpu, w, h) = (ctx.gpu, ctx.targets.width, ctx.targets.height);
         let device = &gpu.device;
-        let resolve = super::passes::resolve_source();
-        let count_pipeline = fullscreen_pipeline(
-            gpu,
-            "shadow_volume stencil count",
-            &resolve,
-            "fs_stencil_count",
-            &[None, None, Some(&sv.passes.resolve_layout)],
-            wgpu::TextureFormat::R32Float,
-        );
+        let count_pipeline = debug_pipeline(gpu, "shadow_volume stencil count", "fs_stencil_count", &sv.passes.resolve_layout, wgpu::TextureFormat::R32Float);
+        let d2 = wgpu::TextureViewDimension::D2;
         let fragment = wgpu::ShaderStages::FRAGMENT;
-        let float = wgpu::TextureSampleType::Float { filterable: false };
+        // Bindings 1 and 2 of resolve.wgsl's group 2 (binding 0 is the resolve's stencil).
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow_volume composite"),
-            entries: &[texture_entry(1, float, fragment), texture_entry(2, float, fragment)],
+            entries: &[layout::float_texture(1, fragment, d2), layout::float_texture(2, fragment, d2)],
         });
-        let composite_pipeline = fullscreen_pipeline(
-            gpu,
-            "shadow_volume composite",
-            &resolve,
-            "fs_composite",
-            &[None, None, Some(&composite_layout)],
-            wgpu::TextureFormat::Rgba32Float,
-        );
+        let composite_pipeline = debug_pipeline(gpu, "shadow_volume composite", "fs_composite", &composite_layout, wgpu::TextureFormat::Rgba32Float);
         let wire = texture(gpu, "shadow_volume wireframe", w, h, WIRE_FORMAT);
         let radiance_view = ctx.targets.radiance.create_view(&Default::default());
         let wire_view = wire.create_view(&Default::default());
@@ -113,34 +78,15 @@ impl DebugPasses {
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&wire_view) },
             ],
         });
-        let vertex_fragment = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let wire_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow_volume wireframe"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry { visibility: vertex_fragment, ..crate::frame::uniform_entry(0) },
-                wgpu::BindGroupLayoutEntry { visibility: vertex_fragment, ..crate::frame::storage_entry(1) },
-                texture_entry(2, wgpu::TextureSampleType::Depth, fragment),
-            ],
-        });
-        let wire_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow_volume wireframe"),
-            layout: &wire_layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: sv.target.camera.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: sv.stream.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&sv.target.depth_view) },
-            ],
-        });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_volume wireframe"), source: wgpu::ShaderSource::Wgsl(SOURCE.into()) });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow_volume wireframe"),
-            bind_group_layouts: &[Some(&wire_layout)],
-            immediate_size: 0,
-        });
+        let wire_layout = layout::bind_group_layout(device, "shadow_volume wireframe", &[layout::storage(0, ALL_STAGES), layout::depth_texture(1, fragment)]);
+        let depth = wgpu::BindingResource::TextureView(&ctx.camera_depth_stencil()?.depth_view);
+        let wire_group = layout::bind_group(device, "shadow_volume wireframe", &wire_layout, &[sv.stream.as_entire_binding(), depth]);
+        let module = penumbra_gpu::shader_module(device, "shadow_volume wireframe", &source());
+        let pipeline_layout = layout::pipeline_layout(device, "shadow_volume wireframe", &[Some(&ctx.bindings.frame_layout), None, Some(&wire_layout)]);
         let add = wgpu::BlendComponent { src_factor: wgpu::BlendFactor::One, dst_factor: wgpu::BlendFactor::One, operation: wgpu::BlendOperation::Add };
         let wire_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow_volume wireframe"),
-            layout: Some(&layout),
+            layout: Some(&pipeline_layout),
             vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_wire"), compilation_options: Default::default(), buffers: &[] },
             primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: sv.unclipped_depth(), ..Default::default() },
             depth_stencil: None,
@@ -158,7 +104,7 @@ impl DebugPasses {
             multiview_mask: None,
             cache: None,
         });
-        DebugPasses {
+        Ok(DebugPasses {
             count: texture(gpu, "shadow_volume stencil count", w, h, wgpu::TextureFormat::R32Float),
             count_pipeline,
             wire,
@@ -167,7 +113,7 @@ impl DebugPasses {
             composite: texture(gpu, "shadow_volume composite", w, h, wgpu::TextureFormat::Rgba32Float),
             composite_pipeline,
             composite_group,
-        }
+        })
     }
 }
 
@@ -179,7 +125,7 @@ fn heat(count: f32) -> [f32; 3] {
 
 pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
     if sv.debug.is_none() {
-        sv.debug = Some(DebugPasses::new(sv, ctx));
+        sv.debug = Some(DebugPasses::new(sv, ctx)?);
     }
     let gpu = ctx.gpu;
     let lights = sv.lights.len();
@@ -200,23 +146,17 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
             let view = debug.wire.create_view(&Default::default());
             let draws = sv.draws();
             ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_wire/light{l}"), |encoder, _| {
+                let load = if l == 0 { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("shadow_volume wireframe"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: if l == 0 { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load },
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
+                    color_attachments: &[Some(penumbra_gpu::color_attachment(&view, load))],
                     depth_stencil_attachment: None,
                     timestamp_writes: None,
                     occlusion_query_set: None,
                     multiview_mask: None,
                 });
-                pass.set_bind_group(0, &debug.wire_group, &[]);
+                pass.set_bind_group(0, &ctx.bindings.frame_group, &[]);
+                pass.set_bind_group(2, &debug.wire_group, &[]);
                 draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
             })?;
         }
@@ -265,5 +205,5 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
 }
 
 fn clear(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
-    crate::frame::color_pass(encoder, "shadow_volume wireframe clear", view, wgpu::Color::TRANSPARENT, None);
+    penumbra_gpu::color_pass(encoder, "shadow_volume wireframe clear", view, wgpu::Color::TRANSPARENT, None);
 }

@@ -1,14 +1,11 @@
 // Shadow volumes, debug AOV `volumes`: every volume triangle's edges, bright where in front of
 // the surface and dim where hidden, accumulated additively (alpha counts the fragments, the
 // volumes' fill). Reads the emitted vertex stream as storage to see each whole triangle.
+// Needs common/frame_uniform.wgsl.
 
-struct VolumeCamera {
-    clip_from_world: mat4x4<f32>,
-};
-
-@group(0) @binding(0) var<uniform> camera: VolumeCamera;
-@group(0) @binding(1) var<storage, read> stream: array<vec4<f32>>;
-@group(0) @binding(2) var scene_depth: texture_depth_2d;
+@group(2) @binding(0) var<storage, read> stream: array<vec4<f32>>;
+// The depth aspect of the frame's camera depth-stencil.
+@group(2) @binding(1) var scene_depth: texture_depth_2d;
 
 struct WireVertex {
     @builtin(position) clip: vec4<f32>,
@@ -27,7 +24,7 @@ fn vs_wire(@builtin(vertex_index) i: u32) -> WireVertex {
     if w.x == w.z && w.x != w.y {
         bary.x = 1.0;
     }
-    return WireVertex(camera.clip_from_world * stream[i], bary);
+    return WireVertex(camera_clip(stream[i]), bary);
 }
 
 @fragment

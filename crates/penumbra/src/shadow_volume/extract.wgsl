@@ -4,13 +4,16 @@
 // from the start of `stream` upwards and z-fail ones from its end downwards; their order
 // differs from the CPU's, but the wrapping stencil sum does not depend on it.
 
+// `GpuVolumeLight` in gpu_extract.rs.
 struct VolumeLight {
     // (L, 1) for a point light, (−direction, 0) for a directional one.
     ws_light: vec4<f32>,
-    // x: stream capacity in vertices, y: faces, z: edges.
-    counts: vec4<u32>,
-    // x: silhouette::Extrusion's far_epsilon (0: to infinity).
-    far: vec4<f32>,
+    // The stream's capacity in vertices.
+    capacity: u32,
+    faces: u32,
+    edges: u32,
+    // silhouette::Extrusion's far_epsilon (0: to infinity).
+    far_epsilon: f32,
 };
 
 struct Face {
@@ -27,14 +30,9 @@ struct Draws {
     counts: array<atomic<u32>, 2>,
 };
 
-// Bits of caster_flags (silhouette::CasterFlags::to_gpu).
-const ZFAIL: u32 = 1u;
-const TWO_SIDED: u32 = 2u;
-const CASTS: u32 = 4u;
-// adjacency::REVERSED: the face walks the edge from v[1] to v[0].
-const REVERSED: u32 = 0x80000000u;
-// silhouette::EDGE_ON_RELATIVE.
-const EDGE_ON_RELATIVE: f32 = 1.52587890625e-05;
+// Generated from Rust (gpu_extract::source): ZFAIL, TWO_SIDED, CASTS, the bits of caster_flags
+// (silhouette::CasterFlags::to_gpu); REVERSED (adjacency::REVERSED: the face walks the edge
+// from v[1] to v[0]); EDGE_ON_RELATIVE (silhouette::EDGE_ON_RELATIVE); WORKGROUP.
 
 @group(1) @binding(0) var<uniform> light: VolumeLight;
 @group(1) @binding(1) var<storage, read> caster_flags: array<u32>;
@@ -48,9 +46,9 @@ const EDGE_ON_RELATIVE: f32 = 1.52587890625e-05;
 @group(2) @binding(5) var<storage, read_write> stream: array<vec4<f32>>;
 @group(2) @binding(6) var<storage, read_write> draws: Draws;
 
-// Dispatches are 2D when one dimension's 65535 groups of 64 are not enough.
+// Dispatches are 2D when one dimension's 65535 groups of WORKGROUP are not enough.
 fn thread_index(group: vec3<u32>, groups: vec3<u32>, local: u32) -> u32 {
-    return (group.y * groups.x + group.x) * 64u + local;
+    return (group.y * groups.x + group.x) * WORKGROUP + local;
 }
 
 fn max_abs(v: vec3<f32>) -> f32 {
@@ -70,7 +68,7 @@ fn facing(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> i32 {
 // silhouette::Extrusion::extrude.
 fn extrude(p: vec3<f32>) -> vec4<f32> {
     let direction = p * light.ws_light.w - light.ws_light.xyz;
-    let epsilon = light.far.x;
+    let epsilon = light.far_epsilon;
     if epsilon == 0.0 {
         return vec4<f32>(direction, 0.0);
     }
@@ -80,22 +78,22 @@ fn extrude(p: vec3<f32>) -> vec4<f32> {
 
 // silhouette::Extrusion::apex: a directional light's one point at infinity.
 fn apex() -> bool {
-    return light.ws_light.w == 0.0 && light.far.x == 0.0;
+    return light.ws_light.w == 0.0 && light.far_epsilon == 0.0;
 }
 
 // The first of `n` stream slots for a z-pass or a z-fail caster.
 fn allocate(zfail: bool, n: u32) -> u32 {
     if zfail {
-        return light.counts.x - atomicAdd(&draws.counts[1], n) - n;
+        return light.capacity - atomicAdd(&draws.counts[1], n) - n;
     }
     return atomicAdd(&draws.counts[0], n);
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn cs_faces(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
             @builtin(local_invocation_index) local: u32) {
     let f = thread_index(group, groups, local);
-    if f >= light.counts.y {
+    if f >= light.faces {
         return;
     }
     let face = faces[f];
@@ -124,11 +122,11 @@ fn cs_faces(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gr
     }
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn cs_edges(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
             @builtin(local_invocation_index) local: u32) {
     let e = thread_index(group, groups, local);
-    if e >= light.counts.z {
+    if e >= light.edges {
         return;
     }
     let edge = edges[e];
@@ -173,7 +171,7 @@ fn cs_edges(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gr
 fn cs_finish() {
     let zpass = atomicLoad(&draws.counts[0]);
     let zfail = atomicLoad(&draws.counts[1]);
-    draws.args = array<u32, 8>(zpass, 1u, 0u, 0u, zfail, 1u, light.counts.x - zfail, 0u);
+    draws.args = array<u32, 8>(zpass, 1u, 0u, 0u, zfail, 1u, light.capacity - zfail, 0u);
     atomicStore(&draws.counts[0], 0u);
     atomicStore(&draws.counts[1], 0u);
 }

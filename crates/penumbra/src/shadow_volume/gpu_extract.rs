@@ -4,33 +4,44 @@
 use super::adjacency::{CasterMesh, REVERSED};
 use super::silhouette::{CasterFlags, Extrusion};
 use crate::Error;
-use crate::frame::{storage_entry, uniform_entry};
+use penumbra_gpu::layout::{self, SCREEN};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
 use penumbra_gpu::{GpuContext, PassTimestamps};
 
-pub const SOURCE: &str = include_str!("extract.wgsl");
 const WORKGROUP: u32 = 64;
+
+/// extract.wgsl with the constants it shares with the CPU extraction.
+pub fn source() -> String {
+    use penumbra_gpu::wgsl::{Value, constants};
+    let shared = constants(&[
+        ("ZFAIL", Value::U32(CasterFlags::ZFAIL)),
+        ("TWO_SIDED", Value::U32(CasterFlags::TWO_SIDED)),
+        ("CASTS", Value::U32(CasterFlags::CASTS)),
+        ("REVERSED", Value::U32(REVERSED)),
+        ("EDGE_ON_RELATIVE", Value::F32(super::silhouette::EDGE_ON_RELATIVE)),
+        ("WORKGROUP", Value::U32(WORKGROUP)),
+    ]);
+    [shared.as_str(), include_str!("extract.wgsl")].join("\n")
+}
 
 /// `VolumeLight` in extract.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuVolumeLight {
     pub ws_light: [f32; 4],
-    /// Stream capacity in vertices, faces, edges, 0.
-    pub counts: [u32; 4],
-    /// far_epsilon, 0, 0, 0.
-    pub far: [f32; 4],
+    /// The stream's capacity in vertices.
+    pub capacity: u32,
+    pub faces: u32,
+    pub edges: u32,
+    /// silhouette::Extrusion's far_epsilon (0: to infinity).
+    pub far_epsilon: f32,
 }
 
 impl GpuVolumeLight {
     pub fn to_gpu(extrusion: Extrusion, capacity: u32, faces: u32, edges: u32) -> GpuVolumeLight {
-        GpuVolumeLight {
-            ws_light: extrusion.ws_light.to_array(),
-            counts: [capacity, faces, edges, 0],
-            far: [extrusion.far_epsilon, 0.0, 0.0, 0.0],
-        }
+        GpuVolumeLight { ws_light: extrusion.ws_light.to_array(), capacity, faces, edges, far_epsilon: extrusion.far_epsilon }
     }
 }
 
@@ -47,15 +58,6 @@ fn storage(gpu: &GpuContext, label: &str, contents: &[u8], usage: wgpu::BufferUs
     let padded = [0u8; 16];
     let contents = if contents.is_empty() { &padded[..] } else { contents };
     gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: wgpu::BufferUsages::STORAGE | usage })
-}
-
-fn read_write_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer { ty: wgpu::BufferBindingType::Storage { read_only: false }, has_dynamic_offset: false, min_binding_size: None },
-        count: None,
-    }
 }
 
 pub struct GpuExtract {
@@ -97,10 +99,10 @@ impl GpuExtract {
         let device = &gpu.device;
         let light_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow_volume extract light"),
-            entries: &[uniform_entry(0), storage_entry(1)],
+            entries: &[layout::uniform(0, SCREEN), layout::storage(1, SCREEN)],
         });
         let entries: Vec<wgpu::BindGroupLayoutEntry> =
-            (0..4).map(storage_entry).chain((4..7).map(read_write_entry)).collect();
+            (0..4).map(|b| layout::storage(b, SCREEN)).chain((4..7).map(|b| layout::storage_read_write(b, wgpu::ShaderStages::COMPUTE))).collect();
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("shadow_volume extract"), entries: &entries });
         let light_groups = lights
             .iter()
@@ -141,7 +143,7 @@ impl GpuExtract {
         let group_entries: Vec<wgpu::BindGroupEntry> =
             resources.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("shadow_volume extract"), layout: &layout, entries: &group_entries });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_volume extract"), source: wgpu::ShaderSource::Wgsl(SOURCE.into()) });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor { label: Some("shadow_volume extract"), source: wgpu::ShaderSource::Wgsl(source().into()) });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("shadow_volume extract"),
             bind_group_layouts: &[None, Some(&light_layout), Some(&layout)],

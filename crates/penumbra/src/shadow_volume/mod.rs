@@ -1,7 +1,6 @@
 //! Technique `shadow_volume`: stencil shadow volumes (Crow 77), exact hard shadows per pixel.
 //!
-//! Per frame the camera depth is redrawn into a depth-stencil target of the technique's own
-//! (the frame's depth has no stencil). Per light: the volumes are extracted (silhouette edges
+//! The stencil is the frame's camera depth-stencil's. Per light: the volumes are extracted (silhouette edges
 //! extruded to infinity, caps; on the CPU or in a compute shader), counted in the cleared
 //! stencil with two-sided stencil against that depth, and S_l = 1 where the count is 0 and
 //! the surface faces the light.
@@ -10,10 +9,10 @@
 //!   the near plane clips a volume (the camera in a shadow); z-fail (Carmack 00; Everitt &
 //!   Kilgard 02) counts those behind it and needs both caps; `auto` takes z-fail only for the
 //!   casters that can reach the near rectangle ([`near_clip`]).
-//! - `far`: z-fail's dark caps lie at infinity: either the volume pass projects with an
-//!   infinite far plane, or it clamps depth (`unclipped_depth`). An orthographic camera sees
-//!   no point at infinity, so there volumes end beyond the scene, depth clamped
-//!   ([`silhouette::Extrusion`]).
+//! - `far`: z-fail's dark caps lie at infinity: the frame's camera projection has its far
+//!   plane at infinity for a perspective camera (`far=infinite`), and the volume pass may also
+//!   clamp depth (`far=clamp`, `unclipped_depth`). An orthographic camera sees no point at
+//!   infinity, so there volumes end beyond the scene, depth clamped ([`silhouette::Extrusion`]).
 //! - Casters that are not closed 2-manifolds use edge multiplicities ([`silhouette`]).
 //! - Area lights are treated as a point at their centre (hard shadows; their own emitter
 //!   casts nothing); `penumbra compare` shows the error against the soft reference.
@@ -30,14 +29,14 @@ mod silhouette;
 
 use crate::Error;
 use crate::frame::View;
-use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{DebugImage, FrameContext, Technique, TechniqueDesc, TechniqueSetup};
+use crate::params::{ParamDesc, ParamKind, Params, words};
+use crate::technique::{DebugImage, FrameContext, FrameInput, Technique, TechniqueDesc, TechniqueSetup};
 use adjacency::CasterMesh;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Vec3, Vec4};
 use gpu_extract::GpuExtract;
-use passes::{Passes, StencilTarget, VolumeDraws};
+use passes::{Passes, VolumeDraws};
 use penumbra_gpu::wgpu;
-use penumbra_scene::{AreaShape, LightKind, Projection, Scene};
+use penumbra_scene::{Projection, Scene};
 use silhouette::{CasterFlags, Extrusion, VolumeStream};
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
@@ -47,7 +46,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     params: &[
         ParamDesc {
             key: "mode",
-            kind: ParamKind::Choice(&["auto", "zpass", "zfail"]),
+            kind: ParamKind::Choice(words::<Mode>()),
             default: "auto",
             doc: "stencil counting: zpass (faces in front of the surface; wrong when the near plane clips a volume), \
                   zfail (faces behind it, with light and dark caps), auto (z-fail only for casters whose volume can \
@@ -55,76 +54,68 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         },
         ParamDesc {
             key: "extract",
-            kind: ParamKind::Choice(&["gpu", "cpu"]),
+            kind: ParamKind::Choice(words::<Extract>()),
             default: "gpu",
             doc: "where silhouettes are found and volumes built each frame: gpu (compute shader, indirect draws) or \
                   cpu (uploaded); both give the same triangles",
         },
         ParamDesc {
             key: "far",
-            kind: ParamKind::Choice(&["infinite", "clamp"]),
+            kind: ParamKind::Choice(words::<Far>()),
             default: "infinite",
-            doc: "keeps the dark caps at infinity unclipped: infinite (the volume pass projects with an infinite far \
-                  plane) or clamp (depth clamping, needs DEPTH_CLIP_CONTROL; orthographic cameras always clamp)",
+            doc: "keeps the dark caps at infinity unclipped: infinite (the frame's camera projection has its far \
+                  plane at infinity) or clamp (the volume pass also clamps depth, needs DEPTH_CLIP_CONTROL; \
+                  orthographic cameras always clamp)",
         },
     ],
+    rules: &[],
     debug_aovs: debug::AOVS,
+    frame_inputs: &[FrameInput::CameraDepthStencil],
+    shaders: || {
+        vec![
+            ("shadow_volume/volume", passes::volume_source()),
+            ("shadow_volume/resolve", passes::resolve_source()),
+            ("shadow_volume/extract", gpu_extract::source()),
+            ("shadow_volume/debug", debug::source()),
+        ]
+    },
     construct: |params, setup| Ok(Box::new(ShadowVolume::new(params, setup)?)),
 };
 
-/// Every WGSL module of the technique, composed, for the naga validation test.
-pub fn sources() -> Vec<(&'static str, String)> {
-    vec![
-        ("shadow_volume/volume", passes::VOLUME_SOURCE.to_string()),
-        ("shadow_volume/resolve", passes::resolve_source()),
-        ("shadow_volume/extract", gpu_extract::SOURCE.to_string()),
-        ("shadow_volume/debug", debug::SOURCE.to_string()),
-    ]
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How the stencil counts (`mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
 enum Mode {
-    Zpass,
-    Zfail,
+    /// Z-fail only for the casters whose volume can reach the near rectangle.
     Auto,
+    /// Faces in front of the surface (Heidmann 91).
+    Zpass,
+    /// Faces behind it, with both caps (Carmack 00; Everitt & Kilgard 02).
+    Zfail,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Where silhouettes are found (`extract`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
+enum Extract {
+    Gpu,
+    Cpu,
+}
+
+/// What keeps the dark caps at infinity (`far`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
+#[strum(serialize_all = "snake_case")]
 pub(crate) enum Far {
+    /// The camera projection's far plane at infinity.
     Infinite,
+    /// Depth clamping in the volume pass.
     Clamp,
 }
 
-/// The light as a homogeneous point ((L, 1), or (−direction, 0) at infinity) and, for an area
-/// light taken as its centre, the emitter mesh that must not cast.
-fn homogeneous_light(kind: &LightKind, scene: &Scene) -> (Vec4, Option<usize>) {
-    match kind {
-        LightKind::Directional { ws_direction, .. } => ((-*ws_direction).extend(0.0), None),
-        LightKind::Point { ws_position, .. } | LightKind::Spot { ws_position, .. } => (ws_position.extend(1.0), None),
-        LightKind::Area(area) => {
-            let centre = match area.shape {
-                AreaShape::Rect { center, .. } | AreaShape::Disk { center, .. } | AreaShape::Sphere { center, .. } => center,
-                AreaShape::Mesh => area_weighted_centroid(&scene.meshes[area.mesh]),
-            };
-            (centre.extend(1.0), Some(area.mesh))
-        }
-    }
-}
-
-fn area_weighted_centroid(mesh: &penumbra_scene::Mesh) -> Vec3 {
-    let (mut sum, mut area) = (Vec3::ZERO, 0.0);
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.ws_positions[i as usize]);
-        let w = 0.5 * (b - a).cross(c - a).length();
-        sum += w * (a + b + c) / 3.0;
-        area += w;
-    }
-    if area > 0.0 { sum / area } else { mesh.ws_positions.first().copied().unwrap_or(Vec3::ZERO) }
-}
-
-/// The volume pass's projection and far-plane handling. An infinite far plane needs a
-/// perspective camera; depth clamping needs DEPTH_CLIP_CONTROL.
-fn volume_camera(setup: &TechniqueSetup<'_>, far: Far) -> Result<(Mat4, Far), Error> {
+/// The far-plane handling that works for this camera and device: an infinite far plane
+/// needs a perspective camera (the frame's projection then has one); depth clamping needs
+/// DEPTH_CLIP_CONTROL.
+fn volume_far(setup: &TechniqueSetup<'_>, far: Far) -> Result<Far, Error> {
     let clamp_available = setup.gpu.device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL);
     let camera = &setup.scene.cameras[setup.settings.camera];
     let far = match (far, camera.projection) {
@@ -142,14 +133,7 @@ fn volume_camera(setup: &TechniqueSetup<'_>, far: Far) -> Result<(Mat4, Far), Er
         }
         (far, _) => far,
     };
-    let clip_from_world = match (far, camera.projection) {
-        (Far::Infinite, Projection::Perspective { yfov, znear, .. }) => {
-            let aspect = setup.settings.width as f32 / setup.settings.height as f32;
-            Mat4::perspective_infinite_reverse_rh(yfov, aspect, znear) * setup.view.camera_from_world
-        }
-        _ => setup.view.clip_from_world,
-    };
-    Ok((clip_from_world, far))
+    Ok(far)
 }
 
 /// One light: how its volumes are extruded and what each caster does for it.
@@ -188,7 +172,7 @@ fn volume_lights(scene: &Scene, casters: &[CasterMesh], view: &View, mode: Mode)
         .lights
         .iter()
         .map(|light| {
-            let (ws_light, own_mesh) = homogeneous_light(&light.kind, scene);
+            let (ws_light, own_mesh) = (light.ws_hard_shadow_point(scene), light.emitter_mesh());
             if own_mesh.is_some() {
                 log::warn!("shadow_volume: area light '{}' is taken as a point at its centre (hard shadows)", light.name);
             }
@@ -232,7 +216,6 @@ struct ShadowVolume<'a> {
     extraction: Extraction,
     /// The volume triangles of the current light, three vec4 vertices each (w = 0 at infinity).
     stream: wgpu::Buffer,
-    target: StencilTarget,
     far: Far,
     passes: Passes,
     debug: Option<debug::DebugPasses>,
@@ -240,20 +223,15 @@ struct ShadowVolume<'a> {
 
 impl<'a> ShadowVolume<'a> {
     fn new(params: &Params, setup: &TechniqueSetup<'a>) -> Result<ShadowVolume<'a>, Error> {
-        let mode = match params.choice("mode") {
-            "zpass" => Mode::Zpass,
-            "zfail" => Mode::Zfail,
-            _ => Mode::Auto,
-        };
-        let far = if params.choice("far") == "clamp" { Far::Clamp } else { Far::Infinite };
-        let (clip_from_world, far) = volume_camera(setup, far)?;
+        let mode: Mode = params.choice("mode");
+        let far = volume_far(setup, params.choice("far"))?;
         let scene = setup.scene;
         let casters = casters(scene);
         let lights = volume_lights(scene, &casters, setup.view, mode);
         let capacity = casters.iter().map(silhouette::worst_case_vertices).sum::<usize>().max(3);
         let bytes = 16 * capacity as u64;
         let limits = setup.gpu.device.limits();
-        let gpu_extraction = params.choice("extract") == "gpu";
+        let gpu_extraction = params.choice::<Extract>("extract") == Extract::Gpu;
         let limit = if gpu_extraction { limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) } else { limits.max_buffer_size };
         if bytes > limit {
             return Err(Error::Invalid(format!(
@@ -277,9 +255,8 @@ impl<'a> ShadowVolume<'a> {
             } else {
                 Extraction::Cpu { stream: VolumeStream::default(), facings: Vec::new(), ranges: (0, 0) }
             };
-            let target = StencilTarget::new(gpu, setup.settings.width, setup.settings.height, clip_from_world);
-            let passes = Passes::new(gpu, setup.bindings, &target, far);
-            Ok(ShadowVolume { scene, casters, lights, extraction, stream, target, far, passes, debug: None })
+            let passes = Passes::new(setup, setup.camera_depth_stencil()?, far)?;
+            Ok(ShadowVolume { scene, casters, lights, extraction, stream, far, passes, debug: None })
         })?
     }
 
@@ -328,21 +305,16 @@ impl<'a> ShadowVolume<'a> {
     fn count(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
         self.extract(ctx, l)?;
         let draws = self.draws();
-        let (passes, target, stream) = (&self.passes, &self.target, &self.stream);
+        let (passes, stream) = (&self.passes, &self.stream);
+        let (depth_stencil, frame_group) = (ctx.camera_depth_stencil()?, &ctx.bindings.frame_group);
         ctx.profiler.gpu_pass(ctx.gpu, &format!("shadow_volume/volumes/light{l}"), |encoder, stamps| {
-            passes.record_volumes(encoder, target, stream, &draws, stamps)
+            passes.record_volumes(encoder, depth_stencil, frame_group, stream, &draws, stamps)
         })?;
         Ok(())
     }
 }
 
 impl Technique for ShadowVolume<'_> {
-    fn begin_frame(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
-        let (passes, target, scene) = (&self.passes, &self.target, ctx.gpu_scene);
-        ctx.profiler.gpu_pass(ctx.gpu, "shadow_volume/depth", |encoder, stamps| passes.record_depth(encoder, scene, target, stamps))?;
-        Ok(())
-    }
-
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         self.count(ctx, light_index)?;
         let output = &ctx.targets.visibility_layers[light_index];
@@ -352,10 +324,6 @@ impl Technique for ShadowVolume<'_> {
             passes.record_resolve(encoder, output, frame_group, light_group, stamps)
         })?;
         Ok(())
-    }
-
-    fn debug_aovs(&self) -> &'static [(&'static str, &'static str)] {
-        debug::AOVS
     }
 
     fn render_debug_aovs(&mut self, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {

@@ -1,75 +1,20 @@
-//! The render passes of the technique: the camera depth redrawn into its own depth-stencil
-//! target, the volumes counted in the stencil, and S_l resolved from the count.
+//! The render passes of the technique: the volumes counted in the stencil of the frame's
+//! camera depth-stencil, and S_l resolved from the count.
 
 use super::Far;
-use crate::frame::{FrameBindings, VISIBILITY_FORMAT, fullscreen_pipeline, uniform_entry};
-use crate::gpu_scene::{GpuScene, GpuVertex};
-use glam::Mat4;
-use penumbra_gpu::wgpu::{self, util::DeviceExt};
-use penumbra_gpu::{GpuContext, PassTimestamps};
+use crate::Error;
+use crate::frame::{CameraDepthStencil, visibility_pipeline};
+use crate::technique::TechniqueSetup;
+use penumbra_gpu::PassTimestamps;
+use penumbra_gpu::layout::{self, SCREEN};
+use penumbra_gpu::wgpu;
 
-pub const VOLUME_SOURCE: &str = include_str!("volume.wgsl");
+pub fn volume_source() -> String {
+    crate::shaders::camera_source(include_str!("volume.wgsl"))
+}
 
 pub fn resolve_source() -> String {
     crate::shaders::screen_space_source(include_str!("resolve.wgsl"))
-}
-
-/// The depth-stencil target, its views and the volume camera.
-pub struct StencilTarget {
-    pub format: wgpu::TextureFormat,
-    pub view: wgpu::TextureView,
-    /// The stencil aspect, sampled as u32 by the resolve pass.
-    pub stencil_view: wgpu::TextureView,
-    /// The depth aspect, sampled by the `volumes` debug AOV.
-    pub depth_view: wgpu::TextureView,
-    pub camera: wgpu::Buffer,
-    pub camera_layout: wgpu::BindGroupLayout,
-    pub camera_group: wgpu::BindGroup,
-}
-
-impl StencilTarget {
-    /// Depth32FloatStencil8 where the device has it, else Depth24PlusStencil8 (always there).
-    pub fn new(gpu: &GpuContext, width: u32, height: u32, clip_from_world: Mat4) -> StencilTarget {
-        let format = if gpu.device.features().contains(wgpu::Features::DEPTH32FLOAT_STENCIL8) {
-            wgpu::TextureFormat::Depth32FloatStencil8
-        } else {
-            wgpu::TextureFormat::Depth24PlusStencil8
-        };
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow_volume depth-stencil"),
-            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
-        let aspect_view = |aspect| texture.create_view(&wgpu::TextureViewDescriptor { aspect, ..Default::default() });
-        let camera = gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("shadow_volume camera"),
-            contents: bytemuck::bytes_of(&clip_from_world.to_cols_array()),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let camera_layout = gpu.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow_volume camera"),
-            entries: &[wgpu::BindGroupLayoutEntry { visibility: wgpu::ShaderStages::VERTEX, ..uniform_entry(0) }],
-        });
-        let camera_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow_volume camera"),
-            layout: &camera_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: camera.as_entire_binding() }],
-        });
-        StencilTarget {
-            format,
-            view: texture.create_view(&Default::default()),
-            stencil_view: aspect_view(wgpu::TextureAspect::StencilOnly),
-            depth_view: aspect_view(wgpu::TextureAspect::DepthOnly),
-            camera,
-            camera_layout,
-            camera_group,
-        }
-    }
 }
 
 /// How the volume triangles of one light are drawn: vertex ranges of the stream (CPU
@@ -101,11 +46,10 @@ impl VolumeDraws<'_> {
 }
 
 pub struct Passes {
-    depth_culled: wgpu::RenderPipeline,
-    depth_unculled: wgpu::RenderPipeline,
     zpass: wgpu::RenderPipeline,
     zfail: wgpu::RenderPipeline,
     resolve: wgpu::RenderPipeline,
+    /// Group 2 of the resolve (and the `stencil` debug AOV): the stencil aspect.
     pub resolve_layout: wgpu::BindGroupLayout,
     resolve_group: wgpu::BindGroup,
 }
@@ -126,136 +70,77 @@ fn stencil_state(zfail: bool) -> wgpu::StencilState {
     wgpu::StencilState { front, back, read_mask: 0xff, write_mask: 0xff }
 }
 
+/// Pushes every volume face back from the camera (reversed-Z: smaller is farther) by 16 units of
+/// the float depth's precision at the face, about 2·10⁻⁶ of its depth. Near the terminator a
+/// lit face and the side quad of its own silhouette edge are nearly coplanar: the quad lies
+/// behind the face's plane (it extends away from the light), but rounding can put it in front,
+/// a false shadow on 1 or 2 pixels of each built-in scene at 192². Depth24's quantisation (its
+/// unit is 2⁻²⁴ of the whole range, coarser than that at every depth reversed-Z gives a scene)
+/// already resolves those ties backwards. The caps stay rejected, and shadow boundaries move
+/// by a few micrometres.
+fn volume_bias(format: wgpu::TextureFormat) -> wgpu::DepthBiasState {
+    let constant = if format == wgpu::TextureFormat::Depth32FloatStencil8 { -16 } else { 0 };
+    wgpu::DepthBiasState { constant, slope_scale: 0.0, clamp: 0.0 }
+}
+
 impl Passes {
-    pub fn new(gpu: &GpuContext, bindings: &FrameBindings, target: &StencilTarget, far: Far) -> Passes {
-        let device = &gpu.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shadow_volume volume"),
-            source: wgpu::ShaderSource::Wgsl(VOLUME_SOURCE.into()),
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("shadow_volume geometry"),
-            bind_group_layouts: &[Some(&target.camera_layout)],
-            immediate_size: 0,
-        });
-        let scene_attributes = wgpu::vertex_attr_array![0 => Float32x3];
-        let scene_vertices = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<GpuVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &scene_attributes,
-        };
+    pub fn new(setup: &TechniqueSetup<'_>, depth_stencil: &CameraDepthStencil, far: Far) -> Result<Passes, Error> {
+        let device = &setup.gpu.device;
+        let module = penumbra_gpu::shader_module(device, "shadow_volume volume", &volume_source());
+        // Group 0 for the frame uniform's camera transform, which the G-buffer drew through.
+        let layout = layout::pipeline_layout(device, "shadow_volume volumes", &[Some(&setup.bindings.frame_layout)]);
         let stream_attributes = wgpu::vertex_attr_array![0 => Float32x4];
         let stream_vertices = wgpu::VertexBufferLayout { array_stride: 16, step_mode: wgpu::VertexStepMode::Vertex, attributes: &stream_attributes };
-        let pipeline = |label: &str, entry: &str, buffer: &wgpu::VertexBufferLayout, primitive, depth_stencil| {
+        let volume = |zfail| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
+                label: Some(if zfail { "shadow_volume z-fail" } else { "shadow_volume z-pass" }),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &module,
-                    entry_point: Some(entry),
+                    entry_point: Some("vs_volume"),
                     compilation_options: Default::default(),
-                    buffers: &[Some(buffer.clone())],
+                    buffers: &[Some(stream_vertices.clone())],
                 },
-                primitive,
-                depth_stencil: Some(depth_stencil),
+                primitive: wgpu::PrimitiveState {
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: None,
+                    unclipped_depth: far == Far::Clamp,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: depth_stencil.format,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Greater),
+                    stencil: stencil_state(zfail),
+                    // A light cap copies its caster face's vertices, and the G-buffer and the cap go
+                    // through the same `@invariant` camera transform, so both rasterise to the same
+                    // depth and GREATER rejects the cap, keeping lit faces out of their own volume.
+                    bias: volume_bias(depth_stencil.format),
+                }),
                 multisample: Default::default(),
                 fragment: None,
                 multiview_mask: None,
                 cache: None,
             })
         };
-        // The same culling as the G-buffer pass, so the depth holds the surfaces it holds.
-        let depth = |cull_mode| {
-            let primitive = wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode, ..Default::default() };
-            let state = wgpu::DepthStencilState {
-                format: target.format,
-                depth_write_enabled: Some(true),
-                // reversed-Z: nearer is larger
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            };
-            pipeline("shadow_volume depth", "vs_depth", &scene_vertices, primitive, state)
-        };
-        let volume = |zfail| {
-            let primitive = wgpu::PrimitiveState {
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: None,
-                unclipped_depth: far == Far::Clamp,
-                ..Default::default()
-            };
-            let state = wgpu::DepthStencilState {
-                format: target.format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: stencil_state(zfail),
-                // No bias: a light cap copies its caster face's vertices, and the redraw and the
-                // cap go through the same `@invariant` transform, so both rasterise to the same
-                // depth and GREATER rejects the cap, keeping lit faces out of their own volume.
-                bias: Default::default(),
-            };
-            pipeline(if zfail { "shadow_volume z-fail" } else { "shadow_volume z-pass" }, "vs_volume", &stream_vertices, primitive, state)
-        };
-        let resolve_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("shadow_volume stencil"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Uint,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let resolve_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("shadow_volume stencil"),
-            layout: &resolve_layout,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&target.stencil_view) }],
-        });
-        let layouts = [Some(&bindings.frame_layout), Some(&bindings.light_layout), Some(&resolve_layout)];
-        Passes {
-            depth_culled: depth(Some(wgpu::Face::Back)),
-            depth_unculled: depth(None),
+        let resolve_layout = layout::bind_group_layout(device, "shadow_volume stencil", &[layout::uint_texture(0, SCREEN)]);
+        let stencil = wgpu::BindingResource::TextureView(&depth_stencil.stencil_view);
+        let resolve_group = layout::bind_group(device, "shadow_volume stencil", &resolve_layout, &[stencil]);
+        Ok(Passes {
             zpass: volume(false),
             zfail: volume(true),
-            resolve: fullscreen_pipeline(gpu, "shadow_volume resolve", &resolve_source(), "fs_resolve", &layouts, VISIBILITY_FORMAT),
+            resolve: visibility_pipeline(setup, "shadow_volume resolve", &resolve_source(), "fs_resolve", Some(&resolve_layout), &[]),
             resolve_layout,
             resolve_group,
-        }
+        })
     }
 
-    /// The camera depth into the target (cleared to the far plane, stencil to 0).
-    pub fn record_depth(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, target: &StencilTarget, stamps: Option<PassTimestamps<'_>>) {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow_volume depth"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &target.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Store }),
-            }),
-            timestamp_writes: stamps.as_ref().map(|t| t.render()),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_bind_group(0, &target.camera_group, &[]);
-        pass.set_vertex_buffer(0, scene.vertices.slice(..));
-        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for (pipeline, range) in [(&self.depth_culled, &scene.single_sided), (&self.depth_unculled, &scene.double_sided)] {
-            if !range.is_empty() {
-                pass.set_pipeline(pipeline);
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
-        }
-    }
-
-    /// One light's volumes into a cleared stencil, tested against the kept depth.
+    /// One light's volumes into a cleared stencil, tested against the frame's camera depth.
     pub fn record_volumes(
         &self,
         encoder: &mut wgpu::CommandEncoder,
-        target: &StencilTarget,
+        depth_stencil: &CameraDepthStencil,
+        frame_group: &wgpu::BindGroup,
         stream: &wgpu::Buffer,
         draws: &VolumeDraws<'_>,
         stamps: Option<PassTimestamps<'_>>,
@@ -263,16 +148,12 @@ impl Passes {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shadow_volume volumes"),
             color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &target.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store }),
-                stencil_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Store }),
-            }),
+            depth_stencil_attachment: Some(depth_stencil.attachment(wgpu::LoadOp::Clear(0))),
             timestamp_writes: stamps.as_ref().map(|t| t.render()),
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_bind_group(0, &target.camera_group, &[]);
+        pass.set_bind_group(0, frame_group, &[]);
         pass.set_vertex_buffer(0, stream.slice(..));
         draws.record(&mut pass, &self.zpass, &self.zfail);
     }
@@ -286,8 +167,8 @@ impl Passes {
         light_group: &wgpu::BindGroup,
         stamps: Option<PassTimestamps<'_>>,
     ) {
-        let groups = [frame_group, light_group, &self.resolve_group];
-        crate::frame::draw_fullscreen(encoder, "shadow_volume resolve", output, &self.resolve, &groups, stamps);
+        let groups = [Some(frame_group), Some(light_group), Some(&self.resolve_group)];
+        penumbra_gpu::draw_fullscreen(encoder, "shadow_volume resolve", output, &self.resolve, &groups, stamps);
     }
 
     pub fn resolve_group(&self) -> &wgpu::BindGroup {

@@ -24,8 +24,8 @@ fn fs_resolve(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     // horizon but part of the light is above it, the surface is a caster's own back face and
     // the volumes say nothing about it: call it lit, as shadow_map does. (Mesh lights have no
     // centre in `Light`; they keep the plain test.)
-    let centre_below = dot(surface.ws_normal, light.position.xyz - surface.ws_position) <= 0.0;
-    if faces && is_area_light(light) && light.info.x != LIGHT_MESH && centre_below {
+    let centre_below = dot(surface.ws_normal, light.ws_position - surface.ws_position) <= 0.0;
+    if faces && is_area_light(light) && light.kind != LIGHT_MESH && centre_below {
         return 1.0;
     }
     return select(0.0, 1.0, count == 0u && faces);

@@ -36,8 +36,14 @@ pub struct CasterFlags {
 
 impl CasterFlags {
     /// The bits `extract.wgsl` reads.
+    /// The bits of `to_gpu` (ZFAIL, TWO_SIDED and CASTS in extract.wgsl).
+    pub const ZFAIL: u32 = 1;
+    pub const TWO_SIDED: u32 = 2;
+    pub const CASTS: u32 = 4;
+
     pub fn to_gpu(self) -> u32 {
-        self.zfail as u32 | (self.two_sided as u32) << 1 | (self.casts as u32) << 2
+        let bit = |on: bool, bit: u32| if on { bit } else { 0 };
+        bit(self.zfail, Self::ZFAIL) | bit(self.two_sided, Self::TWO_SIDED) | bit(self.casts, Self::CASTS)
     }
 }
 

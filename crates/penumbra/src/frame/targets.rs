@@ -1,0 +1,158 @@
+//! The screen-sized textures of a frame and the bind groups every screen-space pass shares.
+
+use super::{GBUFFER_FORMAT, RADIANCE_FORMAT, VISIBILITY_FORMAT};
+use crate::gpu_scene::GpuScene;
+use penumbra_gpu::layout::{self, ALL_STAGES, SCREEN};
+use penumbra_gpu::wgpu;
+use penumbra_gpu::{GpuContext, texture_2d};
+
+/// The camera's depth-stencil, written by the G-buffer pass (reversed-Z, the projection of
+/// `View::clip_from_world`) and handed to the techniques that declare
+/// [`crate::technique::FrameInput::CameraDepthStencil`]: they test against its depth, which
+/// stays read-only, and clear and count in its stencil.
+pub struct CameraDepthStencil {
+    pub format: wgpu::TextureFormat,
+    pub texture: wgpu::Texture,
+    /// Both aspects, for attachments.
+    pub view: wgpu::TextureView,
+    /// The depth aspect, sampled as `texture_depth_2d`.
+    pub depth_view: wgpu::TextureView,
+    /// The stencil aspect, sampled as `texture_2d<u32>`.
+    pub stencil_view: wgpu::TextureView,
+}
+
+impl CameraDepthStencil {
+    /// Depth32FloatStencil8 where the device has it (float depth keeps reversed-Z's precision),
+    /// else Depth24PlusStencil8, which WebGPU guarantees. Chosen once per device.
+    pub fn format(device: &wgpu::Device) -> wgpu::TextureFormat {
+        if device.features().contains(wgpu::Features::DEPTH32FLOAT_STENCIL8) {
+            wgpu::TextureFormat::Depth32FloatStencil8
+        } else {
+            wgpu::TextureFormat::Depth24PlusStencil8
+        }
+    }
+
+    fn new(gpu: &GpuContext, size: [u32; 2]) -> CameraDepthStencil {
+        let format = Self::format(&gpu.device);
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        let texture = texture_2d(&gpu.device, "camera depth-stencil", size, 1, format, usage);
+        let aspect = |aspect| texture.create_view(&wgpu::TextureViewDescriptor { aspect, ..Default::default() });
+        CameraDepthStencil {
+            format,
+            view: texture.create_view(&Default::default()),
+            depth_view: aspect(wgpu::TextureAspect::DepthOnly),
+            stencil_view: aspect(wgpu::TextureAspect::StencilOnly),
+            texture,
+        }
+    }
+
+    /// A technique pass's attachment: the camera depth read-only, the stencil loaded (or
+    /// cleared) by `stencil` and stored.
+    pub fn attachment(&self, stencil: wgpu::LoadOp<u32>) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+        wgpu::RenderPassDepthStencilAttachment {
+            view: &self.view,
+            depth_ops: None,
+            stencil_ops: Some(wgpu::Operations { load: stencil, store: wgpu::StoreOp::Store }),
+        }
+    }
+}
+
+/// The screen-sized textures of one frame.
+pub struct FrameTargets {
+    pub width: u32,
+    pub height: u32,
+    /// Position, normal, albedo, emission (see common/frame.wgsl for the channel layout).
+    pub gbuffer: [wgpu::Texture; 4],
+    pub gbuffer_views: [wgpu::TextureView; 4],
+    /// Read it through `TechniqueSetup::camera_depth_stencil` or
+    /// `FrameContext::camera_depth_stencil`, which check the technique declared it.
+    pub(crate) depth_stencil: CameraDepthStencil,
+    /// One layer per light (at least one), S_l in R32Float.
+    pub visibility: wgpu::Texture,
+    pub visibility_layers: Vec<wgpu::TextureView>,
+    pub radiance: wgpu::Texture,
+}
+
+const SCREEN_USAGE: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT
+    .union(wgpu::TextureUsages::TEXTURE_BINDING)
+    .union(wgpu::TextureUsages::COPY_SRC)
+    .union(wgpu::TextureUsages::COPY_DST);
+
+impl FrameTargets {
+    pub(super) fn new(gpu: &GpuContext, width: u32, height: u32, lights: usize) -> FrameTargets {
+        let device = &gpu.device;
+        let size = [width, height];
+        let gbuffer = ["gbuffer position", "gbuffer normal", "gbuffer albedo", "gbuffer emission"]
+            .map(|label| texture_2d(device, label, size, 1, GBUFFER_FORMAT, SCREEN_USAGE));
+        let gbuffer_views = [0, 1, 2, 3].map(|i| gbuffer[i].create_view(&Default::default()));
+        let layers = lights.max(1) as u32;
+        let visibility = texture_2d(device, "visibility S_l", size, layers, VISIBILITY_FORMAT, SCREEN_USAGE);
+        let visibility_layers = (0..layers).map(|layer| penumbra_gpu::layer_view(&visibility, layer)).collect();
+        FrameTargets {
+            width,
+            height,
+            gbuffer_views,
+            gbuffer,
+            depth_stencil: CameraDepthStencil::new(gpu, size),
+            visibility,
+            visibility_layers,
+            radiance: texture_2d(device, "radiance", size, 1, RADIANCE_FORMAT, SCREEN_USAGE),
+        }
+    }
+}
+
+/// Bind groups shared by the screen-space passes: group 0 (frame) and group 1 (one per light).
+pub struct FrameBindings {
+    /// The frame uniform (all stages: camera passes draw through its clip_from_world), the
+    /// G-buffer, the emitter triangles and the lights (fragment and compute).
+    pub frame_layout: wgpu::BindGroupLayout,
+    pub frame_group: wgpu::BindGroup,
+    pub light_layout: wgpu::BindGroupLayout,
+    pub light_groups: Vec<wgpu::BindGroup>,
+}
+
+impl FrameBindings {
+    pub(super) fn new(gpu: &GpuContext, scene: &GpuScene, targets: &FrameTargets, frame_uniform: &wgpu::Buffer) -> FrameBindings {
+        let device = &gpu.device;
+        let d2 = wgpu::TextureViewDimension::D2;
+        let frame_layout = layout::bind_group_layout(
+            device,
+            "group 0: frame",
+            &[
+                layout::uniform(0, ALL_STAGES),
+                layout::float_texture(1, SCREEN, d2),
+                layout::float_texture(2, SCREEN, d2),
+                layout::float_texture(3, SCREEN, d2),
+                layout::float_texture(4, SCREEN, d2),
+                layout::storage(5, SCREEN),
+                layout::storage(6, SCREEN),
+            ],
+        );
+        let v = &targets.gbuffer_views;
+        let texture = wgpu::BindingResource::TextureView;
+        let frame_group = layout::bind_group(
+            device,
+            "group 0: frame",
+            &frame_layout,
+            &[
+                frame_uniform.as_entire_binding(),
+                texture(&v[0]),
+                texture(&v[1]),
+                texture(&v[2]),
+                texture(&v[3]),
+                scene.emitter_vertices.as_entire_binding(),
+                scene.lights.as_entire_binding(),
+            ],
+        );
+        let light_layout = layout::bind_group_layout(device, "group 1: light", &[layout::uniform(0, ALL_STAGES)]);
+        let light_groups = scene
+            .gpu_lights
+            .iter()
+            .map(|light| {
+                let uniform = penumbra_gpu::uniform_buffer(device, "light uniform", light);
+                layout::bind_group(device, "group 1: light", &light_layout, &[uniform.as_entire_binding()])
+            })
+            .collect();
+        FrameBindings { frame_layout, frame_group, light_layout, light_groups }
+    }
+}

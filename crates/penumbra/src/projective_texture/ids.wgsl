@@ -1,0 +1,24 @@
+// Technique `projective_texture`, the light's id pass: every mesh but the light's own emitter,
+// drawn from the light with first_instance = mesh index + 1, nearest the light winning.
+
+struct LightClip {
+    // The light's view of the scene (`GpuLightProjection::clip_from_world`).
+    clip_from_world: mat4x4<f32>,
+};
+
+@group(2) @binding(0) var<uniform> light_view: LightClip;
+
+struct IdOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) @interpolate(flat) id: u32,
+};
+
+@vertex
+fn vs_ids(@location(0) ws_position: vec3<f32>, @builtin(instance_index) id: u32) -> IdOut {
+    return IdOut(light_view.clip_from_world * vec4<f32>(ws_position, 1.0), id);
+}
+
+@fragment
+fn fs_ids(in: IdOut) -> @location(0) u32 {
+    return in.id;
+}
