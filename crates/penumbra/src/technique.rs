@@ -60,7 +60,7 @@ pub struct TechniqueDesc {
     /// Every WGSL module it builds, composed, by name (validated with naga in a unit test).
     pub shaders: fn() -> Vec<(&'static str, String)>,
     /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
-    pub construct: for<'a> fn(&Params, &TechniqueSetup<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
+    pub construct: for<'a> fn(&Params, &FrameResources<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
 }
 
 impl TechniqueDesc {
@@ -72,8 +72,7 @@ impl TechniqueDesc {
     /// Builds the technique for `renderer`'s scene, camera and size.
     pub fn build<'a>(&'static self, params: Params, renderer: &'a Renderer<'_>) -> Result<BuiltTechnique<'a>, Error> {
         assert_eq!(params.technique(), self.name, "parameters parsed for another technique");
-        let setup = renderer.setup(self);
-        let technique = renderer.gpu.scoped(|| (self.construct)(&params, &setup))??;
+        let technique = renderer.gpu.scoped(|| (self.construct)(&params, &renderer.resources(self)))??;
         Ok(BuiltTechnique { desc: self, params, technique })
     }
 
@@ -89,64 +88,53 @@ pub struct BuiltTechnique<'a> {
     pub(crate) technique: Box<dyn Technique + 'a>,
 }
 
-/// What a technique sees when it is built: enough to create its pipelines once.
-pub struct TechniqueSetup<'a> {
+/// What a technique sees of the renderer, when it is built (to create its pipelines once) and
+/// in every frame ([`FrameContext::frame`]).
+#[derive(Clone, Copy)]
+pub struct FrameResources<'a> {
     pub gpu: &'a GpuContext,
     pub scene: &'a Scene,
     pub settings: &'a FrameSettings,
     /// The camera of the frame (its clip_from_world is also in the frame uniform, group 0).
     pub view: &'a View,
     pub gpu_scene: &'a GpuScene,
+    pub targets: &'a FrameTargets,
     pub bindings: &'a FrameBindings,
     pub(crate) desc: &'static TechniqueDesc,
-    pub(crate) targets: &'a FrameTargets,
 }
 
-/// The frame's camera depth-stencil, for a technique that declares
-/// [`FrameInput::CameraDepthStencil`].
-fn declared<'t>(desc: &TechniqueDesc, targets: &'t FrameTargets) -> Result<&'t CameraDepthStencil, Error> {
-    if desc.frame_inputs.contains(&FrameInput::CameraDepthStencil) {
-        Ok(&targets.depth_stencil)
-    } else {
-        Err(Error::Invalid(format!("technique '{}' reads the camera depth-stencil without declaring it in its frame_inputs", desc.name)))
-    }
-}
-
-impl<'a> TechniqueSetup<'a> {
+impl<'a> FrameResources<'a> {
+    /// The frame's camera depth-stencil, for a technique that declares
+    /// [`FrameInput::CameraDepthStencil`].
     pub fn camera_depth_stencil(&self) -> Result<&'a CameraDepthStencil, Error> {
-        declared(self.desc, self.targets)
+        if self.desc.frame_inputs.contains(&FrameInput::CameraDepthStencil) {
+            Ok(&self.targets.depth_stencil)
+        } else {
+            Err(Error::Invalid(format!("technique '{}' reads the camera depth-stencil without declaring it in its frame_inputs", self.desc.name)))
+        }
     }
 }
 
 /// What a technique sees each frame. For light l it renders S_l into
-/// `targets.visibility_layers[l]`, reading the G-buffer through `bindings.frame_group` (group 0)
-/// and the light through `bindings.light_groups[l]` (group 1); a CPU technique reads the
-/// G-buffer with [`FrameContext::cpu_gbuffer`] and uploads with [`FrameContext::write_visibility`].
+/// `frame.targets.visibility_layers[l]`, reading the G-buffer through
+/// `frame.bindings.frame_group` (group 0) and the light through `frame.bindings.light_groups[l]`
+/// (group 1), each pass timed by `profiler`; a CPU technique reads the G-buffer with
+/// [`FrameContext::cpu_gbuffer`] and uploads with [`FrameContext::write_visibility`].
 pub struct FrameContext<'a> {
-    pub gpu: &'a GpuContext,
-    pub scene: &'a Scene,
-    pub settings: &'a FrameSettings,
-    pub view: &'a View,
-    pub gpu_scene: &'a GpuScene,
-    pub targets: &'a FrameTargets,
-    pub bindings: &'a FrameBindings,
+    pub frame: FrameResources<'a>,
     pub profiler: &'a mut PassProfiler,
-    pub(crate) desc: &'static TechniqueDesc,
     pub(crate) cpu_gbuffer: &'a OnceCell<CpuGbuffer>,
 }
 
-impl<'a> FrameContext<'a> {
-    pub fn camera_depth_stencil(&self) -> Result<&'a CameraDepthStencil, Error> {
-        declared(self.desc, self.targets)
-    }
-
+impl FrameContext<'_> {
     /// The G-buffer on the CPU, read back once per frame on first use (timed as its own section).
     pub fn cpu_gbuffer(&mut self) -> Result<&CpuGbuffer, Error> {
-        if !self.desc.frame_inputs.contains(&FrameInput::CpuGbuffer) {
-            return Err(Error::Invalid(format!("technique '{}' reads the G-buffer on the CPU without declaring it in its frame_inputs", self.desc.name)));
+        let frame = self.frame;
+        if !frame.desc.frame_inputs.contains(&FrameInput::CpuGbuffer) {
+            return Err(Error::Invalid(format!("technique '{}' reads the G-buffer on the CPU without declaring it in its frame_inputs", frame.desc.name)));
         }
         if self.cpu_gbuffer.get().is_none() {
-            let (gpu, targets) = (self.gpu, self.targets);
+            let (gpu, targets) = (frame.gpu, frame.targets);
             let gbuffer = self.profiler.cpu_section(gpu, "gbuffer/readback", || CpuGbuffer::read(gpu, targets))?;
             let _ = self.cpu_gbuffer.set(gbuffer);
         }
@@ -155,13 +143,13 @@ impl<'a> FrameContext<'a> {
 
     /// Uploads S_l for one light from the CPU (row-major, top row first, one f32 per pixel).
     pub fn write_visibility(&self, light_index: usize, visibility: &[f32]) -> Result<(), Error> {
-        let (w, h) = (self.targets.width, self.targets.height);
+        let (w, h) = (self.frame.targets.width, self.frame.targets.height);
         if visibility.len() != (w * h) as usize {
             return Err(Error::Invalid(format!("S_l upload of {} values for a {w}x{h} frame", visibility.len())));
         }
-        self.gpu.queue.write_texture(
+        self.frame.gpu.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.targets.visibility,
+                texture: &self.frame.targets.visibility,
                 mip_level: 0,
                 origin: wgpu::Origin3d { x: 0, y: 0, z: light_index as u32 },
                 aspect: wgpu::TextureAspect::All,

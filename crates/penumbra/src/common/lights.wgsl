@@ -205,3 +205,21 @@ fn unshadowed_irradiance(light: Light, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> 
         }
     }
 }
+
+// A pixel as every S_l pass starts from it: `known` where S_l needs no technique, with that
+// value in `s`: 1 on the background, 0 where no part of the light reaches the surface's front.
+// (The frame applies the second at readback too; testing it first skips a technique's work.)
+struct ScreenPoint {
+    surface: Surface,
+    known: bool,
+    s: f32,
+};
+
+fn screen_point(light: Light, pixel: vec2<u32>) -> ScreenPoint {
+    let surface = load_surface(pixel);
+    if !surface.valid {
+        return ScreenPoint(surface, true, 1.0);
+    }
+    let faces = light_faces_surface(light, surface.ws_position, surface.ws_normal);
+    return ScreenPoint(surface, !faces, 0.0);
+}

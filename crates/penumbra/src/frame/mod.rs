@@ -21,7 +21,7 @@ pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets};
 
 use crate::Error;
 use crate::gpu_scene::GpuScene;
-use crate::technique::{BuiltTechnique, DebugImage, FrameContext, ReplacedOutputs, TechniqueDesc, TechniqueSetup};
+use crate::technique::{BuiltTechnique, DebugImage, FrameContext, FrameResources, ReplacedOutputs, TechniqueDesc};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::pipeline_layout;
 use penumbra_gpu::wgpu;
@@ -67,7 +67,7 @@ impl GpuFrame {
 /// given, 2 (the technique's), the fragment entry point `fragment` of `source` with the WGSL
 /// `override` constants that pick the technique's variant.
 pub fn visibility_pipeline(
-    setup: &TechniqueSetup<'_>,
+    setup: &FrameResources<'_>,
     label: &str,
     source: &str,
     fragment: &str,
@@ -84,7 +84,7 @@ pub fn visibility_pipeline(
 }
 
 /// The pipeline layout of a technique pass with the frame's groups 0 and 1 and its own group 2.
-pub fn technique_pipeline_layout(setup: &TechniqueSetup<'_>, label: &str, technique_layout: &wgpu::BindGroupLayout) -> wgpu::PipelineLayout {
+pub fn technique_pipeline_layout(setup: &FrameResources<'_>, label: &str, technique_layout: &wgpu::BindGroupLayout) -> wgpu::PipelineLayout {
     let b = setup.bindings;
     pipeline_layout(&setup.gpu.device, label, &[Some(&b.frame_layout), Some(&b.light_layout), Some(technique_layout)])
 }
@@ -135,34 +135,23 @@ impl<'a> Renderer<'a> {
         .map_err(Error::from)
     }
 
-    /// What technique `desc` sees of this renderer when it is built.
-    pub(crate) fn setup(&self, desc: &'static TechniqueDesc) -> TechniqueSetup<'_> {
-        TechniqueSetup {
+    /// What technique `desc` sees of this renderer.
+    pub(crate) fn resources(&self, desc: &'static TechniqueDesc) -> FrameResources<'_> {
+        FrameResources {
             gpu: self.gpu,
             scene: self.scene,
             settings: &self.settings,
             view: &self.view,
             gpu_scene: &self.gpu_scene,
+            targets: &self.targets,
             bindings: &self.bindings,
             desc,
-            targets: &self.targets,
         }
     }
 
     /// What technique `desc` sees of this renderer during one frame.
     fn context<'b>(&'b self, desc: &'static TechniqueDesc, profiler: &'b mut PassProfiler, cpu_gbuffer: &'b OnceCell<CpuGbuffer>) -> FrameContext<'b> {
-        FrameContext {
-            gpu: self.gpu,
-            scene: self.scene,
-            settings: &self.settings,
-            view: &self.view,
-            gpu_scene: &self.gpu_scene,
-            targets: &self.targets,
-            bindings: &self.bindings,
-            profiler,
-            desc,
-            cpu_gbuffer,
-        }
+        FrameContext { frame: self.resources(desc), profiler, cpu_gbuffer }
     }
 
     /// Renders one frame with `technique`.

@@ -64,7 +64,7 @@ pub struct FrameTargets {
     /// Position, normal, albedo, emission (see common/frame.wgsl for the channel layout).
     pub gbuffer: [wgpu::Texture; 4],
     pub gbuffer_views: [wgpu::TextureView; 4],
-    /// Read it through `TechniqueSetup::camera_depth_stencil` or
+    /// Read it through `FrameResources::camera_depth_stencil` or
     /// `FrameContext::camera_depth_stencil`, which check the technique declared it.
     pub(crate) depth_stencil: CameraDepthStencil,
     /// One layer per light (at least one), S_l in R32Float.

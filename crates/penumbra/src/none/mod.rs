@@ -23,8 +23,8 @@ struct NoShadows;
 impl Technique for NoShadows {
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         let label = format!("visibility/light{light_index}");
-        let target = &ctx.targets.visibility_layers[light_index];
-        ctx.profiler.gpu_pass(ctx.gpu, &label, |encoder, stamps| {
+        let target = &ctx.frame.targets.visibility_layers[light_index];
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &label, |encoder, stamps| {
             penumbra_gpu::color_pass(encoder, "none: S_l = 1", target, wgpu::Color::WHITE, stamps);
         })?;
         Ok(())

@@ -27,7 +27,7 @@ pub mod shadow_matrix;
 use crate::Error;
 use crate::frame::technique_pipeline_layout;
 use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{FrameContext, FrameInput, Technique, TechniqueDesc, TechniqueSetup};
+use crate::technique::{FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
 use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
 use pipelines::Pipelines;
@@ -96,7 +96,7 @@ fn receiver_indices(scene: &penumbra_scene::Scene, first_vertex: &[u32], receive
 }
 
 impl<'a> PlanarProjection<'a> {
-    fn new(params: &Params, setup: &TechniqueSetup<'a>) -> Result<PlanarProjection<'a>, Error> {
+    fn new(params: &Params, setup: &FrameResources<'a>) -> Result<PlanarProjection<'a>, Error> {
         let (device, scene) = (&setup.gpu.device, setup.scene);
         let settings = ReceiverSettings {
             angle_tolerance: (params.float("angle_tolerance") as f32).to_radians(),
@@ -143,10 +143,10 @@ impl<'a> PlanarProjection<'a> {
 impl Technique for PlanarProjection<'_> {
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         let label = format!("planar_projection/shadow/light{light_index}");
-        let target = &ctx.targets.visibility_layers[light_index];
-        let depth_stencil = ctx.camera_depth_stencil()?;
-        let groups = [&ctx.bindings.frame_group, &ctx.bindings.light_groups[light_index], &self.group];
-        ctx.profiler.gpu_pass(ctx.gpu, &label, |encoder, stamps| {
+        let target = &ctx.frame.targets.visibility_layers[light_index];
+        let depth_stencil = ctx.frame.camera_depth_stencil()?;
+        let groups = [&ctx.frame.bindings.frame_group, &ctx.frame.bindings.light_groups[light_index], &self.group];
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &label, |encoder, stamps| {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("planar_projection shadow"),
                 // Lit until an occluder's projection lands on a receiver.

@@ -28,7 +28,7 @@ mod pipelines;
 
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, code, words};
-use crate::technique::{FrameContext, Technique, TechniqueDesc, TechniqueSetup};
+use crate::technique::{FrameContext, Technique, TechniqueDesc, FrameResources};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use penumbra_gpu::wgpu;
@@ -139,7 +139,7 @@ struct ProjectiveTexture<'a> {
 }
 
 impl<'a> ProjectiveTexture<'a> {
-    fn new(params: &Params, setup: &TechniqueSetup<'a>) -> Result<ProjectiveTexture<'a>, Error> {
+    fn new(params: &Params, setup: &FrameResources<'a>) -> Result<ProjectiveTexture<'a>, Error> {
         let (device, scene) = (&setup.gpu.device, setup.scene);
         let size = params.int("size") as u32;
         let max = device.limits().max_texture_dimension_2d;
@@ -202,13 +202,13 @@ impl<'a> ProjectiveTexture<'a> {
 
 impl Technique for ProjectiveTexture<'_> {
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
-        let target = &ctx.targets.visibility_layers[light_index];
+        let target = &ctx.frame.targets.visibility_layers[light_index];
         let view = &self.lights[light_index];
-        ctx.profiler.gpu_pass(ctx.gpu, &format!("projective_texture/texture/light{light_index}"), |encoder, stamps| {
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("projective_texture/texture/light{light_index}"), |encoder, stamps| {
             self.draw_ids(encoder, &view.render_group, view.emitter, stamps)
         })?;
-        let groups = [Some(&ctx.bindings.frame_group), Some(&ctx.bindings.light_groups[light_index]), Some(&view.lookup_group)];
-        ctx.profiler.gpu_pass(ctx.gpu, &format!("projective_texture/project/light{light_index}"), |encoder, stamps| {
+        let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[light_index]), Some(&view.lookup_group)];
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("projective_texture/project/light{light_index}"), |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, "projective_texture project", target, &self.pipelines.lookup, &groups, stamps)
         })?;
         Ok(())

@@ -3,7 +3,7 @@
 
 use crate::frame::visibility_pipeline;
 use crate::gpu_scene::GpuVertex;
-use crate::technique::TechniqueSetup;
+use crate::technique::FrameResources;
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 
@@ -36,7 +36,7 @@ pub struct Pipelines {
 
 impl Pipelines {
     /// `constants`: the lookup's WGSL overrides FILTER and BLUR.
-    pub fn new(setup: &TechniqueSetup<'_>, lookup_source: &str, ids_source: &str, layouts: &Layouts, constants: &[(&str, f64)]) -> Pipelines {
+    pub fn new(setup: &FrameResources<'_>, lookup_source: &str, ids_source: &str, layouts: &Layouts, constants: &[(&str, f64)]) -> Pipelines {
         let device = &setup.gpu.device;
         Pipelines {
             ids: id_pipeline(device, &penumbra_gpu::shader_module(device, "projective_texture ids", ids_source), &layouts.ids),

@@ -50,15 +50,11 @@ fn filtered_occlusion(st: vec2<f32>, own: u32) -> f32 {
 @fragment
 fn fs_project(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let pixel = vec2<u32>(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
-        return 1.0;
+    let point = screen_point(light, pixel);
+    if point.known {
+        return point.s;
     }
-    // An early out: the frame zeroes these pixels anyway (S_l's local term).
-    if !light_faces_surface(light, surface.ws_position, surface.ws_normal) {
-        return 0.0;
-    }
-    let t = projection.texture_from_world * vec4<f32>(surface.ws_position, 1.0);
+    let t = projection.texture_from_world * vec4<f32>(point.surface.ws_position, 1.0);
     // Back-projection: a receiver behind the light would pick up a mirrored shadow.
     if t.w <= 0.0 {
         return 1.0;

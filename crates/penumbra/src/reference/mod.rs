@@ -12,7 +12,7 @@
 //! tangent plane).
 
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, TechniqueSetup};
+use crate::technique::{FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
 use crate::{Error, cancel};
 use glam::Vec3;
 use penumbra_scene::Scene;
@@ -64,7 +64,7 @@ struct Reference<'a> {
 }
 
 impl<'a> Reference<'a> {
-    fn new(params: &Params, setup: &TechniqueSetup<'a>) -> Result<Reference<'a>, Error> {
+    fn new(params: &Params, setup: &FrameResources<'a>) -> Result<Reference<'a>, Error> {
         let s = setup.settings;
         Ok(Reference {
             tracer: ReferenceScene::new(setup.scene)?,
@@ -94,7 +94,7 @@ fn gbuffer_radiance(scene: &Scene, albedo: Vec3, emission: Vec3, irradiance: imp
 
 impl Technique for Reference<'_> {
     fn begin_frame(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
-        let (gpu, scene) = (ctx.gpu, ctx.scene);
+        let (gpu, scene) = (ctx.frame.gpu, ctx.frame.scene);
         let frame = match self.points {
             Points::Gbuffer => {
                 let gbuffer = ctx.cpu_gbuffer()?.clone();

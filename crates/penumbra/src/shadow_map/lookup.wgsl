@@ -442,13 +442,11 @@ fn to_map_light(p: vec3<f32>) -> vec3<f32> {
 @fragment
 fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let pixel = vec2<u32>(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
-        return 1.0;
+    let point = screen_point(light, pixel);
+    if point.known {
+        return point.s;
     }
-    if !light_faces_surface(light, surface.ws_position, surface.ws_normal) {
-        return 0.0;
-    }
+    let surface = point.surface;
     let to_light = to_map_light(surface.ws_position);
     if is_area_light(light) && dot(surface.ws_normal, to_light) <= 0.0 {
         // The map is a hard approximation from the light's centre. With the centre below this

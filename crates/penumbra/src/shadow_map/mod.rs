@@ -40,7 +40,7 @@ mod warp;
 use crate::Error;
 use crate::frame::visibility_pipeline;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{DebugAov, DebugImage, FrameContext, Technique, TechniqueDesc, TechniqueSetup};
+use crate::technique::{DebugAov, DebugImage, FrameContext, Technique, TechniqueDesc, FrameResources};
 use atlas::Atlas;
 use bias::{Bias, BiasMode};
 use casters::LightCasters;
@@ -119,8 +119,11 @@ const AOVS: &[DebugAov] = &[
     DebugAov { name: "texel_density", doc: "shadow-map texels per screen pixel at each surface (the aliasing measure warps improve); one channel per light" },
 ];
 
+/// The face a caster pass draws into (caster_face.wgsl and the paraboloid mapping it uses).
+const CASTER_FACE: &str = concat!(include_str!("caster_face.wgsl"), "\n", include_str!("paraboloid.wgsl"));
+
 fn caster_source() -> String {
-    [include_str!("caster.wgsl"), include_str!("paraboloid.wgsl")].join("\n")
+    [CASTER_FACE, include_str!("caster.wgsl")].join("\n")
 }
 
 fn lookup_source() -> String {
@@ -147,7 +150,7 @@ struct ShadowMap {
 }
 
 impl ShadowMap {
-    fn new(params: &Params, setup: &TechniqueSetup<'_>) -> Result<ShadowMap, Error> {
+    fn new(params: &Params, setup: &FrameResources<'_>) -> Result<ShadowMap, Error> {
         let device = &setup.gpu.device;
         let size = params.int("size") as u32;
         let filter = Filter::from_params(params);
@@ -208,7 +211,7 @@ impl ShadowMap {
 
     /// Light `l`'s caster pass (and, for VSM and ESM, its two blur passes).
     fn render_maps(&self, ctx: &mut FrameContext<'_>, l: usize, label: &str) -> Result<(), Error> {
-        let (gpu, gpu_scene) = (ctx.gpu, ctx.gpu_scene);
+        let (gpu, gpu_scene) = (ctx.frame.gpu, ctx.frame.gpu_scene);
         let pipelines = self.moments.as_ref().map_or(&self.casters, |m| &m.casters);
         ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{label}/light{l}"), |encoder, stamps| {
             let moments = self.moments.as_ref().map(|m| m.attachment());
@@ -220,13 +223,13 @@ impl ShadowMap {
 
 impl Technique for ShadowMap {
     fn render_debug_aovs(&mut self, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
-        let gpu = ctx.gpu;
-        let (w, h) = (ctx.targets.width, ctx.targets.height);
+        let gpu = ctx.frame.gpu;
+        let (w, h) = (ctx.frame.targets.width, ctx.frame.targets.height);
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
         let texture = penumbra_gpu::texture_2d(&gpu.device, "shadow_map debug", [w, h], 1, crate::frame::VISIBILITY_FORMAT, usage);
         let target = texture.create_view(&Default::default());
         let module = penumbra_gpu::shader_module(&gpu.device, "shadow_map debug", &lookup_source());
-        let groups = [Some(&ctx.bindings.frame_layout), Some(&ctx.bindings.light_layout), Some(&self.lookup_layout)];
+        let groups = [Some(&ctx.frame.bindings.frame_layout), Some(&ctx.frame.bindings.light_layout), Some(&self.lookup_layout)];
         let mut images = Vec::new();
         for (aov, &DebugAov { name, .. }) in AOVS.iter().enumerate().filter(|(_, a)| names.contains(&a.name)) {
             let mut constants = self.constants.clone();
@@ -245,7 +248,7 @@ impl Technique for ShadowMap {
             let mut channels = Vec::new();
             for l in 0..self.lights.len() {
                 self.render_maps(ctx, l, "debug_casters")?;
-                let groups = [Some(&ctx.bindings.frame_group), Some(&ctx.bindings.light_groups[l]), Some(&self.lights[l].lookup_group)];
+                let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[l]), Some(&self.lights[l].lookup_group)];
                 ctx.profiler.gpu_pass(gpu, &format!("shadow_map/debug_{name}/light{l}"), |encoder, stamps| {
                     penumbra_gpu::draw_fullscreen(encoder, "shadow_map debug", &target, &pipeline, &groups, stamps)
                 })?;
@@ -258,7 +261,7 @@ impl Technique for ShadowMap {
 
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         self.render_maps(ctx, light_index, "casters")?;
-        let gpu = ctx.gpu;
+        let gpu = ctx.frame.gpu;
         if let Some(moments) = &self.moments {
             for (axis, name) in ["x", "y"].iter().enumerate() {
                 ctx.profiler.gpu_pass(gpu, &format!("shadow_map/blur_{name}/light{light_index}"), |encoder, stamps| {
@@ -266,8 +269,8 @@ impl Technique for ShadowMap {
                 })?;
             }
         }
-        let target = &ctx.targets.visibility_layers[light_index];
-        let groups = [Some(&ctx.bindings.frame_group), Some(&ctx.bindings.light_groups[light_index]), Some(&self.lights[light_index].lookup_group)];
+        let target = &ctx.frame.targets.visibility_layers[light_index];
+        let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[light_index]), Some(&self.lights[light_index].lookup_group)];
         ctx.profiler.gpu_pass(gpu, &format!("shadow_map/lookup/light{light_index}"), |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, "shadow_map lookup", target, &self.lookup, &groups, stamps)
         })?;

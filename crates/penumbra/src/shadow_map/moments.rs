@@ -12,9 +12,9 @@ pub const MOMENTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 /// ESM's exponent: sharp enough to keep contact shadows, small enough that exp(c) fits f32.
 pub const ESM_C: f32 = 80.0;
 
-/// moments.wgsl, after the constants it shares with Rust and paraboloid.wgsl.
+/// moments.wgsl, after the constants it shares with Rust and the caster face it draws into.
 pub fn source() -> String {
-    [penumbra_gpu::FULLSCREEN_WGSL, &super::gpu::shared_constants(), include_str!("moments.wgsl"), include_str!("paraboloid.wgsl")].join("\n")
+    [penumbra_gpu::FULLSCREEN_WGSL, &super::gpu::shared_constants(), super::CASTER_FACE, include_str!("moments.wgsl")].join("\n")
 }
 
 /// What the moments hold (`MOMENTS_*` in WGSL).

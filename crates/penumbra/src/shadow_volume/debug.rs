@@ -56,7 +56,7 @@ pub struct DebugPasses {
 
 impl DebugPasses {
     fn new(sv: &ShadowVolume<'_>, ctx: &FrameContext<'_>) -> Result<DebugPasses, Error> {
-        let (gpu, w, h) = (ctx.gpu, ctx.targets.width, ctx.targets.height);
+        let (gpu, w, h) = (ctx.frame.gpu, ctx.frame.targets.width, ctx.frame.targets.height);
         let device = &gpu.device;
         let count_pipeline = debug_pipeline(gpu, "shadow_volume stencil count", "fs_stencil_count", &sv.passes.resolve_layout, wgpu::TextureFormat::R32Float);
         let d2 = wgpu::TextureViewDimension::D2;
@@ -68,7 +68,7 @@ impl DebugPasses {
         });
         let composite_pipeline = debug_pipeline(gpu, "shadow_volume composite", "fs_composite", &composite_layout, wgpu::TextureFormat::Rgba32Float);
         let wire = texture(gpu, "shadow_volume wireframe", w, h, WIRE_FORMAT);
-        let radiance_view = ctx.targets.radiance.create_view(&Default::default());
+        let radiance_view = ctx.frame.targets.radiance.create_view(&Default::default());
         let wire_view = wire.create_view(&Default::default());
         let composite_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("shadow_volume composite"),
@@ -79,10 +79,10 @@ impl DebugPasses {
             ],
         });
         let wire_layout = layout::bind_group_layout(device, "shadow_volume wireframe", &[layout::storage(0, ALL_STAGES), layout::depth_texture(1, fragment)]);
-        let depth = wgpu::BindingResource::TextureView(&ctx.camera_depth_stencil()?.depth_view);
+        let depth = wgpu::BindingResource::TextureView(&ctx.frame.camera_depth_stencil()?.depth_view);
         let wire_group = layout::bind_group(device, "shadow_volume wireframe", &wire_layout, &[sv.stream.as_entire_binding(), depth]);
         let module = penumbra_gpu::shader_module(device, "shadow_volume wireframe", &source());
-        let pipeline_layout = layout::pipeline_layout(device, "shadow_volume wireframe", &[Some(&ctx.bindings.frame_layout), None, Some(&wire_layout)]);
+        let pipeline_layout = layout::pipeline_layout(device, "shadow_volume wireframe", &[Some(&ctx.frame.bindings.frame_layout), None, Some(&wire_layout)]);
         let add = wgpu::BlendComponent { src_factor: wgpu::BlendFactor::One, dst_factor: wgpu::BlendFactor::One, operation: wgpu::BlendOperation::Add };
         let wire_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow_volume wireframe"),
@@ -127,7 +127,7 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
     if sv.debug.is_none() {
         sv.debug = Some(DebugPasses::new(sv, ctx)?);
     }
-    let gpu = ctx.gpu;
+    let gpu = ctx.frame.gpu;
     let lights = sv.lights.len();
     let (want_stencil, want_volumes) = (names.contains(&"stencil"), names.contains(&"volumes"));
     let mut counts = Vec::new();
@@ -155,7 +155,7 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
                     occlusion_query_set: None,
                     multiview_mask: None,
                 });
-                pass.set_bind_group(0, &ctx.bindings.frame_group, &[]);
+                pass.set_bind_group(0, &ctx.frame.bindings.frame_group, &[]);
                 pass.set_bind_group(2, &debug.wire_group, &[]);
                 draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
             })?;
@@ -164,7 +164,7 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
     let debug = sv.debug.as_ref().expect("built above");
     let mut images = Vec::new();
     if want_stencil {
-        let pixels = (ctx.targets.width * ctx.targets.height) as usize;
+        let pixels = (ctx.frame.targets.width * ctx.frame.targets.height) as usize;
         let mut rgb = [vec![0.0; pixels], vec![0.0; pixels], vec![0.0; pixels]];
         for i in 0..pixels {
             let worst = counts.iter().map(|c| c[i]).fold(0.0f32, |w, c| if c < 0.0 || w < 0.0 { w.min(c) } else { w.max(c) });

@@ -30,7 +30,7 @@ mod silhouette;
 use crate::Error;
 use crate::frame::View;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{DebugImage, FrameContext, FrameInput, Technique, TechniqueDesc, TechniqueSetup};
+use crate::technique::{DebugImage, FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
 use adjacency::CasterMesh;
 use glam::{Vec3, Vec4};
 use gpu_extract::GpuExtract;
@@ -115,7 +115,7 @@ pub(crate) enum Far {
 /// The far-plane handling that works for this camera and device: an infinite far plane
 /// needs a perspective camera (the frame's projection then has one); depth clamping needs
 /// DEPTH_CLIP_CONTROL.
-fn volume_far(setup: &TechniqueSetup<'_>, far: Far) -> Result<Far, Error> {
+fn volume_far(setup: &FrameResources<'_>, far: Far) -> Result<Far, Error> {
     let clamp_available = setup.gpu.device.features().contains(wgpu::Features::DEPTH_CLIP_CONTROL);
     let camera = &setup.scene.cameras[setup.settings.camera];
     let far = match (far, camera.projection) {
@@ -222,7 +222,7 @@ struct ShadowVolume<'a> {
 }
 
 impl<'a> ShadowVolume<'a> {
-    fn new(params: &Params, setup: &TechniqueSetup<'a>) -> Result<ShadowVolume<'a>, Error> {
+    fn new(params: &Params, setup: &FrameResources<'a>) -> Result<ShadowVolume<'a>, Error> {
         let mode: Mode = params.choice("mode");
         let far = volume_far(setup, params.choice("far"))?;
         let scene = setup.scene;
@@ -262,7 +262,7 @@ impl<'a> ShadowVolume<'a> {
 
     /// Builds light `l`'s volume: a compute pass, or a timed CPU section and an upload.
     fn extract(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
-        let gpu = ctx.gpu;
+        let gpu = ctx.frame.gpu;
         match &mut self.extraction {
             Extraction::Gpu(extract) => {
                 ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/extract/light{l}"), |encoder, stamps| extract.record(gpu, encoder, l, stamps))?;
@@ -306,8 +306,8 @@ impl<'a> ShadowVolume<'a> {
         self.extract(ctx, l)?;
         let draws = self.draws();
         let (passes, stream) = (&self.passes, &self.stream);
-        let (depth_stencil, frame_group) = (ctx.camera_depth_stencil()?, &ctx.bindings.frame_group);
-        ctx.profiler.gpu_pass(ctx.gpu, &format!("shadow_volume/volumes/light{l}"), |encoder, stamps| {
+        let (depth_stencil, frame_group) = (ctx.frame.camera_depth_stencil()?, &ctx.frame.bindings.frame_group);
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("shadow_volume/volumes/light{l}"), |encoder, stamps| {
             passes.record_volumes(encoder, depth_stencil, frame_group, stream, &draws, stamps)
         })?;
         Ok(())
@@ -317,10 +317,10 @@ impl<'a> ShadowVolume<'a> {
 impl Technique for ShadowVolume<'_> {
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         self.count(ctx, light_index)?;
-        let output = &ctx.targets.visibility_layers[light_index];
-        let (frame_group, light_group) = (&ctx.bindings.frame_group, &ctx.bindings.light_groups[light_index]);
+        let output = &ctx.frame.targets.visibility_layers[light_index];
+        let (frame_group, light_group) = (&ctx.frame.bindings.frame_group, &ctx.frame.bindings.light_groups[light_index]);
         let passes = &self.passes;
-        ctx.profiler.gpu_pass(ctx.gpu, &format!("shadow_volume/resolve/light{light_index}"), |encoder, stamps| {
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("shadow_volume/resolve/light{light_index}"), |encoder, stamps| {
             passes.record_resolve(encoder, output, frame_group, light_group, stamps)
         })?;
         Ok(())

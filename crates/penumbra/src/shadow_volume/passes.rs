@@ -4,7 +4,7 @@
 use super::Far;
 use crate::Error;
 use crate::frame::{CameraDepthStencil, visibility_pipeline};
-use crate::technique::TechniqueSetup;
+use crate::technique::FrameResources;
 use penumbra_gpu::PassTimestamps;
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
@@ -84,7 +84,7 @@ fn volume_bias(format: wgpu::TextureFormat) -> wgpu::DepthBiasState {
 }
 
 impl Passes {
-    pub fn new(setup: &TechniqueSetup<'_>, depth_stencil: &CameraDepthStencil, far: Far) -> Result<Passes, Error> {
+    pub fn new(setup: &FrameResources<'_>, depth_stencil: &CameraDepthStencil, far: Far) -> Result<Passes, Error> {
         let device = &setup.gpu.device;
         let module = penumbra_gpu::shader_module(device, "shadow_volume volume", &volume_source());
         // Group 0 for the frame uniform's camera transform, which the G-buffer drew through.

@@ -14,21 +14,20 @@
 @fragment
 fn fs_resolve(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let pixel = vec2<u32>(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
-        return 1.0;
+    let point = screen_point(light, pixel);
+    if point.known {
+        return point.s;
     }
-    let count = textureLoad(stencil_counts, pixel, 0).r;
-    let faces = light_faces_surface(light, surface.ws_position, surface.ws_normal);
+    let surface = point.surface;
     // An area light casts its volumes from its centre. Where that centre is below the surface's
     // horizon but part of the light is above it, the surface is a caster's own back face and
     // the volumes say nothing about it: call it lit, as shadow_map does. (Mesh lights have no
     // centre in `Light`; they keep the plain test.)
     let centre_below = dot(surface.ws_normal, light.ws_position - surface.ws_position) <= 0.0;
-    if faces && is_area_light(light) && light.kind != LIGHT_MESH && centre_below {
+    if is_area_light(light) && light.kind != LIGHT_MESH && centre_below {
         return 1.0;
     }
-    return select(0.0, 1.0, count == 0u && faces);
+    return select(0.0, 1.0, textureLoad(stencil_counts, pixel, 0).r == 0u);
 }
 
 // Debug AOV `stencil`: the count as a signed number (z-pass gone wrong leaves −1 = 255).
