@@ -84,6 +84,48 @@ fn techniques_lists_the_registry_as_text_and_json() {
     assert_eq!(aovs, ["shadow_map", "texel_density"]);
     let text = String::from_utf8(ok(&["techniques"]).stdout).unwrap();
     assert!(text.contains("--aov texel_density=FILE.exr") && text.contains("warp=<one of uniform|psm|lispsm|cascades>"), "{text}");
+    // Every parameter's accepted words or range, for tools that build widgets from the table.
+    let params = shadow_map["params"].as_array().unwrap();
+    let param = |key: &str| params.iter().find(|p| p["key"] == key).unwrap();
+    assert_eq!(param("filter")["choices"], serde_json::json!(["none", "pcf", "poisson", "hardware", "pcss", "vsm", "esm"]));
+    assert_eq!((param("size")["min"].as_i64(), param("size")["max"].as_i64()), (Some(16), Some(8192)));
+    assert_eq!((param("lambda")["min"].as_f64(), param("lambda")["max"].as_f64()), (Some(0.0), Some(1.0)));
+    assert!(param("receiver_plane").get("choices").is_none() && param("receiver_plane").get("min").is_none());
+    for t in json.as_array().unwrap() {
+        for p in t["params"].as_array().unwrap() {
+            let typed = match p["type"].as_str().unwrap() {
+                "choice" => p["choices"].as_array().is_some_and(|c| c.iter().any(|w| *w == p["default"])),
+                "int" | "float" => p["min"].is_number() && p["max"].is_number(),
+                _ => true,
+            };
+            assert!(typed, "{}.{}: {p}", t["name"], p["key"]);
+        }
+    }
+    assert_eq!(shadow_map["rules"][0]["keys"], serde_json::json!(["filter", "taps"]));
+    let inputs = |name: &str| json.as_array().unwrap().iter().find(|t| t["name"] == name).unwrap()["frame_inputs"].clone();
+    assert_eq!(inputs("shadow_volume"), serde_json::json!(["camera_depth_stencil"]));
+    assert_eq!(inputs("reference"), serde_json::json!(["cpu_gbuffer"]));
+}
+
+#[test]
+fn a_rule_between_parameters_fails_before_any_gpu_work() {
+    let dir = temp_dir("rules");
+    let png = dir.join("x.png");
+    // No adapter matches this name: had the GPU been opened first, that would be the error.
+    let fails_without_gpu = |args: &[&str]| {
+        let out = command(args).env("WGPU_ADAPTER_NAME", "no-such-adapter").output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(!out.status.success() && !stderr.contains("panicked") && !stderr.contains("WGPU_ADAPTER_NAME"), "{stderr}");
+        stderr
+    };
+    let render = ["render", "--scene", "plane-sphere", "--technique", "shadow_map", "--set", "filter=pcf", "--set", "taps=10", "--out", s(&png)];
+    let message = fails_without_gpu(&render);
+    assert!(message.starts_with("error: ") && message.contains("filter=pcf") && message.contains("taps=10") && message.contains("square"), "{message}");
+    let message = fails_without_gpu(&["bench", "--scene", "plane-sphere", "--technique", "shadow_map", "--set", "filter=poisson", "--set", "taps=40"]);
+    assert!(message.contains("filter=poisson") && message.contains("taps=40"), "{message}");
+    let compare = ["compare", "--scene", "plane-sphere", "--techniques", "none", "--variant", "shadow_map filter=pcss taps=33", "--out", s(&dir)];
+    let message = fails_without_gpu(&compare);
+    assert!(message.contains("filter=pcss") && message.contains("taps=33"), "{message}");
 }
 
 #[test]
