@@ -26,6 +26,8 @@ pub struct RaysArgs {
     /// A built-in scene name or a scene file.
     #[arg(long)]
     pub scene: String,
+    #[command(flatten)]
+    pub scene_options: crate::scene_args::SceneOptions,
     /// Camera image size: one shadow ray per visible pixel.
     #[arg(long, default_value_t = 1024)]
     pub width: u32,
@@ -48,7 +50,11 @@ pub struct FrameBenchArgs {
     /// A built-in scene name or a scene file.
     #[arg(long, required = true)]
     pub scene: Option<String>,
-    /// Technique name.
+    #[command(flatten)]
+    pub scene_options: crate::scene_args::SceneOptions,
+    #[command(flatten)]
+    pub view: crate::scene_args::ViewOptions,
+    /// Technique name (see `penumbra techniques`); `none` renders without shadows.
     #[arg(long, default_value = "none")]
     pub technique: String,
     /// A technique parameter, KEY=VALUE; repeatable.
@@ -97,7 +103,10 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         anyhow::bail!("--seconds must be a positive number of seconds");
     }
-    let scene = crate::load_scene(&args.scene)?;
+    if let Some(path) = &args.json {
+        crate::outputs::check_writable("--json", path)?;
+    }
+    let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &Default::default())?;
     let options = penumbra_trace::bench::RayBenchOptions {
         width: args.width,
         height: args.height,
@@ -130,12 +139,16 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
 fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let scene_name = args.scene.clone().unwrap_or_default();
     let sets = crate::parse_sets(&args.sets)?;
-    let scene = crate::load_scene(&scene_name)?;
-    let (width, height) = image_size(&scene.cameras[0], Some(args.width), Some(args.height));
+    if let Some(path) = &args.json {
+        crate::outputs::check_writable("--json", path)?;
+    }
+    let scene = crate::scene_args::load_scene(&scene_name, &args.scene_options, &args.view)?;
+    let (width, height) = image_size(&scene.cameras[args.view.camera], Some(args.width), Some(args.height));
     let desc = penumbra::registry::find(&args.technique)?;
     let params = desc.parse(&sets)?;
+    desc.check(&params, &scene)?;
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: 0, spp: 1, seed: 0 };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: 1, seed: 0 };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let mut technique = desc.build(params, &renderer)?;
 

@@ -16,6 +16,10 @@ pub struct CompareArgs {
     /// A built-in scene name or a scene file.
     #[arg(long)]
     pub scene: String,
+    #[command(flatten)]
+    pub scene_options: crate::scene_args::SceneOptions,
+    #[command(flatten)]
+    pub view: crate::scene_args::ViewOptions,
     /// Comma-separated technique names, or `all` (every technique but the reference).
     #[arg(long, default_value = "all")]
     pub techniques: String,
@@ -145,12 +149,16 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     for spec in &args.variants {
         entries.push(variant(spec, &sets)?);
     }
-    let scene = crate::load_scene(&args.scene)?;
-    let (width, height) = image_size(&scene.cameras[0], args.image.width, args.image.height);
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &args.view)?;
+    let (width, height) = image_size(&scene.cameras[args.view.camera], args.image.width, args.image.height);
+    for entry in &entries {
+        entry.desc.check(&entry.params, &scene).with_context(|| entry.label.clone())?;
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("--out {}: cannot create the folder: {e}", args.out.display()))?;
+    crate::outputs::check_writable("--out", &args.out.join("report.html"))?;
 
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: 0, spp: args.image.spp, seed: args.image.seed };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let progress = indicatif::ProgressBar::new(entries.len() as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg:30} {bar:30} {pos}/{len} techniques").expect("valid template"));

@@ -19,7 +19,7 @@ pub struct ImageArgs {
     pub seed: u64,
     /// Exposure multiplier applied to linear radiance before the sRGB encoding (PNGs, and the
     /// image metrics of `compare`).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub exposure: f32,
 }
 

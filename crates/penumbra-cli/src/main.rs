@@ -4,7 +4,9 @@
 mod bench;
 mod compare;
 mod image_args;
+mod outputs;
 mod render;
+mod scene_args;
 mod scene_cmd;
 
 use clap::{Parser, Subcommand};
@@ -133,17 +135,6 @@ fn techniques(json: bool) -> anyhow::Result<()> {
         }
     }
     Ok(())
-}
-
-/// Loads a built-in scene by name or a file, and gives it a camera when it has none.
-pub fn load_scene(name_or_path: &str) -> anyhow::Result<penumbra_scene::Scene> {
-    let mut scene = penumbra_scene::load_named_or_path(name_or_path)?;
-    if scene.cameras.is_empty() {
-        log::info!("{name_or_path} has no camera; framing it automatically");
-        let camera = penumbra_scene::builtin::auto_camera(&scene);
-        scene.cameras.push(camera);
-    }
-    Ok(scene)
 }
 
 /// Parses repeated `--set KEY=VALUE` flags.

@@ -19,7 +19,9 @@ pub struct RenderArgs {
     /// A built-in scene name (see `penumbra scene list`) or a .gltf/.glb/.obj/.ply file.
     #[arg(long)]
     pub scene: String,
-    /// Technique name (see `penumbra techniques`).
+    #[command(flatten)]
+    pub scene_options: crate::scene_args::SceneOptions,
+    /// Technique name (see `penumbra techniques`); `none` renders without shadows.
     #[arg(long, default_value = "none")]
     pub technique: String,
     /// A technique parameter, KEY=VALUE; repeatable.
@@ -27,12 +29,8 @@ pub struct RenderArgs {
     pub sets: Vec<String>,
     #[command(flatten)]
     pub image: crate::image_args::ImageArgs,
-    /// Index of the scene camera to render from.
-    #[arg(long, default_value_t = 0)]
-    pub camera: usize,
-    /// Constant ambient radiance added as ρ·ambient (overrides the scene's; default none).
-    #[arg(long)]
-    pub ambient: Option<f32>,
+    #[command(flatten)]
+    pub view: crate::scene_args::ViewOptions,
     /// Output image: .png (tone-mapped sRGB) or .exr (linear float RGB radiance).
     #[arg(long)]
     pub out: PathBuf,
@@ -66,6 +64,13 @@ fn parse_outputs(args: &RenderArgs) -> anyhow::Result<Outputs> {
         }
         aovs.push((kind.to_string(), file));
     }
+    // Every output must be writable, and its own file, before anything renders.
+    let mut files = vec![("--out".to_string(), args.out.clone())];
+    files.extend(aovs.iter().map(|(kind, file)| (format!("--aov {kind}"), file.clone())));
+    crate::outputs::check_distinct(&files)?;
+    for (flag, file) in &files {
+        crate::outputs::check_writable(flag, file)?;
+    }
     Ok(Outputs { image: args.out.clone(), aovs })
 }
 
@@ -73,25 +78,17 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     args.image.check()?;
     let outputs = parse_outputs(&args)?;
     let sets = crate::parse_sets(&args.sets)?;
-    let mut scene = crate::load_scene(&args.scene)?;
-    if let Some(ambient) = args.ambient {
-        if !(ambient.is_finite() && ambient >= 0.0) {
-            bail!("--ambient must be a finite radiance ≥ 0, got {ambient}");
-        }
-        scene.ambient = glam::Vec3::splat(ambient);
-    }
-    let camera = scene.cameras.get(args.camera).with_context(|| {
-        format!("--camera {}: the scene has {} camera(s)", args.camera, scene.cameras.len())
-    })?;
-    let (width, height) = image_size(camera, args.image.width, args.image.height);
+    let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &args.view)?;
+    let (width, height) = image_size(&scene.cameras[args.view.camera], args.image.width, args.image.height);
     // Parameters (and the AOVs they allow) are checked before touching the GPU, so a typo fails
     // fast and without a device; they are parsed here once.
     let desc = penumbra::registry::find(&args.technique)?;
     let params = desc.parse(&sets)?;
+    desc.check(&params, &scene)?;
     let debug_kinds = technique_aovs(&outputs, desc)?;
 
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: args.camera, spp: args.image.spp, seed: args.image.seed };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let mut technique = desc.build(params, &renderer)?;
     let frame = renderer.render(&mut technique)?;

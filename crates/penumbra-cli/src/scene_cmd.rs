@@ -1,7 +1,7 @@
 //! `penumbra scene list | export | info`.
 
 use clap::Subcommand;
-use penumbra_scene::{LightKind, builtin};
+use penumbra_scene::{LightKind, LoadOptions, builtin};
 use std::path::PathBuf;
 
 #[derive(Subcommand)]
@@ -12,8 +12,12 @@ pub enum SceneCommand {
     Export {
         /// Built-in scene name or scene file.
         name: String,
+        /// The .glb file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Let the scene file name files outside its own folder (see `render --help`).
+        #[arg(long)]
+        allow_outside_paths: bool,
     },
     /// Counts of meshes, triangles, lights and cameras, and the bounds of a scene.
     Info {
@@ -22,6 +26,9 @@ pub enum SceneCommand {
         /// Print as JSON.
         #[arg(long)]
         json: bool,
+        /// Let the scene file name files outside its own folder (see `render --help`).
+        #[arg(long)]
+        allow_outside_paths: bool,
     },
 }
 
@@ -32,20 +39,21 @@ pub fn run(command: SceneCommand) -> anyhow::Result<()> {
                 println!("{name}");
             }
         }
-        SceneCommand::Export { name, out } => {
+        SceneCommand::Export { name, out, allow_outside_paths } => {
             if out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("glb") {
                 anyhow::bail!("--out {}: export writes glTF binary, use a .glb file name", out.display());
             }
-            let scene = penumbra_scene::load_named_or_path(&name)?;
+            crate::outputs::check_writable("--out", &out)?;
+            let scene = penumbra_scene::load_named_or_path_with(&name, &LoadOptions { allow_outside_paths })?;
             penumbra_scene::gltf_export::write_glb(&scene, &out)?;
         }
-        SceneCommand::Info { path, json } => info(&path, json)?,
+        SceneCommand::Info { path, json, allow_outside_paths } => info(&path, json, &LoadOptions { allow_outside_paths })?,
     }
     Ok(())
 }
 
-fn info(path: &str, json: bool) -> anyhow::Result<()> {
-    let scene = penumbra_scene::load_named_or_path(path)?;
+fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
+    let scene = penumbra_scene::load_named_or_path_with(path, options)?;
     let bounds = scene.bounds();
     let kind = |k: &LightKind| match k {
         LightKind::Directional { .. } => "directional",
@@ -61,7 +69,7 @@ fn info(path: &str, json: bool) -> anyhow::Result<()> {
             "materials": scene.materials.len(),
             "lights": scene.lights.iter().map(|l| serde_json::json!({"name": l.name, "kind": kind(&l.kind)})).collect::<Vec<_>>(),
             "cameras": scene.cameras.len(),
-            "bounds": {"min": bounds.min.to_array(), "max": bounds.max.to_array()},
+            "bounds": {"min": bounds.min.to_array().map(round), "max": bounds.max.to_array().map(round)},
         });
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(());
@@ -75,6 +83,17 @@ fn info(path: &str, json: bool) -> anyhow::Result<()> {
         println!("  {:<12} {}", kind(&light.kind), light.name);
     }
     println!("cameras    {}", scene.cameras.len());
-    println!("bounds     min {:?} max {:?}", bounds.min.to_array(), bounds.max.to_array());
+    println!("bounds     min {} max {}", short(bounds.min), short(bounds.max));
     Ok(())
+}
+
+/// A coordinate rounded to 6 significant digits, so that f32 noise (0.30000001) does not show.
+fn round(x: f32) -> f64 {
+    format!("{x:.6e}").parse().expect("a number formats and parses")
+}
+
+/// (x, y, z) with each coordinate at 6 significant digits.
+fn short(v: glam::Vec3) -> String {
+    let [x, y, z] = v.to_array().map(round);
+    format!("({x}, {y}, {z})")
 }

@@ -116,7 +116,7 @@ fn remove_empty_arrays(object: &mut Value) {
 
 /// Writes [`export_glb`]'s bytes to `path`.
 pub fn write_glb(scene: &Scene, path: &Path) -> Result<()> {
-    std::fs::write(path, export_glb(scene)).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, export_glb(scene)).map_err(|error| SceneError::Write { path: path.to_path_buf(), error })
 }
 
 fn vec3(v: Vec3) -> [f32; 3] {

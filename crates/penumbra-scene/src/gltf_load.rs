@@ -19,7 +19,7 @@ use serde_json::Value;
 
 use crate::gltf_export::{AREA_LIGHT_EXTRAS, LIGHT_ORDER_EXTRAS, SCENE_EXTRAS};
 use crate::model::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
-use crate::{Result, SceneError, shapes};
+use crate::{LoadOptions, Result, SceneError, paths, shapes};
 
 /// Required extensions a file may declare: penumbra implements the first three and ignores
 /// the texture and shading ones without misreading geometry or light.
@@ -33,15 +33,27 @@ const ACCEPTED_REQUIRED_EXTENSIONS: &[&str] = &[
 ];
 
 /// Loads a `.gltf` or `.glb` file into an (unvalidated) scene.
-pub fn load(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let bytes = crate::read_file(path)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
     let fallback_name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    parse(&bytes, base_dir, &fallback_name).map_err(|message| SceneError::Parse { path: path.to_path_buf(), message })
+    let binary = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let source = Source { base_dir, options };
+    parse(&bytes, binary, &source, &fallback_name).map_err(|message| SceneError::Parse { path: path.to_path_buf(), message })
 }
 
-fn parse(bytes: &[u8], base_dir: &Path, fallback_name: &str) -> Result<Scene, String> {
-    let (json, blob) = if bytes.starts_with(b"glTF") { split_glb(bytes)? } else { (bytes, None) };
+/// Where a glTF file's own references lead.
+struct Source<'a> {
+    base_dir: &'a Path,
+    options: &'a LoadOptions,
+}
+
+fn parse(bytes: &[u8], binary: bool, source: &Source, fallback_name: &str) -> Result<Scene, String> {
+    let is_glb = bytes.starts_with(b"glTF");
+    if binary && !is_glb {
+        return Err("not a binary glTF (GLB) file: it does not begin with the 'glTF' magic bytes.".to_string());
+    }
+    let (json, blob) = if is_glb { split_glb(bytes)? } else { (bytes, None) };
     // Deserialized directly: `Gltf::from_slice` would sniff a JSON chunk starting with "glTF"
     // as another GLB and parse its header unchecked.
     let root = gltf::json::deserialize::from_slice(json).map_err(|e| format!("invalid glTF JSON: {e}."))?;
@@ -53,9 +65,16 @@ fn parse(bytes: &[u8], base_dir: &Path, fallback_name: &str) -> Result<Scene, St
     {
         return Err(format!("the file requires the glTF extension {ext}, which penumbra does not support."));
     }
-    let buffers = read_buffers(&document, base_dir, blob)?;
-    Loader { document: &document, buffers: &buffers, scene: Scene::default(), default_material: None, light_order: Vec::new() }
-        .run(fallback_name)
+    check_image_uris(&document, source)?;
+    let buffers = read_buffers(&document, source, blob)?;
+    Loader {
+        document: &document,
+        buffers: &buffers,
+        scene: Scene::default(),
+        default_material: None,
+        light_order: Vec::new(),
+    }
+    .run(fallback_name)
 }
 
 /// The gltf crate's validation (every index in range, required fields present), which the
@@ -135,7 +154,7 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<Vec<u8>>), String> {
     let json = match next_chunk(&mut rest)? {
         Some(Chunk { kind: b"JSON", data }) => data,
         Some(Chunk { kind, .. }) => {
-            return Err(format!("malformed GLB: the first chunk is {:?}, not JSON.", String::from_utf8_lossy(kind)));
+            return Err(format!("malformed GLB: the first chunk is '{}', not JSON.", String::from_utf8_lossy(kind).escape_debug()));
         }
         None => return Err("malformed GLB: it has no JSON chunk.".to_string()),
     };
@@ -148,40 +167,77 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<Vec<u8>>), String> {
     Ok((json, None))
 }
 
-/// Reads every buffer: the GLB binary chunk, base64 data URIs and files relative to the glTF.
-fn read_buffers(document: &gltf::Document, base_dir: &Path, mut blob: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>, String> {
+/// The file a relative or `file:` URI names, inside the scene's folder unless allowed
+/// otherwise; `what` names the reference in errors.
+fn uri_path(uri: &str, source: &Source, what: &str) -> Result<std::path::PathBuf, String> {
+    let allow = source.options.allow_outside_paths;
+    if let Some(absolute) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
+        paths::resolve(source.base_dir, &percent_decode(absolute)?, allow, &format!("{what} URI '{uri}'"))
+    } else if uri.contains(':') {
+        Err(format!("{what} has URI '{uri}'; only relative paths, file: and data: URIs are supported."))
+    } else {
+        paths::resolve(source.base_dir, &percent_decode(uri)?, allow, &format!("{what} URI '{uri}'"))
+    }
+}
+
+/// Images are never read (penumbra ignores textures), but a file that names one outside its
+/// folder is refused like a buffer would be.
+fn check_image_uris(document: &gltf::Document, source: &Source) -> Result<(), String> {
+    for image in document.images() {
+        if let gltf::image::Source::Uri { uri, .. } = image.source()
+            && !uri.starts_with("data:")
+        {
+            uri_path(uri, source, &format!("image {}", image.index()))?;
+        }
+    }
+    Ok(())
+}
+
+/// The first `length` bytes of a base64 `data:` URI, decoding no more of it than that.
+fn data_uri_bytes(uri: &str, length: usize, what: &str) -> Result<Vec<u8>, String> {
+    let (header, payload) = uri.split_once(',').ok_or_else(|| format!("{what}: a data URI without a ',' before its data."))?;
+    if !header.ends_with(";base64") {
+        return Err(format!("{what}: only base64 data URIs are supported."));
+    }
+    // Every 4 base64 characters are 3 bytes: decode just the groups that hold `length` bytes.
+    let needed = length.div_ceil(3).saturating_mul(4).min(payload.len());
+    let mut bytes = base64::decode(&payload[..needed]).map_err(|e| format!("{what}: bad base64 data URI: {e}."))?;
+    if bytes.len() >= length && payload.len() > needed {
+        log::warn!("{what}: its data URI holds more than its byteLength of {length} bytes; the rest is ignored.");
+    }
+    bytes.truncate(length);
+    Ok(bytes)
+}
+
+/// Reads every buffer: the GLB binary chunk, base64 data URIs and files relative to the glTF,
+/// each no longer than its declared `byteLength`.
+fn read_buffers(document: &gltf::Document, source: &Source, mut blob: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>, String> {
     let mut buffers = Vec::new();
     for buffer in document.buffers() {
         let i = buffer.index();
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => {
-                blob.take().ok_or_else(|| format!("buffer {i} has no URI and the file has no GLB binary chunk."))?
-            }
-            source @ gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                gltf::buffer::Data::from_source(source, None).map_err(|e| format!("buffer {i}: bad data URI: {e}."))?.0
-            }
+        let what = format!("buffer {i}");
+        let declared = buffer.length();
+        let (data, slack) = match buffer.source() {
+            // The BIN chunk is padded to 4 bytes (glTF 2.0 §4.4.3.3).
+            gltf::buffer::Source::Bin => (blob.take().ok_or_else(|| format!("{what} has no URI and the file has no GLB binary chunk."))?, 3),
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => (data_uri_bytes(uri, declared, &what)?, 0),
             gltf::buffer::Source::Uri(uri) => {
-                let file = if let Some(absolute) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
-                    std::path::PathBuf::from(percent_decode(absolute)?)
-                } else if uri.contains(':') {
-                    return Err(format!(
-                        "buffer {i} has URI '{uri}'; only relative paths, file: and data: URIs are supported."
-                    ));
-                } else {
-                    base_dir.join(percent_decode(uri)?)
-                };
-                std::fs::read(&file).map_err(|e| {
-                    format!("buffer {i} refers to '{uri}' ({}), which cannot be read: {e}.", file.display())
-                })?
+                let file = uri_path(uri, source, &what)?;
+                let data = std::fs::read(&file).map_err(|e| format!("{what} refers to '{uri}' ({}), which cannot be read: {e}.", file.display()))?;
+                (data, 0)
             }
         };
-        if data.len() < buffer.length() {
-            return Err(format!(
-                "buffer {i} has {} bytes but declares a byteLength of {}.",
-                data.len(),
-                buffer.length()
-            ));
+        if data.len() < declared {
+            return Err(format!("{what} has {} bytes but declares a byteLength of {declared}.", data.len()));
         }
+        if data.len() > declared + slack {
+            log::warn!(
+                "{what} has {} bytes but declares a byteLength of {declared} (glTF requires them to agree); reading the first {declared}.",
+                data.len()
+            );
+        }
+        let mut data = data;
+        data.truncate(declared);
         buffers.push(data);
     }
     Ok(buffers)
@@ -417,6 +473,10 @@ impl Loader<'_> {
         let buffers = self.buffers;
         let positions: Vec<Vec3> =
             accessor::read_floats::<3>(&position_accessor, buffers, what)?.into_iter().map(Vec3::from).collect();
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            let p = positions[i];
+            return Err(format!("{what}: POSITION element {i} is ({}, {}, {}), not finite.", p.x, p.y, p.z));
+        }
         let count = positions.len();
         let attribute = |semantic: Semantic, name: &str| -> Result<Option<gltf::Accessor>, String> {
             match primitive.get(&semantic) {

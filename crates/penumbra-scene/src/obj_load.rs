@@ -8,20 +8,43 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use crate::model::{AreaLight, AreaShape, Light, LightKind, Material, Mesh, Scene};
-use crate::{Result, SceneError, shapes};
+use crate::{LoadOptions, Result, SceneError, paths, shapes};
 
 /// Base color of faces without a material, and of MTL materials without `Kd`.
 const DEFAULT_BASE_COLOR: f32 = 0.8;
 
-/// Loads an `.obj` file (and the `.mtl` files it names, relative to it) into an (unvalidated)
-/// scene. A missing or malformed MTL library is a warning: its faces get a grey material.
-pub fn load(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+/// A UTF-8 byte-order mark, which some editors write at the start of text files.
+const BOM: &[u8] = b"\xef\xbb\xbf";
+
+/// Loads an `.obj` file (and the `.mtl` files it names, relative to it and inside its folder
+/// unless `options` allow otherwise) into an (unvalidated) scene. A missing or malformed MTL
+/// library is a warning: its faces get a grey material.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
+    let file = crate::read_file(path)?;
+    let bytes = file.strip_prefix(BOM).unwrap_or(&file);
     let parse_error = |message: String| SceneError::Parse { path: path.to_path_buf(), message };
+    check_vertices(bytes).map_err(parse_error)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
-    let (models, materials) =
-        tobj::load_obj_buf(&mut &bytes[..], &tobj::GPU_LOAD_OPTIONS, |mtl| tobj::load_mtl(base_dir.join(mtl)))
-            .map_err(|e| parse_error(format!("malformed OBJ: {e}.")))?;
+    // An MTL outside the folder is an error, not a grey fallback: remembered past tobj's callback.
+    let refused = std::cell::RefCell::new(None);
+    let load_mtl = |mtl: &Path| {
+        let name = mtl.to_string_lossy();
+        match paths::resolve(base_dir, &name, options.allow_outside_paths, &format!("material library '{name}'")) {
+            Ok(file) => {
+                let text = std::fs::read(&file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+                tobj::load_mtl_buf(&mut text.strip_prefix(BOM).unwrap_or(&text))
+            }
+            Err(message) => {
+                *refused.borrow_mut() = Some(message);
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+        }
+    };
+    let (models, materials) = tobj::load_obj_buf(&mut &bytes[..], &tobj::GPU_LOAD_OPTIONS, load_mtl)
+        .map_err(|e| parse_error(format!("malformed OBJ: {}", sentence(&e.to_string()))))?;
+    if let Some(message) = refused.into_inner() {
+        return Err(parse_error(message));
+    }
     let materials = materials.unwrap_or_else(|e| {
         log::warn!("{}: cannot load its MTL materials ({e}); using grey.", path.display());
         Vec::new()
@@ -80,6 +103,32 @@ pub fn load(path: &Path) -> Result<Scene> {
         }
     }
     Ok(scene)
+}
+
+/// `text` as one sentence: its lines joined, ending in exactly one full stop.
+pub(crate) fn sentence(text: &str) -> String {
+    let joined = text.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+    format!("{}.", joined.trim_end_matches('.'))
+}
+
+/// Every `v` line's coordinates must be finite, checked before tobj re-indexes the vertices, so
+/// that the error names the vertex as the file numbers it (from 1, as faces do) and its line.
+fn check_vertices(bytes: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut vertex = 0;
+    for (line, content) in text.lines().enumerate() {
+        let mut words = content.split_whitespace();
+        if words.next() != Some("v") {
+            continue;
+        }
+        vertex += 1;
+        let coordinates: Vec<&str> = words.take(3).collect();
+        let bad = coordinates.iter().any(|w| w.parse::<f32>().is_ok_and(|x| !x.is_finite()));
+        if bad {
+            return Err(format!("vertex {vertex} (line {}) has a non-finite position ({}).", line + 1, coordinates.join(", ")));
+        }
+    }
+    Ok(())
 }
 
 fn grey(name: &str) -> Material {

@@ -22,7 +22,7 @@ pub struct PlyMesh {
 
 /// Loads a `.ply` file as a one-mesh scene; flat normals when the file has none.
 pub fn load(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.to_path_buf(), source })?;
+    let bytes = crate::read_file(path)?;
     let ply = parse(&bytes, path)?;
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut mesh = Mesh {
@@ -47,7 +47,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PlyMesh> {
     let parse_error = |message: String| SceneError::Parse { path: path.to_path_buf(), message };
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut &bytes[..])
-        .map_err(|e| parse_error(format!("malformed PLY: {e}.")))?;
+        .map_err(|e| parse_error(format!("malformed PLY: {}", crate::obj_load::sentence(&e.to_string()))))?;
     let vertices =
         ply.payload.get("vertex").ok_or_else(|| parse_error("the PLY file has no 'vertex' element.".into()))?;
     let faces = ply
@@ -71,9 +71,12 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PlyMesh> {
     let mut positions = Vec::with_capacity(vertices.len());
     let mut normals = Vec::with_capacity(vertices.len());
     for (i, v) in vertices.iter().enumerate() {
-        positions.push(
-            vec3(v, i, ["x", "y", "z"])?.ok_or_else(|| parse_error(format!("vertex {i} lacks one of x, y, z.")))?,
-        );
+        let p = vec3(v, i, ["x", "y", "z"])?.ok_or_else(|| parse_error(format!("vertex {i} lacks one of x, y, z.")))?;
+        // Checked here, before flat shading renumbers the vertices.
+        if !p.is_finite() {
+            return Err(parse_error(format!("vertex {i} has a non-finite position ({}, {}, {}).", p.x, p.y, p.z)));
+        }
+        positions.push(p);
         if let Some(n) = vec3(v, i, ["nx", "ny", "nz"])? {
             normals.push(n);
         }

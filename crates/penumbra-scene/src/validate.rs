@@ -108,7 +108,10 @@ fn validate_mesh(what: &str, mesh: &mut Mesh, material_count: usize) -> Result<(
         mesh.triangles.iter().enumerate().find(|(_, t)| t.iter().any(|&i| i as usize >= vertex_count))
     {
         return Err(invalid(format!(
-            "{what}: triangle {t} has indices {tri:?} but the mesh has {vertex_count} vertices."
+            "{what}: triangle {t} has indices ({}, {}, {}) but the mesh has {vertex_count} vertices.",
+            tri[0],
+            tri[1],
+            tri[2]
         )));
     }
     drop_degenerate_triangles(what, mesh);
@@ -280,12 +283,12 @@ fn validate_camera(what: &str, camera: &Camera) -> Result<()> {
         Projection::Perspective { yfov, aspect, znear, zfar } => {
             if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
                 Some(format!("vertical field of view {yfov} rad is outside (0, pi)"))
-            } else if aspect.is_some_and(|a| !(a > 0.0 && a.is_finite())) {
-                Some(format!("aspect ratio {aspect:?} must be positive and finite"))
+            } else if let Some(a) = aspect.filter(|a| !(*a > 0.0 && a.is_finite())) {
+                Some(format!("aspect ratio {a} must be positive and finite"))
             } else if !(znear > 0.0 && znear.is_finite()) {
                 Some(format!("near plane {znear} must be positive and finite"))
-            } else if zfar.is_some_and(|f| f.is_nan() || f <= znear) {
-                Some(format!("far plane {zfar:?} must be beyond the near plane {znear}"))
+            } else if let Some(f) = zfar.filter(|f| f.is_nan() || *f <= znear) {
+                Some(format!("far plane {f} must be beyond the near plane {znear}"))
             } else {
                 None
             }

@@ -31,9 +31,12 @@ fn set_f32(bytes: &mut [u8], index: usize, value: f32) {
 }
 
 #[test]
-fn missing_file_is_an_io_error() {
+fn missing_file_is_a_read_error_naming_the_os_error_once() {
     let path = common::temp_dir("missing").join("nothing.glb");
-    assert!(matches!(penumbra_scene::load(&path), Err(SceneError::Io { .. })));
+    let e = penumbra_scene::load(&path).unwrap_err();
+    assert!(matches!(e, SceneError::Read { .. }), "{e}");
+    // The message holds the OS error; it is not also the error's source (printed twice).
+    assert!(std::error::Error::source(&e).is_none() && e.to_string().contains("No such file"), "{e}");
 }
 
 #[test]
@@ -138,9 +141,120 @@ fn dangling_light_and_camera_references_are_errors() {
 }
 
 #[test]
-fn nan_vertex_is_invalid() {
-    let message = invalid_message(load_edited("nan", |_, bytes| set_f32(bytes, 4, f32::NAN)));
-    assert!(message.contains("mesh 0 ('tri')") && message.contains("vertex 1"), "{message}");
+fn nan_vertex_is_named_by_its_accessor_element_and_value() {
+    let message = parse_message(load_edited("nan", |_, bytes| set_f32(bytes, 4, f32::NAN)));
+    assert!(message.contains("mesh 'tri'") && message.contains("POSITION element 1 is (1, NaN, 0)"), "{message}");
+}
+
+#[test]
+fn a_binary_file_that_is_not_glb_is_not_called_json() {
+    let message = parse_message(penumbra_scene::load(&write_bytes("not_glb", "x.glb", b"\x00\x01 not a glb file")));
+    assert!(message.contains("not a binary glTF (GLB) file") && !message.contains("JSON"), "{message}");
+}
+
+/// The triangle fixture with its buffer at `uri` (relative to the .gltf's folder `scene/`),
+/// the buffer file written at `file` (relative to the test folder).
+fn load_with_buffer_at(test: &str, uri: &str, file: &str, options: &penumbra_scene::LoadOptions) -> penumbra_scene::Result<penumbra_scene::Scene> {
+    let dir = common::temp_dir(test);
+    let mut buffer = Buffer::default();
+    let doc = triangle_document(&mut buffer, uri, json!([]));
+    let scene_dir = dir.join("scene");
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    let bin = dir.join(file);
+    std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+    std::fs::write(&bin, &buffer.bytes).unwrap();
+    let path = scene_dir.join("t.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    penumbra_scene::load_with(&path, options)
+}
+
+#[test]
+fn buffers_outside_the_scene_folder_are_refused_unless_allowed() {
+    let strict = penumbra_scene::LoadOptions::default();
+    let allowed = penumbra_scene::LoadOptions { allow_outside_paths: true };
+    load_with_buffer_at("inside", "data/t.bin", "scene/data/t.bin", &strict).unwrap();
+    let message = parse_message(load_with_buffer_at("climbs", "../t.bin", "t.bin", &strict));
+    assert!(message.contains("buffer 0 URI '../t.bin' climbs out") && message.contains("--allow-outside-paths"), "{message}");
+    load_with_buffer_at("climbs_allowed", "../t.bin", "t.bin", &allowed).unwrap();
+    let absolute = common::temp_dir("absolute_target").join("t.bin");
+    let uri = format!("file://{}", absolute.display());
+    let message = parse_message(load_with_buffer_at("absolute", &uri, "scene/unused.bin", &strict));
+    assert!(message.contains("is an absolute path"), "{message}");
+    // /etc/hostname through ../: refused before anything is read.
+    let message = parse_message(load_with_buffer_at("etc", "../../../../../../../../etc/hostname", "scene/unused.bin", &strict));
+    assert!(message.contains("climbs out"), "{message}");
+}
+
+#[test]
+fn images_outside_the_scene_folder_are_refused_too() {
+    let message = parse_message(load_edited("image", |doc, _| doc["images"] = json!([{ "uri": "../../secret.png" }])));
+    assert!(message.contains("image 0 URI '../../secret.png' climbs out"), "{message}");
+}
+
+/// Peak memory of this process so far (Linux: VmHWM), in bytes.
+fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
+
+#[test]
+fn declared_sizes_are_checked_against_the_file_before_anything_is_allocated() {
+    let before = peak_memory();
+    // A 4 GB buffer declared in a file of a few hundred bytes.
+    let message = parse_message(load_edited("huge_buffer", |doc, _| doc["buffers"][0]["byteLength"] = json!(4u64 << 30)));
+    assert!(message.contains("declares a byteLength of 4294967296"), "{message}");
+    // 2^31 elements of zeros: an accessor without a buffer view (which would read as zeros)
+    // is refused by the document's validation.
+    let message = parse_message(load_edited("huge_accessor", |doc, _| {
+        doc["accessors"][0]["count"] = json!(1u64 << 31);
+        doc["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+    }));
+    assert!(message.contains("accessors[0].bufferView"), "{message}");
+    // 2^31 elements through a view of 36 bytes.
+    let message = parse_message(load_edited("huge_count", |doc, _| doc["accessors"][0]["count"] = json!(1u64 << 31)));
+    assert!(message.contains("reads past the end of buffer view"), "{message}");
+    if let (Some(before), Some(after)) = (before, peak_memory()) {
+        assert!(after < before + (256 << 20), "peak memory grew from {before} to {after} bytes");
+    }
+}
+
+#[test]
+fn a_data_uri_is_decoded_up_to_its_byte_length() {
+    let dir = common::temp_dir("data_uri");
+    let mut buffer = Buffer::default();
+    let mut doc = triangle_document(&mut buffer, "unused.bin", json!([]));
+    // The buffer's data twice over: only the declared byteLength is decoded and kept.
+    let doubled = [buffer.bytes.clone(), buffer.bytes.clone()].concat();
+    doc["buffers"][0]["uri"] = json!(format!("data:application/octet-stream;base64,{}", base64_encode(&doubled)));
+    let path = dir.join("t.gltf");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let scene = penumbra_scene::load(&path).unwrap();
+    assert_eq!(scene.meshes[0].triangles.len(), 1);
+    // Shorter than declared is an error.
+    doc["buffers"][0]["byteLength"] = json!(doubled.len() + 12);
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let message = parse_message(penumbra_scene::load(&path));
+    assert!(message.contains("declares a byteLength"), "{message}");
+}
+
+fn base64_encode(bytes: &[u8]) -> String {
+    const TABLE: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let n = (chunk[0] as u32) << 16 | (*chunk.get(1).unwrap_or(&0) as u32) << 8 | *chunk.get(2).unwrap_or(&0) as u32;
+        for i in 0..4 {
+            out.push(if i <= chunk.len() { TABLE[(n >> (18 - 6 * i) & 63) as usize] as char } else { '=' });
+        }
+    }
+    out
+}
+
+#[test]
+fn a_buffer_longer_than_its_byte_length_loads() {
+    // glTF requires them to agree; the extra bytes are ignored with a warning.
+    let scene = load_edited("long_buffer", |_, bytes| bytes.extend([0u8; 64])).unwrap();
+    assert_eq!(scene.meshes.len(), 1);
 }
 
 #[test]

@@ -72,8 +72,39 @@ fn obj_without_its_mtl_uses_grey_and_bad_faces_are_errors() {
     assert!(out_of_range.contains("malformed OBJ"), "{out_of_range}");
     let garbage = parse_message(penumbra_scene::load(&write(&dir, "garbage.obj", b"v 0 zero 0\nf 1 2 3\n")));
     assert!(garbage.contains("malformed OBJ"), "{garbage}");
-    let nan = invalid_message(penumbra_scene::load(&write(&dir, "nan.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")));
-    assert!(nan.contains("non-finite position"), "{nan}");
+    // The NaN is in the file's vertex 5 (line 6); tobj's re-indexing does not change the number.
+    let obj = b"# five vertices\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 nan 0\nf 1 2 3\nf 3 4 5\n";
+    let nan = parse_message(penumbra_scene::load(&write(&dir, "nan.obj", obj)));
+    assert!(nan.contains("vertex 5 (line 6) has a non-finite position (2, nan, 0)"), "{nan}");
+}
+
+#[test]
+fn an_obj_with_a_byte_order_mark_loads() {
+    let dir = common::temp_dir("obj_bom");
+    let bytes = [b"\xef\xbb\xbf".as_slice(), OBJ.as_bytes()].concat();
+    let scene = penumbra_scene::load(&write(&dir, "bom.obj", &bytes)).unwrap();
+    assert!(!scene.meshes.is_empty());
+}
+
+#[test]
+fn a_material_library_outside_the_folder_is_refused_unless_allowed() {
+    let dir = common::temp_dir("obj_mtl_outside");
+    std::fs::create_dir_all(dir.join("scene")).unwrap();
+    write(&dir, "shared.mtl", b"newmtl red\nKd 1 0 0\n");
+    let path = write(&dir.join("scene"), "t.obj", b"mtllib ../shared.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n");
+    let message = parse_message(penumbra_scene::load(&path));
+    assert!(message.contains("material library '../shared.mtl' climbs out") && message.contains("--allow-outside-paths"), "{message}");
+    let scene = penumbra_scene::load_with(&path, &penumbra_scene::LoadOptions { allow_outside_paths: true }).unwrap();
+    assert_eq!(scene.materials[scene.meshes[0].material].base_color, Vec3::new(1.0, 0.0, 0.0));
+}
+
+#[test]
+fn a_nan_ply_vertex_is_named_by_its_index_and_value() {
+    let dir = common::temp_dir("ply_nan");
+    let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+               element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 nan 0\n3 0 1 2\n";
+    let message = parse_message(penumbra_scene::load(&write(&dir, "nan.ply", ply.as_bytes())));
+    assert!(message.contains("vertex 2 has a non-finite position (0, NaN, 0)"), "{message}");
 }
 
 /// A unit square in z = 0 as one quad face, with +Z normals.

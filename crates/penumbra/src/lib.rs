@@ -37,6 +37,10 @@ pub enum Error {
     NoCamera,
     #[error("cannot write {path}: {message}")]
     Output { path: PathBuf, message: String },
+    #[error("cannot read {path}: {message}")]
+    Input { path: PathBuf, message: String },
+    #[error(transparent)]
+    Metrics(#[from] penumbra_metrics::Error),
     #[error("{0}")]
     Invalid(String),
     #[error(transparent)]

@@ -59,8 +59,20 @@ pub struct TechniqueDesc {
     pub frame_inputs: &'static [FrameInput],
     /// Every WGSL module it builds, composed, by name (validated with naga in a unit test).
     pub shaders: fn() -> Vec<(&'static str, String)>,
+    /// What the parameters cannot be for this scene, checked before any GPU work (a shadow
+    /// map whose atlas for the scene's lights would exceed [`MAX_TEXTURE_TEXELS`]).
+    pub check_scene: fn(&Params, &Scene) -> Result<(), String>,
     /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
     pub construct: for<'a> fn(&Params, &FrameResources<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
+}
+
+/// The largest texture side the scene checks allow before a device is open: lavapipe's and most
+/// GPUs' limit (WebGPU guarantees 8192; a device that allows less still refuses it itself).
+pub const MAX_TEXTURE_TEXELS: u32 = 16384;
+
+/// `check_scene` for techniques whose parameters fit every scene.
+pub fn any_scene(_: &Params, _: &Scene) -> Result<(), String> {
+    Ok(())
 }
 
 impl TechniqueDesc {
@@ -69,9 +81,15 @@ impl TechniqueDesc {
         Params::parse(self.name, self.params, self.rules, assignments)
     }
 
+    /// Checks `params` against `scene` (its row's `check_scene`), before any GPU work.
+    pub fn check(&self, params: &Params, scene: &Scene) -> Result<(), Error> {
+        (self.check_scene)(params, scene).map_err(|e| Error::Invalid(format!("{}: {e}", self.name)))
+    }
+
     /// Builds the technique for `renderer`'s scene, camera and size.
     pub fn build<'a>(&'static self, params: Params, renderer: &'a Renderer<'_>) -> Result<BuiltTechnique<'a>, Error> {
         assert_eq!(params.technique(), self.name, "parameters parsed for another technique");
+        self.check(&params, renderer.scene)?;
         let technique = renderer.gpu.scoped(|| (self.construct)(&params, &renderer.resources(self)))??;
         Ok(BuiltTechnique { desc: self, params, technique })
     }

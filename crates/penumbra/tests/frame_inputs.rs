@@ -20,7 +20,17 @@ fn construct<'a>(_: &Params, setup: &FrameResources<'a>) -> Result<Box<dyn Techn
 }
 
 fn desc(name: &'static str, frame_inputs: &'static [FrameInput]) -> TechniqueDesc {
-    TechniqueDesc { name, description: "test", params: &[], rules: &[], debug_aovs: &[], frame_inputs, shaders: Vec::new, construct }
+    TechniqueDesc {
+        name,
+        description: "test",
+        params: &[],
+        rules: &[],
+        debug_aovs: &[],
+        frame_inputs,
+        shaders: Vec::new,
+        check_scene: penumbra::technique::any_scene,
+        construct,
+    }
 }
 
 static UNDECLARED: std::sync::LazyLock<TechniqueDesc> = std::sync::LazyLock::new(|| desc("undeclared", &[]));

@@ -4,6 +4,30 @@
 
 use gltf::accessor::{Accessor, DataType, Dimensions};
 
+/// glTF's names for component types and element types, for messages.
+fn component_name(data_type: DataType) -> &'static str {
+    match data_type {
+        DataType::I8 => "BYTE",
+        DataType::U8 => "UNSIGNED_BYTE",
+        DataType::I16 => "SHORT",
+        DataType::U16 => "UNSIGNED_SHORT",
+        DataType::U32 => "UNSIGNED_INT",
+        DataType::F32 => "FLOAT",
+    }
+}
+
+fn type_name(dimensions: Dimensions) -> &'static str {
+    match dimensions {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    }
+}
+
 /// Reads a float accessor of `N` components per element (`N` = 2 or 3). Integer components
 /// are converted, and normalized ones scaled to [0, 1] or [-1, 1] (glTF 2.0 §3.11), as
 /// `KHR_mesh_quantization` files need.
@@ -27,8 +51,9 @@ pub(super) fn read_indices(accessor: &Accessor, buffers: &[Vec<u8>], what: &str)
     let data_type = accessor.data_type();
     if !matches!(data_type, DataType::U8 | DataType::U16 | DataType::U32) {
         return Err(format!(
-            "{what}: index accessor {} has component type {data_type:?}; indices must be unsigned integers.",
-            accessor.index()
+            "{what}: index accessor {} has component type {}; indices must be unsigned integers.",
+            accessor.index(),
+            component_name(data_type)
         ));
     }
     Ok(elements(accessor, buffers, what, Dimensions::Scalar)?
@@ -53,7 +78,7 @@ fn elements<'b>(
         return Err(format!("{what}: accessor {index} is sparse, which penumbra does not support."));
     }
     if accessor.dimensions() != expected {
-        return Err(format!("{what}: accessor {index} has type {:?}, expected {expected:?}.", accessor.dimensions()));
+        return Err(format!("{what}: accessor {index} has type {}, expected {}.", type_name(accessor.dimensions()), type_name(expected)));
     }
     let element_size = accessor.size();
     let count = accessor.count();

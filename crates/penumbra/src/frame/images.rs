@@ -77,8 +77,7 @@ impl FrameImages {
 
     /// Linear radiance × exposure, clamped, sRGB-encoded to 8 bits.
     pub fn write_png(&self, path: &Path, exposure: f32) -> Result<(), Error> {
-        penumbra_metrics::write_radiance_png(path, &self.radiance, self.width, self.height, exposure)
-            .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })
+        Ok(penumbra_metrics::write_radiance_png(path, &self.radiance, self.width, self.height, exposure)?)
     }
 
     pub fn write_radiance_exr(&self, path: &Path) -> Result<(), Error> {
@@ -129,7 +128,7 @@ pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<(String, Vec<f32>)>), Erro
         .first_valid_layer()
         .all_attributes()
         .from_file(path)
-        .map_err(|e| crate::Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
+        .map_err(|e| crate::Error::Input { path: path.to_path_buf(), message: e.to_string() })?;
     let size = image.layer_data.size;
     let channels = image
         .layer_data

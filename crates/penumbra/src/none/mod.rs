@@ -14,6 +14,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[],
+    check_scene: crate::technique::any_scene,
     shaders: Vec::new,
     construct: |_, _| Ok(Box::new(NoShadows)),
 };

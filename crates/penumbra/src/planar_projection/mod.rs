@@ -61,6 +61,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CameraDepthStencil],
+    check_scene: crate::technique::any_scene,
     shaders: || vec![("planar_projection", source())],
     construct: |params, setup| Ok(Box::new(PlanarProjection::new(params, setup)?)),
 };

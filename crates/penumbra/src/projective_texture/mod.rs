@@ -56,6 +56,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[],
+    check_scene: crate::technique::any_scene,
     shaders: || vec![("projective_texture/lookup", source()), ("projective_texture/ids", IDS_SOURCE.to_string())],
     construct: |params, setup| Ok(Box::new(ProjectiveTexture::new(params, setup)?)),
 };

@@ -39,6 +39,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CpuGbuffer],
+    check_scene: crate::technique::any_scene,
     shaders: Vec::new,
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };

@@ -53,7 +53,7 @@ use penumbra_gpu::wgpu;
 use warp::{Warp, WarpKind};
 
 const PARAMS: &[ParamDesc] = &[
-    ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces, a paraboloid's 2 × 1)" },
+    ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces, a paraboloid's 2 × 1, cascades' 2 × 2; the atlas must fit 16384 texels: size ≤ 5461 for a cube)" },
     ParamDesc {
         key: "omni",
         kind: ParamKind::Choice(words::<Omni>()),
@@ -106,6 +106,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[filter::TAPS_RULE],
     debug_aovs: AOVS,
     frame_inputs: &[],
+    check_scene: atlas::check_scene,
     shaders: || vec![("shadow_map/lookup", lookup_source()), ("shadow_map/caster", caster_source()), ("shadow_map/moments", moments::source())],
     construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
 };

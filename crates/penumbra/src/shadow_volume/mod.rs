@@ -71,6 +71,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: debug::AOVS,
     frame_inputs: &[FrameInput::CameraDepthStencil],
+    check_scene: crate::technique::any_scene,
     shaders: || {
         vec![
             ("shadow_volume/volume", passes::volume_source()),
@@ -142,25 +143,21 @@ struct VolumeLight {
     flags: Vec<CasterFlags>,
 }
 
-/// Every mesh of the scene as a caster, with a warning naming each that is not closed.
+/// Every mesh of the scene as a caster. Meshes that are not closed (a ground plane, the usual
+/// case) are cast two-sided with edge multiplicities, which keeps their shadows exact, so they
+/// are named once, at info level.
 fn casters(scene: &Scene) -> Vec<CasterMesh> {
-    scene
-        .meshes
+    let casters: Vec<CasterMesh> = scene.meshes.iter().map(|mesh| CasterMesh::new(&mesh.ws_positions, &mesh.triangles)).collect();
+    let open: Vec<String> = casters
         .iter()
-        .map(|mesh| {
-            let caster = CasterMesh::new(&mesh.ws_positions, &mesh.triangles);
-            if !caster.is_closed_manifold() {
-                log::warn!(
-                    "shadow_volume: mesh '{}' is not a closed 2-manifold ({} open, {} non-manifold edges): \
-                     casting it two-sided with edge multiplicities",
-                    mesh.name,
-                    caster.open_edges,
-                    caster.non_manifold_edges
-                );
-            }
-            caster
-        })
-        .collect()
+        .zip(&scene.meshes)
+        .filter(|(c, _)| !c.is_closed_manifold())
+        .map(|(c, m)| format!("'{}' ({} open, {} non-manifold edges)", m.name, c.open_edges, c.non_manifold_edges))
+        .collect();
+    if !open.is_empty() {
+        log::info!("shadow_volume: not closed 2-manifolds, cast two-sided with edge multiplicities: {}", open.join(", "));
+    }
+    casters
 }
 
 /// Per light, its extrusion and what each caster does. `mode=auto` decides here, once: a

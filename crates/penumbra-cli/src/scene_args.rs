@@ -1,0 +1,79 @@
+//! The scene flags `render`, `compare` and `bench` share: extra lights and which files a scene
+//! file may name, and the loading they drive.
+
+use clap::Args;
+use penumbra_scene::{Light, LoadOptions, Scene};
+
+#[derive(Args, Clone, Debug, Default)]
+pub struct SceneOptions {
+    /// A light added to the scene's own (repeatable): point:X,Y,Z:INTENSITY (W/sr),
+    /// sun:DX,DY,DZ:IRRADIANCE (W/m², DX,DY,DZ the direction it travels: sun:0,-1,0:3 shines
+    /// down) or spot:X,Y,Z:DX,DY,DZ:INTENSITY[:INNER,OUTER] (cone half-angles in degrees,
+    /// default 0,45); INTENSITY and IRRADIANCE are one number or R,G,B. A scene with no light
+    /// at all gets a default sun from above and behind the camera.
+    #[arg(long = "light", value_name = "SPEC", allow_hyphen_values = true)]
+    pub lights: Vec<String>,
+    /// Let a scene file name files (glTF buffers and images, OBJ material libraries) outside
+    /// its own folder or by absolute path; refused otherwise.
+    #[arg(long)]
+    pub allow_outside_paths: bool,
+}
+
+/// Which camera renders, and the ambient term: `render`, `compare` and `bench` share them.
+#[derive(Args, Clone, Debug, Default)]
+pub struct ViewOptions {
+    /// Index of the scene camera to render from (an automatic framing when the file has none).
+    #[arg(long, default_value_t = 0)]
+    pub camera: usize,
+    /// Constant ambient radiance added as ρ·ambient (overrides the scene's; default none).
+    #[arg(long, allow_negative_numbers = true)]
+    pub ambient: Option<f32>,
+}
+
+impl ViewOptions {
+    /// Sets the scene's ambient term from `--ambient`, when given.
+    pub fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
+        if let Some(ambient) = self.ambient {
+            if !(ambient.is_finite() && ambient >= 0.0) {
+                anyhow::bail!("--ambient must be a finite radiance ≥ 0, got {ambient}");
+            }
+            scene.ambient = glam::Vec3::splat(ambient);
+        }
+        Ok(())
+    }
+}
+
+impl SceneOptions {
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions { allow_outside_paths: self.allow_outside_paths }
+    }
+}
+
+/// Loads a built-in scene by name or a file, and makes it renderable from camera `camera`: an
+/// automatic framing when it has no camera, the `--light`s added to its own lights, and a
+/// default sun (with a warning) when it then has none.
+pub fn load_scene(name_or_path: &str, options: &SceneOptions, view: &ViewOptions) -> anyhow::Result<Scene> {
+    let camera = view.camera;
+    let mut scene = penumbra_scene::load_named_or_path_with(name_or_path, &options.load_options())?;
+    if scene.cameras.is_empty() {
+        log::info!("{name_or_path} has no camera; framing it automatically");
+        let auto = penumbra_scene::builtin::auto_camera(&scene);
+        scene.cameras.push(auto);
+    }
+    let Some(eye) = scene.cameras.get(camera).cloned() else {
+        anyhow::bail!("--camera {camera}: the scene has {} camera(s)", scene.cameras.len());
+    };
+    view.apply(&mut scene)?;
+    for (i, spec) in options.lights.iter().enumerate() {
+        let kind = penumbra_scene::light_spec::parse(spec).map_err(|e| anyhow::anyhow!("--light {spec}: {e}"))?;
+        scene.lights.push(Light { name: format!("--light {i}"), kind });
+    }
+    if scene.lights.is_empty() {
+        log::warn!(
+            "{name_or_path} has no lights: lighting it with a default sun from above and behind the camera \
+             (add lights with --light, see --help)"
+        );
+        scene.lights.push(penumbra_scene::light_spec::default_light(&eye));
+    }
+    Ok(penumbra_scene::validate::validate(scene)?)
+}
