@@ -26,8 +26,9 @@ pub struct RaysArgs {
     /// A built-in scene name or a scene file.
     #[arg(long)]
     pub scene: String,
-    #[command(flatten)]
-    pub scene_options: crate::scene_args::SceneOptions,
+    /// Let the scene file name files outside its own folder (see `render --help`).
+    #[arg(long)]
+    pub allow_outside_paths: bool,
     /// Camera image size: one shadow ray per visible pixel.
     #[arg(long, default_value_t = 1024)]
     pub width: u32,
@@ -106,7 +107,8 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.json {
         crate::outputs::check_writable("--json", path)?;
     }
-    let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &Default::default())?;
+    let options = crate::scene_args::SceneOptions { allow_outside_paths: args.allow_outside_paths, ..Default::default() };
+    let scene = crate::scene_args::load_scene(&args.scene, &options, &Default::default())?;
     let options = penumbra_trace::bench::RayBenchOptions {
         width: args.width,
         height: args.height,

@@ -445,3 +445,138 @@ fn compare_variants_are_entries_of_their_own() {
     fails(&["compare", "--scene", "columns", "--variant", "reference points=traced", "--out", s(&out)]);
     fails(&["compare", "--scene", "columns", "--techniques", "", "--out", s(&out)]);
 }
+
+/// Runs a command that must succeed; returns its stderr (warnings).
+fn succeeds_with_warnings(args: &[&str]) -> String {
+    String::from_utf8_lossy(&ok(args).stderr).to_string()
+}
+
+#[test]
+fn scenes_without_lights_get_a_default_sun_and_lights_can_be_added() {
+    let dir = temp_dir("lights");
+    let exr = dir.join("v.exr");
+    // The bundled bunny (PLY: no lights) renders lit, with one warning line.
+    let bunny = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/bunny/bunny.ply");
+    let stderr = succeeds_with_warnings(&["render", "--scene", bunny, "--width", "32", "--out", s(&dir.join("b.png")), "--aov", &format!("radiance={}", s(&exr))]);
+    assert_eq!(stderr.lines().filter(|l| l.starts_with("warn")).count(), 1, "{stderr}");
+    assert!(stderr.contains("no lights") && stderr.contains("default sun"), "{stderr}");
+    let (_, _, channels) = read_exr(&exr).unwrap();
+    let lit = channel(&channels, "G").iter().filter(|g| **g > 0.05).count();
+    assert!(lit > 100, "only {lit} lit pixels");
+    // --light adds to the file's lights: plane-sphere's one plus two.
+    let visibility = dir.join("s.exr");
+    let stderr = succeeds_with_warnings(&[
+        "render", "--scene", "plane-sphere", "--width", "16", "--out", s(&dir.join("p.png")),
+        "--light", "sun:0,-1,-0.5:2", "--light", "spot:0,5,0:0,-1,0:80:10,30", "--aov", &format!("visibility={}", s(&visibility)),
+    ]);
+    assert!(!stderr.contains("default sun"), "{stderr}");
+    let (_, _, channels) = read_exr(&visibility).unwrap();
+    assert_eq!(channels.len(), 3, "one S_l channel per light");
+    ok(&["compare", "--scene", bunny, "--light", "point:0,2,1:20", "--techniques", "none", "--width", "16", "--out", s(&dir.join("report")), "--set", "reference.light_samples=1"]);
+    ok(&["bench", "--scene", bunny, "--light", "point:0,2,1:20", "--width", "16", "--height", "16", "--frames", "1", "--warmup", "0"]);
+    let message = fails(&["render", "--scene", "plane-sphere", "--light", "point:0,1:5", "--out", s(&dir.join("x.png"))]);
+    assert!(message.contains("--light point:0,1:5") && message.contains("X,Y,Z"), "{message}");
+    let message = fails(&["render", "--scene", "plane-sphere", "--light", "sun:0,0,0:5", "--out", s(&dir.join("x.png"))]);
+    assert!(message.contains("no length"), "{message}");
+}
+
+#[test]
+fn messages_tell_the_truth() {
+    let dir = temp_dir("messages");
+    let png = dir.join("x.png");
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    };
+    // A byte-order mark does not break an OBJ.
+    let bom = write("bom.obj", b"\xef\xbb\xbfv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    ok(&["render", "--scene", s(&bom), "--width", "8", "--out", s(&png)]);
+    // The NaN's own vertex and value.
+    let nan = write("nan.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 1 nan 0\nf 1 2 3\nf 3 4 5\n");
+    let message = fails(&["render", "--scene", s(&nan), "--out", s(&png)]);
+    assert!(message.contains("vertex 5 (line 5)") && message.contains("(1, nan, 0)"), "{message}");
+    // OS errors once; writing says "cannot write".
+    let message = fails(&["render", "--scene", s(&dir.join("absent.obj")), "--out", s(&png)]);
+    assert_eq!(message.matches("os error").count(), 1, "{message}");
+    let message = fails(&["scene", "export", "plane-sphere", "--out", s(&dir.join("no/such/dir/x.glb"))]);
+    assert!(message.contains("cannot write") && !message.contains("cannot read"), "{message}");
+    assert_eq!(message.matches("os error").count(), 1, "{message}");
+    // Outputs are checked before rendering; one file for two outputs is an error.
+    let unwritable = dir.join("no/such/dir/x.png");
+    let message = fails(&["render", "--scene", "plane-sphere", "--technique", "reference", "--out", s(&unwritable)]);
+    assert!(message.contains("--out") && message.contains("cannot write") && !message.contains("reference ("), "{message}");
+    let exr = dir.join("r.exr");
+    let message = fails(&["render", "--scene", "plane-sphere", "--out", s(&exr), "--aov", &format!("radiance={}", s(&exr))]);
+    assert!(message.contains("--out and --aov radiance both write"), "{message}");
+    // Negative numbers reach the check that refuses them.
+    let message = fails(&["render", "--scene", "plane-sphere", "--exposure", "-1", "--out", s(&png)]);
+    assert!(message.contains("--exposure must be a finite number ≥ 0, got -1"), "{message}");
+    let message = fails(&["render", "--scene", "plane-sphere", "--ambient", "-0.5", "--out", s(&png)]);
+    assert!(message.contains("--ambient must be"), "{message}");
+    // A map too big for any atlas is refused before a device is opened.
+    let out = command(&["render", "--scene", "plane-sphere", "--technique", "shadow_map", "--set", "size=8192", "--out", s(&png)])
+        .env("WGPU_ADAPTER_NAME", "no-such-adapter")
+        .output()
+        .unwrap();
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && message.contains("size=8192 needs a 24576×16384 atlas") && message.contains("size ≤ 5461"), "{message}");
+    // One error line for a broken PLY; a binary glTF that is not one is not called JSON.
+    let ply = write("bad.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n0\n");
+    let message = fails(&["render", "--scene", s(&ply), "--out", s(&png)]);
+    assert_eq!(message.trim_end().lines().count(), 1, "{message}");
+    assert!(!message.contains(".."), "{message}");
+    let glb = write("bad.glb", b"\x00\x01\x02 not a glb");
+    let message = fails(&["render", "--scene", s(&glb), "--out", s(&png)]);
+    assert!(message.contains("not a binary glTF") && !message.contains("JSON"), "{message}");
+    // No Rust internals in messages.
+    let aspect = write_gltf(&dir, "aspect", |j| {
+        j["cameras"] = serde_json::json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1, "aspectRatio": 0.0}}]);
+        j["nodes"] = serde_json::json!([{"mesh": 0}, {"camera": 0}]);
+        j["scenes"][0]["nodes"] = serde_json::json!([0, 1]);
+    });
+    let message = fails(&["render", "--scene", s(&aspect), "--out", s(&png)]);
+    assert!(message.contains("aspect ratio 0") && !message.contains("Some("), "{message}");
+    // A ground plane is not a closed mesh: the normal case, no warning for shadow_volume.
+    let stderr = succeeds_with_warnings(&["render", "--scene", "plane-sphere", "--technique", "shadow_volume", "--width", "8", "--out", s(&png)]);
+    assert!(!stderr.contains("2-manifold"), "{stderr}");
+}
+
+#[test]
+fn files_outside_the_scene_folder_need_a_flag() {
+    let dir = temp_dir("outside");
+    let scene_dir = dir.join("scene");
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    let gltf = write_gltf(&dir, "inner", |_| {});
+    // The same document one folder down, its buffer one folder up.
+    let mut json: serde_json::Value = serde_json::from_slice(&std::fs::read(&gltf).unwrap()).unwrap();
+    json["buffers"][0]["uri"] = serde_json::json!("../inner.bin");
+    let outside = scene_dir.join("outside.gltf");
+    std::fs::write(&outside, json.to_string()).unwrap();
+    let png = dir.join("x.png");
+    let message = fails(&["render", "--scene", s(&outside), "--width", "8", "--out", s(&png)]);
+    assert!(message.contains("climbs out") && message.contains("--allow-outside-paths"), "{message}");
+    ok(&["render", "--scene", s(&outside), "--width", "8", "--out", s(&png), "--allow-outside-paths"]);
+    fails(&["scene", "info", s(&outside)]);
+    ok(&["scene", "info", s(&outside), "--allow-outside-paths"]);
+}
+
+#[test]
+fn scene_info_prints_bounds_without_float_noise() {
+    let text = String::from_utf8(ok(&["scene", "info", "plane-sphere"]).stdout).unwrap();
+    let bounds = text.lines().find(|l| l.starts_with("bounds")).unwrap();
+    assert_eq!(bounds, "bounds     min (-10, 0, -10) max (10, 2, 10)");
+    let json: serde_json::Value = serde_json::from_slice(&ok(&["scene", "info", "columns", "--json"]).stdout).unwrap();
+    for v in json["bounds"]["min"].as_array().unwrap().iter().chain(json["bounds"]["max"].as_array().unwrap()) {
+        assert!(v.to_string().len() < 12, "{v}");
+    }
+}
+
+#[test]
+fn compare_takes_the_camera_and_ambient_flags() {
+    let dir = temp_dir("compare-camera");
+    let out = dir.join("report");
+    ok(&["compare", "--scene", "plane-sphere", "--techniques", "none", "--camera", "0", "--ambient", "0.2", "--width", "16", "--out", s(&out)]);
+    let message = fails(&["compare", "--scene", "plane-sphere", "--techniques", "none", "--camera", "3", "--out", s(&out)]);
+    assert!(message.contains("--camera 3"), "{message}");
+}
