@@ -77,6 +77,7 @@ struct Run {
     name: String,
     label: String,
     params: Vec<Param>,
+    baseline: bool,
     images: FrameImages,
     timings: Timings,
 }
@@ -125,6 +126,29 @@ fn timings(frame_timings: &[penumbra_gpu::PassTime]) -> Timings {
     )
 }
 
+/// The parameters that change anything for this scene (`TechniqueDesc::applies`), each marked
+/// as set by the user or left at its default.
+fn applicable_params(technique: &penumbra::BuiltTechnique<'_>, scene: &penumbra_scene::Scene) -> Vec<Param> {
+    let params = &technique.params;
+    params
+        .entries()
+        .into_iter()
+        .filter(|(key, _, _)| (technique.desc.applies)(key, params, scene))
+        .map(|(key, value, set)| if set { Param::new(key, value) } else { Param::default_value(key, value) })
+        .collect()
+}
+
+/// Why S_l gives nothing to rank: no light reaches any surface the camera sees, so the
+/// reference's S_l is 0 (or there is no surface) everywhere.
+fn nothing_to_measure(reference: &FrameImages) -> Option<String> {
+    let foreground: Vec<usize> = (0..reference.ws_position.len()).filter(|&i| reference.ws_position[i].is_some()).collect();
+    if foreground.is_empty() {
+        return Some("the camera sees no surface".into());
+    }
+    let reached = reference.visibility.iter().any(|s| foreground.iter().any(|&i| s[i] > 0.0));
+    (!reached).then(|| "no light reaches a surface the camera sees (S_l is 0 everywhere in the reference)".into())
+}
+
 fn buffers(images: &FrameImages) -> Buffers<'_> {
     Buffers { width: images.width, height: images.height, visibility: &images.visibility, radiance: &images.radiance }
 }
@@ -171,7 +195,8 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         runs.push(Run {
             name: entry.desc.name.to_string(),
             label: entry.label,
-            params: technique.params.describe().into_iter().map(|(k, v)| Param::new(k, v)).collect(),
+            params: applicable_params(&technique, &scene),
+            baseline: entry.desc.baseline,
             images: renderer.read_images(frame)?,
             timings,
         });
@@ -180,6 +205,10 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     progress.finish_and_clear();
 
     let reference = runs.remove(0);
+    let nothing = nothing_to_measure(&reference.images);
+    if let Some(why) = &nothing {
+        log::warn!("compare: nothing to measure: {why}; the report ranks no technique");
+    }
     let background: Vec<bool> = reference.images.ws_position.iter().map(Option::is_none).collect();
     let options = MetricsOptions { exposure: args.image.exposure, ..Default::default() };
     let comparer = Comparer::new(buffers(&reference.images), &background, options)?;
@@ -194,7 +223,15 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         let evaluation = comparer.evaluate(buffers(&run.images))?;
         let stem = format!("{i}-{}", run.name);
         let images = comparer.write_technique_images(&args.out, &stem, buffers(&run.images), &evaluation)?;
-        techniques.push(TechniqueEntry { name: run.name, label: run.label, params: run.params, images, metrics: evaluation.metrics, timings: run.timings });
+        techniques.push(TechniqueEntry {
+            name: run.name,
+            label: run.label,
+            params: run.params,
+            images,
+            metrics: evaluation.metrics,
+            timings: run.timings,
+            baseline: run.baseline,
+        });
     }
     let comparison = Comparison {
         scene: scene.name.clone(),
@@ -204,6 +241,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         options: *comparer.options(),
         reference: reference_entry,
         techniques,
+        nothing_to_measure: nothing,
     };
     penumbra_metrics::write_report(&args.out, &comparison)?;
     println!("wrote {}", args.out.join("report.html").display());

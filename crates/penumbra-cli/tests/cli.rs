@@ -580,3 +580,59 @@ fn compare_takes_the_camera_and_ambient_flags() {
     let message = fails(&["compare", "--scene", "plane-sphere", "--techniques", "none", "--camera", "3", "--out", s(&out)]);
     assert!(message.contains("--camera 3"), "{message}");
 }
+
+/// The summary rows of report.html: (technique name, the cells marked best).
+fn best_cells(html: &str) -> Vec<(String, usize)> {
+    html.split("<tr class=\"summary-row\" data-technique=\"")
+        .skip(1)
+        .map(|row| {
+            let name = row.split('"').next().unwrap().to_string();
+            let row = row.split("</tr>").next().unwrap();
+            (name, row.matches("class=\"best\"").count())
+        })
+        .collect()
+}
+
+#[test]
+fn the_report_ranks_techniques_not_baselines_and_lists_what_applies() {
+    let dir = temp_dir("report-ranking");
+    let out = dir.join("report");
+    ok(&[
+        "compare", "--scene", "plane-sphere", "--techniques", "none,shadow_map,shadow_volume", "--width", "48",
+        "--set", "shadow_map.filter=pcf", "--set", "shadow_map.taps=9", "--out", s(&out),
+    ]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let cells = best_cells(&html);
+    assert_eq!(cells.iter().find(|(n, _)| n == "none").unwrap().1, 0, "the baseline is never best: {cells:?}");
+    assert!(cells.iter().filter(|(n, _)| n != "none").map(|(_, c)| c).sum::<usize>() > 0, "{cells:?}");
+    let verdict = html.split("<p class=\"verdict\">").nth(1).unwrap().split("</p>").next().unwrap();
+    assert!(!verdict.contains("<b>none</b>"), "{verdict}");
+    // The point light: no warp or cascade parameters; the user's sets apart from the defaults.
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let shadow_map = json["techniques"].as_array().unwrap().iter().find(|t| t["name"] == "shadow_map").unwrap();
+    let params: Vec<(&str, bool)> = shadow_map["params"].as_array().unwrap().iter().map(|p| (p["key"].as_str().unwrap(), p["set"].as_bool().unwrap())).collect();
+    for key in ["warp", "cascades", "lambda", "constant_bias", "light_size", "radius"] {
+        assert!(params.iter().all(|(k, _)| *k != key), "{key} does not apply: {params:?}");
+    }
+    assert!(params.contains(&("filter", true)) && params.contains(&("taps", true)) && params.contains(&("omni", false)), "{params:?}");
+    assert!(html.contains("<span class=\"defaults\">defaults: "), "defaults are shown apart");
+    assert_eq!(json["techniques"].as_array().unwrap().iter().filter(|t| t["baseline"] == true).count(), 1);
+    // The error maps' grey band is in their legend.
+    assert!(html.contains("no surface"));
+}
+
+#[test]
+fn the_report_says_when_there_is_nothing_to_measure() {
+    let dir = temp_dir("report-nothing");
+    // A ground triangle facing up, lit only from below.
+    let gltf = write_gltf(&dir, "dark", |_| {});
+    let out = dir.join("report");
+    let stderr = succeeds_with_warnings(&[
+        "compare", "--scene", s(&gltf), "--light", "sun:0,1,0:3", "--techniques", "none,shadow_map", "--width", "16", "--out", s(&out),
+    ]);
+    assert!(stderr.contains("nothing to measure"), "{stderr}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("Nothing to measure") && !html.contains("class=\"best\""), "no winner is named");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert!(json["nothing_to_measure"].as_str().unwrap().contains("no light reaches"), "{}", json["nothing_to_measure"]);
+}

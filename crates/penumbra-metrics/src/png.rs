@@ -9,7 +9,7 @@ use std::path::Path;
 
 /// Grey shown for background pixels in difference maps: they are not measured, and a neutral
 /// grey keeps them apart from the white of "no error".
-const UNMEASURED_GREY: [u8; 3] = [160, 160, 160];
+pub(crate) const UNMEASURED_GREY: [u8; 3] = [160, 160, 160];
 
 /// Writes packed 8-bit RGB (`width × height × 3` bytes) as a PNG.
 pub fn write_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), Error> {

@@ -26,15 +26,15 @@ fn json_has_the_documented_keys() {
     assert_eq!(json["schema"], SCHEMA);
     assert_eq!(
         keys(&json),
-        sorted(vec!["schema", "scene", "width", "height", "device", "options", "reference", "techniques"])
+        sorted(vec!["schema", "scene", "width", "height", "device", "options", "reference", "techniques", "nothing_to_measure"])
     );
     assert_eq!(keys(&json["options"]), sorted(vec!["exposure", "boundary_radius", "pixels_per_degree"]));
     assert_eq!(keys(&json["reference"]), sorted(vec!["name", "params", "images", "timings"]));
     assert_eq!(keys(&json["reference"]["images"]), sorted(vec!["image", "visibility"]));
-    assert_eq!(keys(&json["reference"]["params"][0]), sorted(vec!["key", "value"]));
+    assert_eq!(keys(&json["reference"]["params"][0]), sorted(vec!["key", "value", "set"]));
 
     let t = &json["techniques"][0];
-    assert_eq!(keys(t), sorted(vec!["name", "label", "params", "images", "metrics", "timings"]));
+    assert_eq!(keys(t), sorted(vec!["name", "label", "params", "images", "metrics", "timings", "baseline"]));
     assert_eq!(keys(&t["images"]), sorted(vec!["image", "visibility", "difference", "flip"]));
     assert_eq!(keys(&t["metrics"]), sorted(vec!["visibility", "image"]));
     assert_eq!(keys(&t["metrics"]["visibility"]), sorted(vec!["per_light", "all_lights"]));
@@ -128,4 +128,31 @@ fn write_report_rejects_missing_duplicate_and_outside_images() {
     let mut lights = comparison;
     lights.techniques[0].images.difference.pop();
     assert!(write_report(dir.path(), &lights).unwrap_err().to_string().contains("difference maps"));
+}
+
+#[test]
+fn ties_as_printed_name_every_tied_technique_and_baselines_are_never_best() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut comparison = common::write_fake_comparison(dir.path());
+    // 0.031101 and 0.031104 both print as 0.0311: a reader sees a tie, so does the verdict.
+    comparison.techniques[0].metrics.image.flip_mean = 0.031101;
+    comparison.techniques[1].metrics.image.flip_mean = 0.031104;
+    let html = report_html(&comparison);
+    let verdict = html.split("<p class=\"verdict\">").nth(1).unwrap().split("</p>").next().unwrap();
+    let flip = verdict.split("lowest FLIP: ").nth(1).unwrap().split(" · ").next().unwrap();
+    for t in &comparison.techniques {
+        let label = t.label.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&#39;");
+        assert!(flip.contains(&format!("<b>{label}</b>")), "{flip}");
+    }
+    // A baseline with the best numbers is still not named.
+    comparison.techniques[1].baseline = true;
+    comparison.techniques[1].metrics.image.flip_mean = 0.0;
+    let html = report_html(&comparison);
+    let verdict = html.split("<p class=\"verdict\">").nth(1).unwrap().split("</p>").next().unwrap();
+    assert!(verdict.contains("nothing to rank"), "one ranked technique left: {verdict}");
+    // Nothing to measure: no winner at all.
+    comparison.techniques[1].baseline = false;
+    comparison.nothing_to_measure = Some("no light reaches a surface".into());
+    let html = report_html(&comparison);
+    assert!(html.contains("Nothing to measure: no light reaches a surface") && !html.contains("class=\"best\""));
 }

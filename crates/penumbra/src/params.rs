@@ -229,6 +229,11 @@ impl Params {
         self.entry(key).set
     }
 
+    /// (key, value, set by the user) in key order.
+    pub fn entries(&self) -> Vec<(&'static str, String, bool)> {
+        self.values.iter().map(|(k, e)| (*k, e.value.to_string(), e.set)).collect()
+    }
+
     /// `key=value` pairs in key order, for reports.
     pub fn describe(&self) -> Vec<(String, String)> {
         self.values.iter().map(|(k, e)| (k.to_string(), e.value.to_string())).collect()

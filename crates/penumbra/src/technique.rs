@@ -62,6 +62,11 @@ pub struct TechniqueDesc {
     /// What the parameters cannot be for this scene, checked before any GPU work (a shadow
     /// map whose atlas for the scene's lights would exceed [`MAX_TEXTURE_TEXELS`]).
     pub check_scene: fn(&Params, &Scene) -> Result<(), String>,
+    /// Whether parameter `key` changes anything for this scene under these parameters (a
+    /// cascade count for a scene without a sun does not): reports list only those.
+    pub applies: fn(&str, &Params, &Scene) -> bool,
+    /// A baseline (`none`) is measured like any technique but never ranked best.
+    pub baseline: bool,
     /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
     pub construct: for<'a> fn(&Params, &FrameResources<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
 }
@@ -73,6 +78,11 @@ pub const MAX_TEXTURE_TEXELS: u32 = 16384;
 /// `check_scene` for techniques whose parameters fit every scene.
 pub fn any_scene(_: &Params, _: &Scene) -> Result<(), String> {
     Ok(())
+}
+
+/// `applies` for techniques whose every parameter always matters.
+pub fn always_applies(_: &str, _: &Params, _: &Scene) -> bool {
+    true
 }
 
 impl TechniqueDesc {

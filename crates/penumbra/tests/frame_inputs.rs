@@ -29,6 +29,8 @@ fn desc(name: &'static str, frame_inputs: &'static [FrameInput]) -> TechniqueDes
         frame_inputs,
         shaders: Vec::new,
         check_scene: penumbra::technique::any_scene,
+        applies: penumbra::technique::always_applies,
+        baseline: false,
         construct,
     }
 }

@@ -147,22 +147,38 @@ const COLUMNS: [Column; 9] = [
     },
 ];
 
-/// The best value of a column over the techniques, or `None` with fewer than two to rank.
-fn best(techniques: &[TechniqueEntry], column: &Column) -> Option<f64> {
-    let values = techniques.iter().map(column.value);
+/// The entries a column ranks: not the baselines (`none` is trivially fastest and never
+/// falsely shadowed).
+fn ranked(techniques: &[TechniqueEntry]) -> Vec<&TechniqueEntry> {
+    techniques.iter().filter(|t| !t.baseline).collect()
+}
+
+/// The best value of a column over the ranked techniques, as the report prints it (so that
+/// values that print alike tie), or `None` with fewer than two to rank or nothing to measure.
+fn best(c: &Comparison, column: &Column) -> Option<String> {
+    let ranked = ranked(&c.techniques);
+    if ranked.len() < 2 || c.nothing_to_measure.is_some() {
+        return None;
+    }
+    let values = ranked.iter().map(|t| (column.value)(t));
     let best = if column.higher_is_better { values.reduce(f64::max) } else { values.reduce(f64::min) };
-    best.filter(|_| techniques.len() >= 2)
+    best.map(column.format)
+}
+
+/// Whether `t` holds the best value of `column` (ties included).
+fn is_best(t: &TechniqueEntry, column: &Column, best: &Option<String>) -> bool {
+    !t.baseline && best.as_deref() == Some((column.format)((column.value)(t)).as_str())
 }
 
 fn summary(c: &Comparison) -> String {
     let mut s = String::from("<section id=\"summary\">\n<h2>Summary</h2>\n");
-    s += &verdict(&c.techniques);
+    s += &verdict(c);
     s += "<table class=\"summary\">\n<thead><tr><th>technique</th><th class=\"params\">parameters</th>";
     for col in &COLUMNS {
         s += &format!("<th title=\"{}\">{}</th>", escape(col.tip), col.head);
     }
     s += "</tr></thead>\n<tbody>\n";
-    let bests: Vec<Option<f64>> = COLUMNS.iter().map(|col| best(&c.techniques, col)).collect();
+    let bests: Vec<Option<String>> = COLUMNS.iter().map(|col| best(c, col)).collect();
     for (i, t) in c.techniques.iter().enumerate() {
         s += &format!(
             "<tr class=\"summary-row\" data-technique=\"{name}\">\
@@ -173,17 +189,16 @@ fn summary(c: &Comparison) -> String {
             params = params_inline(&t.params),
         );
         for (col, best) in COLUMNS.iter().zip(&bests) {
-            let v = (col.value)(t);
-            let class = if *best == Some(v) { " class=\"best\"" } else { "" };
-            s += &format!("<td{class}>{}</td>", (col.format)(v));
+            let class = if is_best(t, col, best) { " class=\"best\"" } else { "" };
+            s += &format!("<td{class}>{}</td>", (col.format)((col.value)(t)));
         }
         s += "</tr>\n";
     }
     s += "</tbody>\n</table>\n";
     if !c.techniques.is_empty() {
         s += &format!(
-            "<figure class=\"chart\">\n{}<figcaption>Lower is better in every panel; the best value is in green.\
-             </figcaption>\n</figure>\n",
+            "<figure class=\"chart\">\n{}<figcaption>Lower is better in every panel; the best value is in green \
+             (baselines, which cast no shadows, are not ranked).</figcaption>\n</figure>\n",
             chart(&c.techniques)
         );
     }
@@ -206,24 +221,25 @@ fn chart(techniques: &[TechniqueEntry]) -> String {
     summary_chart(&names, &panels)
 }
 
-/// One line naming the best technique (all of them on a tie) of every headline column.
-fn verdict(techniques: &[TechniqueEntry]) -> String {
+/// One line naming the best technique (all of them on a tie, as printed) of every headline
+/// column, among the ranked (non-baseline) techniques; or why nothing is ranked.
+fn verdict(c: &Comparison) -> String {
+    if let Some(why) = &c.nothing_to_measure {
+        return format!("<p class=\"verdict\">Nothing to measure: {}. No technique is ranked.</p>\n", escape(why));
+    }
     let parts: Vec<String> = COLUMNS
         .iter()
         .filter_map(|col| {
             let (what, _) = col.headline?;
-            let v = best(techniques, col)?;
-            let names: Vec<String> = techniques
-                .iter()
-                .filter(|t| (col.value)(t) == v)
-                .map(|t| format!("<b>{}</b>", escape(&t.label)))
-                .collect();
-            Some(format!("{what}: {} ({})", names.join(", "), (col.format)(v)))
+            let best = best(c, col)?;
+            let names: Vec<String> =
+                c.techniques.iter().filter(|t| is_best(t, col, &Some(best.clone()))).map(|t| format!("<b>{}</b>", escape(&t.label))).collect();
+            Some(format!("{what}: {} ({best})", names.join(", ")))
         })
         .collect();
-    match (techniques.len(), parts.is_empty()) {
+    match (c.techniques.len(), parts.is_empty()) {
         (0, _) => "<p class=\"verdict\">No techniques were compared.</p>\n".into(),
-        (_, true) => "<p class=\"verdict\">One technique; nothing to rank.</p>\n".into(),
+        (_, true) => "<p class=\"verdict\">Fewer than two techniques besides the baselines; nothing to rank.</p>\n".into(),
         _ => format!("<p class=\"verdict\">{}.</p>\n", parts.join(" · ")),
     }
 }
@@ -261,7 +277,8 @@ fn technique_section(c: &Comparison, i: usize, t: &TechniqueEntry) -> String {
         s += &figure(ref_vis, &format!("S<sub>l</sub>, light {l}"), c);
         s += &figure(vis, &format!("S<sub>l</sub>, light {l}"), c);
         let caption = format!("ΔS = technique − reference, light {l}");
-        s += &figure_with_legend(diff, &caption, &legend(diverging, -1.0, "−1 false-shadowed", "+1 false-lit"), c);
+        let ramp = legend(diverging, -1.0, "−1 false-shadowed", "+1 false-lit");
+        s += &figure_with_legend(diff, &caption, &format!("{ramp}{}", no_surface_swatch()), c);
     }
     s += "</div>\n<div class=\"tables\">\n";
     s += &visibility_table(t);
@@ -361,10 +378,19 @@ fn swatch(i: usize) -> String {
     format!("<span class=\"swatch\" style=\"background:{}\"></span>", PALETTE[i % PALETTE.len()])
 }
 
+/// The parameters the user set, then (greyed) the defaults that apply to the scene.
 fn params_inline(params: &[Param]) -> String {
-    let list: Vec<String> =
-        params.iter().map(|p| format!("<code>{}={}</code>", escape(&p.key), escape(&p.value))).collect();
-    if list.is_empty() { "<span class=\"source\">defaults</span>".into() } else { list.join(" ") }
+    let code = |p: &Param| format!("<code>{}={}</code>", escape(&p.key), escape(&p.value));
+    let set: Vec<String> = params.iter().filter(|p| p.set).map(code).collect();
+    let defaults: Vec<String> = params.iter().filter(|p| !p.set).map(code).collect();
+    let mut parts = Vec::new();
+    if !set.is_empty() {
+        parts.push(set.join(" "));
+    }
+    if !defaults.is_empty() {
+        parts.push(format!("<span class=\"defaults\">defaults: {}</span>", defaults.join(" ")));
+    }
+    if parts.is_empty() { "<span class=\"source\">no parameters</span>".into() } else { parts.join(" ") }
 }
 
 fn params_line(params: &[Param]) -> String {
@@ -412,6 +438,13 @@ fn legend(map: fn(f32) -> [u8; 3], from: f32, low: &str, high: &str) -> String {
          <span class=\"ramp\" style=\"background:linear-gradient(to right,{})\"></span><span>{high}</span></div>",
         stops.join(",")
     )
+}
+
+/// The legend entry of the error maps' background colour (pixels without a surface, which
+/// ΔS does not measure), taken from the same constant the maps are drawn with.
+fn no_surface_swatch() -> String {
+    let [r, g, b] = crate::png::UNMEASURED_GREY;
+    format!("<div class=\"legend\"><span class=\"swatch\" style=\"background:rgb({r},{g},{b})\"></span><span>no surface</span></div>")
 }
 
 /// A file name as a relative URL: percent-encoded outside RFC 3986's unreserved characters.

@@ -63,6 +63,10 @@ pub struct Comparison {
     pub options: MetricsOptions,
     pub reference: ReferenceEntry,
     pub techniques: Vec<TechniqueEntry>,
+    /// Why the comparison ranks nothing (no light reaches a visible surface, so every S_l is 0
+    /// and every technique agrees with the reference), or `None` when there is something to
+    /// measure.
+    pub nothing_to_measure: Option<String>,
 }
 
 /// The ground truth: how it was made and its images.
@@ -86,18 +90,28 @@ pub struct TechniqueEntry {
     pub images: TechniqueImages,
     pub metrics: Metrics,
     pub timings: Timings,
+    /// A baseline (`none`: no shadows at all) is shown and measured but never named best.
+    pub baseline: bool,
 }
 
-/// A parameter as the user set it, `key=value`.
+/// A parameter that applies to the scene, `key=value`, and whether the user set it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Param {
     pub key: String,
     pub value: String,
+    /// Set by the user; false for a default.
+    pub set: bool,
 }
 
 impl Param {
+    /// A parameter the user set.
     pub fn new(key: impl Into<String>, value: impl Into<String>) -> Param {
-        Param { key: key.into(), value: value.into() }
+        Param { key: key.into(), value: value.into(), set: true }
+    }
+
+    /// A parameter left at its default.
+    pub fn default_value(key: impl Into<String>, value: impl Into<String>) -> Param {
+        Param { key: key.into(), value: value.into(), set: false }
     }
 }
 

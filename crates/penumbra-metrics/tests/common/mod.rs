@@ -83,7 +83,7 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
                 timing(&format!("{name}/visibility/light1"), ms * 0.5, TimingSource::GpuTimestamps),
                 timing("shade", 0.31, TimingSource::GpuTimestamps),
             ]);
-            TechniqueEntry { name: name.into(), label: name.into(), params, images, metrics: evaluation.metrics, timings }
+            TechniqueEntry { name: name.into(), label: name.into(), params, images, metrics: evaluation.metrics, timings, baseline: false }
         })
         .collect();
     Comparison {
@@ -94,5 +94,6 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
         options: *comparer.options(),
         reference: reference_entry,
         techniques,
+        nothing_to_measure: None,
     }
 }

@@ -15,6 +15,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: &[],
     frame_inputs: &[],
     check_scene: crate::technique::any_scene,
+    applies: crate::technique::always_applies,
+    baseline: true,
     shaders: Vec::new,
     construct: |_, _| Ok(Box::new(NoShadows)),
 };

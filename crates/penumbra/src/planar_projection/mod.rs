@@ -62,6 +62,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CameraDepthStencil],
     check_scene: crate::technique::any_scene,
+    applies: crate::technique::always_applies,
+    baseline: false,
     shaders: || vec![("planar_projection", source())],
     construct: |params, setup| Ok(Box::new(PlanarProjection::new(params, setup)?)),
 };

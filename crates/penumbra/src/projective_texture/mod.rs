@@ -57,6 +57,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: &[],
     frame_inputs: &[],
     check_scene: crate::technique::any_scene,
+    applies: crate::technique::always_applies,
+    baseline: false,
     shaders: || vec![("projective_texture/lookup", source()), ("projective_texture/ids", IDS_SOURCE.to_string())],
     construct: |params, setup| Ok(Box::new(ProjectiveTexture::new(params, setup)?)),
 };

@@ -40,9 +40,16 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CpuGbuffer],
     check_scene: crate::technique::any_scene,
+    applies: applies,
+    baseline: false,
     shaders: Vec::new,
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };
+
+/// `light_samples` matters only where there is an area light to sample.
+fn applies(key: &str, _: &Params, scene: &Scene) -> bool {
+    key != "light_samples" || scene.lights.iter().any(|l| !l.is_punctual())
+}
 
 /// Where the reference traces from (`points`).
 #[derive(Clone, Copy, Debug, PartialEq, strum::VariantArray, strum::VariantNames)]

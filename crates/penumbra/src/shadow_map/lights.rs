@@ -17,6 +17,27 @@ pub enum Omni {
     Paraboloid,
 }
 
+/// Whether a parameter changes this scene's maps: the warp and cascades only for a sun, `omni`
+/// only for point and area lights, each filter's own parameters with it, the manual bias terms
+/// with `bias=manual`.
+pub fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
+    use super::bias::BiasMode;
+    use super::filter::FilterKind;
+    let sun = scene.lights.iter().any(|l| matches!(l.kind, LightKind::Directional { .. }));
+    let omni = scene.lights.iter().any(|l| matches!(l.kind, LightKind::Point { .. } | LightKind::Area(_)));
+    let filter: FilterKind = params.choice("filter");
+    match key {
+        "omni" => omni,
+        "warp" => sun,
+        "cascades" | "lambda" => sun && params.choice::<warp::WarpKind>("warp") == warp::WarpKind::Cascades,
+        "taps" => matches!(filter, FilterKind::Pcf | FilterKind::Poisson | FilterKind::Pcss),
+        "radius" => matches!(filter, FilterKind::Poisson | FilterKind::Vsm | FilterKind::Esm),
+        "light_size" => filter == FilterKind::Pcss,
+        "constant_bias" | "slope_bias" | "normal_offset" | "receiver_plane" => params.choice::<BiasMode>("bias") == BiasMode::Manual,
+        _ => true,
+    }
+}
+
 /// The map settings every light's projection shares.
 pub struct MapSettings {
     pub size: u32,

@@ -107,6 +107,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: AOVS,
     frame_inputs: &[],
     check_scene: atlas::check_scene,
+    applies: lights::applies,
+    baseline: false,
     shaders: || vec![("shadow_map/lookup", lookup_source()), ("shadow_map/caster", caster_source()), ("shadow_map/moments", moments::source())],
     construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
 };

@@ -72,6 +72,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: debug::AOVS,
     frame_inputs: &[FrameInput::CameraDepthStencil],
     check_scene: crate::technique::any_scene,
+    applies: applies,
+    baseline: false,
     shaders: || {
         vec![
             ("shadow_volume/volume", passes::volume_source()),
@@ -82,6 +84,11 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     },
     construct: |params, setup| Ok(Box::new(ShadowVolume::new(params, setup)?)),
 };
+
+/// `far` keeps z-fail's dark caps: it changes nothing when every caster counts z-pass.
+fn applies(key: &str, params: &Params, _: &Scene) -> bool {
+    key != "far" || params.choice::<Mode>("mode") != Mode::Zpass
+}
 
 /// How the stencil counts (`mode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
