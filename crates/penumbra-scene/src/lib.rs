@@ -13,6 +13,7 @@ pub mod ply_load;
 pub mod radiometry;
 pub mod shapes;
 pub mod subdivide;
+pub mod terminator;
 pub mod validate;
 
 pub use model::*;

@@ -1,5 +1,6 @@
 //! `points=gbuffer`: S_l and shadowed irradiance at surface points the GPU G-buffer gives.
 
+use crate::lights::ShadingPoint;
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use glam::Vec3;
 use std::sync::atomic::AtomicBool;
@@ -16,13 +17,13 @@ pub struct LightBuffers {
     pub irradiance: Vec<Vec<Vec3>>,
 }
 
-/// S_l and E_l for every light at every pixel's `(ws_position, ws_normal)` (`None` for the
-/// background), in parallel (rayon). Pixel `i` draws from the streams (seed, i, l + 1, 0), so
+/// S_l and E_l for every light at every pixel's point (`None` for the background), in
+/// parallel (rayon). Pixel `i` draws from the streams (seed, i, l + 1, 0), so
 /// the output depends only on the inputs and the seed. Cost: per pixel and light, one shadow
 /// ray for a punctual light, at most `light_samples` for an area light.
 pub fn gbuffer_lighting(
     reference: &ReferenceScene,
-    points: &[Option<(Vec3, Vec3)>],
+    points: &[Option<ShadingPoint>],
     settings: &ReferenceSettings,
     progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
@@ -30,11 +31,11 @@ pub fn gbuffer_lighting(
     let lights = reference.light_count();
     let per_pixel = run_chunked(points.len(), CHUNK, progress, cancel, |i| match points[i] {
         None => vec![(1.0, Vec3::ZERO); lights],
-        Some((ws_p, ws_n)) => {
-            let ws_n = ws_n.normalize_or_zero();
+        Some(point) => {
+            let point = ShadingPoint { ws_normal: point.ws_normal.normalize_or_zero(), ..point };
             (0..lights)
                 .map(|l| {
-                    let e = reference.estimate_light(l, ws_p, ws_n, i as u64, 0, settings);
+                    let e = reference.estimate_light(l, &point, i as u64, 0, settings);
                     (e.visibility, e.irradiance)
                 })
                 .collect()

@@ -26,6 +26,6 @@ pub mod triangle;
 
 pub use bvh::{Bvh, Hit, PrimRef, Ray};
 pub use gbuffer::{LightBuffers, gbuffer_lighting};
-pub use lights::LightEstimate;
+pub use lights::{LightEstimate, ShadingPoint};
 pub use reference::{Progress, ReferenceScene, ReferenceSettings, TraceError};
 pub use traced::{PixelCamera, TracedImage, TracedSettings, render_traced};

@@ -155,20 +155,13 @@ impl PreparedLight {
         }
     }
 
-    /// S_l and E_l at `ws_p` (unit normal `ws_n`) with `samples` emitter samples for an
-    /// area light (punctual lights trace one ray). Cost: at most one shadow ray per sample.
-    pub fn estimate(
-        &self,
-        bvh: &Bvh,
-        offset: &RayOffset,
-        ws_p: Vec3,
-        ws_n: Vec3,
-        samples: u32,
-        rng: &mut Pcg32,
-    ) -> LightEstimate {
-        let origin = offset.origin(ws_p, ws_n);
+    /// S_l and E_l at `point` with `samples` emitter samples for an area light (punctual
+    /// lights trace one ray). Cost: at most one shadow ray per sample.
+    pub fn estimate(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
+        let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
+        let origin = offset.origin(ws_shadow_point, ws_n);
         let visible = match &self.source {
-            Source::Area(emitter) => return self.estimate_area(emitter, bvh, offset, ws_p, ws_n, samples.max(1), rng),
+            Source::Area(emitter) => return self.estimate_area(emitter, bvh, offset, point, samples.max(1), rng),
             Source::Directional(ws_direction) => {
                 ws_n.dot(-*ws_direction) > 0.0 && !bvh.occluded(origin, -*ws_direction, f32::INFINITY)
             }
@@ -203,19 +196,10 @@ impl PreparedLight {
         Some(Ray { ws_origin, ws_direction, t_max })
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn estimate_area(
-        &self,
-        emitter: &Emitter,
-        bvh: &Bvh,
-        offset: &RayOffset,
-        ws_p: Vec3,
-        ws_n: Vec3,
-        samples: u32,
-        rng: &mut Pcg32,
-    ) -> LightEstimate {
+    fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
+        let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };
-        let origin = offset.origin(ws_p, ws_n);
+        let origin = offset.origin(ws_shadow_point, ws_n);
         let (mut counted, mut unoccluded) = (0u32, 0u32);
         let mut sum = 0.0f32;
         for i in 0..samples {
@@ -243,6 +227,24 @@ impl PreparedLight {
             visibility: unoccluded as f32 / counted as f32,
             irradiance: self.radiance * (sum * view.area() / samples as f32),
         }
+    }
+}
+
+/// A surface point as the lights see it: where it is and faces (shading, the emitter samples'
+/// geometry) and where its shadow rays start: the point itself, or with `--terminator offset`
+/// the point its vertex normals describe (penumbra_scene::terminator).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingPoint {
+    pub ws_position: Vec3,
+    /// Unit shading normal.
+    pub ws_normal: Vec3,
+    pub ws_shadow_point: Vec3,
+}
+
+impl ShadingPoint {
+    /// A point whose shadow rays start from the point itself.
+    pub fn at(ws_position: Vec3, ws_normal: Vec3) -> ShadingPoint {
+        ShadingPoint { ws_position, ws_normal, ws_shadow_point: ws_position }
     }
 }
 

@@ -2,7 +2,7 @@
 //! progress reporting and cancellation.
 
 use crate::bvh::{Bvh, Ray};
-use crate::lights::{LightEstimate, PreparedLight};
+use crate::lights::{LightEstimate, PreparedLight, ShadingPoint};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
 use glam::Vec3;
@@ -69,17 +69,9 @@ impl<'a> ReferenceScene<'a> {
 
     /// S_l and E_l for light `light` at one surface point of pixel `pixel`, drawing from the
     /// stream (seed, pixel, light + 1, pixel_sample).
-    pub fn estimate_light(
-        &self,
-        light: usize,
-        ws_p: Vec3,
-        ws_n: Vec3,
-        pixel: u64,
-        pixel_sample: u64,
-        settings: &ReferenceSettings,
-    ) -> LightEstimate {
+    pub fn estimate_light(&self, light: usize, point: &ShadingPoint, pixel: u64, pixel_sample: u64, settings: &ReferenceSettings) -> LightEstimate {
         let mut rng = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, pixel_sample);
-        self.lights[light].estimate(&self.bvh, &self.offset, ws_p, ws_n, settings.light_samples, &mut rng)
+        self.lights[light].estimate(&self.bvh, &self.offset, point, settings.light_samples, &mut rng)
     }
 
     /// [`PreparedLight::shadow_ray`] for light `light` from pixel `pixel`'s stream.

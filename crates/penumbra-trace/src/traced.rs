@@ -1,12 +1,14 @@
 //! `points=traced`: primary rays from a camera, then S_l, irradiance and radiance at the hits.
 
 use crate::bvh::{Hit, Ray};
+use crate::lights::ShadingPoint;
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use crate::rng::{CAMERA_SLOT, Pcg32};
 use crate::sampling::stratified_2d;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use penumbra_scene::radiometry::lambertian_radiance;
 use penumbra_scene::Camera;
+use penumbra_scene::terminator::{self, Terminator};
 use std::sync::atomic::AtomicBool;
 
 /// An image's camera as the GPU sees it: wgpu clip space (x, y in [-1, 1], +y up, row 0 at the
@@ -63,6 +65,8 @@ pub struct TracedSettings {
     /// are stratified over the pixel (box filter).
     pub spp: u32,
     pub reference: ReferenceSettings,
+    /// Where shadow rays start: the hit, or the point its triangle's vertex normals describe.
+    pub terminator: Terminator,
 }
 
 /// Traced-mode output, row-major from the top row.
@@ -89,6 +93,9 @@ pub struct SurfacePoint {
     pub ws_position: Vec3,
     /// Unit interpolated vertex normal, flipped on the back of a double-sided material.
     pub ws_normal: Vec3,
+    /// The point the triangle's vertex normals describe (penumbra_scene::terminator), where
+    /// shadow rays start with `Terminator::Offset`.
+    pub ws_smooth_point: Vec3,
     pub hit: Hit,
 }
 
@@ -109,8 +116,12 @@ pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint
     let n = &mesh.ws_normals;
     let interpolated = (b0 * n[i0] + b1 * n[i1] + b2 * n[i2]).normalize_or(hit.ws_geometric_normal);
     let front = hit.ws_geometric_normal.dot(ray.ws_direction) < 0.0;
-    let ws_normal = if front { interpolated } else { -interpolated };
-    Some(SurfacePoint { ws_position, ws_normal, hit })
+    let side = if front { 1.0 } else { -1.0 };
+    let ws_normal = side * interpolated;
+    let vertices = [p[i0], p[i1], p[i2]];
+    let normals = [n[i0], n[i1], n[i2]].map(|v| side * v.normalize_or_zero());
+    let ws_smooth_point = ws_position + terminator::shadow_offset(ws_position, vertices, normals, [b0, b1, b2]);
+    Some(SurfacePoint { ws_position, ws_normal, ws_smooth_point, hit })
 }
 
 /// Renders `camera` by path-tracing primary rays and computing every light's S_l and
@@ -198,15 +209,13 @@ fn render_pixel(
         }
         let material = &scene.materials[scene.meshes[surface.hit.mesh as usize].material];
         let mut radiance = material.emission + material.base_color * scene.ambient;
+        let ws_shadow_point = match settings.terminator {
+            Terminator::Offset => surface.ws_smooth_point,
+            Terminator::Raw => surface.ws_position,
+        };
+        let point = ShadingPoint { ws_position: surface.ws_position, ws_normal: surface.ws_normal, ws_shadow_point };
         for l in 0..lights {
-            let e = reference.estimate_light(
-                l,
-                surface.ws_position,
-                surface.ws_normal,
-                index as u64,
-                s as u64,
-                &settings.reference,
-            );
+            let e = reference.estimate_light(l, &point, index as u64, s as u64, &settings.reference);
             out.visibility[l] += e.visibility;
             radiance += lambertian_radiance(material.base_color, e.irradiance);
         }

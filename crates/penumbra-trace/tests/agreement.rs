@@ -16,7 +16,8 @@ const SIZE: (u32, u32) = (40, 30);
 
 fn traced(reference: &ReferenceScene, spp: u32, seed: u64) -> TracedImage {
     let camera = PixelCamera::from_camera(&reference.scene.cameras[0], SIZE.0, SIZE.1);
-    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples: 9, seed } };
+    // Raw: the G-buffer mode these are compared with starts shadow rays at its own points.
+    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples: 9, seed }, terminator: penumbra_scene::terminator::Terminator::Raw };
     render_traced(reference, &camera, &settings, &no_progress, &AtomicBool::new(false)).expect("not cancelled")
 }
 
@@ -26,8 +27,8 @@ fn traced_points_and_gbuffer_mode_give_identical_visibility() {
         let scene = builtin::by_name(name).expect("built-in");
         let reference = ReferenceScene::new(&scene).expect("a small scene");
         let image = traced(&reference, 1, 5);
-        let points: Vec<Option<(Vec3, Vec3)>> = (0..image.depth.len())
-            .map(|i| image.depth[i].is_finite().then(|| (image.ws_position[i], image.ws_normal[i])))
+        let points: Vec<Option<penumbra_trace::ShadingPoint>> = (0..image.depth.len())
+            .map(|i| image.depth[i].is_finite().then(|| penumbra_trace::ShadingPoint::at(image.ws_position[i], image.ws_normal[i])))
             .collect();
         assert!(points.iter().filter(|p| p.is_some()).count() > points.len() / 2, "{name}: the camera sees the scene");
         let settings = ReferenceSettings { light_samples: 9, seed: 5 };

@@ -161,7 +161,7 @@ fn background_is_lit_progress_reaches_the_end_and_cancellation_stops() {
         vec![LightKind::Point { ws_position: Vec3::Y, intensity: Vec3::ONE }],
     );
     let reference = ReferenceScene::new(&s).expect("a small scene");
-    let mut points = vec![Some((Vec3::new(0.1, 0.0, 0.1), -Vec3::Y)); 1000];
+    let mut points = vec![Some(penumbra_trace::ShadingPoint::at(Vec3::new(0.1, 0.0, 0.1), -Vec3::Y)); 1000];
     points[3] = None;
     let settings = ReferenceSettings { light_samples: 1, seed: 0 };
     let done = AtomicUsize::new(0);

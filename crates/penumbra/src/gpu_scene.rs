@@ -216,8 +216,9 @@ impl GpuScene {
         }
 
         GpuScene {
-            vertices: buffer(gpu, "vertices", &vertices, wgpu::BufferUsages::VERTEX),
-            indices: buffer(gpu, "indices", &single, wgpu::BufferUsages::INDEX),
+            // Also storage: the G-buffer's terminator offset reads each fragment's triangle.
+            vertices: buffer(gpu, "vertices", &vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE),
+            indices: buffer(gpu, "indices", &single, wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE),
             single_sided: 0..single_len,
             double_sided: single_len..single_len + double_len,
             mesh_indices,
@@ -236,12 +237,15 @@ fn buffer<T: Pod>(gpu: &GpuContext, label: &str, data: &[T], usage: wgpu::Buffer
 
 impl GpuScene {
     /// Draws every mesh of the bound vertex and index buffers as the G-buffer does: single-sided
-    /// meshes with `culled` (back faces culled), double-sided ones with `unculled`.
+    /// meshes with `culled` (back faces culled), double-sided ones with `unculled`. Each draw's
+    /// one instance is its first triangle's index, so that a shader adding
+    /// `@builtin(primitive_index)` to `@builtin(instance_index)` names the triangle.
     pub fn draw_culled_and_unculled(&self, pass: &mut wgpu::RenderPass<'_>, culled: &wgpu::RenderPipeline, unculled: &wgpu::RenderPipeline) {
         for (pipeline, range) in [(culled, &self.single_sided), (unculled, &self.double_sided)] {
             if !range.is_empty() {
+                let first_triangle = range.start / 3;
                 pass.set_pipeline(pipeline);
-                pass.draw_indexed(range.clone(), 0, 0..1);
+                pass.draw_indexed(range.clone(), 0, first_triangle..first_triangle + 1);
             }
         }
     }

@@ -5,7 +5,7 @@
 use glam::Vec3;
 use penumbra_scene::shapes::{self, Geometry};
 use penumbra_scene::{AreaLight, AreaShape, Light, LightKind, Material, Scene};
-use penumbra_trace::{LightBuffers, Progress, ReferenceScene, ReferenceSettings, gbuffer_lighting};
+use penumbra_trace::{LightBuffers, Progress, ReferenceScene, ReferenceSettings, ShadingPoint, gbuffer_lighting};
 use std::sync::atomic::AtomicBool;
 
 /// A scene of grey single-sided meshes and the given lights (area lights get their emitter
@@ -57,7 +57,7 @@ pub fn no_progress(_: Progress) {}
 
 /// G-buffer mode on explicit points, never cancelled.
 pub fn lighting(reference: &ReferenceScene, points: &[(Vec3, Vec3)], light_samples: u32, seed: u64) -> LightBuffers {
-    let points: Vec<Option<(Vec3, Vec3)>> = points.iter().copied().map(Some).collect();
+    let points: Vec<Option<ShadingPoint>> = points.iter().map(|&(p, n)| Some(ShadingPoint::at(p, n))).collect();
     let settings = ReferenceSettings { light_samples, seed };
     gbuffer_lighting(reference, &points, &settings, &no_progress, &AtomicBool::new(false)).expect("not cancelled")
 }

@@ -2,14 +2,37 @@
 //! camera depth-stencil, the one camera depth pass of the frame (techniques that test against
 //! camera depth load it, [`crate::technique::FrameInput::CameraDepthStencil`]).
 
-use super::{FrameTargets, GBUFFER_FORMAT};
+use super::{FrameTargets, GBUFFER_FORMAT, Terminator};
 use crate::gpu_scene::{GpuScene, GpuVertex};
 use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
+use penumbra_gpu::wgsl::{Value, constants};
 use penumbra_gpu::{GpuContext, PassTimestamps};
 
-pub fn source() -> String {
-    [crate::shaders::FRAME_UNIFORM, include_str!("gbuffer.wgsl")].join("\n")
+/// The G-buffer module: with `Terminator::Offset`, `fs_gbuffer_offset` writes each fragment's
+/// shadow offset from its triangle (`@builtin(primitive_index)`), otherwise `fs_gbuffer`
+/// writes 0.
+pub fn source(terminator: Terminator) -> String {
+    let base = [crate::shaders::FRAME_UNIFORM, include_str!("gbuffer.wgsl")].join("\n");
+    match terminator {
+        Terminator::Raw => base,
+        Terminator::Offset => {
+            let words = constants(&[("VERTEX_WORDS", Value::U32((std::mem::size_of::<GpuVertex>() / 4) as u32))]);
+            ["enable primitive_index;", &words, &base, include_str!("gbuffer_terminator.wgsl")].join("\n")
+        }
+    }
+}
+
+/// The terminator the G-buffer pass can honour: `Offset` needs primitive indices in fragment
+/// shaders (wgpu's PRIMITIVE_INDEX: Vulkan's geometryShader); without them it says so once and
+/// decides shadows at the triangles themselves.
+fn supported(gpu: &GpuContext, terminator: Terminator) -> Terminator {
+    if terminator == Terminator::Offset && !gpu.device.features().contains(wgpu::Features::PRIMITIVE_INDEX) {
+        static SAID: std::sync::Once = std::sync::Once::new();
+        SAID.call_once(|| log::warn!("this GPU has no primitive indices in fragment shaders: --terminator offset falls back to raw"));
+        return Terminator::Raw;
+    }
+    terminator
 }
 
 pub struct GbufferPass {
@@ -17,22 +40,32 @@ pub struct GbufferPass {
     culled: wgpu::RenderPipeline,
     /// Both faces drawn: double-sided materials.
     unculled: wgpu::RenderPipeline,
-    /// The frame uniform and the materials.
+    /// The frame uniform, the materials, and the vertex and index buffers as words.
     group: wgpu::BindGroup,
+    /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
+    pub terminator: Terminator,
 }
 
 impl GbufferPass {
     /// `frame_uniform`: the frame's uniform buffer (group 0, binding 0 of every pass).
-    pub fn new(gpu: &GpuContext, scene: &GpuScene, frame_uniform: &wgpu::Buffer, depth_format: wgpu::TextureFormat) -> GbufferPass {
+    pub fn new(gpu: &GpuContext, scene: &GpuScene, frame_uniform: &wgpu::Buffer, depth_format: wgpu::TextureFormat, terminator: Terminator) -> GbufferPass {
         let device = &gpu.device;
-        let module = penumbra_gpu::shader_module(device, "gbuffer", &source());
+        let terminator = supported(gpu, terminator);
+        let module = penumbra_gpu::shader_module(device, "gbuffer", &source(terminator));
+        let fragment_entry = match terminator {
+            Terminator::Offset => "fs_gbuffer_offset",
+            Terminator::Raw => "fs_gbuffer",
+        };
         // Not the frame's group 0: that one samples the G-buffer this pass writes.
-        let group_layout = layout::bind_group_layout(
-            device,
-            "gbuffer group 0",
-            &[layout::uniform(0, ALL_STAGES), layout::storage(1, wgpu::ShaderStages::FRAGMENT)],
-        );
-        let group = layout::bind_group(device, "gbuffer group 0", &group_layout, &[frame_uniform.as_entire_binding(), scene.materials.as_entire_binding()]);
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let mut entries = vec![layout::uniform(0, ALL_STAGES), layout::storage(1, fragment)];
+        let mut resources = vec![frame_uniform.as_entire_binding(), scene.materials.as_entire_binding()];
+        if terminator == Terminator::Offset {
+            entries.extend([layout::storage(2, fragment), layout::storage(3, fragment)]);
+            resources.extend([scene.vertices.as_entire_binding(), scene.indices.as_entire_binding()]);
+        }
+        let group_layout = layout::bind_group_layout(device, "gbuffer group 0", &entries);
+        let group = layout::bind_group(device, "gbuffer group 0", &group_layout, &resources);
         let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout)]);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32];
         let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into())];
@@ -60,12 +93,12 @@ impl GbufferPass {
                     bias: Default::default(),
                 }),
                 multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some("fs_gbuffer"), compilation_options: Default::default(), targets: &targets }),
+                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fragment_entry), compilation_options: Default::default(), targets: &targets }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        GbufferPass { culled: pipeline(Some(wgpu::Face::Back)), unculled: pipeline(None), group }
+        GbufferPass { culled: pipeline(Some(wgpu::Face::Back)), unculled: pipeline(None), group, terminator }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {

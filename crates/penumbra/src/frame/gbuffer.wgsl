@@ -1,5 +1,7 @@
 // G-buffer pass: one draw of every mesh from the camera, writing the surface each pixel sees and
 // the frame's camera depth-stencil. Needs common/frame_uniform.wgsl (group 0, binding 0).
+// `fs_gbuffer` leaves the shadow offset 0 (`--terminator raw`); gbuffer_terminator.wgsl's
+// `fs_gbuffer_offset` computes it.
 
 // `penumbra::gpu_scene::GpuMaterial`.
 struct Material {
@@ -25,28 +27,34 @@ struct VertexOut {
     @location(1) ws_normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
     @location(3) @interpolate(flat) mesh: u32,
+    // The draw's first triangle in the index buffer (passed as first_instance), so that
+    // first_triangle + primitive_index names the triangle.
+    @location(4) @interpolate(flat) first_triangle: u32,
 };
 
 @vertex
-fn vs_gbuffer(v: VertexIn) -> VertexOut {
+fn vs_gbuffer(v: VertexIn, @builtin(instance_index) first_triangle: u32) -> VertexOut {
     var out: VertexOut;
     out.clip_position = camera_clip(vec4<f32>(v.ws_position, 1.0));
     out.ws_position = v.ws_position;
     out.ws_normal = v.ws_normal;
     out.material = v.material;
     out.mesh = v.mesh;
+    out.first_triangle = first_triangle;
     return out;
 }
 
 struct GbufferOut {
     @location(0) ws_position: vec4<f32>,
+    // xyz: the unit shading normal, toward the viewer; w: the shadow offset h, shadows are
+    // decided at ws_position + h · normal (penumbra_scene::terminator).
     @location(1) ws_normal: vec4<f32>,
     @location(2) albedo: vec4<f32>,
     @location(3) emission: vec4<f32>,
 };
 
-@fragment
-fn fs_gbuffer(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GbufferOut {
+// The G-buffer of a fragment, with no shadow offset.
+fn gbuffer_out(in: VertexOut, front_facing: bool) -> GbufferOut {
     let material = materials[in.material];
     // Back faces reach here only for double-sided materials (glTF): they shade and emit with
     // the normal flipped toward the viewer.
@@ -57,4 +65,9 @@ fn fs_gbuffer(in: VertexOut, @builtin(front_facing) front_facing: bool) -> Gbuff
     out.albedo = vec4<f32>(material.base_color, f32(in.mesh));
     out.emission = vec4<f32>(material.emission, 1.0);
     return out;
+}
+
+@fragment
+fn fs_gbuffer(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GbufferOut {
+    return gbuffer_out(in, front_facing);
 }

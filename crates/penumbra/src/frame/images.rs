@@ -32,6 +32,9 @@ pub struct CpuGbuffer {
     pub ws_position: Vec<Option<Vec3>>,
     /// World-space unit shading normal, facing the camera (zero for background).
     pub ws_normal: Vec<Vec3>,
+    /// The shadow offset h: shadows are decided at `ws_position + h · ws_normal`
+    /// (`--terminator`, penumbra_scene::terminator); 0 with `raw` and on flat triangles.
+    pub shadow_offset: Vec<f32>,
     pub albedo: Vec<Vec3>,
     /// Emitted radiance toward the camera.
     pub emission: Vec<Vec3>,
@@ -44,11 +47,13 @@ fn rgb(texels: Vec<f32>) -> Vec<Vec3> {
 impl CpuGbuffer {
     pub fn read(gpu: &GpuContext, targets: &FrameTargets) -> Result<CpuGbuffer, Error> {
         let positions = read_f32_layer(gpu, &targets.gbuffer[0], 0, 4)?;
+        let normals = read_f32_layer(gpu, &targets.gbuffer[1], 0, 4)?;
         Ok(CpuGbuffer {
             width: targets.width,
             height: targets.height,
             ws_position: positions.chunks_exact(4).map(|t| (t[3] > 0.5).then(|| Vec3::new(t[0], t[1], t[2]))).collect(),
-            ws_normal: rgb(read_f32_layer(gpu, &targets.gbuffer[1], 0, 4)?),
+            shadow_offset: normals.chunks_exact(4).map(|t| t[3]).collect(),
+            ws_normal: rgb(normals),
             albedo: rgb(read_f32_layer(gpu, &targets.gbuffer[2], 0, 4)?),
             emission: rgb(read_f32_layer(gpu, &targets.gbuffer[3], 0, 4)?),
         })

@@ -17,6 +17,7 @@ mod targets;
 
 pub use camera::{View, image_size};
 pub use images::{CpuGbuffer, FrameImages};
+pub use penumbra_scene::terminator::Terminator;
 pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets};
 
 use crate::Error;
@@ -101,6 +102,9 @@ pub struct FrameSettings {
     pub spp: u32,
     /// Seed for sampling techniques: the same seed gives the same image.
     pub seed: u64,
+    /// Where shadows are decided: at the surface point the vertex normals describe (Hanika
+    /// 2021; the G-buffer's shadow offset, gbuffer.rs), or at the triangle itself.
+    pub terminator: Terminator,
 }
 
 /// Everything that lives for as long as one scene is rendered at one size, so that bench
@@ -128,9 +132,11 @@ impl<'a> Renderer<'a> {
             // Uploaded once; group 0 of every pass binds it.
             let frame_uniform = penumbra_gpu::uniform_buffer(&gpu.device, "frame uniform", &GpuFrame::to_gpu(&view, scene, settings));
             let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform);
-            let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format);
+            let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format, settings.terminator);
             let shade = shade::ShadePass::new(gpu, &bindings, &targets);
-            Renderer { gpu, scene, settings: settings.clone(), view, gpu_scene, targets, bindings, gbuffer, shade }
+            // What the frame honours, which techniques read: the G-buffer may fall back to raw.
+            let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade }
         })
         .map_err(Error::from)
     }
@@ -227,5 +233,10 @@ pub struct RenderedFrame {
 
 /// The composed WGSL of the frame's own passes, for validation.
 pub fn shaders() -> Vec<(&'static str, String)> {
-    vec![("frame/gbuffer", gbuffer::source()), ("frame/shade", shade::source()), ("frame/facing", facing::source())]
+    vec![
+        ("frame/gbuffer", gbuffer::source(Terminator::Raw)),
+        ("frame/gbuffer_offset", gbuffer::source(Terminator::Offset)),
+        ("frame/shade", shade::source()),
+        ("frame/facing", facing::source()),
+    ]
 }

@@ -7,7 +7,8 @@ use crate::technique::FrameResources;
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 
-pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+/// Per texel the id (mesh index + 1) of the mesh nearest the light and its depth, bitcast.
+pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Uint;
 pub const ID_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// The technique's two group-2 layouts.

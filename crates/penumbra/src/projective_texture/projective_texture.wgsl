@@ -20,30 +20,45 @@ struct LightProjection {
 };
 
 @group(2) @binding(0) var<uniform> projection: LightProjection;
-// Per texel: the id (mesh index + 1) of the mesh nearest the light, 0 where it sees nothing.
+// Per texel: the id (mesh index + 1) of the mesh nearest the light, 0 where it sees nothing,
+// and its reversed-Z depth from the light (bitcast).
 @group(2) @binding(1) var light_ids: texture_2d<u32>;
 
-// 1 where the texel holds an occluder other than the receiver itself (no self-shadowing).
-fn occludes(texel: vec2<i32>, own: u32) -> f32 {
+// The receiver as the lookup tests it: its own id, and its depth from the light.
+struct Receiver {
+    id: u32,
+    depth: f32,
+};
+
+// How much nearer the light (relative to its depth) a texel's mesh must be to occlude: what
+// lies behind the receiver, as seen from the light, casts nothing on it. Without this, a
+// receiver the light grazes (a box's side, a sphere near its terminator) covers less than a
+// texel and reads its neighbours, the ground behind it, as occluders: stripes and streaks.
+const IN_FRONT_RELATIVE: f32 = 1e-4;
+
+// 1 where the texel holds an occluder other than the receiver itself (no self-shadowing) that
+// lies between the receiver and the light.
+fn occludes(texel: vec2<i32>, receiver: Receiver) -> f32 {
     let size = i32(projection.texels);
     if any(texel < vec2<i32>(0)) || any(texel >= vec2<i32>(size)) {
         return 0.0;
     }
-    let id = textureLoad(light_ids, texel, 0).r;
-    return select(0.0, 1.0, id != 0u && id != own);
+    let stored = textureLoad(light_ids, texel, 0).rg;
+    let in_front = bitcast<f32>(stored.y) > receiver.depth * (1.0 + IN_FRONT_RELATIVE);
+    return select(0.0, 1.0, stored.x != 0u && stored.x != receiver.id && in_front);
 }
 
 // Ids cannot be interpolated, so the filter weighs the occlusion test of each texel instead
 // (as PCF does with depth comparisons).
-fn filtered_occlusion(st: vec2<f32>, own: u32) -> f32 {
+fn filtered_occlusion(st: vec2<f32>, receiver: Receiver) -> f32 {
     if FILTER == FILTER_NEAREST {
-        return occludes(vec2<i32>(floor(st)), own);
+        return occludes(vec2<i32>(floor(st)), receiver);
     }
     let corner = st - 0.5;
     let base = vec2<i32>(floor(corner));
     let f = fract(corner);
-    let top = mix(occludes(base, own), occludes(base + vec2<i32>(1, 0), own), f.x);
-    let bottom = mix(occludes(base + vec2<i32>(0, 1), own), occludes(base + vec2<i32>(1, 1), own), f.x);
+    let top = mix(occludes(base, receiver), occludes(base + vec2<i32>(1, 0), receiver), f.x);
+    let bottom = mix(occludes(base + vec2<i32>(0, 1), receiver), occludes(base + vec2<i32>(1, 1), receiver), f.x);
     return mix(top, bottom, f.y);
 }
 
@@ -64,12 +79,13 @@ fn fs_project(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
         return 1.0;
     }
     // The light's ids are mesh index + 1.
-    let own = load_mesh(pixel) + 1u;
+    let clip = projection.clip_from_world * vec4<f32>(point.surface.ws_position, 1.0);
+    let receiver = Receiver(load_mesh(pixel) + 1u, clip.z / clip.w);
     let st = uv * projection.texels;
     var occlusion = 0.0;
     for (var dy = -BLUR; dy <= BLUR; dy++) {
         for (var dx = -BLUR; dx <= BLUR; dx++) {
-            occlusion += filtered_occlusion(st + vec2<f32>(f32(dx), f32(dy)), own);
+            occlusion += filtered_occlusion(st + vec2<f32>(f32(dx), f32(dy)), receiver);
         }
     }
     let taps = f32((2 * BLUR + 1) * (2 * BLUR + 1));

@@ -16,7 +16,7 @@ use crate::technique::{FrameContext, FrameInput, ReplacedOutputs, Surfaces, Tech
 use crate::{Error, cancel};
 use glam::Vec3;
 use penumbra_scene::Scene;
-use penumbra_trace::{PixelCamera, Progress, ReferenceScene, ReferenceSettings, TracedSettings};
+use penumbra_trace::{PixelCamera, Progress, ReferenceScene, ReferenceSettings, ShadingPoint, TracedSettings};
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "reference",
@@ -66,6 +66,8 @@ struct Reference<'a> {
     points: Points,
     settings: ReferenceSettings,
     spp: u32,
+    /// Where traced primary hits start their shadow rays (G-buffer points carry it already).
+    terminator: penumbra_scene::terminator::Terminator,
     camera: PixelCamera,
     /// This frame's S_l per light and outputs, from `begin_frame`.
     frame: Option<(Vec<Vec<f32>>, ReplacedOutputs)>,
@@ -79,6 +81,7 @@ impl<'a> Reference<'a> {
             points: params.choice("points"),
             settings: ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: s.seed },
             spp: s.spp,
+            terminator: s.terminator,
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
             frame: None,
         })
@@ -106,8 +109,12 @@ impl Technique for Reference<'_> {
         let frame = match self.points {
             Points::Gbuffer => {
                 let gbuffer = ctx.cpu_gbuffer()?.clone();
-                let points: Vec<Option<(Vec3, Vec3)>> =
-                    gbuffer.ws_position.iter().zip(&gbuffer.ws_normal).map(|(p, n)| p.map(|p| (p, *n))).collect();
+                let points: Vec<Option<ShadingPoint>> = (0..gbuffer.ws_position.len())
+                    .map(|i| {
+                        let (n, h) = (gbuffer.ws_normal[i], gbuffer.shadow_offset[i]);
+                        gbuffer.ws_position[i].map(|p| ShadingPoint { ws_position: p, ws_normal: n, ws_shadow_point: p + h * n })
+                    })
+                    .collect();
                 let (bar, progress) = progress_bar(points.len(), "reference (G-buffer points)");
                 let lit = ctx.profiler.cpu_section(gpu, "reference/trace", || {
                     penumbra_trace::gbuffer_lighting(&self.tracer, &points, &self.settings, &progress, cancel::flag())
@@ -123,7 +130,7 @@ impl Technique for Reference<'_> {
                 (lit.visibility, ReplacedOutputs { radiance, surfaces: None })
             }
             Points::Traced => {
-                let settings = TracedSettings { spp: self.spp, reference: self.settings };
+                let settings = TracedSettings { spp: self.spp, reference: self.settings, terminator: self.terminator };
                 let total = (self.camera.width * self.camera.height) as usize;
                 let (bar, progress) = progress_bar(total, "reference (traced)");
                 let image = ctx.profiler.cpu_section(gpu, "reference/trace", || {
