@@ -1,19 +1,13 @@
 //! The `reference` technique inside the frame: it must agree with the closed-form shading where
 //! nothing is occluded, and its two modes must agree with each other on hard shadows.
 
+mod common;
+
+use common::{Frame, render};
 use glam::Vec3;
-use penumbra::{FrameImages, FrameSettings, Renderer};
+use penumbra::FrameImages;
 use penumbra_gpu::GpuContext;
 use penumbra_scene::{Scene, builtin};
-
-fn render(gpu: &GpuContext, scene: &Scene, size: u32, technique: &str, sets: &[(&str, &str)]) -> FrameImages {
-    let settings = FrameSettings { width: size, height: size, camera: 0, spp: 1, seed: 7 };
-    let renderer = Renderer::new(gpu, scene, &settings).unwrap();
-    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique(technique, &sets, &renderer).unwrap();
-    let frame = renderer.render(&mut technique).unwrap();
-    renderer.read_images(frame).unwrap()
-}
 
 /// `area-light` with its occluders removed: only the ground and the emitter remain, so every
 /// light is fully visible wherever it is above the horizon.
@@ -39,8 +33,8 @@ fn unoccluded_area_light() -> Scene {
 fn unoccluded_reference_equals_none_within_sampling_noise() {
     let gpu = GpuContext::new().unwrap();
     let scene = unoccluded_area_light();
-    let none = render(&gpu, &scene, 64, "none", &[]);
-    let reference = render(&gpu, &scene, 64, "reference", &[("light_samples", "64")]);
+    let none = render(&gpu, &scene, Frame::square(64, 7), "none", &[]);
+    let reference = render(&gpu, &scene, Frame::square(64, 7), "reference", &[("light_samples", "64")]);
     // S_l: nothing occludes, so the reference sees all of the light wherever `none` does.
     assert_eq!(none.visibility, reference.visibility, "unoccluded S_l must be exactly 1 (or 0 below the horizon)");
     // Radiance: the Monte Carlo estimate is unbiased, so the mean relative difference over the
@@ -89,8 +83,8 @@ fn traced_and_gbuffer_points_agree_on_hard_shadows_away_from_edges() {
     let gpu = GpuContext::new().unwrap();
     for name in ["plane-sphere", "spot-room"] {
         let scene = builtin::by_name(name).unwrap();
-        let gbuffer = render(&gpu, &scene, 96, "reference", &[]);
-        let traced = render(&gpu, &scene, 96, "reference", &[("points", "traced")]);
+        let gbuffer = render(&gpu, &scene, Frame::square(96, 7), "reference", &[]);
+        let traced = render(&gpu, &scene, Frame::square(96, 7), "reference", &[("points", "traced")]);
         let (s_g, s_t) = (&gbuffer.visibility[0], &traced.visibility[0]);
         let mut disagree = 0;
         for y in 0..gbuffer.height {
@@ -116,8 +110,8 @@ fn traced_and_gbuffer_points_agree_on_hard_shadows_away_from_edges() {
 fn reference_radiance_is_black_in_the_background_and_unshadowed_points_match_none() {
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("plane-sphere").unwrap();
-    let none = render(&gpu, &scene, 64, "none", &[]);
-    let reference = render(&gpu, &scene, 64, "reference", &[]);
+    let none = render(&gpu, &scene, Frame::square(64, 7), "none", &[]);
+    let reference = render(&gpu, &scene, Frame::square(64, 7), "reference", &[]);
     for i in 0..none.radiance.len() {
         match none.ws_position[i] {
             None => assert_eq!(reference.radiance[i], Vec3::ZERO),

@@ -2,8 +2,10 @@
 //! equal ρ/π · E from `penumbra_scene::radiometry` at the very surface point the G-buffer holds,
 //! for each kind of light. This ties common/lights.wgsl to its Rust twin.
 
+mod common;
+
+use common::Frame;
 use glam::{Mat4, Vec3};
-use penumbra::{FrameSettings, Renderer};
 use penumbra_gpu::GpuContext;
 use penumbra_scene::radiometry::{area_light_irradiance, lambertian_radiance, punctual_irradiance};
 use penumbra_scene::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
@@ -53,11 +55,7 @@ fn scene_with(lights: Vec<Light>, extra_meshes: Vec<Mesh>) -> Scene {
 /// Renders with `none` and checks every ground pixel against `expected(point, normal)`.
 fn check(scene: &Scene, expected: impl Fn(Vec3, Vec3) -> Vec3) {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
-    let settings = FrameSettings { width: SIZE, height: SIZE, camera: 0, spp: 1, seed: 0 };
-    let renderer = Renderer::new(&gpu, scene, &settings).unwrap();
-    let mut technique = penumbra::build_technique("none", &[], &renderer).unwrap();
-    let frame = renderer.render(&mut technique).unwrap();
-    let images = renderer.read_images(frame).unwrap();
+    let images = common::render(&gpu, scene, Frame::square(SIZE, 0), "none", &[]);
     let mut checked = 0;
     let mut worst = 0.0f32;
     for (i, p) in images.ws_position.iter().enumerate() {

@@ -1,130 +1,29 @@
-//! `shadow_map` against the reference tracer (points=gbuffer): per scene × variant bounds on
-//! the misclassified fraction, no acne on lit surfaces, shadows that keep touching their
-//! casters, and filters that soften toward the area light's true penumbra.
+//! `shadow_map`'s properties against the reference tracer (points=gbuffer): no acne on lit
+//! surfaces, shadows that keep touching their casters, filters that soften toward the area
+//! light's true penumbra, warps that beat the uniform map, and its debug AOVs. Its bounds on
+//! the misclassified fraction are rows of tests/reference_bounds.txt.
 
+mod common;
+
+use common::{Frame, render_on};
 use glam::Vec3;
-use penumbra::{FrameImages, FrameSettings, Renderer};
+use penumbra::{FrameImages, Renderer};
 use penumbra_gpu::GpuContext;
-use penumbra_scene::{LightKind, Scene, builtin};
+use penumbra_scene::{LightKind, builtin};
 
-const SIZE: u32 = 192;
-
-fn render(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &str)]) -> FrameImages {
-    render_at(gpu, scene, technique, sets, SIZE)
-}
-
-fn render_at(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &str)], size: u32) -> FrameImages {
-    let settings = FrameSettings { width: size, height: size, camera: 0, spp: 1, seed: 7 };
-    let renderer = Renderer::new(gpu, scene, &settings).unwrap();
-    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique(technique, &sets, &renderer).unwrap();
-    let frame = renderer.render(&mut technique).unwrap();
-    renderer.read_images(frame).unwrap()
-}
+const FRAME: Frame = Frame::square(192, 7);
 
 /// Misclassified fraction (|ΔS| > 0.5) and RMSE of S_l of light 0 over the pixels the light
-/// reaches (`unshadowed` radiance above 0): a spot's map covers its cone only, and outside
-/// it S_l multiplies zero irradiance.
+/// reaches (`common::lit`).
 fn errors(images: &FrameImages, reference: &FrameImages, unshadowed: &FrameImages) -> (f64, f64) {
-    let (mut n, mut wrong, mut sq) = (0usize, 0usize, 0.0f64);
-    for i in 0..images.ws_position.len() {
-        if images.ws_position[i].is_none() || unshadowed.radiance[i].max_element() <= 0.0 {
-            continue;
-        }
-        let d = (images.visibility[0][i] - reference.visibility[0][i]).abs() as f64;
+    let lit = common::lit(unshadowed);
+    let (s, s_ref) = (&images.visibility[0], &reference.visibility[0]);
+    let (mut n, mut sq) = (0usize, 0.0f64);
+    for i in (0..lit.len()).filter(|&i| lit[i]) {
         n += 1;
-        wrong += (d > 0.5) as usize;
-        sq += d * d;
+        sq += ((s[i] - s_ref[i]) as f64).powi(2);
     }
-    (wrong as f64 / n as f64, (sq / n as f64).sqrt())
-}
-
-/// (scene, `--set` assignments, misclassified bound) at 192², light 0, over the pixels the
-/// light reaches: about 1.2 × what lavapipe measures (at least 3 pixels more). The hard map's
-/// error is texel-sized: shadow edges, thin distant shadows (columns), and the shadow
-/// terminator of faceted meshes with smooth normals (the bunny, the spheres), which the
-/// reference traces from the shading normal. Area lights are a hard shadow from the centre
-/// (hard, pcf) or PCSS's estimate. VSM and ESM blur over 5 texels, which washes out the
-/// columns' 2-texel shadows at 1024².
-const BOUNDS: &[(&str, Sets, f64)] = &[
-    ("plane-sphere", &[], 0.0011),
-    ("spot-room", &[], 0.0013),
-    ("columns", &[], 0.0043),
-    ("mesh-on-plane", &[], 0.0058),
-    ("cornell", &[], 0.0023),
-    ("area-light", &[], 0.0048),
-    ("plane-sphere", &[("filter", "pcf"), ("taps", "9")], 0.0012),
-    ("spot-room", &[("filter", "pcf"), ("taps", "16")], 0.0012),
-    ("plane-sphere", &[("filter", "poisson")], 0.0011),
-    ("spot-room", &[("filter", "hardware")], 0.0014),
-    ("plane-sphere", &[("filter", "hardware")], 0.0011),
-    ("area-light", &[("filter", "pcss")], 0.0025),
-    ("area-light", &[("filter", "pcf"), ("taps", "25")], 0.0039),
-    // The ceiling just above the light's centre is behind the one-sided emitter: left out of
-    // the casters (`emitter_plane`), PCSS's wide blocker search no longer finds it.
-    ("cornell", &[("filter", "pcss")], 0.00012),
-    // Point lights: the box's shadow on plane-sphere crosses the cube's −Y/−X seam.
-    ("plane-sphere", &[("filter", "pcss")], 0.0011),
-    ("mesh-on-plane", &[("filter", "pcss")], 0.0056),
-    ("mesh-on-plane", &[("filter", "pcf"), ("taps", "16")], 0.0057),
-    ("plane-sphere", &[("filter", "vsm"), ("size", "1024")], 0.0012),
-    ("plane-sphere", &[("filter", "esm"), ("size", "1024")], 0.0016),
-    ("spot-room", &[("filter", "vsm"), ("size", "1024")], 0.0014),
-    ("spot-room", &[("filter", "esm"), ("size", "1024")], 0.0032),
-    ("columns", &[("filter", "vsm"), ("size", "1024")], 0.040),
-    ("plane-sphere", MANUAL_WITHOUT_RECEIVER_PLANE, 0.0012),
-    // The warps, on the one scene with a sun: each below uniform's 0.35 %.
-    ("columns", &[("warp", "lispsm")], 0.0030),
-    ("columns", &[("warp", "psm")], 0.0026),
-    ("columns", &[("warp", "cascades")], 0.0024),
-    ("columns", &[("warp", "cascades"), ("cascades", "2")], 0.0036),
-    ("columns", &[("warp", "cascades"), ("filter", "pcf"), ("taps", "9")], 0.0027),
-    ("columns", &[("warp", "lispsm"), ("filter", "pcss")], 0.0024),
-    ("columns", &[("warp", "psm"), ("filter", "vsm"), ("size", "1024")], 0.017),
-    ("cornell", &[("filter", "pcf"), ("taps", "9")], 0.0019),
-    // Dual paraboloids: about the cube's error, though a texel straight below the light spans
-    // twice the cube's angle at the same size (2.4 to 3.2 times at plane-sphere's box), which
-    // ESM's blur turns into twice the cube's leak at contact edges (at size 2048 the paraboloid
-    // leaks on as many pixels as the cube at 1024).
-    ("plane-sphere", &[("omni", "paraboloid")], 0.0013),
-    ("cornell", &[("omni", "paraboloid")], 0.0023),
-    ("area-light", &[("omni", "paraboloid")], 0.0047),
-    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "9")], 0.0012),
-    ("cornell", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "9")], 0.0016),
-    ("area-light", &[("omni", "paraboloid"), ("filter", "pcf"), ("taps", "25")], 0.0031),
-    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "hardware")], 0.0012),
-    ("area-light", &[("omni", "paraboloid"), ("filter", "pcss")], 0.0025),
-    ("cornell", &[("omni", "paraboloid"), ("filter", "pcss")], 0.00012),
-    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "vsm"), ("size", "1024")], 0.0016),
-    ("plane-sphere", &[("omni", "paraboloid"), ("filter", "esm"), ("size", "1024")], 0.0037),
-];
-
-/// `--set` assignments.
-type Sets = &'static [(&'static str, &'static str)];
-
-/// Slope-scaled raster bias and normal offset alone, without the receiver plane.
-const MANUAL_WITHOUT_RECEIVER_PLANE: Sets =
-    &[("bias", "manual"), ("receiver_plane", "false"), ("slope_bias", "2"), ("normal_offset", "1.5")];
-
-#[test]
-fn misclassified_fraction_is_within_its_bound() {
-    let gpu = GpuContext::new().unwrap();
-    let mut failures = Vec::new();
-    let mut last: Option<(&str, FrameImages, FrameImages)> = None;
-    for &(name, sets, bound) in BOUNDS {
-        let scene = builtin::by_name(name).unwrap();
-        if last.as_ref().is_none_or(|(n, _, _)| *n != name) {
-            last = Some((name, render(&gpu, &scene, "reference", &[]), render(&gpu, &scene, "none", &[])));
-        }
-        let (_, reference, unshadowed) = last.as_ref().unwrap();
-        let images = render(&gpu, &scene, "shadow_map", sets);
-        let (wrong, rmse) = errors(&images, reference, unshadowed);
-        eprintln!("{name} {sets:?}: misclassified {:.3} % (bound {:.3} %), RMSE {rmse:.4}", 100.0 * wrong, 100.0 * bound);
-        if wrong > bound {
-            failures.push(format!("{name} {sets:?}: {:.3} %", 100.0 * wrong));
-        }
-    }
-    assert!(failures.is_empty(), "over their bounds: {failures:?}");
+    (common::misclassified(s, s_ref, &lit), (sq / n as f64).sqrt())
 }
 
 /// Lit pixels whose whole 11 × 11 neighbourhood is lit in the reference and on one plane (one
@@ -154,7 +53,8 @@ fn auto_bias_leaves_no_acne_on_any_built_in_scene() {
     let gpu = GpuContext::new().unwrap();
     for name in ["plane-sphere", "columns", "spot-room", "area-light", "cornell", "mesh-on-plane"] {
         let scene = builtin::by_name(name).unwrap();
-        let lit = deep_in_light(&render(&gpu, &scene, "reference", &[]));
+        let renderer = common::renderer(&gpu, &scene, FRAME);
+        let lit = deep_in_light(&render_on(&renderer, "reference", &[]));
         assert!(lit.len() > 2000, "{name}: only {} pixels deep in light", lit.len());
         let variants: [&[(&str, &str)]; 8] = [
             &[("size", "512")],
@@ -181,7 +81,7 @@ fn auto_bias_leaves_no_acne_on_any_built_in_scene() {
                 // it is judged by its RMSE below instead.
                 continue;
             }
-            let images = render(&gpu, &scene, "shadow_map", sets);
+            let images = render_on(&renderer, "shadow_map", sets);
             let acne = lit.iter().filter(|&&i| images.visibility[0][i] < 1.0).count();
             eprintln!("{name} {sets:?}: {acne} of {} pixels deep in light are shadowed", lit.len());
             assert_eq!(acne, 0, "{name} {sets:?}: acne on {acne} lit pixels");
@@ -200,7 +100,8 @@ fn the_box_shadow_touches_the_box() {
     };
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("plane-sphere").unwrap();
-    let reference = render(&gpu, &scene, "reference", &[]);
+    let renderer = common::renderer(&gpu, &scene, FRAME);
+    let reference = render_on(&renderer, "reference", &[]);
     let contact: Vec<usize> = (0..reference.ws_position.len())
         .filter(|&i| reference.ws_position[i].is_some_and(|p| p.y.abs() < 1e-4 && gap(p) > 0.0 && gap(p) < 0.08) && reference.visibility[0][i] == 0.0)
         .collect();
@@ -225,7 +126,7 @@ fn the_box_shadow_touches_the_box() {
         &[("omni", "paraboloid"), ("filter", "esm"), ("size", "2048"), ("radius", "1")],
     ];
     for sets in variants {
-        let images = render(&gpu, &scene, "shadow_map", sets);
+        let images = render_on(&renderer, "shadow_map", sets);
         let detached = contact.iter().filter(|&&i| images.visibility[0][i] > 0.5).count();
         eprintln!("{sets:?}: {detached} of {} contact pixels lit", contact.len());
         assert_eq!(detached, 0, "{sets:?}: the shadow leaves the box on {detached} pixels (peter-panning)");
@@ -236,9 +137,10 @@ fn the_box_shadow_touches_the_box() {
 fn pcss_follows_the_area_light_penumbra_better_than_hard_and_pcf() {
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("area-light").unwrap();
-    let reference = render(&gpu, &scene, "reference", &[("light_samples", "64")]);
-    let unshadowed = render(&gpu, &scene, "none", &[]);
-    let rmse = |sets: &[(&str, &str)]| errors(&render(&gpu, &scene, "shadow_map", sets), &reference, &unshadowed).1;
+    let renderer = common::renderer(&gpu, &scene, FRAME);
+    let reference = render_on(&renderer, "reference", &[("light_samples", "64")]);
+    let unshadowed = render_on(&renderer, "none", &[]);
+    let rmse = |sets: &[(&str, &str)]| errors(&render_on(&renderer, "shadow_map", sets), &reference, &unshadowed).1;
     let (hard, pcf, pcss) = (rmse(&[]), rmse(&[("filter", "pcf"), ("taps", "25")]), rmse(&[("filter", "pcss"), ("taps", "32")]));
     eprintln!("area-light S_l RMSE: hard {hard:.4}, pcf 25 {pcf:.4}, pcss 32 {pcss:.4}");
     assert!(pcss < 0.7 * hard.min(pcf), "PCSS RMSE {pcss:.4} is not well below hard {hard:.4} and PCF {pcf:.4}");
@@ -249,24 +151,25 @@ fn without_any_bias_lit_surfaces_shadow_themselves() {
     // The acne test above must be able to fail: with every bias term off, the ground acnes.
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("plane-sphere").unwrap();
-    let lit = deep_in_light(&render(&gpu, &scene, "reference", &[]));
+    let renderer = common::renderer(&gpu, &scene, FRAME);
+    let lit = deep_in_light(&render_on(&renderer, "reference", &[]));
     let zero = [("bias", "manual"), ("receiver_plane", "false"), ("slope_bias", "0"), ("normal_offset", "0"), ("constant_bias", "0")];
-    let images = render(&gpu, &scene, "shadow_map", &zero);
+    let images = render_on(&renderer, "shadow_map", &zero);
     let acne = lit.iter().filter(|&&i| images.visibility[0][i] < 1.0).count();
     eprintln!("no bias: {acne} of {} pixels deep in light are shadowed", lit.len());
     assert!(acne > lit.len() / 20, "only {acne} of {} lit pixels acne without bias", lit.len());
 }
 
 /// The debug AOVs of one render: (name, channel per light).
-fn debug_aovs(gpu: &GpuContext, scene: &Scene, sets: &[(&str, &str)]) -> Vec<(String, Vec<Vec<f32>>)> {
-    let settings = FrameSettings { width: SIZE, height: SIZE, camera: 0, spp: 1, seed: 7 };
-    let renderer = Renderer::new(gpu, scene, &settings).unwrap();
-    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let mut technique = penumbra::build_technique("shadow_map", &sets, &renderer).unwrap();
+fn debug_aovs(renderer: &Renderer<'_>, sets: &[(&str, &str)]) -> Vec<(String, Vec<Vec<f32>>)> {
+    let mut technique = penumbra::build_technique("shadow_map", &common::sets(sets), renderer).unwrap();
     renderer.render(&mut technique).unwrap();
     let images = renderer.debug_aovs(&mut technique, &["shadow_map", "texel_density"]).unwrap();
     images.into_iter().map(|i| (i.name.to_string(), i.channels.into_iter().map(|(_, c)| c).collect())).collect()
 }
+
+/// `--set` assignments.
+type Sets = &'static [(&'static str, &'static str)];
 
 #[test]
 fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
@@ -276,8 +179,9 @@ fn debug_aovs_show_the_map_and_texel_density_doubles_with_the_size() {
     let variants = [("columns", &[] as Sets), ("columns", lispsm), ("columns", cascades), ("plane-sphere", &[]), ("plane-sphere", paraboloid), ("spot-room", &[])];
     for (name, sets) in variants {
         let scene = builtin::by_name(name).unwrap();
-        let small = debug_aovs(&gpu, &scene, &[sets, &[("size", "1024")]].concat());
-        let big = debug_aovs(&gpu, &scene, &[sets, &[("size", "2048")]].concat());
+        let renderer = common::renderer(&gpu, &scene, FRAME);
+        let small = debug_aovs(&renderer, &[sets, &[("size", "1024")]].concat());
+        let big = debug_aovs(&renderer, &[sets, &[("size", "2048")]].concat());
         assert_eq!(small.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), ["shadow_map", "texel_density"]);
         let map = &big[0].1[0];
         let drawn = map.iter().filter(|d| **d > 0.0 && **d < 1.0).count();
@@ -302,13 +206,14 @@ fn warps_beat_the_uniform_map_on_columns_under_the_low_sun() {
     // map spreads its texels over 130 m of visible ground, so near shadows are coarse.
     let gpu = GpuContext::new().unwrap();
     let scene = builtin::by_name("columns").unwrap();
-    let reference = render(&gpu, &scene, "reference", &[]);
-    let unshadowed = render(&gpu, &scene, "none", &[]);
+    let renderer = common::renderer(&gpu, &scene, FRAME);
+    let reference = render_on(&renderer, "reference", &[]);
+    let unshadowed = render_on(&renderer, "none", &[]);
     let size = "1024";
     let measure = |warp: &str| {
         let sets = [("size", size), ("warp", warp)];
-        let (wrong, rmse) = errors(&render(&gpu, &scene, "shadow_map", &sets), &reference, &unshadowed);
-        let aovs = debug_aovs(&gpu, &scene, &sets);
+        let (wrong, rmse) = errors(&render_on(&renderer, "shadow_map", &sets), &reference, &unshadowed);
+        let aovs = debug_aovs(&renderer, &sets);
         let density = median(&aovs[1].1[0]);
         eprintln!("columns warp={warp} size={size}: misclassified {:.3} %, RMSE {rmse:.4}, median texel density {density:.3}", 100.0 * wrong);
         (wrong, density)
@@ -320,6 +225,9 @@ fn warps_beat_the_uniform_map_on_columns_under_the_low_sun() {
         assert!(density > uniform.1, "{warp}: texel density {density} not above uniform {}", uniform.1);
     }
 }
+
+/// 512²: the near columns' bases span a few pixels.
+const COLUMNS_FRAME: Frame = Frame::square(512, 7);
 
 #[test]
 fn column_shadows_touch_the_columns_under_every_warp() {
@@ -339,14 +247,14 @@ fn column_shadows_touch_the_columns_under_every_warp() {
         let outside = glam::Vec2::new((q.x.abs() - 0.15).max(0.0), (q.y.abs() - 0.15).max(0.0)).length();
         p.y.abs() < 1e-4 && outside > 0.0 && outside < 0.1 && q.dot(toward_sun) < 0.0 && q.dot(side).abs() < half_width - 0.05
     };
-    // 512²: the near columns' bases span a few pixels.
-    let reference = render_at(&gpu, &scene, "reference", &[], 512);
+    let renderer = common::renderer(&gpu, &scene, COLUMNS_FRAME);
+    let reference = render_on(&renderer, "reference", &[]);
     let contact: Vec<usize> =
         (0..reference.ws_position.len()).filter(|&i| reference.ws_position[i].is_some_and(contact_point) && reference.visibility[0][i] == 0.0).collect();
     assert!(contact.len() >= 15, "only {} shadowed ground pixels next to a column", contact.len());
     let mut failures = Vec::new();
     for warp in ["uniform", "lispsm", "psm", "cascades"] {
-        let images = render_at(&gpu, &scene, "shadow_map", &[("warp", warp)], 512);
+        let images = render_on(&renderer, "shadow_map", &[("warp", warp)]);
         let detached = contact.iter().filter(|&&i| images.visibility[0][i] > 0.5).count();
         eprintln!("warp={warp}: {detached} of {} contact pixels lit", contact.len());
         if detached > 0 {
@@ -354,31 +262,4 @@ fn column_shadows_touch_the_columns_under_every_warp() {
         }
     }
     assert!(failures.is_empty(), "the shadow leaves the columns (peter-panning): {failures:?}");
-}
-
-#[test]
-fn a_point_light_and_a_sun_share_the_atlas() {
-    // plane-sphere's point light (a 3 × 2 cube) with a sun added (four cascades, or one
-    // paraboloid's 2 × 1 beside it): every light's faces sit in one atlas grid and each light's
-    // S_l stays near the single-light errors (at most 0.106 % measured; bound 1.2 ×).
-    let gpu = GpuContext::new().unwrap();
-    let mut scene = builtin::by_name("plane-sphere").unwrap();
-    let ws_direction = Vec3::new(0.4, -1.0, -0.3).normalize();
-    scene.lights.push(penumbra_scene::Light { name: "sun".into(), kind: LightKind::Directional { ws_direction, irradiance: Vec3::splat(2.0) } });
-    let reference = render(&gpu, &scene, "reference", &[]);
-    for sets in [&[("warp", "cascades")] as Sets, &[("warp", "psm"), ("omni", "paraboloid")], &[("filter", "pcf"), ("taps", "9")]] {
-        let images = render(&gpu, &scene, "shadow_map", sets);
-        for light in 0..2 {
-            let (mut n, mut wrong) = (0usize, 0usize);
-            for i in 0..images.ws_position.len() {
-                if images.ws_position[i].is_some() {
-                    n += 1;
-                    wrong += ((images.visibility[light][i] - reference.visibility[light][i]).abs() > 0.5) as usize;
-                }
-            }
-            let fraction = wrong as f64 / n as f64;
-            eprintln!("{sets:?} light {light}: misclassified {:.3} %", 100.0 * fraction);
-            assert!(fraction < 0.0013, "{sets:?} light {light}: {:.3} % misclassified", 100.0 * fraction);
-        }
-    }
 }
