@@ -150,7 +150,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let params = desc.parse(&sets)?;
     desc.check(&params, &scene)?;
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: args.view.camera, spp: 1, seed: 0 };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: 1, seed: 0, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let mut technique = desc.build(params, &renderer)?;
 

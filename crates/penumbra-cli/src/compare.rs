@@ -182,7 +182,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     crate::outputs::check_writable("--out", &args.out.join("report.html"))?;
 
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let progress = indicatif::ProgressBar::new(entries.len() as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg:30} {bar:30} {pos}/{len} techniques").expect("valid template"));

@@ -88,7 +88,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let debug_kinds = technique_aovs(&outputs, desc)?;
 
     let gpu = penumbra_gpu::GpuContext::new()?;
-    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed };
+    let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
     let mut technique = desc.build(params, &renderer)?;
     let frame = renderer.render(&mut technique)?;

@@ -28,6 +28,28 @@ pub struct ViewOptions {
     /// Constant ambient radiance added as ρ·ambient (overrides the scene's; default none).
     #[arg(long, allow_negative_numbers = true)]
     pub ambient: Option<f32>,
+    /// Where shadows are decided on meshes with smooth vertex normals: offset, from the surface
+    /// those normals describe (Hanika 2021; no dark notches near the terminator), or raw, from
+    /// the flat triangles themselves (the pure geometric truth). Flat meshes are alike in both.
+    #[arg(long, value_enum, default_value_t = TerminatorArg::Offset)]
+    pub terminator: TerminatorArg,
+}
+
+/// `--terminator`'s words.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TerminatorArg {
+    #[default]
+    Offset,
+    Raw,
+}
+
+impl From<TerminatorArg> for penumbra::frame::Terminator {
+    fn from(arg: TerminatorArg) -> Self {
+        match arg {
+            TerminatorArg::Offset => penumbra::frame::Terminator::Offset,
+            TerminatorArg::Raw => penumbra::frame::Terminator::Raw,
+        }
+    }
 }
 
 impl ViewOptions {

@@ -28,8 +28,12 @@ pub fn shadow_point(vertices: [Vec3; 3], normals: [Vec3; 3], barycentrics: [f32;
     p + shadow_offset(p, vertices, normals, barycentrics)
 }
 
-/// `shadow_point` − p, for a point p of the triangle.
+/// `shadow_point` − p, for a point p of the triangle; exactly zero for a flat triangle (three
+/// equal normals), whatever the rounding of p.
 pub fn shadow_offset(p: Vec3, vertices: [Vec3; 3], normals: [Vec3; 3], barycentrics: [f32; 3]) -> Vec3 {
+    if normals[0] == normals[1] && normals[1] == normals[2] {
+        return Vec3::ZERO;
+    }
     (0..3).map(|i| barycentrics[i] * (vertices[i] - p).dot(normals[i]).max(0.0) * normals[i]).sum()
 }
 

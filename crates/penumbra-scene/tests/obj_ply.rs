@@ -100,10 +100,17 @@ fn a_material_library_outside_the_folder_is_refused_unless_allowed() {
 
 #[test]
 fn a_nan_ply_vertex_is_named_by_its_index_and_value() {
+    // Binary: ASCII PLY readers refuse "nan" themselves.
     let dir = common::temp_dir("ply_nan");
-    let ply = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
-               element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 nan 0\n3 0 1 2\n";
-    let message = parse_message(penumbra_scene::load(&write(&dir, "nan.ply", ply.as_bytes())));
+    let header = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                  element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    let mut bytes = header.as_bytes().to_vec();
+    for v in [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, f32::NAN, 0.0f32]] {
+        v.iter().for_each(|x| bytes.extend(x.to_le_bytes()));
+    }
+    bytes.push(3);
+    [0i32, 1, 2].iter().for_each(|i| bytes.extend(i.to_le_bytes()));
+    let message = parse_message(penumbra_scene::load(&write(&dir, "nan.ply", &bytes)));
     assert!(message.contains("vertex 2 has a non-finite position (0, NaN, 0)"), "{message}");
 }
 

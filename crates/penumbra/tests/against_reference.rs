@@ -9,6 +9,7 @@
 
 mod common;
 
+use penumbra::frame::Terminator;
 use common::{Frame, scenes};
 use penumbra::{FrameImages, Params, Renderer, TechniqueDesc};
 use penumbra_gpu::GpuContext;
@@ -120,7 +121,7 @@ fn parse_row(text: &str, line: usize) -> Result<Row, String> {
         return Err(format!("no test scene '{scene}'; known: {}", scenes::names().join(", ")));
     }
     let (width, height) = size.split_once('x').ok_or_else(|| format!("size '{size}' is not WxH"))?;
-    let frame = Frame { width: number("width", width)?, height: number("height", height)?, seed: number("seed", seed)? };
+    let frame = Frame { width: number("width", width)?, height: number("height", height)?, seed: number("seed", seed)?, terminator: Terminator::Offset };
     let technique = penumbra::registry::find(technique).map_err(|e| e.to_string())?;
     let sets = assignments(sets)?;
     let params = technique.parse(&sets).map_err(|e| e.to_string())?;

@@ -44,7 +44,7 @@ static BOTH: std::sync::LazyLock<TechniqueDesc> =
 fn undeclared_frame_inputs_are_errors() {
     let gpu = GpuContext::new().unwrap();
     let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
-    let renderer = Renderer::new(&gpu, &scene, &FrameSettings { width: 16, height: 16, camera: 0, spp: 1, seed: 0 }).unwrap();
+    let renderer = Renderer::new(&gpu, &scene, &FrameSettings { width: 16, height: 16, camera: 0, spp: 1, seed: 0, terminator: Default::default() }).unwrap();
     let built = |desc: &'static TechniqueDesc| desc.build(desc.parse(&[]).unwrap(), &renderer);
     let e = built(&UNDECLARED).err().expect("the depth-stencil is not declared");
     assert!(e.to_string().contains("camera depth-stencil") && e.to_string().contains("undeclared"), "{e}");

@@ -6,6 +6,7 @@
 
 mod common;
 
+use penumbra::frame::Terminator;
 use common::scenes::{self, SceneBuilder};
 use common::{Frame, render};
 use glam::{Quat, Vec3};
@@ -41,19 +42,23 @@ fn everything_but_the_planar_receivers_keeps_the_unshadowed_term() {
     // reference does shadow there.
     let gpu = GpuContext::new().unwrap();
     let scene = scenes::by_name("planar-receivers").unwrap();
-    let frame = Frame { width: 128, height: 96, seed: 7 };
+    let frame = Frame { width: 128, height: 96, seed: 7, terminator: Terminator::Offset };
     let planar = render(&gpu, &scene, frame, "planar_projection", &[]);
     let none = render(&gpu, &scene, frame, "none", &[]);
     let reference = render(&gpu, &scene, frame, "reference", &[]);
     let mask = common::planar_receivers(&scene, &planar);
     let off_receivers: Vec<bool> = mask.iter().map(|m| !m).collect();
+    let mut missed_shadows = 0;
     for l in 0..scene.lights.len() {
         let differing = (0..mask.len()).filter(|&i| off_receivers[i] && planar.visibility[l][i] != none.visibility[l][i]).count();
         assert_eq!(differing, 0, "light {l}: off the receivers, S_l must be the unshadowed term");
         let missed = Agreement::measure(&planar.visibility[l], &reference.visibility[l], &off_receivers);
         eprintln!("light {l}: {} false-lit pixels off the planar receivers", missed.false_lit);
-        assert!(missed.false_lit > 0, "light {l}: the curved surfaces' missing shadows must show");
+        missed_shadows += missed.false_lit;
     }
+    // The spot lights the balls and the bunny so that, with the terminator offset, they cast
+    // nothing onto themselves at this size; the sun and the point light still show the limit.
+    assert!(missed_shadows > 0, "the curved surfaces' missing shadows must show");
 }
 
 /// Planar projection and the reference on one small scene, and the planar-receiver mask.
@@ -101,7 +106,7 @@ fn a_light_below_the_top_of_an_object_casts_no_anti_shadow() {
 fn named_receivers_limit_the_shadows_to_those_meshes() {
     let gpu = GpuContext::new().unwrap();
     let scene = scenes::by_name("planar-receivers").unwrap();
-    let frame = Frame { width: 96, height: 72, seed: 7 };
+    let frame = Frame { width: 96, height: 72, seed: 7, terminator: Terminator::Offset };
     let all = render(&gpu, &scene, frame, "planar_projection", &[]);
     let ground_only = render(&gpu, &scene, frame, "planar_projection", &[("receivers", "ground")]);
     let none = render(&gpu, &scene, frame, "none", &[]);

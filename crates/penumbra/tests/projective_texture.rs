@@ -5,6 +5,7 @@
 
 mod common;
 
+use penumbra::frame::Terminator;
 use common::scenes::{self, SceneBuilder};
 use common::{Frame, render};
 use glam::{Quat, Vec3};
@@ -13,7 +14,7 @@ use penumbra_gpu::GpuContext;
 use penumbra_scene::{LightKind, Scene, shapes};
 
 /// The frame of the bounds rows.
-const FRAME: Frame = Frame { width: 256, height: 192, seed: 7 };
+const FRAME: Frame = Frame { width: 256, height: 192, seed: 7, terminator: Terminator::Offset };
 
 /// The mean absolute error of light `light`'s S_l over the foreground pixels.
 fn mae(technique: &FrameImages, reference: &FrameImages, light: usize) -> f64 {

@@ -31,7 +31,8 @@ struct Light {
 
 // xyz: world-space position; w: 1 where a surface was drawn, 0 for background.
 @group(0) @binding(1) var gbuffer_position: texture_2d<f32>;
-// xyz: world-space unit shading normal, facing the camera.
+// xyz: world-space unit shading normal, facing the camera; w: the shadow offset h (shadows are
+// decided at position + h · normal, penumbra_scene::terminator; 0 with --terminator raw).
 @group(0) @binding(2) var gbuffer_normal: texture_2d<f32>;
 // rgb: albedo ρ; a: the index of the mesh drawn (exact in f32 below 2^24 meshes).
 @group(0) @binding(3) var gbuffer_albedo: texture_2d<f32>;
@@ -44,14 +45,22 @@ struct Light {
 struct Surface {
     ws_position: vec3<f32>,
     ws_normal: vec3<f32>,
+    // The shadow offset h along the normal (the G-buffer normal's w).
+    shadow_offset: f32,
     // false for background pixels.
     valid: bool,
 };
 
 fn load_surface(pixel: vec2<u32>) -> Surface {
     let p = textureLoad(gbuffer_position, pixel, 0);
-    let n = textureLoad(gbuffer_normal, pixel, 0).xyz;
-    return Surface(p.xyz, n, p.w > 0.5);
+    let n = textureLoad(gbuffer_normal, pixel, 0);
+    return Surface(p.xyz, n.xyz, n.w, p.w > 0.5);
+}
+
+// Where the surface's shadows are decided: the point its vertex normals describe
+// (`--terminator offset`), or the surface point itself.
+fn shadow_point(surface: Surface) -> vec3<f32> {
+    return surface.ws_position + surface.shadow_offset * surface.ws_normal;
 }
 
 // The mesh the camera sees at `pixel` (background: undefined; check load_surface first).

@@ -51,6 +51,10 @@ fn fs_gbuffer_offset(in: VertexOut, @builtin(front_facing) front_facing: bool, @
     let na = side * vertex_normal(i.x);
     let nb = side * vertex_normal(i.y);
     let nc = side * vertex_normal(i.z);
+    // A flat triangle's point stays put, exactly (its tangent planes hold it).
+    if all(na == nb) && all(nb == nc) {
+        return out;
+    }
     let p = in.ws_position;
     let bary = barycentrics(p, a, b, c);
     let offset = bary.x * max(dot(a - p, na), 0.0) * na + bary.y * max(dot(b - p, nb), 0.0) * nb + bary.z * max(dot(c - p, nc), 0.0) * nc;

@@ -447,19 +447,21 @@ fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
         return point.s;
     }
     let surface = point.surface;
-    let to_light = to_map_light(surface.ws_position);
+    // The receiver offset that matches the reference's shadow rays (--terminator).
+    let receiver = shadow_point(surface);
+    let to_light = to_map_light(receiver);
     if is_area_light(light) && dot(surface.ws_normal, to_light) <= 0.0 {
         // The map is a hard approximation from the light's centre. With the centre below this
         // surface's horizon the part of the light above it is seen past the surface's own
         // object, which the centre's map would report as a shadow.
         return 1.0;
     }
-    let face = face_of(surface.ws_position);
-    let s = filtered(lookup_at(face, surface.ws_position, surface.ws_normal, to_light), pixel);
-    let blend = cascade_blend(surface.ws_position, face);
+    let face = face_of(receiver);
+    let s = filtered(lookup_at(face, receiver, surface.ws_normal, to_light), pixel);
+    let blend = cascade_blend(receiver, face);
     if blend > 0.0 {
         // Fade into the next cascade, so the switch in resolution leaves no visible seam.
-        return mix(s, filtered(lookup_at(face + 1u, surface.ws_position, surface.ws_normal, to_light), pixel), blend);
+        return mix(s, filtered(lookup_at(face + 1u, receiver, surface.ws_normal, to_light), pixel), blend);
     }
     return s;
 }

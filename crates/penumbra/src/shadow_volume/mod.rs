@@ -77,6 +77,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     shaders: || {
         vec![
             ("shadow_volume/volume", passes::volume_source()),
+            ("shadow_volume/volume_offset", passes::volume_offset_source()),
             ("shadow_volume/resolve", passes::resolve_source()),
             ("shadow_volume/extract", gpu_extract::source()),
             ("shadow_volume/debug", debug::source()),

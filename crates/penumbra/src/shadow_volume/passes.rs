@@ -3,7 +3,7 @@
 
 use super::Far;
 use crate::Error;
-use crate::frame::{CameraDepthStencil, visibility_pipeline};
+use crate::frame::{CameraDepthStencil, Terminator, visibility_pipeline};
 use crate::technique::FrameResources;
 use penumbra_gpu::PassTimestamps;
 use penumbra_gpu::layout::{self, SCREEN};
@@ -11,6 +11,13 @@ use penumbra_gpu::wgpu;
 
 pub fn volume_source() -> String {
     crate::shaders::camera_source(include_str!("volume.wgsl"))
+}
+
+/// The volume pass with `--terminator offset`: also the G-buffer (group 0) and
+/// `fs_volume_offset`, which moves each fragment's depth by the pixel's shadow offset.
+pub fn volume_offset_source() -> String {
+    let shared = crate::shaders::shared_constants();
+    [shared.as_str(), crate::shaders::FRAME_UNIFORM, crate::shaders::FRAME, include_str!("volume.wgsl"), include_str!("volume_offset.wgsl")].join("\n")
 }
 
 pub fn resolve_source() -> String {
@@ -70,6 +77,9 @@ fn stencil_state(zfail: bool) -> wgpu::StencilState {
     wgpu::StencilState { front, back, read_mask: 0xff, write_mask: 0xff }
 }
 
+/// The volume bias in units of the float depth's precision at the face.
+const VOLUME_BIAS_UNITS: i32 = 16;
+
 /// Pushes every volume face back from the camera (reversed-Z: smaller is farther) by 16 units of
 /// the float depth's precision at the face, about 2·10⁻⁶ of its depth. Near the terminator a
 /// lit face and the side quad of its own silhouette edge are nearly coplanar: the quad lies
@@ -79,14 +89,31 @@ fn stencil_state(zfail: bool) -> wgpu::StencilState {
 /// already resolves those ties backwards. The caps stay rejected, and shadow boundaries move
 /// by a few micrometres.
 fn volume_bias(format: wgpu::TextureFormat) -> wgpu::DepthBiasState {
-    let constant = if format == wgpu::TextureFormat::Depth32FloatStencil8 { -16 } else { 0 };
+    let constant = if format == wgpu::TextureFormat::Depth32FloatStencil8 { -VOLUME_BIAS_UNITS } else { 0 };
     wgpu::DepthBiasState { constant, slope_scale: 0.0, clamp: 0.0 }
+}
+
+/// The same bias as a fraction of a fragment's depth, for the pass that writes its own depth
+/// (a float's unit at depth z is within a factor 2 of z · 2⁻²³).
+fn volume_bias_relative(format: wgpu::TextureFormat) -> f64 {
+    if format == wgpu::TextureFormat::Depth32FloatStencil8 { VOLUME_BIAS_UNITS as f64 * (2f64).powi(-23) } else { 0.0 }
 }
 
 impl Passes {
     pub fn new(setup: &FrameResources<'_>, depth_stencil: &CameraDepthStencil, far: Far) -> Result<Passes, Error> {
         let device = &setup.gpu.device;
-        let module = penumbra_gpu::shader_module(device, "shadow_volume volume", &volume_source());
+        let offset = setup.settings.terminator == Terminator::Offset;
+        let source = if offset { volume_offset_source() } else { volume_source() };
+        let module = penumbra_gpu::shader_module(device, "shadow_volume volume", &source);
+        let bias_constants = [("VOLUME_BIAS_RELATIVE", volume_bias_relative(depth_stencil.format))];
+        // With the terminator offset the fragment writes its own depth, bias included.
+        let fragment = offset.then(|| wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_volume_offset"),
+            compilation_options: wgpu::PipelineCompilationOptions { constants: &bias_constants, ..Default::default() },
+            targets: &[],
+        });
+        let bias = if offset { wgpu::DepthBiasState::default() } else { volume_bias(depth_stencil.format) };
         // Group 0 for the frame uniform's camera transform, which the G-buffer drew through.
         let layout = layout::pipeline_layout(device, "shadow_volume volumes", &[Some(&setup.bindings.frame_layout)]);
         let stream_attributes = wgpu::vertex_attr_array![0 => Float32x4];
@@ -115,10 +142,10 @@ impl Passes {
                     // A light cap copies its caster face's vertices, and the G-buffer and the cap go
                     // through the same `@invariant` camera transform, so both rasterise to the same
                     // depth and GREATER rejects the cap, keeping lit faces out of their own volume.
-                    bias: volume_bias(depth_stencil.format),
+                    bias,
                 }),
                 multisample: Default::default(),
-                fragment: None,
+                fragment: fragment.clone(),
                 multiview_mask: None,
                 cache: None,
             })

@@ -9,25 +9,33 @@ pub mod scenes;
 
 use glam::Vec4;
 use penumbra::planar_projection::receivers::{self, ReceiverSettings, Selection};
+use penumbra::frame::Terminator;
 use penumbra::{FrameImages, FrameSettings, Renderer};
 use penumbra_gpu::GpuContext;
 use penumbra_scene::Scene;
 
-/// The size and seed of a test frame, seen from camera 0 with one sample per pixel.
+/// The size, seed and terminator of a test frame, seen from camera 0 with one sample per pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Frame {
     pub width: u32,
     pub height: u32,
     pub seed: u64,
+    /// The CLI's default (`offset`) unless a test asks for `raw`.
+    pub terminator: Terminator,
 }
 
 impl Frame {
     pub const fn square(size: u32, seed: u64) -> Frame {
-        Frame { width: size, height: size, seed }
+        Frame { width: size, height: size, seed, terminator: Terminator::Offset }
+    }
+
+    /// The same frame with shadows decided at the triangles themselves.
+    pub const fn raw(self) -> Frame {
+        Frame { terminator: Terminator::Raw, ..self }
     }
 
     pub fn settings(self) -> FrameSettings {
-        FrameSettings { width: self.width, height: self.height, camera: 0, spp: 1, seed: self.seed }
+        FrameSettings { width: self.width, height: self.height, camera: 0, spp: 1, seed: self.seed, terminator: self.terminator }
     }
 }
 
