@@ -1,7 +1,8 @@
 //! `projective_texture`'s properties on the planar-receiver scene of tests/common/scenes.rs
 //! beyond its bounds against the reference tracer (rows of tests/reference_bounds.txt): error
-//! falling with the texture size, objects that shadow each other but not themselves, and no
-//! back-projection onto receivers behind the light.
+//! falling with the texture size, objects that shadow each other but not themselves, no
+//! back-projection onto receivers behind the light, and no stripes or blobs where the reference
+//! has full light on the built-in scenes.
 
 mod common;
 
@@ -109,4 +110,50 @@ fn receivers_behind_the_light_get_no_back_projected_shadow() {
     eprintln!("{} ceiling pixels, {false_shadows} shadowed; {ground_shadow} shadowed ground pixels", ceiling.len());
     assert!(ceiling.len() > 3_000 && ground_shadow > 300, "the view must hold the ceiling and the box's shadow");
     assert_eq!(false_shadows, 0, "nothing lies between the light and the ceiling");
+}
+
+/// Pixels that `projective_texture` shadows (S < 0.5) although the reference gives them the
+/// whole light (S ≥ 0.999) and so does the reference at every pixel within `RIM` of them:
+/// false shadows away from any shadow edge. A shadow edge in the wrong place by a texel shows at
+/// the rim of a real shadow; the stripes, streaks and blobs of a receiver reading the ground
+/// behind it as its occluder lie in the open.
+fn open_false_shadows(technique: &[f32], reference: &[f32], width: usize) -> usize {
+    const RIM: i64 = 2;
+    let height = (reference.len() / width) as i64;
+    let lit = |x: i64, y: i64| !(0..width as i64).contains(&x) || !(0..height).contains(&y) || reference[y as usize * width + x as usize] >= 0.999;
+    (0..reference.len())
+        .filter(|&i| {
+            let (x, y) = ((i % width) as i64, (i / width) as i64);
+            technique[i] < 0.5 && (-RIM..=RIM).all(|dy| (-RIM..=RIM).all(|dx| lit(x + dx, y + dy)))
+        })
+        .count()
+}
+
+#[test]
+fn no_stripes_or_blobs_where_the_reference_is_lit() {
+    // The built-in scenes at their default parameters, as the README's report shows them. Without
+    // the in-front test (`occludes` in projective_texture.wgsl; ids.wgsl stores each texel's
+    // depth) a box's side or a sphere near its terminator, which the light grazes, reads the ground
+    // behind it as its occluder: on lavapipe 193 open false shadows on area-light, 51 on cornell,
+    // 36 on spot-room, 4 on mesh-on-plane and 6 on plane-sphere. What is left are lines where a floor seen at a grazing angle from the
+    // light meets an edge of a box (cornell 18, spot-room 9 on lavapipe): each texel is wider
+    // than the gap; with `size=4096` they are 1 and 3.
+    const BOUNDS: &[(&str, usize)] = &[("area-light", 0), ("plane-sphere", 0), ("mesh-on-plane", 0), ("cornell", 24), ("spot-room", 12)];
+    let gpu = GpuContext::new().unwrap();
+    let frame = Frame::square(192, 7);
+    let mut failures = Vec::new();
+    for &(name, bound) in BOUNDS {
+        let scene = scenes::by_name(name).unwrap();
+        let renderer = common::renderer(&gpu, &scene, frame);
+        let reference = common::render_on(&renderer, "reference", &[]);
+        let images = common::render_on(&renderer, "projective_texture", &[]);
+        for light in 0..scene.lights.len() {
+            let open = open_false_shadows(&images.visibility[light], &reference.visibility[light], frame.width as usize);
+            eprintln!("{name}, light {light}: {open} open false shadows (bound {bound})");
+            if open > bound {
+                failures.push(format!("{name}, light {light}: {open} > {bound}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "false shadows in the open: {failures:?}");
 }
