@@ -32,6 +32,7 @@ pub struct RaysArgs {
     /// Camera image size: one shadow ray per visible pixel.
     #[arg(long, default_value_t = 1024)]
     pub width: u32,
+    /// Camera image height in pixels.
     #[arg(long, default_value_t = 1024)]
     pub height: u32,
     /// Index of the light the rays go to.
@@ -61,8 +62,10 @@ pub struct FrameBenchArgs {
     /// A technique parameter, KEY=VALUE; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Frame width in pixels.
     #[arg(long, default_value_t = 1920)]
     pub width: u32,
+    /// Frame height in pixels.
     #[arg(long, default_value_t = 1080)]
     pub height: u32,
     /// Timed frames (after the warm-up frames).
