@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{invalid_message, parse_message};
+use common::parse_message;
 use glam::Vec3;
 use penumbra_scene::shapes::face_normal;
 use penumbra_scene::{AreaShape, LightKind, Scene};

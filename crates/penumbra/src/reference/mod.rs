@@ -40,7 +40,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CpuGbuffer],
     check_scene: crate::technique::any_scene,
-    applies: applies,
+    applies,
     baseline: false,
     shaders: Vec::new,
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),

@@ -72,7 +72,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     debug_aovs: debug::AOVS,
     frame_inputs: &[FrameInput::CameraDepthStencil],
     check_scene: crate::technique::any_scene,
-    applies: applies,
+    applies,
     baseline: false,
     shaders: || {
         vec![
