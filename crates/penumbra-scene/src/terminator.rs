@@ -5,7 +5,8 @@
 //! the point the vertex normals describe: the surface point moved out to each vertex's tangent
 //! plane, weighted by its barycentric coordinates. A flat triangle's point does not move.
 //!
-//! WGSL twin: `shadow_point` in penumbra's `frame/gbuffer.wgsl`.
+//! WGSL twin: `fs_gbuffer_offset` in penumbra's `frame/gbuffer_terminator.wgsl` (the offset h
+//! along the shading normal, which `shadow_point` in `common/frame.wgsl` applies).
 
 use glam::Vec3;
 
