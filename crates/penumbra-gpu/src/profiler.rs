@@ -50,8 +50,9 @@ pub struct PassProfiler {
     queries: Option<wgpu::QuerySet>,
     capacity: u32,
     labels: Vec<String>,
-    /// Wall-clock milliseconds per pass (wall-clock mode) and for CPU sections (both modes).
-    wall_ms: Vec<Option<f64>>,
+    /// Milliseconds measured on the host: per pass in wall-clock mode, for CPU sections in
+    /// both modes, and times measured elsewhere ([`PassProfiler::add_measured`]).
+    wall_ms: Vec<Option<(f64, TimingSource)>>,
 }
 
 impl PassProfiler {
@@ -92,7 +93,7 @@ impl PassProfiler {
         ctx.queue.submit([encoder.finish()]);
         if self.queries.is_none() {
             ctx.wait_idle()?;
-            self.wall_ms.push(Some(start.elapsed().as_secs_f64() * 1e3));
+            self.wall_ms.push(Some((start.elapsed().as_secs_f64() * 1e3, TimingSource::WallClock)));
         } else {
             self.wall_ms.push(None);
         }
@@ -111,8 +112,19 @@ impl PassProfiler {
         let start = Instant::now();
         let out = work()?;
         self.labels.push(label.to_string());
-        self.wall_ms.push(Some(start.elapsed().as_secs_f64() * 1e3));
+        self.wall_ms.push(Some((start.elapsed().as_secs_f64() * 1e3, TimingSource::WallClock)));
         Ok(out)
+    }
+
+    /// Adds a time measured by another profiler (the sum of a group of passes a technique ran
+    /// under its own profiler, so that the frame's table gets one line for the group).
+    pub fn add_measured(&mut self, label: &str, milliseconds: f64, source: TimingSource) -> Result<(), GpuError> {
+        if self.labels.len() as u32 >= self.capacity {
+            return Err(GpuError::Validation(format!("profiler capacity {} exceeded at '{label}'", self.capacity)));
+        }
+        self.labels.push(label.to_string());
+        self.wall_ms.push(Some((milliseconds, source)));
+        Ok(())
     }
 
     /// Resolves the timestamps and returns every pass's time, in recording order.
@@ -127,7 +139,7 @@ impl PassProfiler {
             .zip(self.wall_ms)
             .enumerate()
             .map(|(i, (label, wall))| match wall {
-                Some(ms) => PassTime { label, milliseconds: ms, source: TimingSource::WallClock },
+                Some((ms, source)) => PassTime { label, milliseconds: ms, source },
                 None => PassTime { label, milliseconds: gpu_ms[i], source: TimingSource::Gpu },
             })
             .collect())

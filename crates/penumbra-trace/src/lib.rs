@@ -15,6 +15,7 @@
 
 pub mod bench;
 pub mod bvh;
+pub mod emitter_points;
 pub mod gbuffer;
 pub mod lights;
 pub mod offset;
@@ -25,6 +26,7 @@ pub mod traced;
 pub mod triangle;
 
 pub use bvh::{Bvh, Hit, PrimRef, Ray};
+pub use emitter_points::{EmitterPoint, PointPattern};
 pub use gbuffer::{LightBuffers, gbuffer_lighting};
 pub use lights::{LightEstimate, ShadingPoint};
 pub use reference::{Progress, ReferenceScene, ReferenceSettings, TraceError};

@@ -3,13 +3,20 @@
 //!
 //! - Punctual lights: S ∈ {0, 1}, and S = 0 without a ray where N·L ≤ 0. The spot cone is in
 //!   the unshadowed irradiance, not in S.
-//! - Area lights: N stratified samples on the emitter (area-uniform). A sample counts when it
-//!   is on the emitter's emitting side and above the receiver's tangent plane; S is the
-//!   unoccluded fraction of the counted samples (0 when none counts) and
-//!   E = (A/N) Σ L_e V cos θ cos θ' / r², the unbiased area-sampling estimator (pdf 1/A)
-//!   whose expectation is [`penumbra_scene::radiometry::area_light_irradiance`].
+//! - Area lights: N stratified samples q_i on the emitter (area-uniform). A sample counts when
+//!   it is on the emitter's emitting side and above the receiver's tangent plane. With the
+//!   irradiance kernel k_i = cos θ cos θ' / r² and visibility V_i ∈ {0, 1},
+//!   E = L_e (A/N) Σ V_i k_i, the unbiased area-sampling estimator (pdf 1/A) whose expectation
+//!   is the shadowed irradiance, and S = Σ V_i k_i / Σ k_i, the ratio of shadowed to
+//!   unshadowed irradiance estimated from the same samples (Heitz, Hill & McGuire 2018,
+//!   "Combining analytic direct illumination and stochastic shadows"). That is the S the frame
+//!   needs: it shades S · E_unshadowed with the closed-form
+//!   [`penumbra_scene::radiometry::area_light_irradiance`], which equals the shadowed
+//!   irradiance only for this S. The unoccluded fraction of the counted samples (the emitter's
+//!   visible area, unweighted) is kept as `visible_area`; both are 0 when no sample counts.
 
 use crate::bvh::{Bvh, Ray};
+use crate::emitter_points::{EmitterPoint, kernel};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
 use crate::sampling::{concentric_disk, stratified_1d, stratified_2d, uniform_triangle};
@@ -21,14 +28,17 @@ use std::f32::consts::PI;
 /// S_l and E_l at a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightEstimate {
-    /// Visible fraction of the light, in [0, 1].
+    /// S_l in [0, 1]: shadowed over unshadowed irradiance (for a punctual light, 0 or 1).
     pub visibility: f32,
+    /// The unoccluded fraction of the light's area above the tangent plane, unweighted (for
+    /// a punctual light, the same as `visibility`).
+    pub visible_area: f32,
     /// Shadowed irradiance [W/m²].
     pub irradiance: Vec3,
 }
 
 impl LightEstimate {
-    const DARK: LightEstimate = LightEstimate { visibility: 0.0, irradiance: Vec3::ZERO };
+    const DARK: LightEstimate = LightEstimate { visibility: 0.0, visible_area: 0.0, irradiance: Vec3::ZERO };
 }
 
 /// A disk and its in-plane frame.
@@ -173,7 +183,7 @@ impl PreparedLight {
         if !visible {
             return LightEstimate::DARK;
         }
-        LightEstimate { visibility: 1.0, irradiance: punctual_irradiance(&self.kind, ws_p, ws_n).unwrap_or(Vec3::ZERO) }
+        LightEstimate { visibility: 1.0, visible_area: 1.0, irradiance: punctual_irradiance(&self.kind, ws_p, ws_n).unwrap_or(Vec3::ZERO) }
     }
 
     /// One shadow ray from `(ws_p, ws_n)` toward the light: for a punctual light the ray
@@ -196,12 +206,54 @@ impl PreparedLight {
         Some(Ray { ws_origin, ws_direction, t_max })
     }
 
+    /// S_l and E_l at `point` from fixed emitter points instead of random samples (the
+    /// reference's `light_points`): one shadow ray to each point whose kernel is positive,
+    /// S = Σ V k / Σ k, E = L_e (A/N) Σ V k with N the points per side. A punctual light
+    /// ignores the points.
+    pub fn estimate_points(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, points: &[EmitterPoint], rng: &mut Pcg32) -> LightEstimate {
+        let Source::Area(emitter) = &self.source else { return self.estimate(bvh, offset, point, 1, rng) };
+        let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
+        let origin = offset.origin(ws_shadow_point, ws_n);
+        let (mut counted, mut unoccluded) = (0u32, 0u32);
+        let (mut shadowed, mut unshadowed) = (0.0f32, 0.0f32);
+        for q in points {
+            let k = kernel(q, ws_p, ws_n);
+            if k <= 0.0 {
+                continue;
+            }
+            counted += 1;
+            unshadowed += k;
+            let blocked = offset.segment(origin, q.ws_position).is_some_and(|(d, t_max)| {
+                bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh)
+            });
+            if !blocked {
+                unoccluded += 1;
+                shadowed += k;
+            }
+        }
+        if counted == 0 {
+            return LightEstimate::DARK;
+        }
+        let per_side = points.len() / (1 + self.two_sided as usize);
+        let area = match emitter {
+            Emitter::Rect { area, .. } | Emitter::Mesh { area, .. } => *area,
+            Emitter::Disk(d) => PI * d.radius * d.radius,
+            Emitter::Sphere { radius, .. } => 4.0 * PI * radius * radius,
+        };
+        LightEstimate {
+            visibility: (shadowed / unshadowed).min(1.0),
+            visible_area: unoccluded as f32 / counted as f32,
+            irradiance: self.radiance * (shadowed * area / per_side.max(1) as f32),
+        }
+    }
+
     fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };
         let origin = offset.origin(ws_shadow_point, ws_n);
         let (mut counted, mut unoccluded) = (0u32, 0u32);
-        let mut sum = 0.0f32;
+        // Σ V_i k_i and Σ k_i (k_i as below, without L_e and A/N, which cancel in S).
+        let (mut shadowed, mut unshadowed) = (0.0f32, 0.0f32);
         for i in 0..samples {
             let s = view.sample(ws_p, self.two_sided, i, samples, rng);
             let to_q = s.ws_q - ws_p;
@@ -211,21 +263,27 @@ impl PreparedLight {
                 continue;
             }
             counted += 1;
+            // cos θ · cos θ' / r² with both cosines still scaled by r: divide by r⁴.
+            let kernel = cos_receiver * s.ws_normal.dot(to_q).abs() / (r2 * r2);
+            unshadowed += kernel;
             let blocked = offset.segment(origin, s.ws_target).is_some_and(|(d, t_max)| {
                 bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh)
             });
             if !blocked {
                 unoccluded += 1;
-                // cos θ · cos θ' / r² with both cosines still scaled by r: divide by r⁴.
-                sum += cos_receiver * s.ws_normal.dot(to_q).abs() / (r2 * r2);
+                shadowed += kernel;
             }
         }
         if counted == 0 {
             return LightEstimate::DARK;
         }
+        let visible_area = unoccluded as f32 / counted as f32;
         LightEstimate {
-            visibility: unoccluded as f32 / counted as f32,
-            irradiance: self.radiance * (sum * view.area() / samples as f32),
+            // Counted samples whose kernels all vanish (an emitter seen exactly edge-on) carry no
+            // irradiance either way; the area fraction is then the only visibility there is.
+            visibility: if unshadowed > 0.0 { (shadowed / unshadowed).min(1.0) } else { visible_area },
+            visible_area,
+            irradiance: self.radiance * (shadowed * view.area() / samples as f32),
         }
     }
 }

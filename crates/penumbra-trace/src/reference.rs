@@ -2,6 +2,7 @@
 //! progress reporting and cancellation.
 
 use crate::bvh::{Bvh, Ray};
+use crate::emitter_points::{EmitterPoint, PointPattern, emitter_points};
 use crate::lights::{LightEstimate, PreparedLight, ShadingPoint};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
@@ -47,6 +48,9 @@ pub struct ReferenceScene<'a> {
     pub bvh: Bvh,
     lights: Vec<PreparedLight>,
     offset: RayOffset,
+    /// Per light, the fixed emitter points it is traced to instead of random samples
+    /// ([`ReferenceScene::with_fixed_points`]); empty for punctual lights and by default.
+    fixed_points: Vec<Vec<EmitterPoint>>,
 }
 
 impl<'a> ReferenceScene<'a> {
@@ -56,7 +60,20 @@ impl<'a> ReferenceScene<'a> {
         let b = bvh.ws_bounds();
         let ws_max_abs = if bvh.triangle_count() == 0 { 0.0 } else { b.min.abs().max(b.max.abs()).max_element() };
         let lights = scene.lights.iter().map(|l| PreparedLight::new(l, scene)).collect();
-        Ok(ReferenceScene { scene, bvh, lights, offset: RayOffset::new(ws_max_abs) })
+        Ok(ReferenceScene { scene, bvh, lights, offset: RayOffset::new(ws_max_abs), fixed_points: Vec::new() })
+    }
+
+    /// Traces every area light to `count` fixed points of `pattern` (for a two-sided light,
+    /// per side) instead of `light_samples` random ones: the points `multi_point` casts from,
+    /// for the same seed, so that the two agree pixel for pixel.
+    pub fn with_fixed_points(mut self, count: u32, pattern: PointPattern, seed: u64) -> Self {
+        self.fixed_points = (self.scene.lights.iter().enumerate())
+            .map(|(l, light)| match &light.kind {
+                penumbra_scene::LightKind::Area(area) => emitter_points(self.scene, area, l, count, pattern, seed),
+                _ => Vec::new(),
+            })
+            .collect();
+        self
     }
 
     pub fn offset(&self) -> &RayOffset {
@@ -71,7 +88,10 @@ impl<'a> ReferenceScene<'a> {
     /// stream (seed, pixel, light + 1, pixel_sample).
     pub fn estimate_light(&self, light: usize, point: &ShadingPoint, pixel: u64, pixel_sample: u64, settings: &ReferenceSettings) -> LightEstimate {
         let mut rng = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, pixel_sample);
-        self.lights[light].estimate(&self.bvh, &self.offset, point, settings.light_samples, &mut rng)
+        match self.fixed_points.get(light) {
+            Some(points) if !points.is_empty() => self.lights[light].estimate_points(&self.bvh, &self.offset, point, points, &mut rng),
+            _ => self.lights[light].estimate(&self.bvh, &self.offset, point, settings.light_samples, &mut rng),
+        }
     }
 
     /// [`PreparedLight::shadow_ray`] for light `light` from pixel `pixel`'s stream.

@@ -78,6 +78,9 @@ pub struct TracedImage {
     pub radiance: Vec<Vec3>,
     /// `visibility[l][pixel]`: S_l averaged over the samples, a background sample counting 1.
     pub visibility: Vec<Vec<f32>>,
+    /// `visible_area[l][pixel]`: the unweighted visible area fraction (LightBuffers'), averaged
+    /// like `visibility`.
+    pub visible_area: Vec<Vec<f32>>,
     /// Distance of the first sample's hit from the eye (perspective) or from the near plane
     /// (orthographic); +inf when no sample hit.
     pub depth: Vec<f32>,
@@ -152,6 +155,7 @@ pub fn render_traced(
         height: camera.height,
         radiance: Vec::with_capacity(pixels.len()),
         visibility: vec![Vec::with_capacity(pixels.len()); lights],
+        visible_area: vec![Vec::with_capacity(pixels.len()); lights],
         depth: Vec::with_capacity(pixels.len()),
         ws_normal: Vec::with_capacity(pixels.len()),
         ws_position: Vec::with_capacity(pixels.len()),
@@ -162,6 +166,7 @@ pub fn render_traced(
         image.ws_normal.push(p.ws_normal);
         image.ws_position.push(p.ws_position);
         p.visibility.into_iter().enumerate().for_each(|(l, s)| image.visibility[l].push(s));
+        p.visible_area.into_iter().enumerate().for_each(|(l, a)| image.visible_area[l].push(a));
     }
     Ok(image)
 }
@@ -169,6 +174,7 @@ pub fn render_traced(
 struct PixelResult {
     radiance: Vec3,
     visibility: Vec<f32>,
+    visible_area: Vec<f32>,
     depth: f32,
     ws_normal: Vec3,
     ws_position: Vec3,
@@ -188,6 +194,7 @@ fn render_pixel(
     let mut out = PixelResult {
         radiance: Vec3::ZERO,
         visibility: vec![0.0; lights],
+        visible_area: vec![0.0; lights],
         depth: f32::INFINITY,
         ws_normal: Vec3::ZERO,
         ws_position: Vec3::ZERO,
@@ -197,6 +204,7 @@ fn render_pixel(
         let ray = camera.ray(pixel + jitter);
         let Some(surface) = primary_hit(reference, &ray) else {
             out.visibility.iter_mut().for_each(|v| *v += 1.0);
+            out.visible_area.iter_mut().for_each(|v| *v += 1.0);
             continue;
         };
         if out.depth == f32::INFINITY {
@@ -213,10 +221,14 @@ fn render_pixel(
             Terminator::Offset => surface.ws_smooth_point,
             Terminator::Raw => surface.ws_position,
         };
-        let point = ShadingPoint { ws_position: surface.ws_position, ws_normal: surface.ws_normal, ws_shadow_point };
+        // Normalised again exactly as G-buffer mode does its input normals, so that both modes
+        // weigh area-light samples by bit-identical cosines.
+        let ws_normal = surface.ws_normal.normalize_or_zero();
+        let point = ShadingPoint { ws_position: surface.ws_position, ws_normal, ws_shadow_point };
         for l in 0..lights {
             let e = reference.estimate_light(l, &point, index as u64, s as u64, &settings.reference);
             out.visibility[l] += e.visibility;
+            out.visible_area[l] += e.visible_area;
             radiance += lambertian_radiance(material.base_color, e.irradiance);
         }
         out.radiance += radiance;
@@ -224,6 +236,7 @@ fn render_pixel(
     let inv = 1.0 / settings.spp as f32;
     out.radiance *= inv;
     out.visibility.iter_mut().for_each(|v| *v *= inv);
+    out.visible_area.iter_mut().for_each(|v| *v *= inv);
     out
 }
 

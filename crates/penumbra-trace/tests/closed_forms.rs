@@ -1,5 +1,6 @@
-//! The reference against closed forms: penumbrae behind straight edges (visible-area
-//! fractions derived below) and unshadowed irradiance of every area-light shape against
+//! The reference against closed forms: penumbrae behind straight edges (S_l as the ratio of
+//! the visible part's irradiance to the whole light's, by Lambert's polygon formula, and the
+//! visible-area fractions derived below) and unshadowed irradiance of every area-light shape against
 //! `penumbra_scene::radiometry`, with statistical tests that use the estimator's own variance
 //! (Mitsuba's `z_test` style) rather than loose constants.
 
@@ -7,7 +8,7 @@ mod common;
 
 use common::{add_area_light, add_emitter_mesh, lighting, mean_and_standard_error, scene};
 use glam::{Quat, Vec3};
-use penumbra_scene::radiometry::area_light_irradiance;
+use penumbra_scene::radiometry::{area_light_irradiance, polygon_projected_solid_angle};
 use penumbra_scene::shapes;
 use penumbra_scene::{AreaShape, LightKind};
 use penumbra_trace::ReferenceScene;
@@ -37,10 +38,22 @@ fn assert_z(values: &[f64], expected: f64, what: &str) {
     }
 }
 
-/// S_l at `p` (normal +Y) from light 0, `REPEATS` times with independent streams.
-fn visibility_samples(reference: &ReferenceScene, p: Vec3, light_samples: u32) -> Vec<f64> {
+/// S_l and the visible area fraction at `p` (normal +Y) from light 0, `REPEATS` times each
+/// with independent streams.
+fn visibility_samples(reference: &ReferenceScene, p: Vec3, light_samples: u32) -> (Vec<f64>, Vec<f64>) {
     let points = vec![(p, Vec3::Y); REPEATS];
-    lighting(reference, &points, light_samples, 7).visibility[0].iter().map(|&s| s as f64).collect()
+    let out = lighting(reference, &points, light_samples, 7);
+    let f64s = |v: &[f32]| v.iter().map(|&s| s as f64).collect();
+    (f64s(&out.visibility[0]), f64s(&out.visible_area[0]))
+}
+
+/// S_l in closed form where the visible part of a planar light is a convex polygon:
+/// its irradiance over the whole light's (both by Lambert's formula, L_e cancels).
+fn irradiance_ratio(p: Vec3, visible: &[Vec3], whole: &[Vec3]) -> f64 {
+    if visible.len() < 3 {
+        return 0.0;
+    }
+    polygon_projected_solid_angle(p, Vec3::Y, visible) as f64 / polygon_projected_solid_angle(p, Vec3::Y, whole) as f64
 }
 
 /// A light of half-width a at height H and a half-plane occluder at height h that covers
@@ -65,20 +78,33 @@ fn straight_edge_under_a_rect_light_gives_the_linear_penumbra() {
     let reference = ReferenceScene::new(&s).expect("a small scene");
     // The penumbra spans x_c ∈ [−a, a]: x ∈ [−w/2, w/2] with width w = 2a · h / (H − h).
     let width = 2.0 * a * occluder_height / (light_height - occluder_height);
+    let corner = |x: f64, z: f64| Vec3::new(x as f32, light_height as f32, z as f32);
+    let whole = [corner(-a, -a), corner(a, -a), corner(a, a), corner(-a, a)];
+    let mut weighted_apart = 0;
     for i in -12..=12 {
         let x = 0.0625 * width * i as f64 + 0.01;
+        let p = Vec3::new(x as f32, 0.0, 0.3);
         let x_c = cut_on_light(x, 0.0, light_height, occluder_height);
-        let expected = ((a - x_c) / (2.0 * a)).clamp(0.0, 1.0);
-        let values = visibility_samples(&reference, Vec3::new(x as f32, 0.0, 0.3), 256);
-        assert_z(&values, expected, &format!("S at x = {x:.3}"));
+        let area_fraction = ((a - x_c) / (2.0 * a)).clamp(0.0, 1.0);
+        // What the receiver sees of the light: the strip X ≥ x_c.
+        let cut = x_c.max(-a);
+        let visible = if cut >= a { vec![] } else { vec![corner(cut, -a), corner(a, -a), corner(a, a), corner(cut, a)] };
+        let expected = irradiance_ratio(p, &visible, &whole);
+        let (s, area) = visibility_samples(&reference, p, 256);
+        assert_z(&s, expected, &format!("S at x = {x:.3}"));
+        assert_z(&area, area_fraction, &format!("visible area at x = {x:.3}"));
+        weighted_apart += ((expected - area_fraction).abs() > 0.01) as usize;
         if x.abs() > width / 2.0 {
             // Umbra and full light: no sample may disagree, whatever the noise.
             assert!(
-                values.iter().all(|&v| v == expected),
+                s.iter().chain(&area).all(|&v| v == expected),
                 "x = {x}: outside the penumbra S must be exactly {expected}"
             );
         }
     }
+    // The two definitions differ in this penumbra (the lit strip is the nearer, more face-on
+    // part of the light on one side): the checks above tell them apart.
+    assert!(weighted_apart >= 4, "only {weighted_apart} points where S and the area fraction differ by 1 %");
 }
 
 /// Area fraction of the unit-radius-scaled disk on the side X ≥ d of a chord at signed
@@ -100,9 +126,29 @@ fn half_plane_hides_a_circular_segment_of_a_disk_light() {
         let ratio = light_height / occluder_height;
         let x = (d - x_edge * ratio) / (1.0 - ratio);
         assert!((cut_on_light(x, x_edge, light_height, occluder_height) - d).abs() < 1e-12);
-        let values = visibility_samples(&reference, Vec3::new(x as f32, 0.0, 0.0), 256);
-        assert_z(&values, circular_segment_fraction(d, radius), &format!("S with the chord at d = {d}"));
+        let p = Vec3::new(x as f32, 0.0, 0.0);
+        let (s, area) = visibility_samples(&reference, p, 256);
+        assert_z(&area, circular_segment_fraction(d, radius), &format!("visible area with the chord at d = {d}"));
+        // S: the segment X ≥ d of a fine polygon of the disk, against the whole polygon.
+        let whole = penumbra_scene::radiometry::disk_polygon(Vec3::new(0.0, 3.0, 0.0), -Vec3::Y, 0.5, 1024);
+        let segment: Vec<Vec3> = clip_to_x_at_least(&whole, d as f32);
+        assert_z(&s, irradiance_ratio(p, &segment, &whole), &format!("S with the chord at d = {d}"));
     }
+}
+
+/// The part of a convex polygon with x ≥ `x_min` (Sutherland–Hodgman against one plane).
+fn clip_to_x_at_least(polygon: &[Vec3], x_min: f32) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    for (i, &a) in polygon.iter().enumerate() {
+        let b = polygon[(i + 1) % polygon.len()];
+        if a.x >= x_min {
+            out.push(a);
+        }
+        if (a.x >= x_min) != (b.x >= x_min) {
+            out.push(a + (b - a) * ((x_min - a.x) / (b.x - a.x)));
+        }
+    }
+    out
 }
 
 /// Every light shape, unoccluded (only the emitter's own mesh is in the scene), seen from

@@ -203,18 +203,7 @@ impl GpuScene {
             .map(|m| GpuMaterial { base_color: m.base_color.to_array(), double_sided: m.double_sided as u32, emission: m.emission.to_array(), _pad: 0 })
             .collect();
 
-        let mut emitter = Vec::new();
-        let mut gpu_lights = Vec::new();
-        for light in &scene.lights {
-            gpu_lights.push(GpuLight::to_gpu(light, scene, emitter.len() as u32));
-            if let LightKind::Area(ref area) = light.kind
-                && area.shape == AreaShape::Mesh
-            {
-                let mesh = &scene.meshes[area.mesh];
-                emitter.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| mesh.ws_positions[i as usize].extend(1.0).to_array())));
-            }
-        }
-
+        let (lights, emitter_vertices, gpu_lights) = upload_lights(gpu, scene);
         GpuScene {
             // Also storage: the G-buffer's terminator offset reads each fragment's triangle.
             vertices: buffer(gpu, "vertices", &vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE),
@@ -224,11 +213,46 @@ impl GpuScene {
             mesh_indices,
             mesh_first_vertex,
             materials: buffer(gpu, "materials", &materials, wgpu::BufferUsages::STORAGE),
-            lights: buffer(gpu, "lights", &gpu_lights, wgpu::BufferUsages::STORAGE),
-            emitter_vertices: buffer(gpu, "emitter vertices", &emitter, wgpu::BufferUsages::STORAGE),
+            lights,
+            emitter_vertices,
             gpu_lights,
         }
     }
+
+    /// The same geometry (its buffers shared, not copied) under `scene`'s lights: `scene` must
+    /// hold the meshes and materials this was uploaded from (`multi_point`'s point lights).
+    pub fn with_lights(&self, gpu: &GpuContext, scene: &Scene) -> GpuScene {
+        let (lights, emitter_vertices, gpu_lights) = upload_lights(gpu, scene);
+        GpuScene {
+            vertices: self.vertices.clone(),
+            indices: self.indices.clone(),
+            single_sided: self.single_sided.clone(),
+            double_sided: self.double_sided.clone(),
+            mesh_indices: self.mesh_indices.clone(),
+            mesh_first_vertex: self.mesh_first_vertex.clone(),
+            materials: self.materials.clone(),
+            lights,
+            emitter_vertices,
+            gpu_lights,
+        }
+    }
+}
+
+/// The lights' storage buffer, the mesh lights' emitter triangles and the lights as uniforms.
+fn upload_lights(gpu: &GpuContext, scene: &Scene) -> (wgpu::Buffer, wgpu::Buffer, Vec<GpuLight>) {
+    let mut emitter = Vec::new();
+    let mut gpu_lights = Vec::new();
+    for light in &scene.lights {
+        gpu_lights.push(GpuLight::to_gpu(light, scene, emitter.len() as u32));
+        if let LightKind::Area(ref area) = light.kind
+            && area.shape == AreaShape::Mesh
+        {
+            let mesh = &scene.meshes[area.mesh];
+            emitter.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| mesh.ws_positions[i as usize].extend(1.0).to_array())));
+        }
+    }
+    let lights = buffer(gpu, "lights", &gpu_lights, wgpu::BufferUsages::STORAGE);
+    (lights, buffer(gpu, "emitter vertices", &emitter, wgpu::BufferUsages::STORAGE), gpu_lights)
 }
 
 fn buffer<T: Pod>(gpu: &GpuContext, label: &str, data: &[T], usage: wgpu::BufferUsages) -> wgpu::Buffer {

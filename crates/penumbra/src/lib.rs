@@ -6,6 +6,7 @@
 
 pub mod frame;
 pub mod gpu_scene;
+pub mod multi_point;
 pub mod none;
 pub mod params;
 pub mod planar_projection;

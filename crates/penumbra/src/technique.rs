@@ -128,6 +128,7 @@ pub struct FrameResources<'a> {
     pub gpu_scene: &'a GpuScene,
     pub targets: &'a FrameTargets,
     pub bindings: &'a FrameBindings,
+    pub(crate) light_sets: &'a typed_arena::Arena<crate::frame::LightSet>,
     pub(crate) desc: &'static TechniqueDesc,
 }
 
@@ -216,6 +217,12 @@ pub trait Technique {
     /// and surfaces that face away from the light (N·L ≤ 0, or no part of an area light above
     /// the tangent plane) hold 0.
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error>;
+
+    /// Timed passes this technique records per frame beyond the eight per light the frame's
+    /// profiler holds for every technique (`multi_point`'s combine passes, one per batch).
+    fn extra_timed_passes(&self) -> u32 {
+        0
+    }
 
     /// Outputs this technique computed itself, after the frame's passes; `None` for techniques
     /// that only fill S_l (all but the reference).

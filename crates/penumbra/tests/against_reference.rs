@@ -323,6 +323,11 @@ fn shadow_map_within_bounds() {
 }
 
 #[test]
+fn multi_point_within_bounds() {
+    check("multi_point");
+}
+
+#[test]
 fn every_technique_but_the_reference_and_none_has_rows() {
     let rows = parse(TABLE, TABLE_NAME);
     let missing: Vec<&str> =

@@ -124,3 +124,36 @@ fn reference_radiance_is_black_in_the_background_and_unshadowed_points_match_non
         }
     }
 }
+
+/// Issue 12, part 1: the frame shades S_l · E_l with the closed-form unshadowed irradiance, so
+/// S_l must be shadowed over unshadowed irradiance for that to reproduce the traced radiance.
+/// In the penumbrae of `area-light` and `cornell` (one light, ambient 0) the frame's shading of
+/// the reference's own S_l (`none`'s radiance times S_l) must equal the reference's unbiased
+/// radiance within 0.5 % on average; the visible area fraction (the old S_l, the
+/// `visible_area` AOV) must not, or the scenes would not tell the definitions apart.
+#[test]
+fn shading_the_reference_s_l_reproduces_its_radiance_in_penumbrae() {
+    let gpu = GpuContext::new().unwrap();
+    for (name, old_error_at_least) in [("area-light", 0.03), ("cornell", 0.01)] {
+        let scene = builtin::by_name(name).unwrap();
+        assert_eq!((scene.lights.len(), scene.ambient), (1, Vec3::ZERO), "{name}: one light and no ambient");
+        let renderer = common::renderer(&gpu, &scene, Frame::square(256, 3));
+        let none = common::render_on(&renderer, "none", &[]);
+        let mut reference = penumbra::build_technique("reference", &common::sets(&[("light_samples", "1024")]), &renderer).unwrap();
+        let frame = renderer.render(&mut reference).unwrap();
+        let area = renderer.debug_aovs(&mut reference, &["visible_area"]).unwrap().remove(0).channels.remove(0).1;
+        let traced = renderer.read_images(frame).unwrap();
+        let s = &traced.visibility[0];
+        let penumbra: Vec<usize> = (0..s.len())
+            .filter(|&i| s[i] > 0.02 && s[i] < 0.98 && traced.radiance[i].x > 1e-4 && none.radiance[i].x > 1e-4)
+            .collect();
+        assert!(penumbra.len() > 500, "{name}: only {} penumbra pixels", penumbra.len());
+        let mean_relative = |fraction: &[f32]| {
+            penumbra.iter().map(|&i| (fraction[i] * none.radiance[i].x / traced.radiance[i].x - 1.0) as f64).sum::<f64>() / penumbra.len() as f64
+        };
+        let (ratio, old) = (mean_relative(s), mean_relative(&area));
+        eprintln!("{name}: {} penumbra pixels; shaded S_l off by {:+.3} %, shaded visible area by {:+.2} %", penumbra.len(), 100.0 * ratio, 100.0 * old);
+        assert!(ratio.abs() < 0.005, "{name}: shading S_l is {:+.2} % off the reference radiance", 100.0 * ratio);
+        assert!(old.abs() > old_error_at_least, "{name}: the area fraction shades within {:.2} %: the test cannot tell", 100.0 * old);
+    }
+}

@@ -12,11 +12,13 @@ pub mod camera;
 mod facing;
 mod gbuffer;
 pub mod images;
+mod light_set;
 mod shade;
 mod targets;
 
 pub use camera::{View, image_size};
 pub use images::{CpuGbuffer, FrameImages};
+pub use light_set::LightSet;
 pub use penumbra_scene::terminator::Terminator;
 pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets};
 
@@ -119,6 +121,9 @@ pub struct Renderer<'a> {
     pub bindings: FrameBindings,
     gbuffer: gbuffer::GbufferPass,
     shade: shade::ShadePass,
+    /// Light sets techniques made over this frame ([`FrameResources::with_lights`]), kept for
+    /// as long as the renderer so that the techniques built over them can borrow them.
+    light_sets: typed_arena::Arena<LightSet>,
 }
 
 impl<'a> Renderer<'a> {
@@ -136,7 +141,7 @@ impl<'a> Renderer<'a> {
             let shade = shade::ShadePass::new(gpu, &bindings, &targets);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
-            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade }
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, light_sets: typed_arena::Arena::new() }
         })
         .map_err(Error::from)
     }
@@ -151,6 +156,7 @@ impl<'a> Renderer<'a> {
             gpu_scene: &self.gpu_scene,
             targets: &self.targets,
             bindings: &self.bindings,
+            light_sets: &self.light_sets,
             desc,
         }
     }
@@ -164,7 +170,7 @@ impl<'a> Renderer<'a> {
     pub fn render(&self, technique: &mut BuiltTechnique<'_>) -> Result<RenderedFrame, Error> {
         let gpu = self.gpu;
         let lights = self.scene.lights.len();
-        let mut profiler = PassProfiler::new(gpu, 4 + 8 * lights as u32 + 8);
+        let mut profiler = PassProfiler::new(gpu, 4 + 8 * lights as u32 + 8 + technique.technique.extra_timed_passes());
         let cpu_gbuffer = OnceCell::new();
         let result: Result<Option<ReplacedOutputs>, Error> = gpu.scoped(|| {
             profiler.gpu_pass(gpu, "gbuffer", |encoder, stamps| self.gbuffer.record(encoder, &self.gpu_scene, &self.targets, stamps))?;

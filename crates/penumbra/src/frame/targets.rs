@@ -10,6 +10,7 @@ use penumbra_gpu::{GpuContext, texture_2d};
 /// `View::clip_from_world`) and handed to the techniques that declare
 /// [`crate::technique::FrameInput::CameraDepthStencil`]: they test against its depth, which
 /// stays read-only, and clear and count in its stencil.
+#[derive(Clone)]
 pub struct CameraDepthStencil {
     pub format: wgpu::TextureFormat,
     pub texture: wgpu::Texture,
@@ -67,8 +68,10 @@ pub struct FrameTargets {
     /// Read it through `FrameResources::camera_depth_stencil` or
     /// `FrameContext::camera_depth_stencil`, which check the technique declared it.
     pub(crate) depth_stencil: CameraDepthStencil,
-    /// One layer per light (at least one), S_l in R32Float.
+    /// One layer per light (at least one), S_l in R32Float; a light set's targets
+    /// ([`FrameTargets::sharing_gbuffer`]) have fewer layers than lights, reused in turn.
     pub visibility: wgpu::Texture,
+    /// Light l's layer.
     pub visibility_layers: Vec<wgpu::TextureView>,
     pub radiance: wgpu::Texture,
 }
@@ -97,6 +100,28 @@ impl FrameTargets {
             visibility,
             visibility_layers,
             radiance: texture_2d(device, "radiance", size, 1, RADIANCE_FORMAT, SCREEN_USAGE),
+        }
+    }
+}
+
+impl FrameTargets {
+    /// Targets for `lights` other lights over this frame's G-buffer, camera depth-stencil and
+    /// radiance (the same textures, not copies), with `slots` S_l layers: light l writes layer
+    /// l mod `slots`, so a technique that renders its lights one after the other needs no more
+    /// layers than it keeps in flight (`multi_point`'s point lights, a batch at a time).
+    pub(crate) fn sharing_gbuffer(&self, gpu: &GpuContext, lights: usize, slots: u32) -> FrameTargets {
+        let slots = slots.max(1);
+        let visibility = texture_2d(&gpu.device, "light set S_l", [self.width, self.height], slots, VISIBILITY_FORMAT, SCREEN_USAGE);
+        let slot_views: Vec<wgpu::TextureView> = (0..slots).map(|layer| penumbra_gpu::layer_view(&visibility, layer)).collect();
+        FrameTargets {
+            width: self.width,
+            height: self.height,
+            gbuffer: self.gbuffer.clone(),
+            gbuffer_views: self.gbuffer_views.clone(),
+            depth_stencil: self.depth_stencil.clone(),
+            visibility_layers: (0..lights.max(1)).map(|l| slot_views[l % slots as usize].clone()).collect(),
+            visibility,
+            radiance: self.radiance.clone(),
         }
     }
 }

@@ -8,15 +8,16 @@
 //!   reference can be compared with an independent renderer.
 //!
 //! Punctual lights give S_l ∈ {0,1} with one shadow ray; area lights take `light_samples`
-//! stratified emitter samples per pixel (S_l = visible fraction of the emitter area above the
-//! tangent plane).
+//! stratified emitter samples per pixel, and S_l is the ratio of shadowed to unshadowed
+//! irradiance over those samples, so that the frame's S_l · E_l shades exactly. The visible
+//! fraction of the emitter's area (unweighted) is the debug AOV `visible_area`.
 
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
 use crate::{Error, cancel};
 use glam::Vec3;
 use penumbra_scene::Scene;
-use penumbra_trace::{PixelCamera, Progress, ReferenceScene, ReferenceSettings, ShadingPoint, TracedSettings};
+use penumbra_trace::{PixelCamera, PointPattern, Progress, ReferenceScene, ReferenceSettings, ShadingPoint, TracedSettings};
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "reference",
@@ -35,9 +36,26 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             default: "256",
             doc: "stratified emitter samples per pixel and area light (a perfect square stratifies fully)",
         },
+        ParamDesc {
+            key: "light_points",
+            kind: ParamKind::Int { min: 0, max: crate::multi_point::MAX_SAMPLES as i64 },
+            default: "0",
+            doc: "0: light_samples random samples per pixel; N: the same N fixed points on every area light for every pixel, \
+                  those `multi_point samples=N` casts from (same seed and light_pattern), for a per-pixel comparison",
+        },
+        ParamDesc {
+            key: "light_pattern",
+            kind: ParamKind::Choice(words::<PointPattern>()),
+            default: "stratified",
+            doc: "light_points > 0: how the fixed points are placed (multi_point's `pattern`)",
+        },
     ],
     rules: &[],
-    debug_aovs: &[],
+    debug_aovs: &[DebugAov {
+        name: "visible_area",
+        doc: "the unoccluded fraction of each light's area above the tangent plane, unweighted (S_l is \
+              irradiance-weighted; the two agree for punctual lights); one channel per light",
+    }],
     frame_inputs: &[FrameInput::CpuGbuffer],
     check_scene: crate::technique::any_scene,
     applies,
@@ -46,9 +64,17 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };
 
-/// `light_samples` matters only where there is an area light to sample.
-fn applies(key: &str, _: &Params, scene: &Scene) -> bool {
-    key != "light_samples" || scene.lights.iter().any(|l| !l.is_punctual())
+/// The light sampling matters only where there is an area light to sample; `light_samples`
+/// only without fixed points, `light_pattern` only with them.
+fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
+    let area = scene.lights.iter().any(|l| !l.is_punctual());
+    let fixed = params.int("light_points") > 0;
+    match key {
+        "light_samples" => area && !fixed,
+        "light_points" => area,
+        "light_pattern" => area && fixed,
+        _ => true,
+    }
 }
 
 /// Where the reference traces from (`points`).
@@ -71,19 +97,25 @@ struct Reference<'a> {
     camera: PixelCamera,
     /// This frame's S_l per light and outputs, from `begin_frame`.
     frame: Option<(Vec<Vec<f32>>, ReplacedOutputs)>,
+    /// This frame's visible area fraction per light (the `visible_area` AOV).
+    visible_area: Vec<Vec<f32>>,
 }
 
 impl<'a> Reference<'a> {
     fn new(params: &Params, setup: &FrameResources<'a>) -> Result<Reference<'a>, Error> {
         let s = setup.settings;
         Ok(Reference {
-            tracer: ReferenceScene::new(setup.scene)?,
+            tracer: match params.int("light_points") {
+                0 => ReferenceScene::new(setup.scene)?,
+                n => ReferenceScene::new(setup.scene)?.with_fixed_points(n as u32, params.choice("light_pattern"), s.seed),
+            },
             points: params.choice("points"),
             settings: ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: s.seed },
             spp: s.spp,
             terminator: s.terminator,
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
             frame: None,
+            visible_area: Vec::new(),
         })
     }
 }
@@ -127,6 +159,7 @@ impl Technique for Reference<'_> {
                         Some(_) => gbuffer_radiance(scene, gbuffer.albedo[i], gbuffer.emission[i], lit.irradiance.iter().map(|e| e[i])),
                     })
                     .collect();
+                self.visible_area = lit.visible_area;
                 (lit.visibility, ReplacedOutputs { radiance, surfaces: None })
             }
             Points::Traced => {
@@ -143,6 +176,7 @@ impl Technique for Reference<'_> {
                     ws_normal: image.ws_normal,
                     depth: image.depth,
                 };
+                self.visible_area = image.visible_area;
                 (image.visibility, ReplacedOutputs { radiance: image.radiance, surfaces: Some(surfaces) })
             }
         };
@@ -157,6 +191,17 @@ impl Technique for Reference<'_> {
 
     fn replaced_outputs(&mut self) -> Option<ReplacedOutputs> {
         self.frame.take().map(|(_, outputs)| outputs)
+    }
+
+    fn render_debug_aovs(&mut self, _ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
+        if !names.contains(&"visible_area") {
+            return Ok(Vec::new());
+        }
+        if self.visible_area.is_empty() && !self.tracer.scene.lights.is_empty() {
+            return Err(Error::Invalid("reference: visible_area asked for before a frame was traced".into()));
+        }
+        let channels = self.visible_area.iter().enumerate().map(|(l, a)| (format!("light{l}"), a.clone())).collect();
+        Ok(vec![DebugImage { name: "visible_area", channels }])
     }
 }
 

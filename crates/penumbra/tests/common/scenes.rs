@@ -24,6 +24,7 @@ const MADE: &[(&str, fn() -> Scene)] = &[
     ("planar-receivers", planar_receivers),
     ("light-below-the-top", light_below_the_top),
     ("box-field", box_field),
+    ("plane-sphere-disk", plane_sphere_disk),
 ];
 
 /// A test scene by name: one of [`MADE`] or a built-in scene.
@@ -68,6 +69,21 @@ pub fn point(ws_position: Vec3) -> LightKind {
 
 fn plane_sphere_sun() -> Scene {
     with_lights(builtin("plane-sphere"), "plane-sphere-sun", vec![sun(40.0, -60.0)])
+}
+
+/// plane-sphere under a large disk light (radius 1.2 m, 6 m up, facing the sphere): wide
+/// penumbrae, the large-light case of the soft-shadow tests.
+fn plane_sphere_disk() -> Scene {
+    let mut scene = with_lights(builtin("plane-sphere"), "plane-sphere-disk", vec![]);
+    let ws_center = Vec3::new(3.0, 6.0, 2.0);
+    let shape = penumbra_scene::AreaShape::Disk { center: ws_center, normal: (Vec3::new(0.0, 1.0, 0.0) - ws_center).normalize(), radius: 1.2 };
+    let radiance = Vec3::splat(25.0);
+    scene.materials.push(penumbra_scene::Material { name: "disk".into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
+    let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
+    scene.meshes.push(shapes::Geometry { ws_positions, ws_normals, triangles }.into_mesh("disk", scene.materials.len() - 1));
+    let area = penumbra_scene::AreaLight { shape, radiance, two_sided: false, mesh: scene.meshes.len() - 1 };
+    scene.lights.push(Light { name: "disk".into(), kind: LightKind::Area(area) });
+    penumbra_scene::validate::validate(scene).unwrap()
 }
 
 /// plane-sphere's point light (a 3 × 2 cube face grid in a shadow atlas) with a sun added.

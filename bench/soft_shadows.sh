@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# The soft-shadow benchmark table (issue 12): on `area-light` and `cornell` at 1920×1080, the
+# `none` frame, `multi_point` with N = 4, 16, 64 points over both bases, and PCSS, each as a
+# ratio to the `none` frame of the same run, with the cost per point ((frame − none) / N).
+# Prints a Markdown table; the JSON of every run stays in $OUT (default out/bench/soft_shadows).
+# The error each reaches is in `penumbra compare` (its error-versus-time chart), e.g.
+#   penumbra compare --scene area-light --sweep "multi_point samples=4,16,64" ...
+# Usage: bench/soft_shadows.sh [frames] [warm-up frames]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+frames=${1:-5}
+warmup=${2:-1}
+out=${OUT:-out/bench/soft_shadows}
+mkdir -p "$out"
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
+cargo build --release --quiet -p penumbra-cli
+penumbra=target/release/penumbra
+[ -n "${CARGO_TARGET_DIR:-}" ] && penumbra="$CARGO_TARGET_DIR/release/penumbra"
+
+# name|technique|--set words|points per area light (0: not a point method)
+variants=(
+  "none|none||0"
+  "pcss|shadow_map|filter=pcss|0"
+  "multi_point shadow_map N=4|multi_point|base=shadow_map samples=4|4"
+  "multi_point shadow_map N=16|multi_point|base=shadow_map samples=16|16"
+  "multi_point shadow_map N=64|multi_point|base=shadow_map samples=64|64"
+  "multi_point shadow_volume N=4|multi_point|base=shadow_volume samples=4|4"
+  "multi_point shadow_volume N=16|multi_point|base=shadow_volume samples=16|16"
+  "multi_point shadow_volume N=64|multi_point|base=shadow_volume samples=64|64"
+)
+
+for scene in area-light cornell; do
+  files=()
+  for v in "${variants[@]}"; do
+    IFS='|' read -r name technique sets points <<<"$v"
+    args=()
+    for s in $sets; do args+=(--set "$s"); done
+    file="$out/$scene-${name// /_}.json"
+    "$penumbra" bench --scene "$scene" --technique "$technique" ${args[@]+"${args[@]}"} \
+      --frames "$frames" --warmup "$warmup" --json "$file" >/dev/null
+    files+=("$file|$name|$points")
+  done
+  python3 - "$scene" "${files[@]}" <<'PY'
+import json, sys
+scene, entries = sys.argv[1], [e.split("|") for e in sys.argv[2:]]
+runs = [(json.load(open(f)), name, int(points)) for f, name, points in entries]
+first = runs[0][0]
+none = first["frame"]["median_ms"]
+print(f"\n{scene} at {first['width']}x{first['height']}, {first['device']}, {first['timing_source']}, median of {first['frames']} frames\n")
+print("| variant | frame ms | × none | ms per point |")
+print("|---|---:|---:|---:|")
+for r, name, points in runs:
+    frame = r["frame"]["median_ms"]
+    per_point = f"{(frame - none) / points:.2f}" if points else ""
+    print(f"| {name} | {frame:.1f} | {frame / none:.2f} | {per_point} |")
+PY
+done
