@@ -339,3 +339,32 @@ impl Technique for MultiPoint<'_> {
         result
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use penumbra_scene::AreaShape;
+
+    #[test]
+    fn an_area_light_without_area_is_refused_before_any_gpu_work() {
+        let mut scene = penumbra_scene::builtin::by_name("area-light").unwrap();
+        let LightKind::Area(area) = &mut scene.lights[0].kind else { panic!("area-light has an area light") };
+        let AreaShape::Rect { u_half, .. } = &mut area.shape else { panic!("a rect light") };
+        *u_half = glam::Vec3::ZERO;
+        let params = DESC.parse(&[]).unwrap();
+        let error = DESC.check(&params, &scene).unwrap_err().to_string();
+        assert!(error.contains("multi_point") && error.contains("has no area"), "{error}");
+    }
+
+    #[test]
+    fn every_area_light_becomes_its_points_and_punctual_lights_stay_with_the_frame() {
+        let scene = penumbra_scene::builtin::by_name("area-light").unwrap();
+        let params = DESC.parse(&[("samples".into(), "9".into())]).unwrap();
+        let (lights, expanded) = point_lights(&scene, &params, 1);
+        assert_eq!((lights.len(), expanded.len(), expanded[0].points.len()), (9, 1, 9));
+        assert!(lights.iter().all(|l| matches!(l.kind, LightKind::Point { .. })));
+        let plane_sphere = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
+        let (lights, expanded) = point_lights(&plane_sphere, &params, 1);
+        assert!(lights.is_empty() && expanded[0].points.is_empty());
+    }
+}
