@@ -42,7 +42,7 @@ pub use compare::{Comparer, Evaluation, Metrics, MetricsOptions};
 pub use image_metrics::{ImageMetrics, flip_ldr, psnr_linear, psnr_srgb8};
 pub use png::{write_difference_png, write_flip_png, write_radiance_png, write_rgb8_png, write_visibility_png};
 pub use report::{
-    Comparison, Param, PassTiming, ReferenceEntry, ReferenceImages, ReportFiles, SCHEMA, TechniqueEntry,
+    BaselineFrame, Comparison, ErrorTimePoint, ErrorVsTime, Param, PassTiming, ReferenceEntry, ReferenceImages, ReportFiles, SCHEMA, TechniqueEntry,
     TechniqueImages, TimingSource, Timings, file_stem, report_html, report_json, write_report,
 };
 pub use visibility::{

@@ -71,6 +71,20 @@ fn attribute<'a>(dom: &'a str, name: &str) -> Option<&'a str> {
     dom[start..].split('"').next()
 }
 
+/// The opening tag of the `<svg>` whose `data-chart` is `chart`, as the browser left it.
+fn chart_tag<'a>(dom: &'a str, chart: &str) -> &'a str {
+    let at = dom.find(&format!("data-chart=\"{chart}\"")).unwrap_or_else(|| panic!("no {chart} chart in the DOM"));
+    let start = dom[..at].rfind("<svg").unwrap();
+    &dom[start..start + dom[start..].find('>').unwrap()]
+}
+
+/// The laid-out size the page's script wrote on a chart, in CSS pixels.
+fn rendered_size(tag: &str) -> (u32, u32) {
+    let size = attribute(tag, "data-rendered-size").unwrap_or_else(|| panic!("the script did not measure {tag}"));
+    let (w, h) = size.split_once('x').unwrap();
+    (w.parse().unwrap(), h.parse().unwrap())
+}
+
 #[test]
 fn report_renders_in_headless_chromium_with_every_image_and_no_console_output() {
     assert!(
@@ -96,6 +110,18 @@ fn report_renders_in_headless_chromium_with_every_image_and_no_console_output() 
     assert_eq!(run.dom.matches("class=\"summary-row\"").count(), comparison.techniques.len());
     assert!(run.dom.contains("data-technique=\"shadow-map\""));
     assert!(run.dom.contains("<title>fake &lt;scene&gt; &amp; co"), "the injected script ran or the title is wrong");
+
+    // Both charts are laid out with a size; the error-versus-time chart draws every ranked
+    // entry's point inside itself, once per panel.
+    let (w, h) = rendered_size(chart_tag(&run.dom, "summary"));
+    assert!(w > 100 && h > 20, "summary chart laid out at {w}x{h}");
+    let tag = chart_tag(&run.dom, "error-vs-time");
+    let (w, h) = rendered_size(tag);
+    assert!(w > 300 && h > 150, "error-vs-time chart laid out at {w}x{h}");
+    let points = 2 * comparison.techniques.iter().filter(|t| !t.baseline).count();
+    assert_eq!(attribute(tag, "data-points-drawn"), Some(points.to_string().as_str()), "{tag}");
+    let svg = run.dom.split("id=\"error-vs-time\"").nth(1).unwrap().split("</svg>").next().unwrap();
+    assert_eq!(svg.matches("<circle class=\"point").count(), points);
 
     let console: Vec<&str> = run.log.lines().filter(|l| l.contains(":CONSOLE") || l.contains("Uncaught")).collect();
     assert!(console.is_empty(), "the page wrote to the console:\n{}", console.join("\n"));

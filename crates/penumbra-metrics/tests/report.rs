@@ -26,7 +26,18 @@ fn json_has_the_documented_keys() {
     assert_eq!(json["schema"], SCHEMA);
     assert_eq!(
         keys(&json),
-        sorted(vec!["schema", "scene", "width", "height", "device", "options", "reference", "techniques", "nothing_to_measure"])
+        sorted(vec![
+            "schema",
+            "scene",
+            "width",
+            "height",
+            "device",
+            "options",
+            "reference",
+            "techniques",
+            "nothing_to_measure",
+            "error_vs_time"
+        ])
     );
     assert_eq!(keys(&json["options"]), sorted(vec!["exposure", "boundary_radius", "pixels_per_degree"]));
     assert_eq!(keys(&json["reference"]), sorted(vec!["name", "params", "images", "timings"]));
@@ -155,4 +166,67 @@ fn ties_as_printed_name_every_tied_technique_and_baselines_are_never_best() {
     comparison.nothing_to_measure = Some("no light reaches a surface".into());
     let html = report_html(&comparison);
     assert!(html.contains("Nothing to measure: no light reaches a surface") && !html.contains("class=\"best\""));
+}
+
+#[test]
+fn json_has_one_error_vs_time_point_per_ranked_entry_and_its_pareto_fronts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut comparison = common::write_fake_comparison(dir.path());
+    // A baseline (not a point, but its frame is listed) and a third entry that is slower than
+    // entry 0 but closer in S_l RMSE, and farther off in FLIP than both.
+    let mut none = comparison.techniques[0].clone();
+    (none.name, none.label, none.baseline) = ("none".into(), "none".into(), true);
+    let mut slow = comparison.techniques[0].clone();
+    slow.label = "shadow-map size=4096".into();
+    slow.timings = penumbra_metrics::Timings::new(vec![penumbra_metrics::PassTiming {
+        label: "shadow-map/visibility/light0".into(),
+        milliseconds: 40.0,
+        source: penumbra_metrics::TimingSource::GpuTimestamps,
+    }]);
+    slow.metrics.visibility.all_lights.rmse = 0.0;
+    slow.metrics.image.flip_mean = 0.9;
+    comparison.techniques.insert(1, none);
+    comparison.techniques.push(slow);
+    let json: Value = serde_json::from_str(&report_json(&comparison).unwrap()).unwrap();
+
+    let e = &json["error_vs_time"];
+    assert_eq!(keys(e), sorted(vec!["points", "baselines"]));
+    let points = e["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3, "every entry but the baseline: {points:?}");
+    let point_keys =
+        sorted(vec!["entry", "label", "technique", "frame_ms", "visibility_rmse", "flip_mean", "pareto_rmse", "pareto_flip"]);
+    for (p, entry) in points.iter().zip([0, 2, 3]) {
+        assert_eq!(keys(p), point_keys);
+        let t = &json["techniques"][entry];
+        assert_eq!(p["entry"], entry);
+        assert_eq!((&p["label"], &p["technique"]), (&t["label"], &t["name"]));
+        assert_eq!(p["frame_ms"], t["timings"]["total_ms"]);
+        assert_eq!(p["visibility_rmse"], t["metrics"]["visibility"]["all_lights"]["rmse"]);
+        assert_eq!(p["flip_mean"], t["metrics"]["image"]["flip_mean"]);
+    }
+    let flags = |key: &str| points.iter().map(|p| p[key].as_bool().unwrap()).collect::<Vec<_>>();
+    // Entry 2 (the hostile one) is slower and worse than entry 0 in both; entry 3 is the
+    // slowest but exact in S_l, and the worst in FLIP.
+    assert_eq!(flags("pareto_rmse"), [true, false, true]);
+    assert_eq!(flags("pareto_flip"), [true, false, false]);
+    let baselines = e["baselines"].as_array().unwrap();
+    assert_eq!(baselines.len(), 1);
+    assert_eq!(keys(&baselines[0]), sorted(vec!["entry", "label", "technique", "frame_ms"]));
+    assert_eq!((&baselines[0]["entry"], &baselines[0]["technique"]), (&Value::from(1), &Value::from("none")));
+    assert_eq!(baselines[0]["frame_ms"], json["techniques"][1]["timings"]["total_ms"]);
+}
+
+#[test]
+fn html_draws_the_error_vs_time_chart_unless_there_is_nothing_to_measure() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut comparison = common::write_fake_comparison(dir.path());
+    let html = report_html(&comparison);
+    let chart = html.split("<svg id=\"error-vs-time\"").nth(1).expect("the chart").split("</svg>").next().unwrap();
+    assert_eq!(chart.matches("<circle class=\"point").count(), 2 * comparison.techniques.len(), "one point per entry and panel");
+    // The first entry is faster and closer than the second in both panels: one point fronts.
+    assert_eq!(chart.matches("<circle class=\"point pareto\"").count(), 2);
+    assert_eq!(chart.matches("<path class=\"pareto\"").count(), 2);
+    assert!(chart.contains("frame time (ms)") && !chart.contains("NaN"));
+    comparison.nothing_to_measure = Some("no light reaches a surface".into());
+    assert!(!report_html(&comparison).contains("error-vs-time"));
 }

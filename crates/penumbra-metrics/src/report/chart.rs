@@ -26,7 +26,7 @@ pub(super) fn summary_chart(names: &[String], panels: &[Panel]) -> String {
     let width = NAME_WIDTH + panels.len() as f64 * (PANEL_WIDTH + PANEL_GAP);
     let height = TOP + names.len() as f64 * ROW + 6.0;
     let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" \
+        "<svg data-chart=\"summary\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" \
          role=\"img\" aria-label=\"headline metrics per technique, lower is better\">\n"
     );
     for (row, name) in names.iter().enumerate() {

@@ -2,13 +2,18 @@
 //! by relative path in the same directory, and no external fonts or scripts.
 
 use super::chart::{Panel, summary_chart};
+use super::error_time::ErrorVsTime;
+use super::scatter::error_time_figure;
 use super::{Comparison, Param, TechniqueEntry, Timings};
 use crate::colormap::{diverging, magma};
 
 const CSS: &str = include_str!("report.css");
 
 /// Counts the images that loaded into `data-images-loaded` (of `data-images-total`) on
-/// `<body>` and outlines broken ones, so a missing file shows, to a reader and to a test.
+/// `<body>` and outlines broken ones, so a missing file shows, to a reader and to a test. On
+/// every chart (`svg[data-chart]`) it writes the laid-out size, `data-rendered-size="WxH"`, and
+/// `data-points-drawn`, the points (`circle.point`) laid out with a size inside it, so a test
+/// sees what the browser drew.
 const ONLOAD_SCRIPT: &str = r#"<script>
 window.addEventListener("load", function () {
   var images = Array.prototype.slice.call(document.images);
@@ -16,6 +21,15 @@ window.addEventListener("load", function () {
   images.forEach(function (i) { if (loaded.indexOf(i) < 0) { i.classList.add("broken"); } });
   document.body.setAttribute("data-images-loaded", String(loaded.length));
   document.body.setAttribute("data-images-total", String(images.length));
+  Array.prototype.forEach.call(document.querySelectorAll("svg[data-chart]"), function (svg) {
+    var box = svg.getBoundingClientRect();
+    var drawn = Array.prototype.filter.call(svg.querySelectorAll("circle.point"), function (c) {
+      var r = c.getBoundingClientRect(), x = r.left + r.width / 2, y = r.top + r.height / 2;
+      return r.width > 0 && x >= box.left && x <= box.right && y >= box.top && y <= box.bottom;
+    });
+    svg.setAttribute("data-rendered-size", Math.round(box.width) + "x" + Math.round(box.height));
+    svg.setAttribute("data-points-drawn", String(drawn.length));
+  });
 });
 </script>"#;
 
@@ -201,6 +215,10 @@ fn summary(c: &Comparison) -> String {
              (baselines, which cast no shadows, are not ranked).</figcaption>\n</figure>\n",
             chart(&c.techniques)
         );
+    }
+    // The front names winners, so like the verdict it is not drawn when there is nothing to measure.
+    if c.nothing_to_measure.is_none() {
+        s += &error_time_figure(&ErrorVsTime::new(&c.techniques));
     }
     s += "</section>\n";
     s

@@ -26,7 +26,13 @@
 //!                  "psnr_linear_db": num|null, "psnr_linear_peak": num }
 //!     },
 //!     "timings": Timings
-//!   } ]
+//!   } ],
+//!   "error_vs_time": {
+//!     "points": [ { "entry": int, "label": str, "technique": str, "frame_ms": num,
+//!                   "visibility_rmse": num, "flip_mean": num,
+//!                   "pareto_rmse": bool, "pareto_flip": bool } ],
+//!     "baselines": [ { "entry": int, "label": str, "technique": str, "frame_ms": num } ]
+//!   }
 //! }
 //! Visibility = { "pixels": int, "mae": num, "rmse": num,
 //!                "misclassified": int, "misclassified_fraction": num,
@@ -38,10 +44,22 @@
 //!                "total_ms": num }
 //! ```
 //! `file` is a PNG file name in the report's directory.
+//!
+//! `error_vs_time` repeats, for choosing a technique, what the entries already hold: one point
+//! per non-baseline entry of `techniques` (`entry` is its index there) with its total frame time
+//! (`timings.total_ms`), `all_lights` S_l RMSE and mean FLIP, and whether it is on the Pareto
+//! front of (frame time, that error): no other point is at most as slow and at most as far off,
+//! and strictly better in one (equal points are both on it). `baselines` lists the baselines'
+//! frame times (`none`), which are not points. The front is computed even when
+//! `nothing_to_measure` is set; the page then draws no chart.
 
 mod chart;
+mod error_time;
 mod html;
+mod log_axis;
+mod scatter;
 
+pub use error_time::{BaselineFrame, ErrorTimePoint, ErrorVsTime};
 pub use html::report_html;
 
 use crate::{Error, Metrics, MetricsOptions};
@@ -197,8 +215,10 @@ pub fn report_json(comparison: &Comparison) -> Result<String, Error> {
         schema: &'static str,
         #[serde(flatten)]
         comparison: &'a Comparison,
+        error_vs_time: ErrorVsTime,
     }
-    serde_json::to_string_pretty(&Document { schema: SCHEMA, comparison })
+    let error_vs_time = ErrorVsTime::new(&comparison.techniques);
+    serde_json::to_string_pretty(&Document { schema: SCHEMA, comparison, error_vs_time })
         .map_err(|e| Error::Report(format!("cannot serialize report.json: {e}")))
 }
 
