@@ -56,6 +56,7 @@
 mod chart;
 mod error_time;
 mod html;
+mod label_place;
 mod log_axis;
 mod scatter;
 

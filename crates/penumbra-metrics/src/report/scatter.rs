@@ -4,6 +4,7 @@
 
 use super::error_time::{ErrorTimePoint, ErrorVsTime};
 use super::html::{PALETTE, escape, fixed4, milliseconds};
+use super::label_place::{Placed, Rect, place_labels, text_box};
 use super::log_axis::LogAxis;
 
 /// Errors below this are drawn on it: a log axis has no 0, and exact techniques score 0.
@@ -19,6 +20,10 @@ const PANEL_GAP: f64 = 28.0;
 const TOP: f64 = 30.0;
 const BOTTOM: f64 = 42.0;
 const RADIUS: f64 = 5.0;
+/// Gap between the frame and the axes' ends [px].
+const INSET: f64 = 12.0;
+/// A label farther than this from its point's edge gets a leader line [px].
+const LEADER_FROM: f64 = 6.0;
 /// Longest point label drawn before it is cut with an ellipsis (the full one is its tooltip).
 const LABEL_CHARS: usize = 32;
 const INK: &str = "#1d2330";
@@ -137,8 +142,23 @@ fn panel_svg(frame: &Frame<'_>, panel: &Panel, x0: f64) -> String {
     let front: Vec<(f64, f64)> =
         frame.data.points.iter().filter(|p| (panel.on_front)(p)).map(|p| plot.at(p.frame_ms.max(TIME_FLOOR_MS), error(p))).collect();
     s += &step_line(front);
-    for (p, label) in frame.data.points.iter().zip(&frame.labels) {
-        s += &plot.point(p, label, panel, error(p));
+    let centres: Vec<(f64, f64)> = frame.data.points.iter().map(|p| plot.at(p.frame_ms.max(TIME_FLOOR_MS), error(p))).collect();
+    let chars: Vec<usize> = frame.labels.iter().map(|l| l.chars().count()).collect();
+    let bounds = Rect { x0: plot.left, y0: TOP, x1: plot.left + PLOT_WIDTH, y1: TOP + PLOT_HEIGHT };
+    let baseline_names: Vec<Rect> = frame.data.baselines.iter().map(|b| plot.baseline_name(b.frame_ms.max(TIME_FLOOR_MS), &b.label)).collect();
+    let places = place_labels(&centres, &chars, RADIUS, bounds, &baseline_names);
+    for ((label, &centre), &place) in frame.labels.iter().zip(&centres).zip(&places) {
+        s += &leader(centre, text_box(place, label.chars().count()));
+    }
+    for (((p, label), centre), place) in frame.data.points.iter().zip(&frame.labels).zip(centres).zip(places) {
+        s += &point_svg(p, panel, centre);
+        s += &format!(
+            "<text x=\"{x:.1}\" y=\"{y:.1}\" text-anchor=\"{anchor}\" font-size=\"11\" fill=\"{INK}\">{label}</text>\n",
+            x = place.x,
+            y = place.y,
+            anchor = place.anchor,
+            label = escape(label),
+        );
     }
     s + "</g>\n"
 }
@@ -162,8 +182,11 @@ struct Plot {
 }
 
 impl Plot {
+    /// Inside the frame by [`INSET`], so points at an axis's ends (an error on the floor) stay
+    /// off its edge with room for their labels.
     fn at(&self, time_ms: f64, error: f64) -> (f64, f64) {
-        (self.left + PLOT_WIDTH * self.time.fraction(time_ms), TOP + PLOT_HEIGHT * (1.0 - self.error.fraction(error)))
+        let (width, height) = (PLOT_WIDTH - 2.0 * INSET, PLOT_HEIGHT - 2.0 * INSET);
+        (self.left + INSET + width * self.time.fraction(time_ms), TOP + INSET + height * (1.0 - self.error.fraction(error)))
     }
 
     /// Grid lines and labels at every tick, darker at decades, and the time axis's title.
@@ -200,9 +223,20 @@ impl Plot {
         )
     }
 
+    /// Where a baseline's line is named, right of its top.
+    fn baseline_place(&self, time_ms: f64) -> Placed {
+        Placed { x: self.at(time_ms, 1.0).0 + 3.0, y: TOP + 11.0, anchor: "start" }
+    }
+
+    /// The box of a baseline's name, kept clear of the points' labels.
+    fn baseline_name(&self, time_ms: f64, label: &str) -> Rect {
+        text_box(self.baseline_place(time_ms), format!("{label} frame").chars().count())
+    }
+
     /// A baseline's frame time as a dashed vertical line, named at its top.
     fn baseline(&self, time_ms: f64, label: &str) -> String {
         let (x, _) = self.at(time_ms, 1.0);
+        let place = self.baseline_place(time_ms);
         format!(
             "<line class=\"baseline\" x1=\"{x:.1}\" y1=\"{TOP}\" x2=\"{x:.1}\" y2=\"{y2}\" stroke=\"{MUTED}\" \
              stroke-dasharray=\"4 3\"><title>{name} frame: {ms}</title></line>\
@@ -210,34 +244,39 @@ impl Plot {
             name = escape(label),
             ms = milliseconds(time_ms),
             y2 = TOP + PLOT_HEIGHT,
-            tx = x + 3.0,
-            ty = TOP + 11.0,
+            tx = place.x,
+            ty = place.y,
         )
     }
+}
 
-    /// A point in its entry's table colour, ringed on the front, with its label beside it
-    /// (left of it in the right part of the plot, so it stays inside).
-    fn point(&self, p: &ErrorTimePoint, label: &str, panel: &Panel, error: f64) -> String {
-        let (x, y) = self.at(p.frame_ms.max(TIME_FLOOR_MS), error);
-        let on_front = (panel.on_front)(p);
-        let (stroke, stroke_width) = if on_front { (INK, 2.0) } else { ("#ffffff", 1.0) };
-        let (tx, anchor) = if x > self.left + 0.6 * PLOT_WIDTH { (x - RADIUS - 3.0, "end") } else { (x + RADIUS + 3.0, "start") };
-        format!(
-            "<circle class=\"point{front_class}\" data-entry=\"{entry}\" cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{RADIUS}\" \
-             fill=\"{colour}\" stroke=\"{stroke}\" stroke-width=\"{stroke_width}\"><title>{name}: {ms}, {metric} {value}{front}</title></circle>\
-             <text x=\"{tx:.1}\" y=\"{ty:.1}\" text-anchor=\"{anchor}\" font-size=\"11\" fill=\"{INK}\">{short}</text>\n",
-            front_class = if on_front { " pareto" } else { "" },
-            entry = p.entry,
-            colour = PALETTE[p.entry % PALETTE.len()],
-            name = escape(&p.label),
-            ms = milliseconds(p.frame_ms),
-            metric = panel.metric,
-            value = fixed4((panel.error)(p)),
-            front = if on_front { " (on the Pareto front)" } else { "" },
-            ty = y - RADIUS - 2.0,
-            short = escape(label),
-        )
+/// A thin line from a point to its label where crowding moved the label away from it.
+fn leader((x, y): (f64, f64), label: Rect) -> String {
+    let (lx, ly) = (x.clamp(label.x0, label.x1), y.clamp(label.y0, label.y1));
+    let distance = (lx - x).hypot(ly - y);
+    if distance <= RADIUS + LEADER_FROM {
+        return String::new();
     }
+    let (x1, y1) = (x + (lx - x) * RADIUS / distance, y + (ly - y) * RADIUS / distance);
+    format!("<line class=\"leader\" x1=\"{x1:.1}\" y1=\"{y1:.1}\" x2=\"{lx:.1}\" y2=\"{ly:.1}\" stroke=\"#7d8595\" stroke-width=\"1\"/>\n")
+}
+
+/// A point in its entry's table colour, ringed on the front, its numbers in its tooltip.
+fn point_svg(p: &ErrorTimePoint, panel: &Panel, (x, y): (f64, f64)) -> String {
+    let on_front = (panel.on_front)(p);
+    let (stroke, stroke_width) = if on_front { (INK, 2.0) } else { ("#ffffff", 1.0) };
+    format!(
+        "<circle class=\"point{front_class}\" data-entry=\"{entry}\" cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{RADIUS}\" \
+         fill=\"{colour}\" stroke=\"{stroke}\" stroke-width=\"{stroke_width}\"><title>{name}: {ms}, {metric} {value}{front}</title></circle>\n",
+        front_class = if on_front { " pareto" } else { "" },
+        entry = p.entry,
+        colour = PALETTE[p.entry % PALETTE.len()],
+        name = escape(&p.label),
+        ms = milliseconds(p.frame_ms),
+        metric = panel.metric,
+        value = fixed4((panel.error)(p)),
+        front = if on_front { " (on the Pareto front)" } else { "" },
+    )
 }
 
 fn grid_ink(decade: bool) -> &'static str {
@@ -280,13 +319,21 @@ mod tests {
     }
 
     #[test]
+    fn labels_moved_away_from_their_point_get_a_leader_line() {
+        let beside = Rect { x0: 108.0, y0: 95.0, x1: 180.0, y1: 107.0 };
+        assert!(leader((100.0, 100.0), beside).is_empty());
+        let away = Rect { x0: 108.0, y0: 70.0, x1: 180.0, y1: 82.0 };
+        assert!(leader((100.0, 100.0), away).contains("x2=\"108.0\" y2=\"82.0\""), "{}", leader((100.0, 100.0), away));
+    }
+
+    #[test]
     fn zero_errors_sit_on_the_floor_and_the_caption_says_so() {
         let points = vec![point(0, "shadow_volume", 4.0, 0.0, true), point(2, "shadow_map", 1.0, 0.2, true)];
         let figure = error_time_figure(&ErrorVsTime { points, baselines: Vec::new() });
         assert_eq!(figure.matches("<circle class=\"point").count(), 4, "one point per entry and panel");
         assert!(figure.contains("drawn at 10<sup>−4</sup>") && !figure.contains("NaN") && !figure.contains("inf"), "{figure}");
-        // The floor is the error axis's lowest decade, the bottom of the plot.
-        assert!(figure.contains(&format!("cy=\"{:.1}\"", TOP + PLOT_HEIGHT)), "{figure}");
+        // The floor is the error axis's lowest decade, at the bottom of the plot (inset).
+        assert!(figure.contains(&format!("cy=\"{:.1}\"", TOP + PLOT_HEIGHT - INSET)), "{figure}");
         assert!(figure.contains(PALETTE[2]), "colours follow the entry, not the point's position");
     }
 }
