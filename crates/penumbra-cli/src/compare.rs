@@ -31,6 +31,11 @@ pub struct CompareArgs {
     /// --techniques, which may then be empty (--techniques "").
     #[arg(long = "variant", value_name = "\"TECH KEY=VALUE ...\"")]
     pub variants: Vec<String>,
+    /// One variant entry per value of one parameter, e.g. --sweep "shadow_map filter=pcf
+    /// taps=4,9,16,25": the word with commas is swept, the others are fixed; repeatable.
+    /// Compared after the --variant entries.
+    #[arg(long = "sweep", value_name = "\"TECH KEY=V1,V2,... [KEY=VALUE ...]\"")]
+    pub sweeps: Vec<String>,
     #[command(flatten)]
     pub image: crate::image_args::ImageArgs,
     /// Output directory (created if missing).
@@ -65,11 +70,68 @@ fn variant(spec: &str, sets: &[(String, String)]) -> anyhow::Result<Entry> {
     if own.is_empty() {
         bail!("--variant {spec:?}: no KEY=VALUE; list the technique in --techniques instead");
     }
-    let own_sets = crate::parse_sets(&own).with_context(|| format!("--variant {spec:?}"))?;
+    variant_entry(desc, &own, sets, &format!("--variant {spec:?}"))
+}
+
+/// The entry of `desc` with its own `KEY=VALUE` words over its `TECH.KEY=VALUE` sets, labelled
+/// by those words; `flag` (the flag and its spec) names a syntax error.
+fn variant_entry(desc: &'static TechniqueDesc, own: &[String], sets: &[(String, String)], flag: &str) -> anyhow::Result<Entry> {
+    let own_sets = crate::parse_sets(own).with_context(|| flag.to_string())?;
     let mut merged = sets_for(desc.name, sets);
     merged.retain(|(k, _)| !own_sets.iter().any(|(o, _)| o == k));
     merged.extend(own_sets);
     Entry::new(desc, format!("{} {}", desc.name, own.join(" ")), &merged)
+}
+
+/// `TECH KEY=V1,V2,... [KEY=VALUE ...]`: one entry per value, in the order given, each exactly
+/// the `--variant` with that value in place of the list (so labelled alike). Every value is
+/// parsed here, before any device is opened.
+fn sweep(spec: &str, sets: &[(String, String)]) -> anyhow::Result<Vec<Entry>> {
+    let flag = format!("--sweep {spec:?}");
+    let mut words = spec.split_whitespace();
+    let name = words.next().with_context(|| "--sweep: empty; expected \"TECH KEY=V1,V2,... [KEY=VALUE ...]\"")?;
+    let desc = penumbra::registry::find(name).with_context(|| flag.clone())?;
+    if desc.name == REFERENCE {
+        bail!("{flag}: the reference is always rendered once; set its parameters with --set reference.KEY=VALUE");
+    }
+    let own: Vec<String> = words.map(str::to_string).collect();
+    let assignments = crate::parse_sets(&own).with_context(|| flag.clone())?;
+    let (swept, key, values) = swept_list(&flag, &assignments)?;
+    values
+        .iter()
+        .map(|value| {
+            let mut words = own.clone();
+            words[swept] = format!("{key}={value}");
+            variant_entry(desc, &words, sets, &flag).with_context(|| flag.clone())
+        })
+        .collect()
+}
+
+/// The one `KEY=V1,V2,...` word of a sweep: its position, key and values (none empty, none
+/// twice, so every entry's label is its own).
+fn swept_list<'a>(flag: &str, assignments: &'a [(String, String)]) -> anyhow::Result<(usize, &'a str, Vec<&'a str>)> {
+    let lists: Vec<usize> = (0..assignments.len()).filter(|&i| assignments[i].1.contains(',')).collect();
+    let swept = match lists[..] {
+        [i] => i,
+        [] => bail!("{flag}: no KEY=V1,V2,... list to sweep; for a single value use --variant"),
+        _ => {
+            let keys: Vec<&str> = lists.iter().map(|&i| assignments[i].0.as_str()).collect();
+            bail!(
+                "{flag}: {} comma lists ({}); a sweep varies exactly one parameter (a fixed value with commas goes in --set TECH.KEY=VALUE)",
+                keys.len(),
+                keys.join(", ")
+            );
+        }
+    };
+    let (key, list) = &assignments[swept];
+    let values: Vec<&str> = list.split(',').map(str::trim).collect();
+    if values.iter().any(|v| v.is_empty()) {
+        bail!("{flag}: {key}={list} has an empty value");
+    }
+    if let Some(twice) = values.iter().enumerate().find_map(|(i, v)| values[..i].contains(v).then_some(v)) {
+        bail!("{flag}: {key}={twice} is listed twice");
+    }
+    Ok((swept, key.as_str(), values))
 }
 
 /// One rendered technique: its name, parameters, frame and pass times.
@@ -155,11 +217,11 @@ fn buffers(images: &FrameImages) -> Buffers<'_> {
 
 pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     args.image.check()?;
-    let names = chosen_techniques(&args.techniques, args.variants.len())?;
+    let names = chosen_techniques(&args.techniques, args.variants.len() + args.sweeps.len())?;
     let sets: Vec<(String, String)> = crate::parse_sets(&args.sets)?;
     for (key, _) in &sets {
         let (technique, _) = key.split_once('.').with_context(|| format!("--set {key}: expected TECH.KEY=VALUE"))?;
-        let variant_names: Vec<&str> = args.variants.iter().filter_map(|v| v.split_whitespace().next()).collect();
+        let variant_names: Vec<&str> = args.variants.iter().chain(&args.sweeps).filter_map(|v| v.split_whitespace().next()).collect();
         if technique != REFERENCE && !names.contains(&technique) && !variant_names.contains(&technique) {
             let compared: Vec<&str> = std::iter::once(REFERENCE).chain(names.iter().copied()).chain(variant_names).collect();
             bail!("--set {key}: '{technique}' is not among the compared techniques ({})", compared.join(", "));
@@ -172,6 +234,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     }
     for spec in &args.variants {
         entries.push(variant(spec, &sets)?);
+    }
+    for spec in &args.sweeps {
+        entries.extend(sweep(spec, &sets)?);
     }
     let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &args.view)?;
     let (width, height) = image_size(&scene.cameras[args.view.camera], args.image.width, args.image.height);

@@ -446,6 +446,63 @@ fn compare_variants_are_entries_of_their_own() {
     fails(&["compare", "--scene", "columns", "--techniques", "", "--out", s(&out)]);
 }
 
+#[test]
+fn compare_sweeps_add_one_variant_entry_per_value() {
+    let dir = temp_dir("compare-sweep");
+    let out = dir.join("report");
+    ok(&[
+        "compare", "--scene", "plane-sphere", "--width", "32", "--height", "32", "--techniques", "none",
+        "--set", "shadow_map.filter=pcf", "--sweep", "shadow_map size=256,512", "--sweep", "shadow_map filter=poisson taps=4,9",
+        "--out", s(&out),
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let techniques = json["techniques"].as_array().unwrap();
+    let labels: Vec<&str> = techniques.iter().map(|t| t["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["none", "shadow_map size=256", "shadow_map size=512", "shadow_map filter=poisson taps=4", "shadow_map filter=poisson taps=9"]);
+    // Each value reaches its entry, with the shared --set unless the sweep's own words replace it.
+    let param = |i: usize, key: &str| -> String {
+        let p = techniques[i]["params"].as_array().unwrap().iter().find(|p| p["key"] == key).unwrap_or_else(|| panic!("{i} has no {key}"));
+        p["value"].as_str().unwrap().to_string()
+    };
+    assert_eq!([param(1, "size"), param(2, "size"), param(1, "filter")], ["256", "512", "pcf"]);
+    assert_eq!([param(3, "taps"), param(4, "taps"), param(4, "filter")], ["4", "9", "poisson"]);
+    // The chart's points: every entry but the baseline, whose frame is listed apart.
+    let points = json["error_vs_time"]["points"].as_array().unwrap();
+    let point_labels: Vec<&str> = points.iter().map(|p| p["label"].as_str().unwrap()).collect();
+    assert_eq!(point_labels, labels[1..]);
+    assert!(points.iter().any(|p| p["pareto_rmse"] == true) && points.iter().any(|p| p["pareto_flip"] == true));
+    assert_eq!(json["error_vs_time"]["baselines"][0]["label"], "none");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let chart = html.split("<svg id=\"error-vs-time\"").nth(1).expect("the error-vs-time chart").split("</svg>").next().unwrap();
+    assert_eq!(chart.matches("<circle class=\"point").count(), 2 * points.len());
+    assert!(chart.contains("none frame"));
+}
+
+#[test]
+fn bad_sweeps_fail_before_any_gpu_work() {
+    let dir = temp_dir("sweep-errors");
+    // No adapter matches this name: had the GPU been opened first, that would be the error.
+    let sweep_fails = |spec: &str, why: &str| {
+        let args = ["compare", "--scene", "plane-sphere", "--techniques", "none", "--sweep", spec, "--out", s(&dir)];
+        let out = command(&args).env("WGPU_ADAPTER_NAME", "no-such-adapter").output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(!out.status.success() && !stderr.contains("panicked") && !stderr.contains("WGPU_ADAPTER_NAME"), "{spec}: {stderr}");
+        assert!(stderr.starts_with("error: ") && stderr.contains(&format!("--sweep {spec:?}")), "{spec}: names the spec: {stderr}");
+        assert!(stderr.contains(why), "{spec}: expected {why:?} in {stderr}");
+    };
+    sweep_fails("shadow_map size=512", "no KEY=V1,V2,... list");
+    sweep_fails("shadow_map size=256,512 taps=4,9", "2 comma lists (size, taps)");
+    sweep_fails("shadow_mop size=256,512", "shadow_mop");
+    sweep_fails("shadow_map sise=256,512", "sise");
+    sweep_fails("shadow_map size=256,huge", "huge");
+    sweep_fails("shadow_map size=4,512", "size=4");
+    sweep_fails("shadow_map filter=pcf taps=4,10", "square");
+    sweep_fails("shadow_map size=256,,512", "empty value");
+    sweep_fails("shadow_map size=256,512,256", "size=256 is listed twice");
+    sweep_fails("shadow_map size", "size");
+    sweep_fails("reference light_samples=4,16", "--set reference.KEY=VALUE");
+}
+
 /// Runs a command that must succeed; returns its stderr (warnings).
 fn succeeds_with_warnings(args: &[&str]) -> String {
     String::from_utf8_lossy(&ok(args).stderr).to_string()
