@@ -255,6 +255,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     for entry in entries {
         progress.set_message(format!("compare: {}", entry.label));
         let mut technique = entry.desc.build(entry.params, &renderer)?;
+        if entry.desc.name != REFERENCE {
+            // One untimed frame first: drivers compile shaders at their first draw (Mesa's cache
+            // cold, a one-off second on lavapipe), which is not the technique's frame time. The
+            // reference is CPU work with nothing to warm up, and the most expensive frame.
+            renderer.render(&mut technique)?;
+        }
         let frame = renderer.render(&mut technique)?;
         let timings = timings(&frame.timings);
         runs.push(Run {
