@@ -290,6 +290,10 @@ impl<'a> MultiPoint<'a> {
         let mut inner = FrameContext { frame: self.points, profiler: &mut profiler, cpu_gbuffer: &cpu_gbuffer };
         work(self.base.as_mut(), &mut inner)?;
         let times = profiler.finish(gpu)?;
+        // The frame's table gets one line; the base's own passes are there with RUST_LOG=debug.
+        for t in &times {
+            log::debug!("{label}: {} {:.3} ms", t.label, t.milliseconds);
+        }
         let total: f64 = times.iter().map(|t| t.milliseconds).sum();
         let source = times.first().map_or(penumbra_gpu::TimingSource::WallClock, |t| t.source);
         ctx.profiler.add_measured(label, total, source)?;
