@@ -214,46 +214,27 @@ impl PreparedLight {
         let Source::Area(emitter) = &self.source else { return self.estimate(bvh, offset, point, 1, rng) };
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let origin = offset.origin(ws_shadow_point, ws_n);
-        let (mut counted, mut unoccluded) = (0u32, 0u32);
-        let (mut shadowed, mut unshadowed) = (0.0f32, 0.0f32);
+        let mut sums = KernelSums::default();
         for q in points {
             let k = kernel(q, ws_p, ws_n);
-            if k <= 0.0 {
-                continue;
-            }
-            counted += 1;
-            unshadowed += k;
-            let blocked = offset.segment(origin, q.ws_position).is_some_and(|(d, t_max)| {
-                bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh)
-            });
-            if !blocked {
-                unoccluded += 1;
-                shadowed += k;
+            if k > 0.0 {
+                sums.add(k, !self.blocked(bvh, offset, origin, q.ws_position));
             }
         }
-        if counted == 0 {
-            return LightEstimate::DARK;
-        }
-        let per_side = points.len() / (1 + self.two_sided as usize);
         let area = match emitter {
             Emitter::Rect { area, .. } | Emitter::Mesh { area, .. } => *area,
             Emitter::Disk(d) => PI * d.radius * d.radius,
             Emitter::Sphere { radius, .. } => 4.0 * PI * radius * radius,
         };
-        LightEstimate {
-            visibility: (shadowed / unshadowed).min(1.0),
-            visible_area: unoccluded as f32 / counted as f32,
-            irradiance: self.radiance * (shadowed * area / per_side.max(1) as f32),
-        }
+        let per_side = points.len() / (1 + self.two_sided as usize);
+        sums.estimate(self.radiance, area / per_side.max(1) as f32)
     }
 
     fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };
         let origin = offset.origin(ws_shadow_point, ws_n);
-        let (mut counted, mut unoccluded) = (0u32, 0u32);
-        // Σ V_i k_i and Σ k_i (k_i as below, without L_e and A/N, which cancel in S).
-        let (mut shadowed, mut unshadowed) = (0.0f32, 0.0f32);
+        let mut sums = KernelSums::default();
         for i in 0..samples {
             let s = view.sample(ws_p, self.two_sided, i, samples, rng);
             let to_q = s.ws_q - ws_p;
@@ -262,28 +243,53 @@ impl PreparedLight {
             if !s.emits_toward || cos_receiver <= 0.0 || r2 <= 0.0 {
                 continue;
             }
-            counted += 1;
             // cos θ · cos θ' / r² with both cosines still scaled by r: divide by r⁴.
-            let kernel = cos_receiver * s.ws_normal.dot(to_q).abs() / (r2 * r2);
-            unshadowed += kernel;
-            let blocked = offset.segment(origin, s.ws_target).is_some_and(|(d, t_max)| {
-                bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh)
-            });
-            if !blocked {
-                unoccluded += 1;
-                shadowed += kernel;
-            }
+            let k = cos_receiver * s.ws_normal.dot(to_q).abs() / (r2 * r2);
+            sums.add(k, !self.blocked(bvh, offset, origin, s.ws_target));
         }
-        if counted == 0 {
+        sums.estimate(self.radiance, view.area() / samples as f32)
+    }
+
+    /// Whether the shadow ray from `origin` to an emitter point `ws_target` is blocked (by
+    /// anything but an analytic emitter's own mesh).
+    fn blocked(&self, bvh: &Bvh, offset: &RayOffset, origin: Vec3, ws_target: Vec3) -> bool {
+        offset.segment(origin, ws_target).is_some_and(|(d, t_max)| bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh))
+    }
+}
+
+/// An area light's samples at one receiver point, as the estimators need them: how many
+/// counted (on the emitting side, above the horizon) and how many of those were unoccluded,
+/// Σ V_i k_i and Σ k_i (k_i without L_e and A/N, which cancel in S).
+#[derive(Default)]
+struct KernelSums {
+    counted: u32,
+    unoccluded: u32,
+    shadowed: f32,
+    unshadowed: f32,
+}
+
+impl KernelSums {
+    fn add(&mut self, kernel: f32, visible: bool) {
+        self.counted += 1;
+        self.unshadowed += kernel;
+        if visible {
+            self.unoccluded += 1;
+            self.shadowed += kernel;
+        }
+    }
+
+    /// S = Σ V k / Σ k, the area fraction, and E = L_e · area_per_sample · Σ V k.
+    fn estimate(&self, radiance: Vec3, area_per_sample: f32) -> LightEstimate {
+        if self.counted == 0 {
             return LightEstimate::DARK;
         }
-        let visible_area = unoccluded as f32 / counted as f32;
+        let visible_area = self.unoccluded as f32 / self.counted as f32;
         LightEstimate {
             // Counted samples whose kernels all vanish (an emitter seen exactly edge-on) carry no
             // irradiance either way; the area fraction is then the only visibility there is.
-            visibility: if unshadowed > 0.0 { (shadowed / unshadowed).min(1.0) } else { visible_area },
+            visibility: if self.unshadowed > 0.0 { (self.shadowed / self.unshadowed).min(1.0) } else { visible_area },
             visible_area,
-            irradiance: self.radiance * (shadowed * view.area() / samples as f32),
+            irradiance: radiance * (self.shadowed * area_per_sample),
         }
     }
 }
