@@ -14,7 +14,7 @@ use penumbra_gpu::GpuContext;
 const SHADOW_MAP_OFF: f64 = 0.015;
 const SHADOW_MAP_RMSE: f64 = 0.014;
 /// base=shadow_volume: the bound, ≤ 0.05 % of pixels off by more than 1/N (lavapipe:
-/// 0–0.0085 %, a point's silhouette pixel here and there).
+/// 0–0.026 %, a silhouette pixel here and there, which also dominates the RMSE where it occurs).
 const SHADOW_VOLUME_OFF: f64 = 0.0005;
 
 /// The fraction of `mask` pixels where two S_l differ by more than `tolerance`.
@@ -43,7 +43,7 @@ fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
 #[test]
 fn shadow_volumes_at_n_points_equal_the_reference_at_the_same_points() {
     let gpu = GpuContext::new().unwrap();
-    for (scene_name, pattern) in [("area-light", "stratified"), ("cornell", "stratified"), ("area-light", "halton")] {
+    for (scene_name, pattern) in [("area-light", "stratified"), ("cornell", "stratified"), ("area-light", "halton"), ("area-light-two-sided", "stratified")] {
         let scene = common::scenes::by_name(scene_name).unwrap();
         let r = renderer(&gpu, &scene, Frame::square(128, 3));
         let n = "16";

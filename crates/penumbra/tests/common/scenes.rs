@@ -25,6 +25,7 @@ const MADE: &[(&str, fn() -> Scene)] = &[
     ("light-below-the-top", light_below_the_top),
     ("box-field", box_field),
     ("plane-sphere-disk", plane_sphere_disk),
+    ("area-light-two-sided", area_light_two_sided),
 ];
 
 /// A test scene by name: one of [`MADE`] or a built-in scene.
@@ -69,6 +70,29 @@ pub fn point(ws_position: Vec3) -> LightKind {
 
 fn plane_sphere_sun() -> Scene {
     with_lights(builtin("plane-sphere"), "plane-sphere-sun", vec![sun(40.0, -60.0)])
+}
+
+/// area-light with its rect light emitting from both faces (its emitter material double-sided),
+/// stood up at 1.6 m and tilted 70° from the horizontal, so that each face lights a part of
+/// the ground the camera sees, one of them with the sphere's shadow.
+fn area_light_two_sided() -> Scene {
+    let mut scene = builtin("area-light");
+    scene.name = "area-light-two-sided".into();
+    let tilt = 70f32.to_radians();
+    let shape = penumbra_scene::AreaShape::Rect {
+        center: Vec3::new(0.1, 1.6, 0.2),
+        u_half: Vec3::X * 0.5,
+        v_half: Vec3::new(0.0, tilt.sin(), tilt.cos()) * 0.5,
+    };
+    let LightKind::Area(area) = &mut scene.lights[0].kind else { panic!("area-light has an area light") };
+    area.two_sided = true;
+    area.shape = shape;
+    let mesh = &mut scene.meshes[area.mesh];
+    let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
+    (mesh.ws_positions, mesh.ws_normals, mesh.triangles) = (ws_positions, ws_normals, triangles);
+    let material = mesh.material;
+    scene.materials[material].double_sided = true;
+    penumbra_scene::validate::validate(scene).unwrap()
 }
 
 /// plane-sphere under a large disk light (radius 1.2 m, 6 m up, facing the sphere): wide
