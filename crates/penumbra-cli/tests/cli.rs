@@ -693,3 +693,24 @@ fn the_report_says_when_there_is_nothing_to_measure() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert!(json["nothing_to_measure"].as_str().unwrap().contains("no light reaches"), "{}", json["nothing_to_measure"]);
 }
+
+/// The reference's `visible_area` AOV: one channel per light, in [0, 1], equal to S_l where
+/// the light is fully visible or hidden, and different from it in the penumbra (S_l weighs the
+/// light's samples by their irradiance).
+#[test]
+fn the_reference_writes_its_visible_area_beside_s_l() {
+    let dir = temp_dir("visible-area");
+    let (png, area, visibility) = (dir.join("r.png"), dir.join("area.exr"), dir.join("s.exr"));
+    ok(&[
+        "render", "--scene", "area-light", "--technique", "reference", "--set", "light_samples=64", "--width", "64", "--out", s(&png),
+        "--aov", &format!("visible_area={}", s(&area)), "--aov", &format!("visibility={}", s(&visibility)),
+    ]);
+    let (_, _, area) = read_exr(&area).unwrap();
+    let (_, _, visibility) = read_exr(&visibility).unwrap();
+    let (a, v) = (channel(&area, "light0"), channel(&visibility, "light0"));
+    assert!(a.iter().all(|x| (0.0..=1.0).contains(x)));
+    let penumbra = (0..a.len()).filter(|&i| v[i] > 0.05 && v[i] < 0.95).count();
+    let apart = (0..a.len()).filter(|&i| (a[i] - v[i]).abs() > 0.01).count();
+    assert!(penumbra > 50 && apart > penumbra / 4, "{penumbra} penumbra pixels, {apart} where the area fraction differs from S_l");
+    assert!((0..a.len()).all(|i| !(v[i] == 0.0 || v[i] == 1.0) || a[i] == v[i]), "umbra and full light agree");
+}

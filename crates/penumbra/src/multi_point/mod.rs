@@ -35,9 +35,9 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     description: "Area lights as N point lights (stratified or Halton points on the emitter), each shadowed by a base technique (shadow map or shadow volumes), S_l the irradiance-weighted mean",
     params: &[
         ParamDesc { key: "samples", kind: ParamKind::Int { min: 1, max: MAX_SAMPLES as i64 }, default: "16", doc: "point lights per area light (per side of a two-sided one)" },
-        ParamDesc { key: "base", kind: ParamKind::Choice(words::<Base>()), default: "shadow_map", doc: "the technique that shadows each point: shadow_map (hard cube maps in one atlas) or shadow_volume (one stencil pass per point, exact)" },
+        ParamDesc { key: "base", kind: ParamKind::Choice(words::<Base>()), default: "shadow_map", doc: "the technique that shadows each point: shadow_map (a hard cube map per point, one after the other in the same atlas) or shadow_volume (one stencil pass per point, exact); punctual lights go through it with its own defaults" },
         ParamDesc { key: "pattern", kind: ParamKind::Choice(words::<PointPattern>()), default: "stratified", doc: "stratified: one jittered point per cell of a √N × √N grid on the emitter; halton: the Halton points in bases 2, 3" },
-        ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 4096 }, default: "256", doc: "base=shadow_map: each point's cube-map face size in texels (the atlas of all points must fit 16384²)" },
+        ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 4096 }, default: "256", doc: "base=shadow_map: each point's cube-map face size in texels (punctual lights keep shadow_map's default)" },
     ],
     rules: &[],
     debug_aovs: &[],

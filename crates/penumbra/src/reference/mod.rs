@@ -21,7 +21,7 @@ use penumbra_trace::{PixelCamera, PointPattern, Progress, ReferenceScene, Refere
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "reference",
-    description: "CPU ray-traced ground truth: BVH, watertight shadow rays, stratified area-light sampling",
+    description: "CPU ray-traced ground truth: BVH, watertight shadow rays, stratified area-light sampling (S_l = shadowed over unshadowed irradiance)",
     params: &[
         ParamDesc {
             key: "points",
