@@ -37,6 +37,8 @@ variants=(
   "shadow_map warp=psm filter=vsm size=1024"
   "shadow_map warp=cascades filter=pcf taps=9"
   "shadow_map bias=manual receiver_plane=false slope_bias=2 normal_offset=1.5"
+  "multi_point"
+  "multi_point base=shadow_volume pattern=halton"
 )
 for scene in "${scenes[@]}"; do
   for v in "${variants[@]}"; do
