@@ -6,6 +6,7 @@
 
 pub mod frame;
 pub mod gpu_scene;
+pub mod layered_attenuation;
 pub mod multi_point;
 pub mod none;
 pub mod params;
@@ -72,6 +73,9 @@ pub mod shaders {
     pub const FRAME_UNIFORM: &str = include_str!("common/frame_uniform.wgsl");
     pub const FRAME: &str = include_str!("common/frame.wgsl");
     pub const LIGHTS: &str = include_str!("common/lights.wgsl");
+    /// An area light's fixed points and their irradiance kernel (`point_kernel`), for passes
+    /// that weigh point visibilities (multi_point, layered_attenuation).
+    pub const EMITTER_POINTS: &str = include_str!("common/emitter_points.wgsl");
 
     /// The Rust constants the shared WGSL reads: the `LIGHT_*` kinds, π, and the sides of
     /// the polygon that stands in for a disk light.

@@ -116,6 +116,13 @@ pub struct BuiltTechnique<'a> {
     pub(crate) technique: Box<dyn Technique + 'a>,
 }
 
+impl BuiltTechnique<'_> {
+    /// What building it cost, beside the frames ([`Technique::setup_timings`]).
+    pub fn setup_timings(&self) -> Vec<(String, f64)> {
+        self.technique.setup_timings()
+    }
+}
+
 /// What a technique sees of the renderer, when it is built (to create its pipelines once) and
 /// in every frame ([`FrameContext::frame`]).
 #[derive(Clone, Copy)]
@@ -222,6 +229,12 @@ pub trait Technique {
     /// profiler holds for every technique (`multi_point`'s combine passes, one per batch).
     fn extra_timed_passes(&self) -> u32 {
         0
+    }
+
+    /// Work done once when the technique was built, by label, in wall-clock milliseconds
+    /// (layered_attenuation's map build): `penumbra bench` reports it beside the frame's passes.
+    fn setup_timings(&self) -> Vec<(String, f64)> {
+        Vec::new()
     }
 
     /// Outputs this technique computed itself, after the frame's passes; `None` for techniques

@@ -1,16 +1,9 @@
 // multi_point's combine pass: one batch of an area light's point lights, whose visibility V_i
 // the base technique wrote into the light set's S_l layers, folded into the running sums
 // (Σ w_i V_i, Σ w_i) at each G-buffer point, w_i the point's irradiance kernel there
-// (penumbra_trace::emitter_points::kernel, which this mirrors). The last batch writes
-// S_l = Σ w V / Σ w instead (0 where no point counts: the light is below the horizon or the
-// surface is behind every point's emitting side).
-
-struct EmitterPoint {
-    ws_position: vec3<f32>,
-    _pad0: f32,
-    ws_normal: vec3<f32>,
-    _pad1: f32,
-};
+// (`point_kernel`, common/emitter_points.wgsl). The last batch writes S_l = Σ w V / Σ w instead
+// (0 where no point counts: the light is below the horizon or the surface is behind every
+// point's emitting side). Needs common/emitter_points.wgsl.
 
 struct Batch {
     // The batch's first point in `points`, and how many it has.
@@ -32,18 +25,6 @@ override RESOLVE: bool = true;
 @group(2) @binding(1) var<storage, read> points: array<EmitterPoint>;
 @group(2) @binding(2) var point_visibility: texture_2d_array<f32>;
 @group(2) @binding(3) var previous: texture_2d<f32>;
-
-fn point_kernel(q: EmitterPoint, p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let to_q = q.ws_position - p;
-    let r2 = dot(to_q, to_q);
-    let cos_receiver = dot(n, to_q);
-    let cos_emitter = -dot(q.ws_normal, to_q);
-    if cos_receiver <= 0.0 || cos_emitter <= 0.0 || r2 <= 0.0 {
-        return 0.0;
-    }
-    // Both cosines still scaled by r: divide by r⁴.
-    return cos_receiver * cos_emitter / (r2 * r2);
-}
 
 @fragment
 fn fs_combine(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {

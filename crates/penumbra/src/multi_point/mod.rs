@@ -74,7 +74,7 @@ fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
 }
 
 fn source() -> String {
-    crate::shaders::screen_space_source(include_str!("combine.wgsl"))
+    crate::shaders::screen_space_source(&[crate::shaders::EMITTER_POINTS, include_str!("combine.wgsl")].join("\n"))
 }
 
 /// The area lights' points as point lights, the lights of the light set the base shadows, and
@@ -155,14 +155,20 @@ struct GpuBatch {
     has_previous: u32,
 }
 
-/// `EmitterPoint` in combine.wgsl.
+/// `EmitterPoint` in common/emitter_points.wgsl (layered_attenuation reads it too).
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuPoint {
+pub(crate) struct GpuPoint {
     ws_position: [f32; 3],
     _pad0: f32,
     ws_normal: [f32; 3],
     _pad1: f32,
+}
+
+impl GpuPoint {
+    pub(crate) fn to_gpu(p: &EmitterPoint) -> GpuPoint {
+        GpuPoint { ws_position: p.ws_position.to_array(), _pad0: 0.0, ws_normal: p.ws_normal.to_array(), _pad1: 0.0 }
+    }
 }
 
 /// One combine pass: which of the light set's lights it folds, and its bind group.
@@ -241,7 +247,7 @@ impl<'a> MultiPoint<'a> {
         let gpu_points: Vec<GpuPoint> = expanded
             .iter()
             .flat_map(|e| &e.points)
-            .map(|p| GpuPoint { ws_position: p.ws_position.to_array(), _pad0: 0.0, ws_normal: p.ws_normal.to_array(), _pad1: 0.0 })
+            .map(GpuPoint::to_gpu)
             .collect();
         let points_buffer = penumbra_gpu::buffer_init(device, "multi_point points", &gpu_points, wgpu::BufferUsages::STORAGE);
         let point_visibility = points.targets.visibility.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });

@@ -38,7 +38,7 @@ pub fn can_cast(ws_emitter_plane: Vec4, ws_positions: &[Vec3], t: &[u32; 3]) -> 
 
 /// The index ranges of the scene's index buffer that cast: every mesh but `excluded`,
 /// adjacent ranges merged.
-fn caster_ranges(gpu_scene: &GpuScene, excluded: Option<usize>) -> Vec<Range<u32>> {
+pub(crate) fn caster_ranges(gpu_scene: &GpuScene, excluded: Option<usize>) -> Vec<Range<u32>> {
     let mut ranges: Vec<Range<u32>> = Vec::new();
     let mut draws: Vec<Range<u32>> =
         gpu_scene.mesh_indices.iter().enumerate().filter(|(i, _)| Some(*i) != excluded).map(|(_, d)| d.indices.clone()).collect();

@@ -27,10 +27,10 @@
 
 mod atlas;
 mod bias;
-mod casters;
+pub(crate) mod casters;
 mod filter;
 mod gpu;
-mod light_space;
+pub(crate) mod light_space;
 mod lights;
 mod moments;
 mod pipelines;
