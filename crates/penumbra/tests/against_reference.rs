@@ -328,6 +328,11 @@ fn multi_point_within_bounds() {
 }
 
 #[test]
+fn layered_attenuation_within_bounds() {
+    check("layered_attenuation");
+}
+
+#[test]
 fn every_technique_but_the_reference_and_none_has_rows() {
     let rows = parse(TABLE, TABLE_NAME);
     let missing: Vec<&str> =
