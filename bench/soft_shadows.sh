@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The soft-shadow benchmark table (issue 12): on `area-light` and `cornell` at 1920×1080, the
-# `none` frame, `multi_point` with N = 4, 16, 64 points over both bases, and PCSS, each as a
-# ratio to the `none` frame of the same run, with the cost per point ((frame − none) / N).
+# `none` frame, `multi_point` with N = 4, 16, 64 points over both bases, `layered_attenuation`
+# with N = 16, 64, and PCSS, each as a ratio to the `none` frame of the same run, with the cost
+# per point ((frame − none) / N). layered_attenuation's map is built once, before the frames:
+# its build time is a column of its own (the JSON's `build`), not part of the frame.
 # Prints a Markdown table; the JSON of every run stays in $OUT (default out/bench/soft_shadows).
 # The error each reaches is in `penumbra compare` (its error-versus-time chart), e.g.
 #   penumbra compare --scene area-light --sweep "multi_point samples=4,16,64" ...
@@ -27,6 +29,8 @@ variants=(
   "multi_point shadow_volume N=4|multi_point|base=shadow_volume samples=4|4"
   "multi_point shadow_volume N=16|multi_point|base=shadow_volume samples=16|16"
   "multi_point shadow_volume N=64|multi_point|base=shadow_volume samples=64|64"
+  "layered_attenuation N=16|layered_attenuation|samples=16|16"
+  "layered_attenuation N=64|layered_attenuation|samples=64|64"
 )
 
 for scene in area-light cornell; do
@@ -47,11 +51,14 @@ runs = [(json.load(open(f)), name, int(points)) for f, name, points in entries]
 first = runs[0][0]
 none = first["frame"]["median_ms"]
 print(f"\n{scene} at {first['width']}x{first['height']}, {first['device']}, {first['timing_source']}, median of {first['frames']} frames\n")
-print("| variant | frame ms | × none | ms per point |")
-print("|---|---:|---:|---:|")
+print("| variant | frame ms | × none | ms per point | built once, ms |")
+print("|---|---:|---:|---:|---:|")
 for r, name, points in runs:
     frame = r["frame"]["median_ms"]
     per_point = f"{(frame - none) / points:.2f}" if points else ""
-    print(f"| {name} | {frame:.1f} | {frame / none:.2f} | {per_point} |")
+    # The whole build per light (its steps are further entries labelled .../peel and so on).
+    build = sum(b["milliseconds"] for b in r.get("build", []) if b["label"].count("/") == 2)
+    built = f"{build:.0f}" if r.get("build") else ""
+    print(f"| {name} | {frame:.1f} | {frame / none:.2f} | {per_point} | {built} |")
 PY
 done

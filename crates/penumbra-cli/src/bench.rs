@@ -192,6 +192,11 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     for s in passes.iter().chain(std::iter::once(&frame)) {
         println!("{:<28} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3}", s.label, s.median_ms, s.min_ms, s.p10_ms, s.p90_ms, s.max_ms);
     }
+    // Work done once when the technique was built (a precomputed map), not part of any frame.
+    let build = technique.setup_timings();
+    for (label, ms) in &build {
+        println!("built once: {label:<40} {ms:>10.3} ms");
+    }
     if let Some(path) = args.json {
         let report = serde_json::json!({
             "scene": scene_name,
@@ -205,6 +210,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
             "device": gpu.describe(),
             "passes": passes,
             "frame": frame,
+            "build": build.iter().map(|(label, ms)| serde_json::json!({ "label": label, "milliseconds": ms })).collect::<Vec<_>>(),
         });
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;

@@ -107,7 +107,7 @@ fn check_scene(params: &Params, scene: &Scene) -> Result<(), String> {
     for light in &scene.lights {
         let LightKind::Area(area) = &light.kind else { continue };
         let a = emitter_area(scene, area);
-        if !(a > 0.0) {
+        if a.is_nan() || a <= 0.0 {
             return Err(format!("area light '{}' has area {a} m²: it must be above 0 for its `samples` light samples", light.name));
         }
         let bytes = map_bytes(params, area.two_sided);
@@ -234,7 +234,7 @@ impl<'a> LayeredAttenuation<'a> {
             let bvh = bvh.as_ref().expect("built when the scene has an area light");
             let map = build::build(bvh, &centre, &samples, light.emitter_mesh(), params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
             let bytes = 4 * (map.records.len() + map.counts.len()) as u64;
-            if bytes > device.limits().max_storage_buffer_binding_size as u64 {
+            if bytes > device.limits().max_storage_buffer_binding_size {
                 return Err(Error::Invalid(format!("layered_attenuation: the map of light '{}' needs {} MiB, over this device's storage-buffer limit; lower size or layers", light.name, bytes >> 20)));
             }
             let storage = wgpu::BufferUsages::STORAGE;

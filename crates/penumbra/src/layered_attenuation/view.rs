@@ -106,7 +106,7 @@ impl LightView {
     pub fn project(&self, ws_p: Vec3) -> Option<(Vec2, f32)> {
         let v = self.view_from_world_rotation * (ws_p - self.ws_eye);
         let z = -v.z;
-        if !(z > 0.0) {
+        if z.is_nan() || z <= 0.0 {
             return None;
         }
         let ndc = Vec2::new(v.x, v.y) / (z * self.tan_half);
