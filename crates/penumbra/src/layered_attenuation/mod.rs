@@ -368,7 +368,8 @@ impl Technique for LayeredAttenuation<'_> {
             }
             if output == Output::OutsideLayers {
                 for (l, [no_layer, outside_view]) in self.outside_counts(ctx)?.into_iter().enumerate().filter(|(l, _)| self.maps.get(*l).is_some_and(Option::is_some)) {
-                    log::warn!("layered_attenuation: light {l}: {no_layer} receivers matched no stored layer, {outside_view} lay outside the centre view in the last frame");
+                    let line = format!("layered_attenuation: light {l}: {no_layer} receivers matched no stored layer, {outside_view} lay outside the centre view in the last frame");
+                    if no_layer > 0 { log::warn!("{line}") } else { log::info!("{line}") }
                 }
             }
             images.push(DebugImage { name, channels });
