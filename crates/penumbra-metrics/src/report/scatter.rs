@@ -14,8 +14,8 @@ const ERROR_FLOOR_TEXT: &str = "10<sup>−4</sup>";
 const TIME_FLOOR_MS: f64 = 1e-3;
 
 const LEFT: f64 = 52.0;
-const PLOT_WIDTH: f64 = 340.0;
-const PLOT_HEIGHT: f64 = 230.0;
+const PLOT_WIDTH: f64 = 460.0;
+const PLOT_HEIGHT: f64 = 320.0;
 const PANEL_GAP: f64 = 28.0;
 const TOP: f64 = 30.0;
 const BOTTOM: f64 = 42.0;
@@ -113,12 +113,16 @@ fn point_labels(points: &[ErrorTimePoint]) -> (Vec<String>, Vec<&str>) {
     (labels, common)
 }
 
+/// A label cut to [`LABEL_CHARS`] in its middle: the technique's name stays at the front and
+/// the last words (where a sweep's value is: `… samples=64`) at the end.
 fn shorten(label: &str) -> String {
-    if label.chars().count() > LABEL_CHARS {
-        label.chars().take(LABEL_CHARS - 1).chain(std::iter::once('…')).collect()
-    } else {
-        label.to_string()
+    let chars: Vec<char> = label.chars().collect();
+    if chars.len() <= LABEL_CHARS {
+        return label.to_string();
     }
+    let tail = (LABEL_CHARS - 1) / 2;
+    let head = LABEL_CHARS - 1 - tail;
+    chars[..head].iter().chain(std::iter::once(&'…')).chain(&chars[chars.len() - tail..]).collect()
 }
 
 fn panel_svg(frame: &Frame<'_>, panel: &Panel, x0: f64) -> String {
@@ -309,6 +313,14 @@ mod tests {
         let mixed = [point(0, "shadow_map", 1.0, 0.1, true), point(1, "shadow_map size=512", 2.0, 0.05, true)];
         assert_eq!(point_labels(&mixed).0, ["shadow_map", "shadow_map size=512"]);
         assert_eq!(point_labels(&sweep[..1]).0, ["shadow_map filter=pcf taps=4"]);
+    }
+
+    #[test]
+    fn long_labels_keep_their_technique_and_their_swept_value() {
+        let short = shorten("multi_point base=shadow_volume pattern=halton samples=64");
+        assert_eq!(short.chars().count(), LABEL_CHARS);
+        assert!(short.starts_with("multi_point") && short.ends_with("samples=64") && short.contains('…'), "{short}");
+        assert_eq!(shorten("shadow_map"), "shadow_map");
     }
 
     #[test]
