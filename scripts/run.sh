@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job: the comparison report of the built-in `area-light` scene, every technique
 # against the CPU reference, with the soft-shadow techniques at several costs (PCSS, and
-# multi_point over both bases at N = 4, 16, 64) for the error-versus-time chart, in out/report/
+# multi_point over both bases at N = 4, 16, 64, layered_attenuation at N = 4, 16 and its default
+# 64) for the error-versus-time chart, in out/report/
 # (open out/report/report.html).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,4 +10,5 @@ source scripts/setup.sh
 cargo run --release --quiet -p penumbra-cli -- compare --scene area-light --out out/report \
   --variant "shadow_map filter=pcss" \
   --sweep "multi_point base=shadow_map samples=4,16,64" \
-  --sweep "multi_point base=shadow_volume samples=4,16,64" "$@"
+  --sweep "multi_point base=shadow_volume samples=4,16,64" \
+  --sweep "layered_attenuation samples=4,16" "$@"

@@ -91,7 +91,7 @@ pub fn emitter_points(scene: &Scene, light: &AreaLight, light_index: usize, coun
     let mesh = &scene.meshes[light.mesh];
     let triangles: Vec<[Vec3; 3]> = mesh.triangles.iter().map(|t| t.map(|i| mesh.ws_positions[i as usize])).collect();
     let area = emitter_area(scene, light);
-    if !(area > 0.0) || (light.shape == AreaShape::Mesh && triangles.is_empty()) {
+    if area.is_nan() || area <= 0.0 || (light.shape == AreaShape::Mesh && triangles.is_empty()) {
         // No emitter, no points (the techniques refuse such a light before they get here).
         return Vec::new();
     }

@@ -128,7 +128,8 @@ fn has_punctual(scene: &Scene) -> bool {
 fn check_scene(params: &Params, scene: &Scene) -> Result<(), String> {
     for light in &scene.lights {
         if let LightKind::Area(area) = &light.kind
-            && !(penumbra_trace::emitter_points::emitter_area(scene, area) > 0.0)
+            && let a = penumbra_trace::emitter_points::emitter_area(scene, area)
+            && (a.is_nan() || a <= 0.0)
         {
             return Err(format!("area light '{}' has no area: there is nowhere to put its points", light.name));
         }
