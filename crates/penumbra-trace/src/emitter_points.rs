@@ -181,6 +181,26 @@ mod tests {
         }
     }
 
+    /// A mesh light's points lie on its triangles, one-sided by their winding, spread by area:
+    /// from a receiver below a tilted cube, (A/N) Σ k converges to the closed form.
+    #[test]
+    fn mesh_light_points_integrate_its_irradiance() {
+        let cube = shapes::cuboid(Vec3::new(0.1, 1.4, -0.2), Vec3::new(0.3, 0.2, 0.25), glam::Quat::from_rotation_y(0.6));
+        let mut scene = Scene::default();
+        scene.meshes.push(cube.into_mesh("emitter", 0));
+        let light = AreaLight { shape: AreaShape::Mesh, radiance: Vec3::ONE, two_sided: false, mesh: 0 };
+        let area = emitter_area(&scene, &light);
+        assert!((area - 2.0 * (0.6 * 0.4 + 0.6 * 0.5 + 0.4 * 0.5)).abs() < 1e-4, "the cube's surface: {area}");
+        for pattern in [PointPattern::Stratified, PointPattern::Halton] {
+            let points = emitter_points(&scene, &light, 0, 4096, pattern, 2);
+            for (p, n) in [(Vec3::ZERO, Vec3::Y), (Vec3::new(1.0, 1.0, 0.5), Vec3::new(-1.0, 0.2, -0.3).normalize())] {
+                let estimate = points.iter().map(|q| kernel(q, p, n)).sum::<f32>() * area / 4096.0;
+                let closed = area_light_irradiance(&light, &scene.meshes[0], p, n).x;
+                assert!((estimate / closed - 1.0).abs() < 0.01, "{pattern:?} from {p}: {estimate} vs {closed}");
+            }
+        }
+    }
+
     /// Area-uniform points: (A/N) Σ k converges to the closed-form unshadowed irradiance for
     /// every shape, from a receiver below and one beside the light.
     #[test]
