@@ -11,6 +11,8 @@
 override FILTER: u32 = FILTER_NONE;
 override TAPS: u32 = 1u;
 override RECEIVER_PLANE: bool = true;
+// Whether any light's map may be cascades (warp=cascades), so the lookup blends between them.
+override CASCADES: bool = true;
 
 // `GpuShadowLight` in gpu.rs.
 struct ShadowLight {
@@ -458,10 +460,14 @@ fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     }
     let face = face_of(receiver);
     let s = filtered(lookup_at(face, receiver, surface.ws_normal, to_light), pixel);
-    let blend = cascade_blend(receiver, face);
-    if blend > 0.0 {
-        // Fade into the next cascade, so the switch in resolution leaves no visible seam.
-        return mix(s, filtered(lookup_at(face + 1u, receiver, surface.ws_normal, to_light), pixel), blend);
+    // Compiled only into pipelines that may see cascades: the second lookup's code alone, never
+    // run, made every other map's lookup 35 % slower on llvmpipe (1080p: 270 → 200 ms).
+    if CASCADES {
+        let blend = cascade_blend(receiver, face);
+        if blend > 0.0 {
+            // Fade into the next cascade, so the switch in resolution leaves no visible seam.
+            return mix(s, filtered(lookup_at(face + 1u, receiver, surface.ws_normal, to_light), pixel), blend);
+        }
     }
     return s;
 }

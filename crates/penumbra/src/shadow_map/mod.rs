@@ -187,6 +187,7 @@ impl ShadowMap {
         let moments_view = moments.as_ref().map_or(&placeholder, |m| &m.views[0]);
         let mut constants = filter.constants().to_vec();
         constants.push(("RECEIVER_PLANE", bias.receiver_plane as u32 as f64));
+        constants.push(("CASCADES", (params.choice::<WarpKind>("warp") == WarpKind::Cascades) as u32 as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
         let lights = setup
             .scene
