@@ -142,16 +142,22 @@ fn layered_lookup(surface: Surface) -> Lookup {
     }
     var seen = vec4<f32>(0.0);
     var total = 0.0;
-    for (var i = 0u; i < map.points; i += 1u) {
-        let w = point_kernel(points[i], surface.ws_position, n);
-        if w > 0.0 {
-            total += w;
-            let word = 1u + i / 32u;
-            let bit = 1u << (i % 32u);
-            for (var j = 0u; j < 4u; j += 1u) {
-                if index[j] != NO_LAYER && (records[index[j] + word] & bit) != 0u {
-                    seen[j] += w;
-                }
+    // A mask word at a time, each texel's word read once for its 32 samples: storage reads, not
+    // the kernels, are what this loop costs on a software rasterizer.
+    for (var word = 0u; word < map.words; word += 1u) {
+        var masks = vec4<u32>(0u);
+        for (var j = 0u; j < 4u; j += 1u) {
+            if index[j] != NO_LAYER {
+                masks[j] = records[index[j] + 1u + word];
+            }
+        }
+        let end = min(map.points, 32u * (word + 1u));
+        for (var i = 32u * word; i < end; i += 1u) {
+            let w = point_kernel(points[i], surface.ws_position, n);
+            if w > 0.0 {
+                total += w;
+                let bit = vec4<u32>(1u << (i % 32u));
+                seen += w * vec4<f32>((masks & bit) != vec4<u32>(0u));
             }
         }
     }
