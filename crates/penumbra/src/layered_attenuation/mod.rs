@@ -129,6 +129,30 @@ fn check_scene(params: &Params, scene: &Scene) -> Result<(), String> {
     Ok(())
 }
 
+/// How much of what the light can reach its one centre view misses (more than 80° off its
+/// axis, or behind a two-sided light), said once when the map is built: the lookup treats those
+/// receivers as lit, which is right only where nothing shadows them. Counted over the scene's
+/// vertices in front of some light sample's emitting side, the light's own mesh left out:
+/// (outside, reachable).
+fn outside_the_view(scene: &Scene, light: &Light, centre: &LightView, points: &[penumbra_trace::EmitterPoint]) -> (usize, usize) {
+    let (mut reachable, mut outside) = (0usize, 0usize);
+    let size = centre.size as f32;
+    for (m, mesh) in scene.meshes.iter().enumerate() {
+        if Some(m) == light.emitter_mesh() {
+            continue;
+        }
+        for &p in &mesh.ws_positions {
+            if !points.iter().any(|q| (p - q.ws_position).dot(q.ws_normal) > 0.0) {
+                continue;
+            }
+            reachable += 1;
+            let inside = centre.project(p).is_some_and(|(t, _)| t.x >= 0.0 && t.y >= 0.0 && t.x <= size && t.y <= size);
+            outside += !inside as usize;
+        }
+    }
+    (outside, reachable)
+}
+
 /// `Layered` in lookup.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -228,6 +252,15 @@ impl<'a> LayeredAttenuation<'a> {
             let bounds = view::bounds_without(setup.scene, light.emitter_mesh());
             let ws_centre = light.ws_hard_shadow_point(setup.scene).truncate();
             let centre = LightView::centre(ws_centre, view::forward(light, ws_centre, &bounds), &bounds, params.int("size") as u32);
+            let (missed, reachable) = outside_the_view(setup.scene, light, &centre, &points);
+            if missed > 0 {
+                log::warn!(
+                    "layered_attenuation: light '{}': {missed} of the {reachable} scene vertices it lights lie outside its centre view \
+                     (more than {}° off its axis, or behind a two-sided light) and are taken as lit there",
+                    light.name,
+                    view::MAX_HALF_ANGLE_DEGREES
+                );
+            }
             let samples: Vec<LightView> = points.iter().map(|p| centre.moved_to(p.ws_position, &bounds)).collect();
             let tolerance = params.float("depth_tolerance") as f32;
             let depth = SampleDepth::new(gpu, setup.gpu_scene, light.emitter_mesh(), centre.size);
@@ -380,6 +413,30 @@ impl Technique for LayeredAttenuation<'_> {
 
 #[cfg(test)]
 mod tests {
+    /// The centre view of area-light's one-sided rect holds everything the light reaches; stood
+    /// up and two-sided, its back face lights ground the view cannot see, and that is counted.
+    #[test]
+    fn what_the_centre_view_misses_is_counted() {
+        let count = |scene: &Scene| {
+            let LightKind::Area(area) = &scene.lights[0].kind else { panic!("an area light") };
+            let points = emitter_points(scene, area, 0, 16, PointPattern::Stratified, 0);
+            let light = &scene.lights[0];
+            let bounds = view::bounds_without(scene, light.emitter_mesh());
+            let ws_centre = light.ws_hard_shadow_point(scene).truncate();
+            let centre = LightView::centre(ws_centre, view::forward(light, ws_centre, &bounds), &bounds, 64);
+            outside_the_view(scene, light, &centre, &points)
+        };
+        let mut scene = penumbra_scene::builtin::by_name("area-light").unwrap();
+        let (outside, reachable) = count(&scene);
+        assert!(outside == 0 && reachable > 100, "{outside} of {reachable}");
+        let LightKind::Area(area) = &mut scene.lights[0].kind else { panic!("an area light") };
+        let tilt = 70f32.to_radians();
+        area.shape = penumbra_scene::AreaShape::Rect { center: glam::Vec3::new(0.1, 1.6, 0.2), u_half: glam::Vec3::X * 0.5, v_half: glam::Vec3::new(0.0, tilt.sin(), tilt.cos()) * 0.5 };
+        area.two_sided = true;
+        let (outside, _) = count(&scene);
+        assert!(outside > 0, "the back face's ground is outside the view");
+    }
+
     use super::*;
     use penumbra_scene::AreaShape;
 
