@@ -28,7 +28,7 @@ mod build;
 mod view;
 
 use crate::multi_point::GpuPoint;
-use crate::params::{ParamDesc, ParamKind, Params, words};
+use crate::params::{ParamDesc, ParamKind, Params};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::{Error, shadow_map};
 use build::{BuildStats, LayeredMap, SampleDepth};
@@ -45,7 +45,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     description: "Layered attenuation maps (Agrawala, Ramamoorthi, Heirich & Moll 2000): per area light, once, a layered depth image from the light's centre whose layer samples know which of N light samples see them (from the samples' depth images); per frame, each receiver's layer, S_l the irradiance-weighted fraction",
     params: &[
         ParamDesc { key: "samples", kind: ParamKind::Int { min: 1, max: MAX_SAMPLES as i64 }, default: "64", doc: "light samples per area light (per side of a two-sided one): the points of multi_point and of reference light_points" },
-        ParamDesc { key: "pattern", kind: ParamKind::Choice(words::<PointPattern>()), default: "stratified", doc: "stratified: one jittered sample per cell of a √N × √N grid on the emitter; halton: the Halton points in bases 2, 3" },
+        crate::multi_point::PATTERN,
         ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 4096 }, default: "512", doc: "side in texels of the centre view's layered image and of each sample's depth image" },
         ParamDesc { key: "layers", kind: ParamKind::Int { min: 1, max: MAX_LAYERS as i64 }, default: "4", doc: "surfaces kept per texel along the centre's ray, nearest first (the farther ones are dropped and counted)" },
         ParamDesc { key: "depth_tolerance", kind: ParamKind::Float { min: 1e-4, max: 0.5 }, default: "0.01", doc: "relative depth within which surfaces merge into one layer, a receiver matches a layer and a sample's depth image sees a layer sample" },

@@ -36,7 +36,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     params: &[
         ParamDesc { key: "samples", kind: ParamKind::Int { min: 1, max: MAX_SAMPLES as i64 }, default: "16", doc: "point lights per area light (per side of a two-sided one)" },
         ParamDesc { key: "base", kind: ParamKind::Choice(words::<Base>()), default: "shadow_map", doc: "the technique that shadows each point: shadow_map (a hard cube map per point, one after the other in the same atlas) or shadow_volume (one stencil pass per point, exact); punctual lights go through it with its own defaults" },
-        ParamDesc { key: "pattern", kind: ParamKind::Choice(words::<PointPattern>()), default: "stratified", doc: "stratified: one jittered point per cell of a √N × √N grid on the emitter; halton: the Halton points in bases 2, 3" },
+        PATTERN,
         ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 4096 }, default: "256", doc: "base=shadow_map: each point's cube-map face size in texels (punctual lights keep shadow_map's default)" },
     ],
     rules: &[],
@@ -47,6 +47,15 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     baseline: false,
     shaders: || vec![("multi_point/combine", source())],
     construct: |params, setup| Ok(Box::new(MultiPoint::new(params, setup)?)),
+};
+
+/// `pattern`: how the points are put on an emitter, the same words wherever light points are
+/// (multi_point, layered_attenuation; the reference's `light_pattern`).
+pub const PATTERN: ParamDesc = ParamDesc {
+    key: "pattern",
+    kind: ParamKind::Choice(words::<PointPattern>()),
+    default: "stratified",
+    doc: "stratified: one jittered point per cell of a √N × √N grid on the emitter; halton: the Halton points in bases 2, 3",
 };
 
 /// The most points per area light: 4096 stencil passes or cube maps per light and frame is
