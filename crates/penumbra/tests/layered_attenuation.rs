@@ -57,10 +57,11 @@ fn the_error_falls_as_the_samples_grow() {
 }
 
 /// Against the reference traced to the same 16 points: the pixels off by more than 1/N and the
-/// S_l RMSE, about 1.25 × lavapipe's (area-light 4.36 %, 0.0295; cornell 2.88 %, 0.0265). What
+/// S_l RMSE, about 1.25 × lavapipe's (area-light 4.36 %, 0.0295; cornell 2.88 %, 0.0265; a
+/// sphere light, plane-sphere-ball, 2.28 %, 0.0350). What
 /// remains is the map's resolution (at size=1024 the RMSE halves): the centre view's texels,
 /// interpolated, and up to one sample texel of light past an occluder's edge.
-const FIXED_POINTS: &[(&str, f64, f64)] = &[("area-light", 0.055, 0.037), ("cornell", 0.036, 0.033)];
+const FIXED_POINTS: &[(&str, f64, f64)] = &[("area-light", 0.055, 0.037), ("cornell", 0.036, 0.033), ("plane-sphere-ball", 0.0285, 0.044)];
 
 #[test]
 fn the_map_agrees_with_the_reference_at_the_same_points() {

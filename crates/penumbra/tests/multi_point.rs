@@ -9,12 +9,13 @@ use common::{Frame, foreground, render_on, renderer};
 use penumbra_gpu::GpuContext;
 
 /// base=shadow_map at `size=256` against the reference at the same 16 points: the pixels off by
-/// more than 1/N (texel-sized edges of the points' hard shadows) and the S_l RMSE, about 1.4 ×
-/// what lavapipe measures (0.89–1.03 %, 0.0101–0.0102).
+/// more than 1/N (texel-sized edges of the points' hard shadows) and the S_l RMSE, about 1.3 ×
+/// the worst lavapipe measures (0.56–1.03 %; 0.0093–0.0134, the sphere light the worst).
 const SHADOW_MAP_OFF: f64 = 0.015;
-const SHADOW_MAP_RMSE: f64 = 0.014;
+const SHADOW_MAP_RMSE: f64 = 0.017;
 /// base=shadow_volume: the bound, ≤ 0.05 % of pixels off by more than 1/N (lavapipe:
-/// 0–0.026 %, a silhouette pixel here and there, which also dominates the RMSE where it occurs).
+/// 0–0.026 % over rect, two-sided rect and sphere lights, a silhouette pixel here and there,
+/// which also dominates the RMSE where it occurs).
 const SHADOW_VOLUME_OFF: f64 = 0.0005;
 
 /// The fraction of `mask` pixels where two S_l differ by more than `tolerance`.
@@ -43,7 +44,7 @@ fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
 #[test]
 fn shadow_volumes_at_n_points_equal_the_reference_at_the_same_points() {
     let gpu = GpuContext::new().unwrap();
-    for (scene_name, pattern) in [("area-light", "stratified"), ("cornell", "stratified"), ("area-light", "halton"), ("area-light-two-sided", "stratified")] {
+    for (scene_name, pattern) in [("area-light", "stratified"), ("cornell", "stratified"), ("area-light", "halton"), ("area-light-two-sided", "stratified"), ("plane-sphere-ball", "halton")] {
         let scene = common::scenes::by_name(scene_name).unwrap();
         let r = renderer(&gpu, &scene, Frame::square(128, 3));
         let n = "16";

@@ -26,6 +26,7 @@ const MADE: &[(&str, fn() -> Scene)] = &[
     ("box-field", box_field),
     ("plane-sphere-disk", plane_sphere_disk),
     ("area-light-two-sided", area_light_two_sided),
+    ("plane-sphere-ball", plane_sphere_ball),
 ];
 
 /// A test scene by name: one of [`MADE`] or a built-in scene.
@@ -92,6 +93,20 @@ fn area_light_two_sided() -> Scene {
     (mesh.ws_positions, mesh.ws_normals, mesh.triangles) = (ws_positions, ws_normals, triangles);
     let material = mesh.material;
     scene.materials[material].double_sided = true;
+    penumbra_scene::validate::validate(scene).unwrap()
+}
+
+/// plane-sphere under a sphere light (radius 1.4 m, its centre 4.4 m up): points all over a ball, half of
+/// them facing away from everything.
+fn plane_sphere_ball() -> Scene {
+    let mut scene = with_lights(builtin("plane-sphere"), "plane-sphere-ball", vec![]);
+    let shape = penumbra_scene::AreaShape::Sphere { center: Vec3::new(2.0, 4.4, 1.2), radius: 1.4 };
+    let radiance = Vec3::splat(20.0);
+    scene.materials.push(penumbra_scene::Material { name: "ball".into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
+    let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
+    scene.meshes.push(shapes::Geometry { ws_positions, ws_normals, triangles }.into_mesh("ball", scene.materials.len() - 1));
+    let area = penumbra_scene::AreaLight { shape, radiance, two_sided: false, mesh: scene.meshes.len() - 1 };
+    scene.lights.push(Light { name: "ball".into(), kind: LightKind::Area(area) });
     penumbra_scene::validate::validate(scene).unwrap()
 }
 
