@@ -132,3 +132,38 @@ fn the_map_is_built_once_and_punctual_lights_are_shadow_maps() {
     let r = renderer(&gpu, &scene, Frame::square(64, 3));
     assert_eq!(render_on(&r, "layered_attenuation", &[]).visibility, render_on(&r, "shadow_map", &[]).visibility);
 }
+
+/// A two-sided light gets a centre view per side: stood up and tilted (area-light-two-sided),
+/// its back face lights the ground behind it, which the front view cannot see. Those receivers
+/// must lie in the back view and agree with the reference at the same 16 points about as well
+/// as the front's do (lavapipe: 3 160 pixels in the back view, 4.9 % off by more than 1/N).
+/// The front view of this light, 70° from the horizontal, leaves the far sides of the ground
+/// more than 80° off its axis: those are outside both views and taken as lit (counted).
+#[test]
+fn a_two_sided_light_is_looked_up_on_both_sides() {
+    let gpu = GpuContext::new().unwrap();
+    let scene = common::scenes::by_name("area-light-two-sided").unwrap();
+    let r = renderer(&gpu, &scene, Frame::square(128, 3));
+    let fixed = render_on(&r, "reference", &[("light_points", "16"), ("light_pattern", "stratified")]);
+    let mut technique = penumbra::build_technique("layered_attenuation", &common::sets(&[("samples", "16")]), &r).unwrap();
+    let frame = r.render(&mut technique).unwrap();
+    let outcome = r.debug_aovs(&mut technique, &["outside_layers"]).unwrap().remove(0).channels.remove(0).1;
+    let images = r.read_images(frame).unwrap();
+    let penumbra_scene::LightKind::Area(area) = &scene.lights[0].kind else { panic!("an area light") };
+    let penumbra_scene::AreaShape::Rect { center, u_half, v_half } = area.shape else { panic!("a rect light") };
+    let front = u_half.cross(v_half).normalize();
+    let (s, s_ref) = (&images.visibility[0], &fixed.visibility[0]);
+    let (mut back, mut off, mut soft) = (0usize, 0usize, 0usize);
+    for i in 0..s.len() {
+        let Some(p) = images.ws_position[i] else { continue };
+        // Behind the emitter's plane and matched in a view (outcome 0): the back view's receivers.
+        if (p - center).dot(front) < 0.0 && outcome[i] == 0.0 {
+            back += 1;
+            off += ((s[i] - s_ref[i]).abs() > 1.0 / 16.0) as usize;
+            soft += (s_ref[i] > 0.05 && s_ref[i] < 0.95) as usize;
+        }
+    }
+    eprintln!("back view: {back} receivers, {soft} in penumbra, {off} off by more than 1/N");
+    assert!(back > 2000 && soft > 300, "{back} receivers behind the light in its back view, {soft} soft: the back side is not looked up");
+    assert!((off as f64) <= 0.065 * back as f64, "{off} of {back} back-side receivers off by more than 1/N");
+}

@@ -77,6 +77,24 @@ pub struct LayeredMap {
     pub stats: BuildStats,
 }
 
+impl LayeredMap {
+    /// This map with `next` (the same size, layers and words: the other side of a two-sided
+    /// light) after it in its buffers; the statistics add up.
+    pub fn followed_by(mut self, next: LayeredMap) -> LayeredMap {
+        assert_eq!((self.size, self.layers, self.words), (next.size, next.layers, next.words), "the sides' maps share their layout");
+        self.counts.extend(next.counts);
+        self.records.extend(next.records);
+        let (a, b) = (&mut self.stats, next.stats);
+        a.texels_with_layers += b.texels_with_layers;
+        a.layer_samples += b.layer_samples;
+        a.overflowing_texels += b.overflowing_texels;
+        a.peel_ms += b.peel_ms;
+        a.render_ms += b.render_ms;
+        a.gather_ms += b.gather_ms;
+        self
+    }
+}
+
 /// Words per layer record: the depth and the mask.
 pub fn record_len(words: u32) -> usize {
     1 + words as usize

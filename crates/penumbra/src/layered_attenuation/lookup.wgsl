@@ -8,17 +8,19 @@
 
 // `GpuLayered` in mod.rs.
 struct Layered {
-    view_from_world: mat4x4<f32>,
+    // Per side (the back of a two-sided planar light has its own view, looking the other way).
+    view_from_world: array<mat4x4<f32>, 2>,
     ws_eye: vec3<f32>,
-    tan_half: f32,
+    sides: u32,
+    tan_half: vec2<f32>,
     size: u32,
     layers: u32,
     words: u32,
     points: u32,
     depth_tolerance: f32,
     light: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // The emitter's plane: receivers behind it (dot < 0) use side 1 when there are two.
+    ws_side_plane: vec4<f32>,
 };
 
 // What the pass writes: S_l or one of the debug AOVs (`Output` in mod.rs).
@@ -40,20 +42,32 @@ const MATCHED: u32 = 0u;
 const NO_MATCHING_LAYER: u32 = 1u;
 const OUTSIDE_VIEW: u32 = 2u;
 
+// The side whose map this invocation reads (`choose_side`); side 1's texels follow side 0's.
+var<private> side: u32 = 0u;
+
+fn choose_side(p: vec3<f32>) {
+    side = select(0u, 1u, map.sides == 2u && dot(map.ws_side_plane, vec4<f32>(p, 1.0)) < 0.0);
+}
+
+fn texel_number(texel: vec2<u32>) -> u32 {
+    return (side * map.size + texel.y) * map.size + texel.x;
+}
+
 fn record_index(texel: vec2<u32>, k: u32) -> u32 {
-    return ((texel.y * map.size + texel.x) * map.layers + k) * (1u + map.words);
+    return (texel_number(texel) * map.layers + k) * (1u + map.words);
 }
 
 fn texel_count(texel: vec2<u32>) -> u32 {
-    return counts[texel.y * map.size + texel.x];
+    return counts[texel_number(texel)];
 }
 
 // The unit world direction through the centre of `texel` (view.rs's texel_ray).
 fn texel_ray(texel: vec2<u32>) -> vec3<f32> {
     let s = f32(map.size);
     let ndc = vec2<f32>(2.0 * (f32(texel.x) + 0.5) / s - 1.0, 1.0 - 2.0 * (f32(texel.y) + 0.5) / s);
-    let r = mat3x3<f32>(map.view_from_world[0].xyz, map.view_from_world[1].xyz, map.view_from_world[2].xyz);
-    return normalize(transpose(r) * vec3<f32>(ndc * map.tan_half, -1.0));
+    let m = map.view_from_world[side];
+    let r = mat3x3<f32>(m[0].xyz, m[1].xyz, m[2].xyz);
+    return normalize(transpose(r) * vec3<f32>(ndc * map.tan_half[side], -1.0));
 }
 
 // The record of the layer of `texel` nearest the plane through `p` with normal `n`, if within
@@ -92,8 +106,8 @@ fn nearest_layer(texel: vec2<u32>, depth: f32) -> u32 {
 // The receiver's continuous texel position in the centre view (texel centres at integers),
 // or a negative x outside the view.
 fn centre_view_texel(p: vec3<f32>) -> vec2<f32> {
-    let v = (map.view_from_world * vec4<f32>(p, 1.0)).xyz;
-    let ndc = v.xy / (-v.z * map.tan_half);
+    let v = (map.view_from_world[side] * vec4<f32>(p, 1.0)).xyz;
+    let ndc = v.xy / (-v.z * map.tan_half[side]);
     if !(-v.z > 0.0) || any(abs(ndc) > vec2<f32>(1.0)) {
         return vec2<f32>(-1.0);
     }
@@ -111,6 +125,7 @@ struct Lookup {
 
 fn layered_lookup(surface: Surface) -> Lookup {
     let p = shadow_point(surface);
+    choose_side(p);
     let n = surface.ws_normal;
     let f = centre_view_texel(p);
     if f.x < -0.75 {
@@ -177,6 +192,7 @@ fn fs_layered(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let pixel = vec2<u32>(frag.xy);
     let point = screen_point(light, pixel);
     if OUTPUT == OUTPUT_LAYERS {
+        choose_side(shadow_point(point.surface));
         let f = centre_view_texel(shadow_point(point.surface));
         if !point.surface.valid || f.x < -0.75 {
             return vec4<f32>(0.0);

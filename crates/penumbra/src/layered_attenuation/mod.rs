@@ -7,8 +7,9 @@
 //! each layer sample with a bit mask over the `samples` light samples
 //! (penumbra_trace::emitter_points, the points of `multi_point samples=N` and of
 //! `reference light_points=N`): bit i is set where sample i's depth image, rendered from the
-//! sample with the centre's orientation, sees the layer sample. The map does not depend on the
-//! camera: it is reused by every frame while the scene and light stay.
+//! sample with the centre's orientation, sees the layer sample. A two-sided rect or disk gets
+//! a second centre view and map for its back, looking the other way. The map does not depend
+//! on the camera: it is reused by every frame while the scene and light stay.
 //!
 //! Per frame and light, one full-screen lookup (lookup.wgsl): the receiver's layer in each
 //! texel of its 2 × 2 neighbourhood, S_l = Σ w_i V_i / Σ w_i over its mask, w_i the irradiance
@@ -35,7 +36,8 @@ use build::{BuildStats, LayeredMap, SampleDepth};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
-use penumbra_scene::{Light, LightKind, Scene};
+use glam::Vec4;
+use penumbra_scene::{AreaShape, Light, LightKind, Scene};
 use penumbra_trace::emitter_points::{PointPattern, emitter_area, emitter_points};
 use std::time::Instant;
 use view::LightView;
@@ -91,10 +93,10 @@ fn lookup_source() -> String {
 
 /// Bytes of one light's map: `layers` records of the depth and ⌈points / 32⌉ mask words per
 /// texel, and the texel's count.
-fn map_bytes(params: &Params, two_sided: bool) -> u64 {
-    let points = params.int("samples") as u64 * (1 + two_sided as u64);
+fn map_bytes(params: &Params, area: &penumbra_scene::AreaLight) -> u64 {
+    let points = params.int("samples") as u64 * (1 + area.two_sided as u64);
     let size = params.int("size") as u64;
-    size * size * 4 * (params.int("layers") as u64 * build::record_len(points.div_ceil(32) as u32) as u64 + 1)
+    sides(area) as u64 * size * size * 4 * (params.int("layers") as u64 * build::record_len(points.div_ceil(32) as u32) as u64 + 1)
 }
 
 fn has_punctual(scene: &Scene) -> bool {
@@ -110,7 +112,7 @@ fn check_scene(params: &Params, scene: &Scene) -> Result<(), String> {
         if a.is_nan() || a <= 0.0 {
             return Err(format!("area light '{}' has area {a} m²: it must be above 0 for its `samples` light samples", light.name));
         }
-        let bytes = map_bytes(params, area.two_sided);
+        let bytes = map_bytes(params, area);
         if bytes > MAX_MAP_BYTES {
             return Err(format!(
                 "size={} layers={} samples={}: the map of light '{}' needs {} MiB, over the {} MiB a storage buffer holds; lower size, layers or samples",
@@ -129,14 +131,13 @@ fn check_scene(params: &Params, scene: &Scene) -> Result<(), String> {
     Ok(())
 }
 
-/// How much of what the light can reach its one centre view misses (more than 80° off its
-/// axis, or behind a two-sided light), said once when the map is built: the lookup treats those
+/// How much of what the light can reach its centre views miss (more than 80° off their axes),
+/// said once when the map is built: the lookup treats those
 /// receivers as lit, which is right only where nothing shadows them. Counted over the scene's
 /// vertices in front of some light sample's emitting side, the light's own mesh left out:
 /// (outside, reachable).
-fn outside_the_view(scene: &Scene, light: &Light, centre: &LightView, points: &[penumbra_trace::EmitterPoint]) -> (usize, usize) {
+fn outside_the_view(scene: &Scene, light: &Light, views: &[LightView], points: &[penumbra_trace::EmitterPoint]) -> (usize, usize) {
     let (mut reachable, mut outside) = (0usize, 0usize);
-    let size = centre.size as f32;
     for (m, mesh) in scene.meshes.iter().enumerate() {
         if Some(m) == light.emitter_mesh() {
             continue;
@@ -146,43 +147,59 @@ fn outside_the_view(scene: &Scene, light: &Light, centre: &LightView, points: &[
                 continue;
             }
             reachable += 1;
-            let inside = centre.project(p).is_some_and(|(t, _)| t.x >= 0.0 && t.y >= 0.0 && t.x <= size && t.y <= size);
+            let size = views[0].size as f32;
+            let inside = views.iter().any(|v| v.project(p).is_some_and(|(t, _)| t.x >= 0.0 && t.y >= 0.0 && t.x <= size && t.y <= size));
             outside += !inside as usize;
         }
     }
     (outside, reachable)
 }
 
-/// `Layered` in lookup.wgsl.
+/// `Layered` in lookup.wgsl: one centre view per emitting side (a second for the back of a
+/// two-sided planar light, looking the other way), their maps one after the other in the
+/// buffers.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct GpuLayered {
-    view_from_world: [f32; 16],
+    view_from_world: [[f32; 16]; 2],
     ws_eye: [f32; 3],
-    tan_half: f32,
+    sides: u32,
+    tan_half: [f32; 2],
     size: u32,
     layers: u32,
     words: u32,
     points: u32,
     depth_tolerance: f32,
     light: u32,
-    _pad: [u32; 2],
+    /// The emitter's plane (front normal, offset): receivers with plane · (p, 1) < 0 use side 1.
+    ws_side_plane: [f32; 4],
 }
 
 impl GpuLayered {
-    fn to_gpu(view: &LightView, map: &LayeredMap, points: u32, depth_tolerance: f32, light: usize) -> GpuLayered {
+    fn to_gpu(views: &[LightView], map: &LayeredMap, points: u32, depth_tolerance: f32, light: usize, ws_side_plane: Vec4) -> GpuLayered {
+        let view = |i: usize| views[i.min(views.len() - 1)];
         GpuLayered {
-            view_from_world: view.view_from_world().to_cols_array(),
-            ws_eye: view.ws_eye.to_array(),
-            tan_half: view.tan_half,
+            view_from_world: [view(0).view_from_world().to_cols_array(), view(1).view_from_world().to_cols_array()],
+            ws_eye: view(0).ws_eye.to_array(),
+            sides: views.len() as u32,
+            tan_half: [view(0).tan_half, view(1).tan_half],
             size: map.size,
             layers: map.layers,
             words: map.words,
             points,
             depth_tolerance,
             light: light as u32,
-            _pad: [0; 2],
+            ws_side_plane: ws_side_plane.to_array(),
         }
+    }
+}
+
+/// The sides of an area light that get their own centre view: both of a two-sided rect or disk
+/// (each lights its own half-space), one otherwise.
+fn sides(area: &penumbra_scene::AreaLight) -> usize {
+    match area.shape {
+        AreaShape::Rect { .. } | AreaShape::Disk { .. } if area.two_sided => 2,
+        _ => 1,
     }
 }
 
@@ -251,27 +268,42 @@ impl<'a> LayeredAttenuation<'a> {
             let points = emitter_points(setup.scene, area, l, params.int("samples") as u32, params.choice::<PointPattern>("pattern"), setup.settings.seed);
             let bounds = view::bounds_without(setup.scene, light.emitter_mesh());
             let ws_centre = light.ws_hard_shadow_point(setup.scene).truncate();
-            let centre = LightView::centre(ws_centre, view::forward(light, ws_centre, &bounds), &bounds, params.int("size") as u32);
-            let (missed, reachable) = outside_the_view(setup.scene, light, &centre, &points);
+            let forward = view::forward(light, ws_centre, &bounds);
+            let directions: Vec<glam::Vec3> = match sides(area) {
+                2 => vec![forward, -forward],
+                _ => vec![forward],
+            };
+            let views: Vec<LightView> = directions.iter().map(|&d| LightView::centre(ws_centre, d, &bounds, params.int("size") as u32)).collect();
+            let (missed, reachable) = outside_the_view(setup.scene, light, &views, &points);
             if missed > 0 {
                 log::warn!(
                     "layered_attenuation: light '{}': {missed} of the {reachable} scene vertices it lights lie outside its centre view \
-                     (more than {}° off its axis, or behind a two-sided light) and are taken as lit there",
+                     (more than {}° off its axis) and are taken as lit there",
                     light.name,
                     view::MAX_HALF_ANGLE_DEGREES
                 );
             }
-            let samples: Vec<LightView> = points.iter().map(|p| centre.moved_to(p.ws_position, &bounds)).collect();
             let tolerance = params.float("depth_tolerance") as f32;
-            let depth = SampleDepth::new(gpu, setup.gpu_scene, light.emitter_mesh(), centre.size);
+            let depth = SampleDepth::new(gpu, setup.gpu_scene, light.emitter_mesh(), views[0].size);
             let bvh = bvh.as_ref().expect("built when the scene has an area light");
-            let map = build::build(bvh, &centre, &samples, light.emitter_mesh(), params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
+            // One map per side, the second's texels after the first's in the same buffers.
+            let mut map: Option<LayeredMap> = None;
+            for centre in &views {
+                let samples: Vec<LightView> = points.iter().map(|p| centre.moved_to(p.ws_position, &bounds)).collect();
+                let side = build::build(bvh, centre, &samples, light.emitter_mesh(), params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
+                map = Some(match map {
+                    None => side,
+                    Some(first) => first.followed_by(side),
+                });
+            }
+            let map = map.expect("at least one side");
             let bytes = 4 * (map.records.len() + map.counts.len()) as u64;
             if bytes > device.limits().max_storage_buffer_binding_size {
                 return Err(Error::Invalid(format!("layered_attenuation: the map of light '{}' needs {} MiB, over this device's storage-buffer limit; lower size or layers", light.name, bytes >> 20)));
             }
             let storage = wgpu::BufferUsages::STORAGE;
-            let uniform = GpuLayered::to_gpu(&centre, &map, points.len() as u32, tolerance, l);
+            let ws_side_plane = directions[0].extend(-directions[0].dot(ws_centre));
+            let uniform = GpuLayered::to_gpu(&views, &map, points.len() as u32, tolerance, l, ws_side_plane);
             let uniform = penumbra_gpu::uniform_buffer(device, "layered_attenuation map", &uniform);
             let gpu_points: Vec<GpuPoint> = points.iter().map(GpuPoint::to_gpu).collect();
             let points_buffer = penumbra_gpu::buffer_init(device, "layered_attenuation samples", &gpu_points, storage);
@@ -413,32 +445,36 @@ impl Technique for LayeredAttenuation<'_> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     /// The centre view of area-light's one-sided rect holds everything the light reaches; stood
-    /// up and two-sided, its back face lights ground the view cannot see, and that is counted.
+    /// up and two-sided, its back face lights ground the front view cannot see, which is
+    /// counted, and which the back view (a two-sided rect gets both) holds.
     #[test]
-    fn what_the_centre_view_misses_is_counted() {
-        let count = |scene: &Scene| {
+    fn what_the_centre_views_miss_is_counted() {
+        let count = |scene: &Scene, both_sides: bool| {
             let LightKind::Area(area) = &scene.lights[0].kind else { panic!("an area light") };
             let points = emitter_points(scene, area, 0, 16, PointPattern::Stratified, 0);
             let light = &scene.lights[0];
             let bounds = view::bounds_without(scene, light.emitter_mesh());
             let ws_centre = light.ws_hard_shadow_point(scene).truncate();
-            let centre = LightView::centre(ws_centre, view::forward(light, ws_centre, &bounds), &bounds, 64);
-            outside_the_view(scene, light, &centre, &points)
+            let forward = view::forward(light, ws_centre, &bounds);
+            let directions = if both_sides { vec![forward, -forward] } else { vec![forward] };
+            let views: Vec<LightView> = directions.iter().map(|&d| LightView::centre(ws_centre, d, &bounds, 64)).collect();
+            outside_the_view(scene, light, &views, &points)
         };
         let mut scene = penumbra_scene::builtin::by_name("area-light").unwrap();
-        let (outside, reachable) = count(&scene);
+        let (outside, reachable) = count(&scene, false);
         assert!(outside == 0 && reachable > 100, "{outside} of {reachable}");
         let LightKind::Area(area) = &mut scene.lights[0].kind else { panic!("an area light") };
         let tilt = 70f32.to_radians();
         area.shape = penumbra_scene::AreaShape::Rect { center: glam::Vec3::new(0.1, 1.6, 0.2), u_half: glam::Vec3::X * 0.5, v_half: glam::Vec3::new(0.0, tilt.sin(), tilt.cos()) * 0.5 };
         area.two_sided = true;
-        let (outside, _) = count(&scene);
-        assert!(outside > 0, "the back face's ground is outside the view");
+        assert_eq!(sides(area), 2);
+        let (front_only, _) = count(&scene, false);
+        let (both, _) = count(&scene, true);
+        assert!(front_only > 0 && both < front_only, "the back face's ground: {front_only} outside the front view, {both} outside both");
     }
-
-    use super::*;
-    use penumbra_scene::AreaShape;
 
     #[test]
     fn an_area_light_without_area_is_refused_before_any_gpu_work() {
