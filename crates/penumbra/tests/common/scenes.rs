@@ -99,29 +99,28 @@ fn area_light_two_sided() -> Scene {
 /// plane-sphere under a sphere light (radius 1.4 m, its centre 4.4 m up): points all over a ball, half of
 /// them facing away from everything.
 fn plane_sphere_ball() -> Scene {
-    let mut scene = with_lights(builtin("plane-sphere"), "plane-sphere-ball", vec![]);
+    let scene = with_lights(builtin("plane-sphere"), "plane-sphere-ball", vec![]);
     let shape = penumbra_scene::AreaShape::Sphere { center: Vec3::new(2.0, 4.4, 1.2), radius: 1.4 };
-    let radiance = Vec3::splat(20.0);
-    scene.materials.push(penumbra_scene::Material { name: "ball".into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
-    let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
-    scene.meshes.push(shapes::Geometry { ws_positions, ws_normals, triangles }.into_mesh("ball", scene.materials.len() - 1));
-    let area = penumbra_scene::AreaLight { shape, radiance, two_sided: false, mesh: scene.meshes.len() - 1 };
-    scene.lights.push(Light { name: "ball".into(), kind: LightKind::Area(area) });
-    penumbra_scene::validate::validate(scene).unwrap()
+    with_area_light(scene, "ball", shape, Vec3::splat(20.0))
 }
 
 /// plane-sphere under a large disk light (radius 1.2 m, 6 m up, facing the sphere): wide
 /// penumbrae, the large-light case of the soft-shadow tests.
 fn plane_sphere_disk() -> Scene {
-    let mut scene = with_lights(builtin("plane-sphere"), "plane-sphere-disk", vec![]);
+    let scene = with_lights(builtin("plane-sphere"), "plane-sphere-disk", vec![]);
     let ws_center = Vec3::new(3.0, 6.0, 2.0);
     let shape = penumbra_scene::AreaShape::Disk { center: ws_center, normal: (Vec3::new(0.0, 1.0, 0.0) - ws_center).normalize(), radius: 1.2 };
-    let radiance = Vec3::splat(25.0);
-    scene.materials.push(penumbra_scene::Material { name: "disk".into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
+    with_area_light(scene, "disk", shape, Vec3::splat(25.0))
+}
+
+/// `scene` with a one-sided area light of `shape` added: its emitter mesh (black, emitting
+/// `radiance`) and the light, as the built-in scenes make them; validated.
+fn with_area_light(mut scene: Scene, name: &str, shape: penumbra_scene::AreaShape, radiance: Vec3) -> Scene {
+    scene.materials.push(Material { name: name.into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
     let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
-    scene.meshes.push(shapes::Geometry { ws_positions, ws_normals, triangles }.into_mesh("disk", scene.materials.len() - 1));
+    scene.meshes.push(Geometry { ws_positions, ws_normals, triangles }.into_mesh(name, scene.materials.len() - 1));
     let area = penumbra_scene::AreaLight { shape, radiance, two_sided: false, mesh: scene.meshes.len() - 1 };
-    scene.lights.push(Light { name: "disk".into(), kind: LightKind::Area(area) });
+    scene.lights.push(Light { name: name.into(), kind: LightKind::Area(area) });
     penumbra_scene::validate::validate(scene).unwrap()
 }
 
