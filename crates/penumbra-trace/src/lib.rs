@@ -25,9 +25,9 @@ pub mod sampling;
 pub mod traced;
 pub mod triangle;
 
-pub use bvh::{Bvh, Hit, PrimRef, Ray};
+pub use bvh::{Bvh, FlatBvh, FlatNode, Hit, PrimRef, Ray};
 pub use emitter_points::{EmitterPoint, PointPattern};
 pub use gbuffer::{LightBuffers, gbuffer_lighting};
-pub use lights::{LightEstimate, ShadingPoint};
+pub use lights::{FlatLight, FlatSource, LightEstimate, PreparedLight, ShadingPoint};
 pub use reference::{Progress, ReferenceScene, ReferenceSettings, TraceError};
 pub use traced::{PixelCamera, TracedImage, TracedSettings, render_traced};

@@ -257,6 +257,53 @@ impl PreparedLight {
     }
 }
 
+/// What a light is sampled as, in plain numbers, for a tracer outside this crate (penumbra's
+/// GPU `ray_traced`): what [`PreparedLight::estimate`] samples, precomputed exactly as it uses
+/// it (a disk's in-plane frame, a mesh light's triangles and area CDF).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FlatSource<'a> {
+    /// Light travelling along this unit direction.
+    Directional { ws_direction: Vec3 },
+    /// A point or spot light.
+    Positional { ws_position: Vec3 },
+    /// Emits toward `normal` (u × v, unit); `area` is 4 |u × v|.
+    Rect { center: Vec3, u_half: Vec3, v_half: Vec3, normal: Vec3, area: f32 },
+    /// `tangent` and `bitangent` span the disk (glam's any_orthonormal_pair of the normal).
+    Disk { center: Vec3, normal: Vec3, radius: f32, tangent: Vec3, bitangent: Vec3 },
+    /// Sampled per receiver over its silhouette disk (radiometry's sphere_silhouette_disk).
+    Sphere { center: Vec3, radius: f32 },
+    /// Counter-clockwise-front triangles and their normalised cumulative areas.
+    Mesh { triangles: &'a [[Vec3; 3]], cdf: &'a [f32], area: f32 },
+}
+
+/// A prepared light for a tracer outside this crate ([`PreparedLight::flat`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlatLight<'a> {
+    pub source: FlatSource<'a>,
+    pub two_sided: bool,
+    /// The mesh its shadow rays ignore (an analytic emitter's own mesh), if any.
+    pub own_mesh: Option<u32>,
+}
+
+impl PreparedLight {
+    /// This light as plain numbers ([`FlatSource`]).
+    pub fn flat(&self) -> FlatLight<'_> {
+        let source = match &self.source {
+            Source::Directional(d) => FlatSource::Directional { ws_direction: *d },
+            Source::Positional(p) => FlatSource::Positional { ws_position: *p },
+            Source::Area(Emitter::Rect { center, u_half, v_half, normal, area }) => {
+                FlatSource::Rect { center: *center, u_half: *u_half, v_half: *v_half, normal: *normal, area: *area }
+            }
+            Source::Area(Emitter::Disk(d)) => {
+                FlatSource::Disk { center: d.center, normal: d.normal, radius: d.radius, tangent: d.tangent, bitangent: d.bitangent }
+            }
+            Source::Area(Emitter::Sphere { center, radius }) => FlatSource::Sphere { center: *center, radius: *radius },
+            Source::Area(Emitter::Mesh { triangles, cdf, area }) => FlatSource::Mesh { triangles, cdf, area: *area },
+        };
+        FlatLight { source, two_sided: self.two_sided, own_mesh: self.own_mesh }
+    }
+}
+
 /// An area light's samples at one receiver point, as the estimators need them: how many
 /// counted (on the emitting side, above the horizon) and how many of those were unoccluded,
 /// Σ V_i k_i and Σ k_i (k_i without L_e and A/N, which cancel in S).

@@ -33,6 +33,12 @@ impl RayOffset {
         RayOffset { floor: (OFFSET_SCENE_RELATIVE * ws_max_abs).max(f32::MIN_POSITIVE) }
     }
 
+    /// The smallest offset anywhere in the scene (OFFSET_SCENE_RELATIVE · M, at least the
+    /// smallest normal f32), for a tracer outside this crate that applies the same rule.
+    pub fn floor(&self) -> f32 {
+        self.floor
+    }
+
     /// ε(p): the distance a ray end at `ws_p` is moved off the surface.
     pub fn epsilon(&self, ws_p: Vec3) -> f32 {
         (OFFSET_RELATIVE * ws_p.abs().max_element()).max(self.floor)

@@ -80,6 +80,11 @@ impl<'a> ReferenceScene<'a> {
         &self.offset
     }
 
+    /// The scene's lights as the estimators sample them (for a tracer outside this crate).
+    pub fn prepared_lights(&self) -> &[PreparedLight] {
+        &self.lights
+    }
+
     pub fn light_count(&self) -> usize {
         self.lights.len()
     }

@@ -12,6 +12,7 @@ pub mod none;
 pub mod params;
 pub mod planar_projection;
 pub mod projective_texture;
+pub mod ray_traced;
 pub mod reference;
 pub mod registry;
 pub mod shadow_map;

@@ -7,10 +7,12 @@
 //! memory tested four triangles at a time.
 
 mod build;
+mod flat;
 mod packs;
 mod traverse;
 
 use crate::reference::TraceError;
+pub use flat::{FlatBvh, FlatNode};
 use build::{BuildNode, PrimInfo};
 use glam::{Vec2, Vec3, Vec4};
 use packs::TrianglePack;

@@ -30,6 +30,11 @@ impl TrianglePack {
         TrianglePack { rows }
     }
 
+    /// Row `3 · vertex + axis` holds that coordinate of each lane's vertex.
+    pub fn rows(&self) -> [Vec4; 9] {
+        self.rows
+    }
+
     pub fn triangle(&self, lane: usize) -> [Vec3; 3] {
         let r = &self.rows;
         [0, 1, 2].map(|v| Vec3::new(r[3 * v][lane], r[3 * v + 1][lane], r[3 * v + 2][lane]))

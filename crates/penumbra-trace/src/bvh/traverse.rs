@@ -11,7 +11,7 @@ use crate::triangle::{TriangleHit, WatertightRay};
 use glam::{Vec3, Vec4};
 
 /// 1 + 2γ₃ rounded up, γₙ = nε/(1 − nε) with ε = 2⁻²⁴ (Ize 2013, eq. 5).
-const ROBUST_FAR: f32 = 1.0 + 4.0 * f32::EPSILON;
+pub(super) const ROBUST_FAR: f32 = 1.0 + 4.0 * f32::EPSILON;
 /// A wide node pushes at most 3 children, so a BVH `d` levels deep needs 3 · d entries. Depth
 /// is at most build::MAX_SAH_DEPTH + log2(MAX_TRIANGLES) = 75 levels: 256 entries always
 /// suffice. Typical BVHs are under 21 levels and use a 64-entry stack, which is cheaper to set

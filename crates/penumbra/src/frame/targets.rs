@@ -80,6 +80,8 @@ const SCREEN_USAGE: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT
     .union(wgpu::TextureUsages::TEXTURE_BINDING)
     .union(wgpu::TextureUsages::COPY_SRC)
     .union(wgpu::TextureUsages::COPY_DST);
+/// S_l layers are also written by compute passes (ray_traced) as storage textures.
+const VISIBILITY_USAGE: wgpu::TextureUsages = SCREEN_USAGE.union(wgpu::TextureUsages::STORAGE_BINDING);
 
 impl FrameTargets {
     pub(super) fn new(gpu: &GpuContext, width: u32, height: u32, lights: usize) -> FrameTargets {
@@ -89,7 +91,7 @@ impl FrameTargets {
             .map(|label| texture_2d(device, label, size, 1, GBUFFER_FORMAT, SCREEN_USAGE));
         let gbuffer_views = [0, 1, 2, 3].map(|i| gbuffer[i].create_view(&Default::default()));
         let layers = lights.max(1) as u32;
-        let visibility = texture_2d(device, "visibility S_l", size, layers, VISIBILITY_FORMAT, SCREEN_USAGE);
+        let visibility = texture_2d(device, "visibility S_l", size, layers, VISIBILITY_FORMAT, VISIBILITY_USAGE);
         let visibility_layers = (0..layers).map(|layer| penumbra_gpu::layer_view(&visibility, layer)).collect();
         FrameTargets {
             width,
@@ -111,7 +113,7 @@ impl FrameTargets {
     /// layers than it keeps in flight (`multi_point`'s point lights, a batch at a time).
     pub(crate) fn sharing_gbuffer(&self, gpu: &GpuContext, lights: usize, slots: u32) -> FrameTargets {
         let slots = slots.max(1);
-        let visibility = texture_2d(&gpu.device, "light set S_l", [self.width, self.height], slots, VISIBILITY_FORMAT, SCREEN_USAGE);
+        let visibility = texture_2d(&gpu.device, "light set S_l", [self.width, self.height], slots, VISIBILITY_FORMAT, VISIBILITY_USAGE);
         let slot_views: Vec<wgpu::TextureView> = (0..slots).map(|layer| penumbra_gpu::layer_view(&visibility, layer)).collect();
         FrameTargets {
             width: self.width,

@@ -1,0 +1,59 @@
+// ray_traced's `denoise=bilateral`: an edge-aware spatial filter of a few-sample S_l, guided by
+// the G-buffer (a cross-bilateral filter, Eisemann & Durand 2004 and Petschnigg et al. 2004 for
+// the guide; the plane-distance and normal weights of SVGF's à-trous filter, Schied et al.
+// 2017). A neighbour counts by its screen distance (Gaussian), by how far it lies off the
+// centre's tangent plane relative to its distance from the camera (so a slanted floor is one
+// surface and a step in depth is an edge), and by how its normal agrees. DENOISE_RADIUS and
+// the sigmas come from Rust.
+
+struct Denoise {
+    radius: i32,
+    // Gaussian σ of the screen distance, in pixels.
+    sigma_pixels: f32,
+    // The plane distance, relative to the distance from the camera, that halves a weight.
+    plane_tolerance: f32,
+    // The exponent on max(0, n · n').
+    normal_power: f32,
+};
+
+@group(3) @binding(0) var<uniform> denoise: Denoise;
+@group(3) @binding(1) var noisy_visibility: texture_2d<f32>;
+@group(3) @binding(2) var out_visibility: texture_storage_2d<r32float, write>;
+
+@compute @workgroup_size(8, 8)
+fn cs_bilateral(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= frame.width || id.y >= frame.height {
+        return;
+    }
+    let center = load_surface(id.xy);
+    let s_center = textureLoad(noisy_visibility, id.xy, 0).r;
+    if !center.valid {
+        textureStore(out_visibility, id.xy, vec4<f32>(s_center, 0.0, 0.0, 0.0));
+        return;
+    }
+    let camera_distance = max(length(center.ws_position - frame.ws_camera), 1e-6);
+    let plane_scale = 1.0 / (denoise.plane_tolerance * camera_distance);
+    let spatial_scale = -0.5 / (denoise.sigma_pixels * denoise.sigma_pixels);
+    var sum = 0.0;
+    var weights = 0.0;
+    let size = vec2<i32>(i32(frame.width), i32(frame.height));
+    for (var dy = -denoise.radius; dy <= denoise.radius; dy++) {
+        for (var dx = -denoise.radius; dx <= denoise.radius; dx++) {
+            let q = vec2<i32>(id.xy) + vec2<i32>(dx, dy);
+            if any(q < vec2<i32>(0)) || any(q >= size) {
+                continue;
+            }
+            let other = load_surface(vec2<u32>(q));
+            if !other.valid {
+                continue;
+            }
+            let plane = abs(dot(center.ws_normal, other.ws_position - center.ws_position)) * plane_scale;
+            let facing = max(dot(center.ws_normal, other.ws_normal), 0.0);
+            let w = exp(spatial_scale * f32(dx * dx + dy * dy) - plane * plane) * pow(facing, denoise.normal_power);
+            sum += w * textureLoad(noisy_visibility, vec2<u32>(q), 0).r;
+            weights += w;
+        }
+    }
+    // The centre always weighs 1, so weights > 0.
+    textureStore(out_visibility, id.xy, vec4<f32>(sum / weights, 0.0, 0.0, 0.0));
+}
