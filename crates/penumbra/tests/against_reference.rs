@@ -333,6 +333,11 @@ fn layered_attenuation_within_bounds() {
 }
 
 #[test]
+fn ray_traced_within_bounds() {
+    check("ray_traced");
+}
+
+#[test]
 fn every_technique_but_the_reference_and_none_has_rows() {
     let rows = parse(TABLE, TABLE_NAME);
     let missing: Vec<&str> =

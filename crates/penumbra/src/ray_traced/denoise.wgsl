@@ -3,8 +3,10 @@
 // the guide; the plane-distance and normal weights of SVGF's à-trous filter, Schied et al.
 // 2017). A neighbour counts by its screen distance (Gaussian), by how far it lies off the
 // centre's tangent plane relative to its distance from the camera (so a slanted floor is one
-// surface and a step in depth is an edge), and by how its normal agrees. DENOISE_RADIUS and
-// the sigmas come from Rust.
+// surface and a step in depth is an edge), by how its normal agrees, and by how far its S_l is
+// from the centre's relative to the estimate's noise at N samples (σ = 1/√N: at few samples
+// the filter smooths almost everything, at many it keeps what the samples resolved, so its
+// bias falls as N grows). The radius and the weights' scales are in the uniform.
 
 struct Denoise {
     radius: i32,
@@ -14,6 +16,8 @@ struct Denoise {
     plane_tolerance: f32,
     // The exponent on max(0, n · n').
     normal_power: f32,
+    // −1 / (2σ²) of the S_l difference, σ = 1/√N.
+    range_scale: f32,
 };
 
 @group(3) @binding(0) var<uniform> denoise: Denoise;
@@ -49,8 +53,10 @@ fn cs_bilateral(@builtin(global_invocation_id) id: vec3<u32>) {
             }
             let plane = abs(dot(center.ws_normal, other.ws_position - center.ws_position)) * plane_scale;
             let facing = max(dot(center.ws_normal, other.ws_normal), 0.0);
-            let w = exp(spatial_scale * f32(dx * dx + dy * dy) - plane * plane) * pow(facing, denoise.normal_power);
-            sum += w * textureLoad(noisy_visibility, vec2<u32>(q), 0).r;
+            let s = textureLoad(noisy_visibility, vec2<u32>(q), 0).r;
+            let range = denoise.range_scale * (s - s_center) * (s - s_center);
+            let w = exp(spatial_scale * f32(dx * dx + dy * dy) - plane * plane + range) * pow(facing, denoise.normal_power);
+            sum += w * s;
             weights += w;
         }
     }

@@ -151,6 +151,8 @@ struct GpuDenoise {
     sigma_pixels: f32,
     plane_tolerance: f32,
     normal_power: f32,
+    range_scale: f32,
+    _pad: [f32; 3],
 }
 
 /// Each light's uniform, and the mesh lights' triangles and cumulative areas (one buffer
@@ -308,7 +310,9 @@ impl RayTraced {
             );
             let filter = pipeline("ray_traced/denoise", &denoise_source(), "cs_bilateral", &[Some(&b.frame_layout), None, None, Some(&denoise_layout)]);
             let radius = params.int("denoise_radius") as i32;
-            let uniform = GpuDenoise { radius, sigma_pixels: 0.5 * radius as f32 + 0.5, plane_tolerance: 0.01, normal_power: 32.0 };
+            // The range term's σ = 1/√N: about twice a Bernoulli estimate's largest deviation.
+            let range_scale = -0.5 * samples as f32;
+            let uniform = GpuDenoise { radius, sigma_pixels: 0.5 * radius as f32 + 0.5, plane_tolerance: 0.01, normal_power: 32.0, range_scale, _pad: [0.0; 3] };
             let uniform = penumbra_gpu::uniform_buffer(device, "ray_traced: denoise", &uniform);
             let groups = (0..lights.len())
                 .map(|l| {
