@@ -44,6 +44,9 @@ pub struct RaysArgs {
     /// Also write the results as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Time the CPU tracer only (no GPU device is opened).
+    #[arg(long)]
+    pub no_gpu: bool,
 }
 
 /// Frame timing: each labelled pass of one technique.
@@ -119,13 +122,26 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
         seed: 0,
         min_seconds: args.seconds,
     };
-    let r = penumbra_trace::bench::bench_shadow_rays(&scene, &options)?;
+    let set = penumbra_trace::bench::shadow_ray_set(&scene, &options)?;
+    let r = set.bench(args.seconds);
     println!("{}: {} triangles, BVH build {:.1} ms (best of 3, {} threads)", args.scene, r.triangles, r.build_ms, r.threads);
     println!("{} shadow rays toward light {} ({} occluded)", r.rays, args.light, r.occluded);
-    println!("  1 thread   {:>8.2} Mrays/s", r.single_thread_rays_per_s * 1e-6);
-    println!("  {} threads  {:>8.2} Mrays/s", r.threads, r.multi_thread_rays_per_s * 1e-6);
+    println!("  CPU 1 thread   {:>8.2} Mrays/s", r.single_thread_rays_per_s * 1e-6);
+    println!("  CPU {} threads  {:>8.2} Mrays/s", r.threads, r.multi_thread_rays_per_s * 1e-6);
+    let gpu = if args.no_gpu { None } else { Some(gpu_rays(&set, args.seconds)?) };
+    if let Some(g) = &gpu {
+        println!(
+            "  GPU            {:>8.2} Mrays/s  ({}; BVH {:.1} bytes/triangle, stack {}; {} answers differ from the CPU's)",
+            g.rays_per_s * 1e-6,
+            g.device,
+            g.bytes_per_triangle,
+            g.stack_entries,
+            g.mismatches
+        );
+        println!("  GPU / CPU {} threads: {:.2}", r.threads, g.rays_per_s / r.multi_thread_rays_per_s);
+    }
     if let Some(path) = args.json {
-        let report = serde_json::json!({
+        let mut report = serde_json::json!({
             "scene": args.scene,
             "triangles": r.triangles,
             "build_ms": r.build_ms,
@@ -135,10 +151,54 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
             "multi_thread_rays_per_s": r.multi_thread_rays_per_s,
             "threads": r.threads,
         });
+        if let Some(g) = gpu {
+            report["gpu"] = serde_json::to_value(g)?;
+        }
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// The GPU tracer (`ray_traced`'s traversal) on the same rays.
+#[derive(serde::Serialize)]
+struct GpuRays {
+    device: String,
+    rays_per_s: f64,
+    upload_ms: f64,
+    bytes_per_triangle: f64,
+    stack_entries: u32,
+    /// Rays whose GPU answer is not the CPU's.
+    mismatches: usize,
+}
+
+fn gpu_rays(set: &penumbra_trace::bench::RaySet<'_>, seconds: f64) -> anyhow::Result<GpuRays> {
+    let gpu = penumbra_gpu::GpuContext::new()?;
+    let start = std::time::Instant::now();
+    let batch = penumbra::ray_traced::RayBatch::new(&gpu, &set.reference.bvh.flatten())?;
+    let uploaded = batch.upload(&set.rays)?;
+    gpu.wait_idle()?;
+    let upload_ms = start.elapsed().as_secs_f64() * 1e3;
+    let answers = batch.occluded(&set.rays)?;
+    let cpu = set.reference.bvh.occluded_batch(&set.rays);
+    let mismatches = answers.iter().zip(&cpu).filter(|(a, b)| a != b).count();
+    let mut failure = None;
+    let rays_per_s = penumbra_trace::bench::best_pass_rate(set.rays.len(), seconds, || {
+        if let Err(e) = batch.trace(&uploaded) {
+            failure.get_or_insert(e);
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    Ok(GpuRays {
+        device: gpu.describe(),
+        rays_per_s,
+        upload_ms,
+        bytes_per_triangle: batch.bvh.bytes_per_triangle(),
+        stack_entries: batch.bvh.stack_entries,
+        mismatches,
+    })
 }
 
 fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {

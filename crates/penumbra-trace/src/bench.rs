@@ -110,10 +110,19 @@ pub fn best_pass_rate<T>(items: usize, min_seconds: f64, mut pass: impl FnMut() 
     items as f64 / best
 }
 
-/// Builds the BVH of `scene` (timed), shoots one shadow ray per visible pixel of the scene's
-/// first camera (or [`builtin::auto_camera`]) toward light `options.light`, and times them on
-/// one thread and on all threads.
-pub fn bench_shadow_rays(scene: &Scene, options: &RayBenchOptions) -> Result<RayBenchReport, TraceError> {
+/// A scene's BVH with the shadow rays a benchmark times on it.
+pub struct RaySet<'a> {
+    pub reference: ReferenceScene<'a>,
+    pub rays: Vec<Ray>,
+    /// Best of three BVH builds, all threads.
+    pub build_ms: f64,
+    pub light: usize,
+}
+
+/// Builds the BVH of `scene` (timed) and shoots one shadow ray per visible pixel of the scene's
+/// first camera (or [`builtin::auto_camera`]) toward light `options.light`: the rays every
+/// tracer of `penumbra bench rays` times.
+pub fn shadow_ray_set<'a>(scene: &'a Scene, options: &RayBenchOptions) -> Result<RaySet<'a>, TraceError> {
     if options.light >= scene.lights.len() {
         return Err(TraceError::Invalid(format!(
             "light {} of a scene with {} lights",
@@ -129,17 +138,30 @@ pub fn bench_shadow_rays(scene: &Scene, options: &RayBenchOptions) -> Result<Ray
     let camera = scene.cameras.first().cloned().unwrap_or_else(|| builtin::auto_camera(scene));
     let camera = PixelCamera::from_camera(&camera, options.width, options.height);
     let rays = camera_shadow_rays(&reference, &camera, options.light, options.seed);
-    let occluded = reference.bvh.occluded_batch(&rays).iter().filter(|&&o| o).count();
-    Ok(RayBenchReport {
-        scene: scene.name.clone(),
-        triangles: reference.bvh.triangle_count(),
-        build_ms,
-        rays: rays.len(),
-        occluded,
-        single_thread_rays_per_s: shadow_rays_per_second(&reference.bvh, &rays, false, options.min_seconds),
-        multi_thread_rays_per_s: shadow_rays_per_second(&reference.bvh, &rays, true, options.min_seconds),
-        threads: rayon::current_num_threads(),
-    })
+    Ok(RaySet { reference, rays, build_ms, light: options.light })
+}
+
+impl RaySet<'_> {
+    /// The rays timed on one thread and on all threads, the best pass of at least
+    /// `min_seconds` each.
+    pub fn bench(&self, min_seconds: f64) -> RayBenchReport {
+        let bvh = &self.reference.bvh;
+        RayBenchReport {
+            scene: self.reference.scene.name.clone(),
+            triangles: bvh.triangle_count(),
+            build_ms: self.build_ms,
+            rays: self.rays.len(),
+            occluded: bvh.occluded_batch(&self.rays).iter().filter(|&&o| o).count(),
+            single_thread_rays_per_s: shadow_rays_per_second(bvh, &self.rays, false, min_seconds),
+            multi_thread_rays_per_s: shadow_rays_per_second(bvh, &self.rays, true, min_seconds),
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
+/// [`shadow_ray_set`], timed by [`RaySet::bench`].
+pub fn bench_shadow_rays(scene: &Scene, options: &RayBenchOptions) -> Result<RayBenchReport, TraceError> {
+    Ok(shadow_ray_set(scene, options)?.bench(options.min_seconds))
 }
 
 /// Writes the BVH's triangles, `rays` and our any-hit answers in the `PNRAYS01` format above.

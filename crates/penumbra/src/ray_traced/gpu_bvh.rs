@@ -1,13 +1,17 @@
-//! penumbra-trace's BVH in GPU storage buffers (group 2 of traverse.wgsl), uploaded once per
-//! scene, and the WGSL constants its traversal is composed with.
+//! penumbra-trace's BVH on the device (group 2 of traverse.wgsl), uploaded once per scene,
+//! and the WGSL constants its traversal is composed with.
 //!
-//! The layout is [`penumbra_trace::FlatBvh`]'s: 4-wide nodes of full-precision boxes (112
-//! bytes), triangles in packs of four as nine vec4 rows (144 bytes), each pack's lane meshes
-//! (16 bytes). Wide nodes halve the depth of a binary tree and test four boxes with one
-//! vector's arithmetic per axis; full-precision boxes keep the robust slab test's guarantee
-//! (quantised 8-bit child boxes, Ylitie et al. 2017, would need outward rounding and would
-//! save about 70 bytes per node, a few bytes per triangle); the packs are the CPU's own, so a
-//! GPU lane computes what the CPU's SIMD lane does.
+//! The layout is [`penumbra_trace::FlatBvh`]'s tree: 4-wide nodes, triangles in packs of four
+//! (nine rows of four floats, 144 bytes, the CPU's own packs, so a GPU lane computes what the
+//! CPU's SIMD lane does), each pack's lane meshes (16 bytes). Wide nodes halve the depth of a
+//! binary tree and test four boxes with one vector's arithmetic per axis. The nodes' child
+//! boxes are quantised to 8 bits per plane, rounded outward (quantize.rs): 64 bytes a node
+//! with its child references instead of 112, three loads for the slab test instead of six;
+//! the boxes only decide which nodes are opened, so answers stay the CPU's.
+//!
+//! All four arrays are storage buffers read as `array<vec4<…>>`, 16 bytes a load. (Textures
+//! were measured too, before quantisation: on llvmpipe texel fetches were 13 % slower than
+//! storage-buffer loads on `mesh-on-plane-loop3`, 3.87 against 4.46 M rays/s.)
 
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
@@ -16,14 +20,7 @@ use penumbra_gpu::wgpu;
 use penumbra_gpu::wgsl::{Value, constants};
 use penumbra_gpu::GpuContext;
 use penumbra_trace::FlatBvh;
-
-/// `Node` in traverse.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuNode {
-    bounds: [[f32; 4]; 6],
-    children: [u32; 4],
-}
+use super::quantize::{QuantizedNode, quantize};
 
 /// `BvhInfo` in traverse.wgsl.
 #[repr(C)]
@@ -49,42 +46,40 @@ pub struct GpuBvh {
     pub triangles: usize,
 }
 
+/// Why an array of `bytes` does not fit one storage binding of at most `limit` bytes.
+fn check_fits(what: &str, bytes: u64, limit: u64, triangles: usize) -> Result<(), Error> {
+    if bytes > limit {
+        return Err(Error::Invalid(format!(
+            "ray_traced: the scene's BVH ({triangles} triangles) needs a {bytes}-byte {what} buffer, more than this device's \
+             {limit}-byte storage-buffer limit (max_storage_buffer_binding_size); split the scene or trace it with `reference`"
+        )));
+    }
+    Ok(())
+}
+
 impl GpuBvh {
     /// Uploads `flat`; fails with the sizes when an array exceeds what one storage binding of
     /// this device may hold.
     pub fn new(gpu: &GpuContext, flat: &FlatBvh) -> Result<GpuBvh, Error> {
         let limits = gpu.device.limits();
         let limit = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
-        let arrays = [("node", flat.nodes.len() * 112), ("triangle-pack", flat.packs.len() * 144)];
-        for (what, bytes) in arrays {
-            if bytes as u64 > limit {
-                return Err(Error::Invalid(format!(
-                    "ray_traced: the scene's BVH ({} triangles) needs a {bytes}-byte {what} buffer, more than this device's \
-                     {limit}-byte storage-buffer limit (max_storage_buffer_binding_size); split the scene or trace it with `reference`",
-                    flat.triangles
-                )));
-            }
-        }
+        check_fits("node", 64 * flat.nodes.len() as u64, limit, flat.triangles)?;
+        check_fits("triangle-pack", 144 * flat.packs.len() as u64, limit, flat.triangles)?;
         let device = &gpu.device;
         let storage = wgpu::BufferUsages::STORAGE;
-        let nodes: Vec<GpuNode> = flat.nodes.iter().map(|n| GpuNode { bounds: n.bounds, children: n.children }).collect();
-        let nodes = penumbra_gpu::buffer_init(device, "ray_traced: BVH nodes", &nodes, storage);
-        let packs = penumbra_gpu::buffer_init(device, "ray_traced: triangle packs", &flat.packs, storage);
+        let nodes: Vec<QuantizedNode> = flat.nodes.iter().map(quantize).collect();
+        let rows: Vec<[f32; 4]> = flat.packs.iter().flatten().copied().collect();
+        let nodes = penumbra_gpu::buffer_init(device, "ray_traced: nodes", &nodes, storage);
+        let packs = penumbra_gpu::buffer_init(device, "ray_traced: triangle packs", &rows, storage);
         let meshes = penumbra_gpu::buffer_init(device, "ray_traced: pack meshes", &flat.pack_meshes, storage);
         let info = GpuBvhInfo { root: flat.root, overflowed: 0, _pad: [0; 2] };
         let info = penumbra_gpu::buffer_init(device, "ray_traced: BVH info", &[info], storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST);
-        let layout = layout::bind_group_layout(
-            device,
-            "ray_traced group 2: BVH",
-            &[layout::storage(0, SCREEN), layout::storage(1, SCREEN), layout::storage(2, SCREEN), layout::storage_read_write(3, SCREEN)],
-        );
-        let group = layout::bind_group(
-            device,
-            "ray_traced group 2: BVH",
-            &layout,
-            &[nodes.as_entire_binding(), packs.as_entire_binding(), meshes.as_entire_binding(), info.as_entire_binding()],
-        );
-        Ok(GpuBvh { layout, group, info, stack_entries: flat.stack_entries, bytes: flat.bytes(), triangles: flat.triangles })
+        let entries: Vec<_> = (0..3).map(|b| layout::storage(b, SCREEN)).chain([layout::storage_read_write(3, SCREEN)]).collect();
+        let layout = layout::bind_group_layout(device, "ray_traced group 2: BVH", &entries);
+        let buffers = [&nodes, &packs, &meshes, &info];
+        let group = layout::bind_group(device, "ray_traced group 2: BVH", &layout, &buffers.map(|b| b.as_entire_binding()));
+        let bytes = 64 * flat.nodes.len() + (144 + 16) * flat.packs.len();
+        Ok(GpuBvh { layout, group, info, stack_entries: flat.stack_entries, bytes, triangles: flat.triangles })
     }
 
     /// Bytes on the device per triangle of the scene.

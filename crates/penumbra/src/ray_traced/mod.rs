@@ -22,6 +22,7 @@
 
 mod batch;
 mod gpu_bvh;
+mod quantize;
 
 pub use batch::{RayBatch, UploadedRays};
 pub use gpu_bvh::GpuBvh;

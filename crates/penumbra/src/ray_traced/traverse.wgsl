@@ -5,28 +5,31 @@
 // answer it with a ray query instead. Group 2 is the BVH (ray_traced::gpu_bvh); the constants
 // (LEAF_*, NO_ROOT, STACK_SIZE, ROBUST_FAR, F32_MAX, NO_MESH) come from Rust.
 
-struct Node {
-    // Rows min x, min y, min z, max x, max y, max z of the four child boxes.
-    bounds: array<vec4<f32>, 6>,
-    children: vec4<u32>,
-};
-
-struct Pack {
-    // Row 3 · vertex + axis: that coordinate of each lane's vertex.
-    rows: array<vec4<f32>, 9>,
-};
-
 struct BvhInfo {
     root: u32,
     // 1 once any walk has run out of stack (then its answer is not to be trusted).
     overflowed: atomic<u32>,
 };
 
-@group(2) @binding(0) var<storage, read> nodes: array<Node>;
-@group(2) @binding(1) var<storage, read> packs: array<Pack>;
-// The scene mesh of each lane (NO_MESH where unused).
+// Node i is nodes[4i ..< 4i + 4] (ray_traced::quantize::QuantizedNode): its grid origin and
+// step exponents with the mask of used lanes, its six quantised plane rows (min x, min y,
+// min z, max x, max y, max z; a byte per lane), and its child references. Pack p's triangles
+// are triangle_packs[9p ..< 9p + 9] (row 3 · vertex + axis: that coordinate of each lane's
+// vertex), the scene mesh of each lane pack_meshes[p] (NO_MESH where unused).
+@group(2) @binding(0) var<storage, read> nodes: array<vec4<u32>>;
+@group(2) @binding(1) var<storage, read> triangle_packs: array<vec4<f32>>;
 @group(2) @binding(2) var<storage, read> pack_meshes: array<vec4<u32>>;
 @group(2) @binding(3) var<storage, read_write> bvh_info: BvhInfo;
+
+fn pack_row(pack: u32, row: u32) -> vec4<f32> {
+    return triangle_packs[9u * pack + row];
+}
+
+// The four lanes' planes of one row: origin + q · 2^e, exact but for one rounding.
+fn plane_row(row: u32, origin: f32, step: f32) -> vec4<f32> {
+    let q = (vec4<u32>(row) >> vec4<u32>(0u, 8u, 16u, 24u)) & vec4<u32>(0xffu);
+    return vec4<f32>(origin) + vec4<f32>(q) * step;
+}
 
 // a · b − c · d with its sign exact (Kahan's algorithm: the rounding error of c · d is
 // recovered exactly by a fused multiply-add). A ray through an edge shared by two triangles
@@ -40,16 +43,26 @@ fn difference_of_products(a: vec4<f32>, b: vec4<f32>, c: vec4<f32>, d: vec4<f32>
 }
 
 // A ray as the triangle and box tests use it (triangle::WatertightRay, traverse::BoxRay).
+// Everything a lane would otherwise pick by a per-lane index is picked once here: SIMD
+// implementations (llvmpipe) turn a dynamic vector index into a chain of selects.
 struct TraceRay {
     origin: vec3<f32>,
     // The axis permutation that makes the largest direction component z.
     kx: u32,
     ky: u32,
     kz: u32,
+    // The origin's coordinates in that order.
+    permuted_origin: vec3<f32>,
     // The shear constants.
     shear: vec3<f32>,
     inv_direction: vec3<f32>,
+    // Per axis, whether the ray enters a box at its minimum (else at its maximum).
+    forward: vec3<bool>,
 };
+
+fn pick(v: vec3<f32>, k: u32) -> f32 {
+    return select(select(v.x, v.y, k == 1u), v.z, k == 2u);
+}
 
 fn trace_ray(origin: vec3<f32>, direction: vec3<f32>) -> TraceRay {
     let a = abs(direction);
@@ -62,53 +75,56 @@ fn trace_ray(origin: vec3<f32>, direction: vec3<f32>) -> TraceRay {
     var kx = (kz + 1u) % 3u;
     var ky = (kx + 1u) % 3u;
     // Keeps the projected triangle's winding, as on the CPU.
-    if direction[kz] < 0.0 {
+    if pick(direction, kz) < 0.0 {
         let t = kx;
         kx = ky;
         ky = t;
     }
-    let sz = 1.0 / direction[kz];
-    var inv = vec3<f32>(1.0) / direction;
+    let sz = 1.0 / pick(direction, kz);
     // A zero component: the largest finite value keeps (bound − origin) · inv finite.
-    for (var axis = 0u; axis < 3u; axis++) {
-        if !(abs(inv[axis]) <= F32_MAX) {
-            inv[axis] = select(-F32_MAX, F32_MAX, inv[axis] > 0.0);
-        }
-    }
-    return TraceRay(origin, kx, ky, kz, vec3<f32>(direction[kx] * sz, direction[ky] * sz, sz), inv);
+    let raw = vec3<f32>(1.0) / direction;
+    let inv = select(select(vec3<f32>(-F32_MAX), vec3<f32>(F32_MAX), raw > vec3<f32>(0.0)), raw, abs(raw) <= vec3<f32>(F32_MAX));
+    let forward = inv >= vec3<f32>(0.0);
+    let permuted = vec3<f32>(pick(origin, kx), pick(origin, ky), pick(origin, kz));
+    let shear = vec3<f32>(pick(direction, kx) * sz, pick(direction, ky) * sz, sz);
+    return TraceRay(origin, kx, ky, kz, permuted, shear, inv, forward);
+}
+
+// One vertex of a pack's four triangles, translated to the ray origin and sheared so the ray
+// runs along +z.
+struct Sheared {
+    x: vec4<f32>,
+    y: vec4<f32>,
+    z: vec4<f32>,
+};
+
+fn shear_vertex(ray: TraceRay, p: u32, vertex: u32) -> Sheared {
+    let o = ray.permuted_origin;
+    let z = pack_row(p, 3u * vertex + ray.kz) - vec4<f32>(o.z);
+    let x = (pack_row(p, 3u * vertex + ray.kx) - vec4<f32>(o.x)) - ray.shear.x * z;
+    let y = (pack_row(p, 3u * vertex + ray.ky) - vec4<f32>(o.y)) - ray.shear.y * z;
+    return Sheared(x, y, z);
 }
 
 // Mask of the first `lanes` triangles of pack `p` hit in (0, t_max] (packs::intersect_pack).
 fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> u32 {
-    let o = ray.origin;
-    var x: array<vec4<f32>, 3>;
-    var y: array<vec4<f32>, 3>;
-    var z: array<vec4<f32>, 3>;
-    for (var v = 0u; v < 3u; v++) {
-        let zv = packs[p].rows[3u * v + ray.kz] - vec4<f32>(o[ray.kz]);
-        z[v] = zv;
-        x[v] = (packs[p].rows[3u * v + ray.kx] - vec4<f32>(o[ray.kx])) - ray.shear.x * zv;
-        y[v] = (packs[p].rows[3u * v + ray.ky] - vec4<f32>(o[ray.ky])) - ray.shear.y * zv;
-    }
-    let u = difference_of_products(x[2], y[1], y[2], x[1]);
-    let v = difference_of_products(x[0], y[2], y[0], x[2]);
-    let w = difference_of_products(x[1], y[0], y[1], x[0]);
+    let a = shear_vertex(ray, p, 0u);
+    let b = shear_vertex(ray, p, 1u);
+    let c = shear_vertex(ray, p, 2u);
+    let u = difference_of_products(c.x, b.y, c.y, b.x);
+    let v = difference_of_products(a.x, c.y, a.y, c.x);
+    let w = difference_of_products(b.x, a.y, b.y, a.x);
     let zero = vec4<f32>(0.0);
     let negative = (u < zero) | (v < zero) | (w < zero);
     let positive = (u > zero) | (v > zero) | (w > zero);
     let det = u + v + w;
-    let t_scaled = ray.shear.z * (u * z[0] + v * z[1] + w * z[2]);
+    let t_scaled = ray.shear.z * (u * a.z + v * b.z + w * c.z);
     let flip = det < zero;
     let t_signed = select(t_scaled, -t_scaled, flip);
     let det_abs = select(det, -det, flip);
     let ok = !(negative & positive) & (det != zero) & (t_signed > zero) & (t_signed <= t_max * det_abs);
-    var mask = 0u;
-    for (var lane = 0u; lane < lanes; lane++) {
-        if ok[lane] {
-            mask |= 1u << lane;
-        }
-    }
-    return mask;
+    let bits = select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), ok);
+    return (bits.x | bits.y | bits.z | bits.w) & ((1u << lanes) - 1u);
 }
 
 // Whether any triangle not of mesh `skip_mesh` (NO_MESH: none skipped) lies on
@@ -120,13 +136,8 @@ fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32)
         return false;
     }
     let ray = trace_ray(origin, direction);
-    var near_row: vec3<u32>;
-    var far_row: vec3<u32>;
-    for (var axis = 0u; axis < 3u; axis++) {
-        let forward = ray.inv_direction[axis] >= 0.0;
-        near_row[axis] = select(axis + 3u, axis, forward);
-        far_row[axis] = select(axis, axis + 3u, forward);
-    }
+    let o = ray.origin;
+    let inv = ray.inv_direction;
     var stack: array<u32, STACK_SIZE>;
     var sp = 0u;
     var current = root;
@@ -136,53 +147,78 @@ fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32)
             let count = ((current & ~LEAF_BIT) >> LEAF_COUNT_SHIFT) + 1u;
             for (var k = 0u; 4u * k < count; k++) {
                 var mask = pack_hits(ray, first + k, min(count - 4u * k, 4u), t_max);
-                if skip_mesh != NO_MESH {
-                    let meshes = pack_meshes[first + k];
-                    for (var lane = 0u; lane < 4u; lane++) {
-                        if meshes[lane] == skip_mesh {
-                            mask &= ~(1u << lane);
-                        }
-                    }
+                if skip_mesh != NO_MESH && mask != 0u {
+                    let own = pack_meshes[first + k] == vec4<u32>(skip_mesh);
+                    mask &= ~(select(0u, 1u, own.x) | select(0u, 2u, own.y) | select(0u, 4u, own.z) | select(0u, 8u, own.w));
                 }
                 if mask != 0u {
                     return true;
                 }
             }
         } else {
-            // The four child boxes at once (traverse::BoxRay::slab4).
-            var t_near = vec4<f32>(0.0);
-            var t_far = vec4<f32>(t_max);
-            for (var axis = 0u; axis < 3u; axis++) {
-                let o = ray.origin[axis];
-                let inv = ray.inv_direction[axis];
-                let t0 = (nodes[current].bounds[near_row[axis]] - vec4<f32>(o)) * inv;
-                let t1 = (nodes[current].bounds[far_row[axis]] - vec4<f32>(o)) * inv;
-                t_near = max(t_near, t0);
-                t_far = min(t_far, t1 * ROBUST_FAR);
-            }
-            let hit = t_near <= t_far;
-            // Nearest hit child next, the others onto the stack.
-            var nearest = 4u;
-            for (var lane = 0u; lane < 4u; lane++) {
-                if hit[lane] && (nearest == 4u || t_near[lane] < t_near[nearest]) {
-                    nearest = lane;
+            // The four child boxes at once (traverse::BoxRay::slab4), decoded from the grid.
+            let head = nodes[4u * current];
+            let rows_a = nodes[4u * current + 1u];
+            let rows_b = nodes[4u * current + 2u];
+            let origin_grid = bitcast<vec3<f32>>(head.xyz);
+            let steps = bitcast<vec3<f32>>(((vec3<u32>(head.w) >> vec3<u32>(0u, 8u, 16u)) & vec3<u32>(0xffu)) << vec3<u32>(23u));
+            let used = ((vec4<u32>(head.w) >> vec4<u32>(24u, 25u, 26u, 27u)) & vec4<u32>(1u)) != vec4<u32>(0u);
+            let fw = ray.forward;
+            // Rows: rows_a = (min x, min y, min z, max x), rows_b = (max y, max z, -, -).
+            let tx0 = (plane_row(select(rows_a.w, rows_a.x, fw.x), origin_grid.x, steps.x) - vec4<f32>(o.x)) * inv.x;
+            let tx1 = (plane_row(select(rows_a.x, rows_a.w, fw.x), origin_grid.x, steps.x) - vec4<f32>(o.x)) * inv.x;
+            let ty0 = (plane_row(select(rows_b.x, rows_a.y, fw.y), origin_grid.y, steps.y) - vec4<f32>(o.y)) * inv.y;
+            let ty1 = (plane_row(select(rows_a.y, rows_b.x, fw.y), origin_grid.y, steps.y) - vec4<f32>(o.y)) * inv.y;
+            let tz0 = (plane_row(select(rows_b.y, rows_a.z, fw.z), origin_grid.z, steps.z) - vec4<f32>(o.z)) * inv.z;
+            let tz1 = (plane_row(select(rows_a.z, rows_b.y, fw.z), origin_grid.z, steps.z) - vec4<f32>(o.z)) * inv.z;
+            let t_near = max(max(max(vec4<f32>(0.0), tx0), ty0), tz0);
+            let t_far = min(min(min(vec4<f32>(t_max), tx1 * ROBUST_FAR), ty1 * ROBUST_FAR), tz1 * ROBUST_FAR);
+            let hit = used & (t_near <= t_far);
+            if any(hit) {
+                // The nearest hit child next (the first of equals, as on the CPU), the others
+                // onto the stack.
+                var nearest = 0u;
+                var nearest_t = t_near.x;
+                if !hit.x {
+                    nearest = 4u;
                 }
-            }
-            if nearest != 4u {
-                let children = nodes[current].children;
-                for (var lane = 0u; lane < 4u; lane++) {
-                    if hit[lane] && lane != nearest {
-                        if sp == STACK_SIZE {
-                            // Cannot happen with the stack sized from the BVH (FlatBvh::stack_entries);
-                            // a smaller one is flagged, and the flag turns into an error.
-                            atomicStore(&bvh_info.overflowed, 1u);
-                            return true;
-                        }
-                        stack[sp] = children[lane];
-                        sp++;
-                    }
+                if hit.y && (nearest == 4u || t_near.y < nearest_t) {
+                    nearest = 1u;
+                    nearest_t = t_near.y;
                 }
-                current = children[nearest];
+                if hit.z && (nearest == 4u || t_near.z < nearest_t) {
+                    nearest = 2u;
+                    nearest_t = t_near.z;
+                }
+                if hit.w && (nearest == 4u || t_near.w < nearest_t) {
+                    nearest = 3u;
+                }
+                let children = nodes[4u * current + 3u];
+                let others = hit & (vec4<u32>(0u, 1u, 2u, 3u) != vec4<u32>(nearest));
+                let pushes = dot(select(vec4<u32>(0u), vec4<u32>(1u), others), vec4<u32>(1u));
+                if sp + pushes > STACK_SIZE {
+                    // Cannot happen with the stack sized from the BVH (FlatBvh::stack_entries);
+                    // a smaller one is flagged, and the flag turns into an error.
+                    atomicStore(&bvh_info.overflowed, 1u);
+                    return true;
+                }
+                if others.x {
+                    stack[sp] = children.x;
+                    sp++;
+                }
+                if others.y {
+                    stack[sp] = children.y;
+                    sp++;
+                }
+                if others.z {
+                    stack[sp] = children.z;
+                    sp++;
+                }
+                if others.w {
+                    stack[sp] = children.w;
+                    sp++;
+                }
+                current = select(select(select(children.x, children.y, nearest == 1u), children.z, nearest == 2u), children.w, nearest == 3u);
                 continue;
             }
         }
