@@ -207,7 +207,7 @@ fn a_deep_tree_is_traced_right_and_a_short_stack_fails_clearly() {
     assert!(flat.stack_entries > 24, "the chain is not deep: a stack of {} suffices", flat.stack_entries);
     assert_eq!(wrong, 0);
     let short = RayBatch::with_stack(&gpu, &flat, 8).unwrap().occluded(&rays);
-    let error = short.err().expect("a stack of 8 on this tree must report its overflow, not answer").to_string();
+    let error = short.expect_err("a stack of 8 on this tree must report its overflow, not answer").to_string();
     assert!(error.contains("stack"), "{error}");
 }
 

@@ -62,7 +62,7 @@ impl GpuBvh {
     /// this device may hold.
     pub fn new(gpu: &GpuContext, flat: &FlatBvh) -> Result<GpuBvh, Error> {
         let limits = gpu.device.limits();
-        let limit = u64::from(limits.max_storage_buffer_binding_size).min(limits.max_buffer_size);
+        let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         check_fits("node", 64 * flat.nodes.len() as u64, limit, flat.triangles)?;
         check_fits("triangle-pack", 144 * flat.packs.len() as u64, limit, flat.triangles)?;
         let device = &gpu.device;
@@ -101,4 +101,16 @@ pub fn traverse_source(stack_size: u32) -> String {
         ("F32_MAX", Value::F32(f32::MAX)),
     ]);
     [shared.as_str(), include_str!("traverse.wgsl")].join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_bvh_over_the_storage_limit_is_refused_with_both_sizes() {
+        assert!(super::check_fits("triangle-pack", 1 << 20, 1 << 20, 10).is_ok());
+        let error = super::check_fits("triangle-pack", 200_000_000, 134_217_728, 5_000_000).unwrap_err().to_string();
+        for needed in ["200000000-byte triangle-pack", "134217728-byte storage-buffer limit", "5000000 triangles"] {
+            assert!(error.contains(needed), "{error}");
+        }
+    }
 }
