@@ -220,3 +220,20 @@ fn bad_sample_counts_are_refused() {
     }
     assert!(desc.parse(&common::sets(&[("denoise", "gaussian")])).is_err());
 }
+
+#[test]
+fn hard_shadows_are_the_references_with_the_raw_terminator_too() {
+    // Under `--terminator raw` shadows start at the flat triangles themselves (h = 0), where
+    // the bunny's smooth normals make the most grazing rays of any scene.
+    let gpu = GpuContext::new().unwrap();
+    for name in ["mesh-on-plane", "mesh-on-plane-sun"] {
+        let scene = common::scenes::by_name(name).unwrap();
+        let r = renderer(&gpu, &scene, Frame::square(192, 3).raw());
+        let reference = render_on(&r, "reference", &[]);
+        let images = render_on(&r, "ray_traced", &[]);
+        let mask = foreground(&reference);
+        let off = common::misclassified(&images.visibility[0], &reference.visibility[0], &mask);
+        eprintln!("{name} (raw terminator): {:.4} % of pixels differ", 100.0 * off);
+        assert!(off <= 0.0001, "{name}: {:.4} % of pixels differ from the reference (bound 0.01 %)", 100.0 * off);
+    }
+}
