@@ -5,24 +5,9 @@
 
 mod common;
 
-use common::{Frame, foreground, render_on, renderer};
+use common::{Frame, differing, foreground, render_on, renderer, rmse};
 use penumbra::Renderer;
 use penumbra_gpu::GpuContext;
-
-fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
-    let (mut sum, mut total) = (0.0f64, 0usize);
-    for i in (0..s.len()).filter(|&i| mask[i]) {
-        sum += ((s[i] - s_ref[i]) as f64).powi(2);
-        total += 1;
-    }
-    (sum / total as f64).sqrt()
-}
-
-/// The fraction of `mask` pixels where two S_l differ by more than `tolerance`.
-fn differing(s: &[f32], s_ref: &[f32], mask: &[bool], tolerance: f32) -> f64 {
-    let total = mask.iter().filter(|m| **m).count();
-    (0..s.len()).filter(|&i| mask[i] && (s[i] - s_ref[i]).abs() > tolerance).count() as f64 / total as f64
-}
 
 /// Per scene, at 128² and seed 3 with the defaults (size=512, layers=4): S_l RMSE and
 /// misclassified bounds against the 1 024-sample reference at N = 4, 16, 64, about 1.25 × what

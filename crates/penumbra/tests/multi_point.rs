@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{Frame, foreground, render_on, renderer};
+use common::{Frame, differing, foreground, render_on, renderer, rmse};
 use penumbra_gpu::GpuContext;
 
 /// base=shadow_map at `size=256` against the reference at the same 16 points: the pixels off by
@@ -17,29 +17,6 @@ const SHADOW_MAP_RMSE: f64 = 0.017;
 /// 0–0.026 % over rect, two-sided rect and sphere lights, a silhouette pixel here and there,
 /// which also dominates the RMSE where it occurs).
 const SHADOW_VOLUME_OFF: f64 = 0.0005;
-
-/// The fraction of `mask` pixels where two S_l differ by more than `tolerance`.
-fn differing(s: &[f32], s_ref: &[f32], mask: &[bool], tolerance: f32) -> f64 {
-    let (mut n, mut total) = (0usize, 0usize);
-    for i in 0..s.len() {
-        if mask[i] {
-            total += 1;
-            n += ((s[i] - s_ref[i]).abs() > tolerance) as usize;
-        }
-    }
-    n as f64 / total as f64
-}
-
-fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
-    let (mut sum, mut total) = (0.0f64, 0usize);
-    for i in 0..s.len() {
-        if mask[i] {
-            sum += ((s[i] - s_ref[i]) as f64).powi(2);
-            total += 1;
-        }
-    }
-    (sum / total as f64).sqrt()
-}
 
 #[test]
 fn shadow_volumes_at_n_points_equal_the_reference_at_the_same_points() {

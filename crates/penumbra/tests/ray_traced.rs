@@ -5,35 +5,12 @@
 
 mod common;
 
-use common::{Frame, foreground, render_on, renderer};
+use common::{Frame, differing, foreground, render_on, renderer, rmse};
 use glam::Vec3;
 use penumbra::ray_traced::RayBatch;
 use penumbra_gpu::GpuContext;
 use penumbra_scene::{AreaShape, LightKind, Scene};
 use penumbra_trace::{Bvh, PrimRef, Ray};
-
-/// The fraction of `mask` pixels where two S_l differ by more than `tolerance`.
-fn differing(s: &[f32], s_ref: &[f32], mask: &[bool], tolerance: f32) -> f64 {
-    let (mut n, mut total) = (0usize, 0usize);
-    for i in 0..s.len() {
-        if mask[i] {
-            total += 1;
-            n += ((s[i] - s_ref[i]).abs() > tolerance) as usize;
-        }
-    }
-    n as f64 / total as f64
-}
-
-fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
-    let (mut sum, mut total) = (0.0f64, 0usize);
-    for i in 0..s.len() {
-        if mask[i] {
-            sum += ((s[i] - s_ref[i]) as f64).powi(2);
-            total += 1;
-        }
-    }
-    (sum / total as f64).sqrt()
-}
 
 /// `area-light` with its rectangle light turned into an emissive-mesh light (the same two
 /// triangles, sampled by area through their CDF).

@@ -97,3 +97,20 @@ pub fn misclassified(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
     }
     wrong as f64 / n as f64
 }
+
+/// The fraction of `mask` pixels where two S_l differ by more than `tolerance` (an area light's
+/// 1/N: one of N samples). NaN on an empty mask, which no bound accepts.
+pub fn differing(s: &[f32], s_ref: &[f32], mask: &[bool], tolerance: f32) -> f64 {
+    let total = mask.iter().filter(|m| **m).count();
+    (0..s.len()).filter(|&i| mask[i] && (s[i] - s_ref[i]).abs() > tolerance).count() as f64 / total as f64
+}
+
+/// The root-mean-square S_l difference over `mask` pixels.
+pub fn rmse(s: &[f32], s_ref: &[f32], mask: &[bool]) -> f64 {
+    let (mut sum, mut total) = (0.0f64, 0usize);
+    for i in (0..s.len()).filter(|&i| mask[i]) {
+        sum += ((s[i] - s_ref[i]) as f64).powi(2);
+        total += 1;
+    }
+    (sum / total as f64).sqrt()
+}
