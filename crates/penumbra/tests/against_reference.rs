@@ -120,8 +120,16 @@ fn parse_row(text: &str, line: usize) -> Result<Row, String> {
     if !scenes::exists(scene) {
         return Err(format!("no test scene '{scene}'; known: {}", scenes::names().join(", ")));
     }
-    let (width, height) = size.split_once('x').ok_or_else(|| format!("size '{size}' is not WxH"))?;
-    let frame = Frame { width: number("width", width)?, height: number("height", height)?, seed: number("seed", seed)?, terminator: Terminator::Offset };
+    // WxH, and optionally the frame's terminator: `256x256 raw` decides shadows at the flat
+    // triangles (the default is the CLI's, offset).
+    let (dimensions, terminator) = match size.split_whitespace().collect::<Vec<_>>()[..] {
+        [d] => (d, Terminator::Offset),
+        [d, "raw"] => (d, Terminator::Raw),
+        [d, "offset"] => (d, Terminator::Offset),
+        _ => return Err(format!("size '{size}' is not WxH, WxH raw or WxH offset")),
+    };
+    let (width, height) = dimensions.split_once('x').ok_or_else(|| format!("size '{size}' is not WxH"))?;
+    let frame = Frame { width: number("width", width)?, height: number("height", height)?, seed: number("seed", seed)?, terminator };
     let technique = penumbra::registry::find(technique).map_err(|e| e.to_string())?;
     let sets = assignments(sets)?;
     let params = technique.parse(&sets).map_err(|e| e.to_string())?;
@@ -335,6 +343,11 @@ fn layered_attenuation_within_bounds() {
 #[test]
 fn ray_traced_within_bounds() {
     check("ray_traced");
+}
+
+#[test]
+fn area_subdivision_within_bounds() {
+    check("area_subdivision");
 }
 
 #[test]

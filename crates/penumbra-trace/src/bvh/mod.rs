@@ -295,6 +295,38 @@ impl Bvh {
         3 * self.max_depth < traverse::SHALLOW_STACK
     }
 
+    /// Calls `visit` with every triangle whose bounds overlap `query` (touching counts), and
+    /// its vertices: the candidates an object-space algorithm tests exactly (area
+    /// subdivision's occluders of one receiver). Cost: the nodes whose boxes overlap.
+    pub fn for_each_overlapping(&self, query: &Aabb, mut visit: impl FnMut(PrimRef, [Vec3; 3])) {
+        let overlaps = |min: Vec3, max: Vec3| min.cmple(query.max).all() && max.cmpge(query.min).all();
+        if self.root == NO_ROOT {
+            return;
+        }
+        let mut todo = vec![self.root];
+        while let Some(child) = todo.pop() {
+            if child & LEAF_BIT != 0 {
+                for (pack, lanes) in traverse::leaf_packs(child) {
+                    for lane in 0..lanes {
+                        let v = self.packs[pack].triangle(lane);
+                        if overlaps(v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2])) {
+                            visit(self.prim_refs[4 * pack + lane], v);
+                        }
+                    }
+                }
+                continue;
+            }
+            let node = &self.nodes[child as usize];
+            for lane in 0..4 {
+                let b = &node.bounds;
+                let (min, max) = (Vec3::new(b[0][lane], b[1][lane], b[2][lane]), Vec3::new(b[3][lane], b[4][lane], b[5][lane]));
+                if min.cmple(max).all() && overlaps(min, max) {
+                    todo.push(node.children[lane]);
+                }
+            }
+        }
+    }
+
     /// [`Bvh::occluded`] for many rays, in parallel (rayon); results in input order.
     pub fn occluded_batch(&self, rays: &[Ray]) -> Vec<bool> {
         rays.par_iter().with_min_len(256).map(|r| self.occluded(r.ws_origin, r.ws_direction, r.t_max)).collect()
@@ -415,6 +447,28 @@ mod tests {
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             let hit = bvh.intersect_where(&Ray { ws_origin: o, ws_direction: d, t_max }, |_, is_front| is_front);
             assert_eq!(hit.map(|h| (h.t, h.triangle as usize)), brute_front);
+        }
+    }
+
+    #[test]
+    fn box_queries_find_exactly_the_overlapping_triangles() {
+        let mut rng = Pcg32::new(4, 4);
+        let triangles = soup(500, &mut rng);
+        let bvh = Bvh::from_triangles(triangles.clone(), refs(triangles.len())).unwrap();
+        for _ in 0..200 {
+            let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.0 - Vec3::splat(2.0);
+            let query = Aabb { min: c, max: c + Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) };
+            let mut found: Vec<u32> = Vec::new();
+            bvh.for_each_overlapping(&query, |prim, _| found.push(prim.triangle));
+            found.sort();
+            let brute: Vec<u32> = (0..triangles.len() as u32)
+                .filter(|&i| {
+                    let v = triangles[i as usize];
+                    let (min, max) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+                    min.cmple(query.max).all() && max.cmpge(query.min).all()
+                })
+                .collect();
+            assert_eq!(found, brute);
         }
     }
 

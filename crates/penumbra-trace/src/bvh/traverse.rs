@@ -64,7 +64,7 @@ impl BoxRay {
 
 /// The leaf's packs, each with its number of used lanes.
 #[inline(always)]
-fn leaf_packs(child: u32) -> impl Iterator<Item = (usize, usize)> {
+pub(super) fn leaf_packs(child: u32) -> impl Iterator<Item = (usize, usize)> {
     let first = (child & LEAF_START_MASK) as usize;
     let count = ((child & !LEAF_BIT) >> LEAF_COUNT_SHIFT) as usize + 1;
     (0..count.div_ceil(4)).map(move |p| (first + p, (count - 4 * p).min(4)))

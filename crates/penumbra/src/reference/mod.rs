@@ -121,7 +121,7 @@ impl<'a> Reference<'a> {
 }
 
 /// A progress bar on stderr (drawn only on a terminal) fed from rayon's threads.
-fn progress_bar(total: usize, what: &str) -> (indicatif::ProgressBar, impl Fn(Progress) + Sync) {
+pub(crate) fn progress_bar(total: usize, what: &str) -> (indicatif::ProgressBar, impl Fn(Progress) + Sync) {
     let bar = indicatif::ProgressBar::new(total as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg} {bar:40} {percent:>3}% {eta}").expect("valid template"))
         .with_message(what.to_string());

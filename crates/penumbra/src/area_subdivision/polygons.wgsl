@@ -1,0 +1,57 @@
+// area_subdivision's per-frame passes: the shadow polygons (and their outlines, for the debug
+// AOV), world-space triangles on their receivers' planes, drawn from the camera. A fragment
+// counts only where the frame's own surface at that pixel is its receiver: the same mesh,
+// and the G-buffer point on the receiver's plane to within PLANE_TOLERANCE of its coordinates
+// (the depth test, in world space: the polygons' vertices are not the mesh's, so their
+// rasterised depth would not equal the G-buffer's).
+
+struct Receiver {
+    // Unit normal and offset: dot(plane.xyz, p) + plane.w = 0 on the receiver.
+    plane: vec4<f32>,
+    mesh: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+};
+
+@group(2) @binding(0) var<storage, read> receivers: array<Receiver>;
+
+struct PolygonVertex {
+    @builtin(position) @invariant clip: vec4<f32>,
+    @location(0) @interpolate(flat) receiver: u32,
+};
+
+@vertex
+fn vs_polygon(@location(0) ws_position: vec3<f32>, @location(1) receiver: u32) -> PolygonVertex {
+    return PolygonVertex(camera_clip(vec4<f32>(ws_position, 1.0)), receiver);
+}
+
+fn on_receiver(v: PolygonVertex) -> bool {
+    let pixel = vec2<u32>(v.clip.xy);
+    let surface = load_surface(pixel);
+    let r = receivers[v.receiver];
+    if !surface.valid || load_mesh(pixel) != r.mesh {
+        return false;
+    }
+    let p = surface.ws_position;
+    let scale = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1e-3));
+    return abs(dot(r.plane.xyz, p) + r.plane.w) <= PLANE_TOLERANCE * scale;
+}
+
+// S_l = 0 on the shadowed polygons (the pass clears S_l to 1).
+@fragment
+fn fs_shadow(v: PolygonVertex) -> @location(0) vec4<f32> {
+    if !on_receiver(v) {
+        discard;
+    }
+    return vec4<f32>(0.0);
+}
+
+// 1 where a polygon or outline is drawn (the debug AOV's channels are cleared to 0).
+@fragment
+fn fs_mark(v: PolygonVertex) -> @location(0) vec4<f32> {
+    if !on_receiver(v) {
+        discard;
+    }
+    return vec4<f32>(1.0);
+}
