@@ -296,10 +296,23 @@ impl Bvh {
     }
 
     /// Calls `visit` with every triangle whose bounds overlap `query` (touching counts), and
-    /// its vertices: the candidates an object-space algorithm tests exactly (area
-    /// subdivision's occluders of one receiver). Cost: the nodes whose boxes overlap.
+    /// its vertices: the candidates an object-space algorithm tests exactly. Cost: the nodes
+    /// whose boxes overlap.
     pub fn for_each_overlapping(&self, query: &Aabb, mut visit: impl FnMut(PrimRef, [Vec3; 3])) {
-        let overlaps = |min: Vec3, max: Vec3| min.cmple(query.max).all() && max.cmpge(query.min).all();
+        self.for_each_where(
+            |min, max| min.cmple(query.max).all() && max.cmpge(query.min).all(),
+            |prim, v| {
+                visit(prim, v);
+                std::ops::ControlFlow::Continue(())
+            },
+        );
+    }
+
+    /// Calls `visit` with every triangle whose bounds `keep(min, max)` accepts, opening only
+    /// the nodes whose boxes it accepts: `keep` must accept every box that contains an accepted
+    /// one (a conservative region test, such as a frustum's planes against a box). `visit`
+    /// breaks the walk off when it has what it needs.
+    pub fn for_each_where(&self, keep: impl Fn(Vec3, Vec3) -> bool, mut visit: impl FnMut(PrimRef, [Vec3; 3]) -> std::ops::ControlFlow<()>) {
         if self.root == NO_ROOT {
             return;
         }
@@ -309,8 +322,8 @@ impl Bvh {
                 for (pack, lanes) in traverse::leaf_packs(child) {
                     for lane in 0..lanes {
                         let v = self.packs[pack].triangle(lane);
-                        if overlaps(v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2])) {
-                            visit(self.prim_refs[4 * pack + lane], v);
+                        if keep(v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2])) && visit(self.prim_refs[4 * pack + lane], v).is_break() {
+                            return;
                         }
                     }
                 }
@@ -320,7 +333,7 @@ impl Bvh {
             for lane in 0..4 {
                 let b = &node.bounds;
                 let (min, max) = (Vec3::new(b[0][lane], b[1][lane], b[2][lane]), Vec3::new(b[3][lane], b[4][lane], b[5][lane]));
-                if min.cmple(max).all() && overlaps(min, max) {
+                if min.cmple(max).all() && keep(min, max) {
                     todo.push(node.children[lane]);
                 }
             }

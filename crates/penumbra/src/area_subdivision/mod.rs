@@ -86,14 +86,34 @@ pub struct Stats {
     pub failed: usize,
 }
 
+/// Per mesh, [`Setup::closed`]: the winding of a closed manifold (the sign of its volume), else 0.
+pub fn closed_windings(scene: &penumbra_scene::Scene) -> Vec<i8> {
+    scene
+        .meshes
+        .par_iter()
+        .map(|mesh| {
+            if !crate::shadow_volume::adjacency::CasterMesh::new(&mesh.ws_positions, &mesh.triangles).is_closed_manifold() {
+                return 0;
+            }
+            let volume: f64 = (mesh.triangles.iter())
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| mesh.ws_positions[i as usize].as_dvec3());
+                    a.dot(b.cross(c))
+                })
+                .sum();
+            if volume > 0.0 { 1 } else if volume < 0.0 { -1 } else { 0 }
+        })
+        .collect()
+}
+
 /// Every receiver of the scene under one light, in parallel, with a progress bar and Ctrl-C.
-/// A receiver whose booleans fail is lit, counted and named.
-pub fn subdivide_light(reference: &ReferenceScene<'_>, light: usize) -> Result<(Vec<Receiver>, Stats), Error> {
+/// A receiver whose booleans fail is lit, counted and named. `closed`: [`closed_windings`].
+pub fn subdivide_light(reference: &ReferenceScene<'_>, light: usize, closed: &[i8]) -> Result<(Vec<Receiver>, Stats), Error> {
     let scene = reference.scene;
     let l = &scene.lights[light];
     let point = l.ws_hard_shadow_point(scene);
     let source = if point.w == 0.0 { Source::Directional(point.truncate().as_dvec3().normalize()) } else { Source::Point(point.truncate().as_dvec3()) };
-    let setup = Setup { bvh: &reference.bvh, offset: reference.offset(), source, skip_mesh: l.emitter_mesh().map(|m| m as u32) };
+    let setup = Setup { bvh: &reference.bvh, offset: reference.offset(), source, skip_mesh: l.emitter_mesh().map(|m| m as u32), closed };
     let receivers: Vec<(PrimRef, [Vec3; 3])> = (scene.meshes.iter().enumerate())
         .flat_map(|(m, mesh)| {
             mesh.triangles.iter().enumerate().map(move |(t, tri)| (PrimRef { mesh: m as u32, triangle: t as u32 }, tri.map(|i| mesh.ws_positions[i as usize])))
@@ -203,6 +223,7 @@ impl AreaSubdivision {
         let start = Instant::now();
         let reference = ReferenceScene::new(setup.scene)?;
         let mut setup_ms = vec![("area_subdivision/bvh_build".to_string(), start.elapsed().as_secs_f64() * 1e3)];
+        let closed = closed_windings(setup.scene);
         let layout = layout::bind_group_layout(device, "area_subdivision group 2", &[layout::storage(0, SCREEN)]);
         let mut lights = Vec::new();
         for (l, light) in setup.scene.lights.iter().enumerate() {
@@ -210,7 +231,7 @@ impl AreaSubdivision {
                 log::warn!("area_subdivision: area light '{}' is taken as a point at its centre (hard shadows)", light.name);
             }
             let start = Instant::now();
-            let (receivers, stats) = subdivide_light(&reference, l)?;
+            let (receivers, stats) = subdivide_light(&reference, l, &closed)?;
             let ms = start.elapsed().as_secs_f64() * 1e3;
             log::info!(
                 "area_subdivision: light {l}: {} receivers ({} lit, {} shadowed, {} split into {} polygons), {} shadow triangles, {ms:.0} ms",

@@ -64,13 +64,19 @@ pub struct Setup<'a> {
     pub source: Source,
     /// An area light's own emitter, which casts nothing onto what its light reaches.
     pub skip_mesh: Option<u32>,
+    /// Per mesh: +1 for a closed manifold wound outward, −1 wound inward, 0 for any other.
+    /// A segment that a closed mesh blocks leaves it through a face turned toward the light,
+    /// so of a closed mesh only those faces are candidates: half the polygons to union.
+    pub closed: &'a [i8],
 }
 
 fn to_d(v: Vec3) -> DVec3 {
     v.as_dvec3()
 }
 
-/// Keeps the part of the convex polygon `poly` where `f(x) ≥ 0` (f affine).
+/// Keeps the part of the convex polygon `poly` where `f(x) ≥ 0` (f affine). An edge's crossing
+/// is interpolated from its lexicographically smaller end, so two occluders sharing that edge
+/// get the very same point: their projections abut with no sliver of light between them.
 fn clip(poly: &[DVec3], f: impl Fn(DVec3) -> f64) -> Vec<DVec3> {
     let mut out = Vec::with_capacity(poly.len() + 1);
     for i in 0..poly.len() {
@@ -80,10 +86,20 @@ fn clip(poly: &[DVec3], f: impl Fn(DVec3) -> f64) -> Vec<DVec3> {
             out.push(a);
         }
         if (fa >= 0.0) != (fb >= 0.0) {
-            out.push(a + (b - a) * (fa / (fa - fb)));
+            let ((p, fp), (q, fq)) = if a.to_array() < b.to_array() { ((a, fa), (b, fb)) } else { ((b, fb), (a, fa)) };
+            out.push(p + (q - p) * (fp / (fp - fq)));
         }
     }
     out
+}
+
+/// Lit or shadowed parts smaller than this fraction of their triangle are rounding, not light.
+const SLIVER: f64 = 1e-9;
+
+/// The area of an i_overlay shape: its outer contour minus its holes (signed sums; i_overlay
+/// writes outer contours counter-clockwise and holes clockwise).
+fn shape_area(shape: &[Vec<[f64; 2]>]) -> f64 {
+    shape.iter().map(|c| signed_area(&c.iter().map(|p| DVec2::from_array(*p)).collect::<Vec<_>>())).sum::<f64>().abs()
 }
 
 fn signed_area(poly: &[DVec2]) -> f64 {
@@ -138,7 +154,10 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
         Source::Directional(_) => 0.0,
     };
 
-    // Candidates: what can lie between T and the light.
+    // Candidates: what can lie between T and the light, the shadow frustum's planes and the
+    // bounds of T and the light tested against each BVH box (a box wholly outside one plane
+    // holds nothing that can shadow T), so a small receiver opens only the nodes along its
+    // frustum.
     let mut query = Aabb::EMPTY;
     tri.iter().for_each(|&p| query.grow(p));
     match setup.source {
@@ -149,6 +168,18 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
             tri.iter().for_each(|&p| query.grow((to_d(p) + w * reach).as_vec3()));
         }
     }
+    let mut planes: Vec<(DVec3, DVec3)> = sides.clone();
+    planes.push((a, n));
+    let outside = |min: Vec3, max: Vec3| {
+        let (min, max) = (to_d(min), to_d(max));
+        planes.iter().any(|&(origin, m)| {
+            // The box corner farthest along m, and a margin for the rounding of both sides.
+            let corner = DVec3::select(m.cmpge(DVec3::ZERO), max, min);
+            let margin = 1e-9 * (corner.abs().max_element() + origin.abs().max_element()) * m.length();
+            m.dot(corner - origin) < -margin
+        })
+    };
+    let keep = |min: Vec3, max: Vec3| min.cmple(query.max).all() && max.cmpge(query.min).all() && !outside(min, max);
     // The 2D frame of T's plane.
     let e1 = (b - a).normalize();
     let e2 = n.cross(e1);
@@ -156,16 +187,38 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     let from_2d = |q: [f64; 2]| a + e1 * q[0] + e2 * q[1];
     let area_t = 0.5 * cross.length();
 
+    // One shadow (convex: a clipped triangle's projection) covering T decides it without
+    // booleans, and ends the search: the inside of a closed mesh, most of the bunny's far side.
+    let corners = [a, b, c].map(to_2d);
+    let covers = |poly: &[[f64; 2]]| {
+        (0..poly.len()).all(|i| {
+            let (p, q) = (DVec2::from_array(poly[i]), DVec2::from_array(poly[(i + 1) % poly.len()]));
+            corners.iter().all(|&x| (q - p).perp_dot(x - p) >= 0.0)
+        })
+    };
+    let mut covered = false;
     let mut shadows: Vec<Vec<[f64; 2]>> = Vec::new();
-    setup.bvh.for_each_overlapping(&query, |other, verts| {
+    setup.bvh.for_each_where(keep, |other, verts| {
+        use std::ops::ControlFlow::{Break, Continue};
         if other == prim || Some(other.mesh) == setup.skip_mesh {
-            return;
+            return Continue(());
+        }
+        let winding = setup.closed.get(other.mesh as usize).copied().unwrap_or(0);
+        if winding != 0 {
+            let [v0, v1, v2] = verts.map(to_d);
+            let toward = match setup.source {
+                Source::Point(l) => l - (v0 + v1 + v2) / 3.0,
+                Source::Directional(w) => w,
+            };
+            if winding as f64 * (v1 - v0).cross(v2 - v0).dot(toward) <= 0.0 {
+                return Continue(());
+            }
         }
         let mut poly: Vec<DVec3> = verts.iter().map(|&v| to_d(v)).collect();
         for &(origin, m) in &sides {
             poly = clip(&poly, |x| m.dot(x - origin));
             if poly.len() < 3 {
-                return;
+                return Continue(());
             }
         }
         poly = clip(&poly, |x| h(x) - eps_plane);
@@ -173,7 +226,7 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
             poly = clip(&poly, |x| h_light - eps_light - h(x));
         }
         if poly.len() < 3 {
-            return;
+            return Continue(());
         }
         let projected: Vec<DVec2> = poly
             .iter()
@@ -184,11 +237,19 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
             .collect();
         let area = signed_area(&projected);
         if !(area.abs() > 1e-12 * area_t) {
-            return;
+            return Continue(());
         }
         let ordered: Vec<[f64; 2]> = if area > 0.0 { projected.iter().map(|p| p.to_array()).collect() } else { projected.iter().rev().map(|p| p.to_array()).collect() };
+        if covers(&ordered) {
+            covered = true;
+            return Break(());
+        }
         shadows.push(ordered);
+        Continue(())
     });
+    if covered {
+        return receiver(Coverage::Shadowed, n);
+    }
     if shadows.is_empty() {
         return receiver(Coverage::Lit, n);
     }
@@ -196,11 +257,17 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     if signed_area(&subject.iter().map(|p| DVec2::from_array(*p)).collect::<Vec<_>>()) < 0.0 {
         subject.reverse();
     }
-    let lit = subject.overlay(&shadows, OverlayRule::Difference, FillRule::NonZero);
+    // T minus the shadows, without the slivers rounding leaves where a shadow reaches T's edge
+    // or two shadows abut (areas around 1e-14 of T, by the thousand on the bunny): a lit part
+    // smaller than SLIVER of T is no lit part. The shadowed part is then T minus what is lit,
+    // so the two tile T exactly.
+    let mut lit = subject.overlay(&shadows, OverlayRule::Difference, FillRule::NonZero);
+    lit.retain(|shape| shape_area(shape) > SLIVER * area_t);
     if lit.is_empty() {
         return receiver(Coverage::Shadowed, n);
     }
-    let shadowed = subject.overlay(&shadows, OverlayRule::Intersect, FillRule::NonZero);
+    let shadowed = subject.overlay(&lit, OverlayRule::Difference, FillRule::NonZero);
+    let shadowed: Vec<_> = shadowed.into_iter().filter(|shape| shape_area(shape) > SLIVER * area_t).collect();
     if shadowed.is_empty() {
         return receiver(Coverage::Lit, n);
     }
@@ -248,7 +315,7 @@ mod tests {
         let [o0, o1] = square(1.0, 0.5);
         let scene = bvh(vec![r0, r1, o0, o1]);
         let offset = RayOffset::new(2.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Directional(DVec3::Z), skip_mesh: None };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Directional(DVec3::Z), skip_mesh: None, closed: &[] };
         let mut shadowed = 0.0;
         let mut lit = 0.0;
         for (i, tri) in [r0, r1].into_iter().enumerate() {
@@ -271,7 +338,7 @@ mod tests {
         let occluder = [[p(-0.1, -0.1, 1.0), p(0.1, -0.1, 1.0), p(0.1, 0.1, 1.0)], [p(-0.1, -0.1, 1.0), p(0.1, 0.1, 1.0), p(-0.1, 0.1, 1.0)]];
         let scene = bvh(vec![receiver, occluder[0], occluder[1]]);
         let offset = RayOffset::new(5.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(0.0, 0.0, 2.0)), skip_mesh: None };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(0.0, 0.0, 2.0)), skip_mesh: None, closed: &[] };
         let Coverage::Split { shadowed, .. } = subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage else { panic!() };
         assert!((area(&shadowed) - 0.16).abs() < 1e-6, "{}", area(&shadowed));
         // Skipping the occluder's meshes (an emitter's own) lights everything.
@@ -292,10 +359,10 @@ mod tests {
         let light = Source::Point(DVec3::new(2.0, 0.25, 1.0));
         let offset = RayOffset::new(2.0);
         let quiet = bvh(vec![receiver, coplanar, touching]);
-        let setup = Setup { bvh: &quiet, offset: &offset, source: light, skip_mesh: None };
+        let setup = Setup { bvh: &quiet, offset: &offset, source: light, skip_mesh: None, closed: &[] };
         assert_eq!(subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage, Coverage::Lit);
         let walled = bvh(vec![receiver, wall]);
-        let setup = Setup { bvh: &walled, offset: &offset, source: light, skip_mesh: None };
+        let setup = Setup { bvh: &walled, offset: &offset, source: light, skip_mesh: None, closed: &[] };
         let Coverage::Split { shadowed, lit, .. } = subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage else { panic!() };
         // Everything beyond the wall (x < 0.5) from the light at x = 2 is in its shadow where the
         // wall is tall enough; the part x > 0.5, between the wall and the light, is lit.
@@ -313,7 +380,7 @@ mod tests {
         let receiver = [p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)];
         let scene = bvh(vec![receiver]);
         let offset = RayOffset::new(2.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(3.0, 3.0, 0.0)), skip_mesh: None };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(3.0, 3.0, 0.0)), skip_mesh: None, closed: &[] };
         assert_eq!(subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage, Coverage::Lit);
     }
 }

@@ -20,7 +20,7 @@
 //! Cost per light: the extraction, O(triangles + edges); the volume fill, which grows with
 //! the screen area the volumes cover; one full-screen resolve. Debug AOVs: `stencil`, `volumes`.
 
-mod adjacency;
+pub(crate) mod adjacency;
 mod debug;
 mod gpu_extract;
 mod near_clip;
