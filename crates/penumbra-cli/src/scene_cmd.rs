@@ -18,6 +18,13 @@ pub enum SceneCommand {
         /// Let the scene file name files outside its own folder (see `render --help`).
         #[arg(long)]
         allow_outside_paths: bool,
+        /// Split every mesh by a light's exact shadow (area_subdivision): `<mesh> lit` and
+        /// `<mesh> shadowed` meshes, the shadowed part in a darkened copy of its material.
+        #[arg(long)]
+        shadows: bool,
+        /// With --shadows: the index of the light whose shadow splits the meshes.
+        #[arg(long, default_value_t = 0, requires = "shadows")]
+        shadow_light: usize,
     },
     /// Counts of meshes, triangles, lights and cameras, and the bounds of a scene.
     Info {
@@ -39,12 +46,13 @@ pub fn run(command: SceneCommand) -> anyhow::Result<()> {
                 println!("{name}");
             }
         }
-        SceneCommand::Export { name, out, allow_outside_paths } => {
+        SceneCommand::Export { name, out, allow_outside_paths, shadows, shadow_light } => {
             if out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("glb") {
                 anyhow::bail!("--out {}: export writes glTF binary, use a .glb file name", out.display());
             }
             crate::outputs::check_writable("--out", &out)?;
             let scene = penumbra_scene::load_named_or_path_with(&name, &LoadOptions { allow_outside_paths })?;
+            let scene = if shadows { penumbra::area_subdivision::shadow_scene(&scene, shadow_light)? } else { scene };
             penumbra_scene::gltf_export::write_glb(&scene, &out)?;
         }
         SceneCommand::Info { path, json, allow_outside_paths } => info(&path, json, &LoadOptions { allow_outside_paths })?,

@@ -714,3 +714,24 @@ fn the_reference_writes_its_visible_area_beside_s_l() {
     assert!(penumbra > 50 && apart > penumbra / 4, "{penumbra} penumbra pixels, {apart} where the area fraction differs from S_l");
     assert!((0..a.len()).all(|i| !(v[i] == 0.0 || v[i] == 1.0) || a[i] == v[i]), "umbra and full light agree");
 }
+
+#[test]
+fn scene_export_with_shadows_splits_every_mesh_into_lit_and_shadowed_parts() {
+    let dir = temp_dir("export-shadows");
+    let glb = dir.join("plane-sphere-shadows.glb");
+    ok(&["scene", "export", "plane-sphere", "--out", s(&glb), "--shadows"]);
+    let split = penumbra_scene::load_named_or_path_with(s(&glb), &Default::default()).unwrap();
+    let original = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
+    let area = |scene: &penumbra_scene::Scene, name: &str| -> f32 {
+        scene.meshes.iter().filter(|m| m.name == name).map(|m| penumbra_scene::shapes::surface_area(&m.ws_positions, &m.triangles)).sum()
+    };
+    for mesh in ["ground", "sphere", "box"] {
+        let (lit, shadowed) = (area(&split, &format!("{mesh} lit")), area(&split, &format!("{mesh} shadowed")));
+        let whole = area(&original, mesh);
+        assert!(lit > 0.0 && shadowed > 0.0, "{mesh}: lit {lit}, shadowed {shadowed}");
+        assert!(((lit + shadowed) / whole - 1.0).abs() < 1e-4, "{mesh}: the parts cover {} of {whole} m²", lit + shadowed);
+    }
+    assert!(split.materials.iter().any(|m| m.name.ends_with("(shadowed)")));
+    let message = fails(&["scene", "export", "plane-sphere", "--out", s(&glb), "--shadows", "--shadow-light", "3"]);
+    assert!(message.contains("light 3"), "{message}");
+}

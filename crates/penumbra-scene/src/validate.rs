@@ -12,7 +12,7 @@ use crate::{Result, SceneError};
 /// A triangle is degenerate when twice its area is below this fraction of its mesh's squared
 /// bounding-box diagonal: about a 10 µm sliver on a 1 m mesh, well above f32 cross-product noise
 /// for collinear corners yet far below any real feature.
-const DEGENERATE_AREA_FRACTION: f32 = 1e-10;
+pub const DEGENERATE_AREA_FRACTION: f32 = 1e-10;
 /// A normal shorter than this is treated as missing.
 const ZERO_NORMAL_LENGTH: f32 = 1e-6;
 /// Rect light axes whose sine of the angle between them is below this are parallel.
