@@ -37,7 +37,7 @@ for scene, triangles in rows:
     frame = run["frame"]["median_ms"]
     built = sum(b["milliseconds"] for b in run["build"] if "/subdivide/" in b["label"])
     log = open(f"{out}/{scene}-area_subdivision.log").read()
-    m = re.search(r"(\d+) split into (\d+) polygons\), (\d+) shadow triangles", log)
+    m = re.search(r"(\d+) split into (\d+) polygons, \d+ failed\), (\d+) shadow triangles", log)
     split, polygons, drawn = m.groups() if m else ("?", "?", "?")
     print(f"| {scene} | {triangles} | {built:.0f} | {split} | {polygons} | {drawn} | {none:.1f} | {frame:.1f} | {frame / none:.2f} |")
 PY

@@ -234,12 +234,13 @@ impl AreaSubdivision {
             let (receivers, stats) = subdivide_light(&reference, l, &closed)?;
             let ms = start.elapsed().as_secs_f64() * 1e3;
             log::info!(
-                "area_subdivision: light {l}: {} receivers ({} lit, {} shadowed, {} split into {} polygons), {} shadow triangles, {ms:.0} ms",
+                "area_subdivision: light {l}: {} receivers ({} lit, {} shadowed, {} split into {} polygons, {} failed), {} shadow triangles, {ms:.0} ms",
                 stats.receivers,
                 stats.lit,
                 stats.shadowed,
                 stats.split,
                 stats.polygons,
+                stats.failed,
                 stats.shadow_triangles
             );
             setup_ms.push((format!("area_subdivision/subdivide/light{l}"), ms));

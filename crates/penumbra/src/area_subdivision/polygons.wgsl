@@ -35,7 +35,15 @@ fn on_receiver(v: PolygonVertex) -> bool {
     }
     let p = surface.ws_position;
     let scale = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1e-3));
-    return abs(dot(r.plane.xyz, p) + r.plane.w) <= PLANE_TOLERANCE * scale;
+    if abs(dot(r.plane.xyz, p) + r.plane.w) > PLANE_TOLERANCE * scale {
+        return false;
+    }
+    // The camera sees the receiver's side away from the light (its plane normal points to the
+    // light, the G-buffer's to the camera), and the shading normal bends toward the light
+    // (a shadow offset h > 0: --terminator offset on a smooth mesh): there the reference
+    // decides at the curved surface the vertex normals describe, which the flat facet's own
+    // attached shadow does not cover, so the facet's polygons leave it to the facing term.
+    return !(surface.shadow_offset > 0.0 && dot(r.plane.xyz, surface.ws_normal) < 0.0);
 }
 
 // S_l = 0 on the shadowed polygons (the pass clears S_l to 1).
