@@ -60,7 +60,8 @@ fn source() -> String {
 struct GpuReceiver {
     plane: [f32; 4],
     mesh: u32,
-    _pad: [u32; 3],
+    area_light: u32,
+    _pad: [u32; 2],
 }
 
 /// A polygon vertex: world position and the receiver it lies on.
@@ -180,7 +181,7 @@ struct LightPolygons {
     outline_vertices: u32,
 }
 
-fn upload(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, receivers: &[Receiver]) -> LightPolygons {
+fn upload(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, receivers: &[Receiver], area_light: bool) -> LightPolygons {
     let mut gpu_receivers = Vec::new();
     let mut shadow = Vec::new();
     let mut outline = Vec::new();
@@ -193,7 +194,7 @@ fn upload(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, receivers: &[Re
         };
         let id = gpu_receivers.len() as u32;
         let n = r.ws_normal;
-        gpu_receivers.push(GpuReceiver { plane: [n.x as f32, n.y as f32, n.z as f32, -n.dot(r.triangle[0]) as f32], mesh: r.prim.mesh, _pad: [0; 3] });
+        gpu_receivers.push(GpuReceiver { plane: [n.x as f32, n.y as f32, n.z as f32, -n.dot(r.triangle[0]) as f32], mesh: r.prim.mesh, area_light: area_light as u32, _pad: [0; 2] });
         shadow.extend(triangles.iter().flatten().map(|&p| vertex(p, id)));
         outline.extend(edges.iter().flatten().map(|&p| vertex(p, id)));
     }
@@ -244,7 +245,7 @@ impl AreaSubdivision {
                 stats.shadow_triangles
             );
             setup_ms.push((format!("area_subdivision/subdivide/light{l}"), ms));
-            lights.push(upload(device, &layout, &receivers));
+            lights.push(upload(device, &layout, &receivers, light.emitter_mesh().is_some()));
         }
         let b = setup.bindings;
         let pipeline_layout = layout::pipeline_layout(device, "area_subdivision", &[Some(&b.frame_layout), None, Some(&layout)]);

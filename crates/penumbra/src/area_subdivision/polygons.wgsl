@@ -9,7 +9,8 @@ struct Receiver {
     // Unit normal and offset: dot(plane.xyz, p) + plane.w = 0 on the receiver.
     plane: vec4<f32>,
     mesh: u32,
-    _pad0: u32,
+    // 1 when the light is an area light taken as its centre.
+    area_light: u32,
     _pad1: u32,
     _pad2: u32,
 };
@@ -39,11 +40,13 @@ fn on_receiver(v: PolygonVertex) -> bool {
         return false;
     }
     // The camera sees the receiver's side away from the light (its plane normal points to the
-    // light, the G-buffer's to the camera), and the shading normal bends toward the light
-    // (a shadow offset h > 0: --terminator offset on a smooth mesh): there the reference
-    // decides at the curved surface the vertex normals describe, which the flat facet's own
-    // attached shadow does not cover, so the facet's polygons leave it to the facing term.
-    return !(surface.shadow_offset > 0.0 && dot(r.plane.xyz, surface.ws_normal) < 0.0);
+    // light, the G-buffer's to the camera): that side's own shadow is the facet itself, which
+    // the facing term knows better where the shading normal bends toward the light (a shadow
+    // offset h > 0: --terminator offset on a smooth mesh, where the reference decides at the
+    // curved surface the vertex normals describe) and under an area light, whose centre may
+    // be behind a face that sees much of its area: there the facet's polygons leave it to it.
+    let away = dot(r.plane.xyz, surface.ws_normal) < 0.0;
+    return !(away && (surface.shadow_offset > 0.0 || r.area_light != 0u));
 }
 
 // S_l = 0 on the shadowed polygons (the pass clears S_l to 1).
