@@ -8,6 +8,7 @@ pub mod area_subdivision;
 pub mod frame;
 pub mod gpu_scene;
 pub mod layered_attenuation;
+pub mod light_map;
 pub mod multi_point;
 pub mod none;
 pub mod params;

@@ -31,12 +31,7 @@ fn on_receiver(v: PolygonVertex) -> bool {
     let pixel = vec2<u32>(v.clip.xy);
     let surface = load_surface(pixel);
     let r = receivers[v.receiver];
-    if !surface.valid || load_mesh(pixel) != r.mesh {
-        return false;
-    }
-    let p = surface.ws_position;
-    let scale = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1e-3));
-    if abs(dot(r.plane.xyz, p) + r.plane.w) > PLANE_TOLERANCE * scale {
+    if !surface_on_plane(surface, pixel, r.mesh, r.plane, PLANE_TOLERANCE) {
         return false;
     }
     // The camera sees the receiver's side away from the light (its plane normal points to the

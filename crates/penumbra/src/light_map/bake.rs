@@ -1,0 +1,193 @@
+//! The baker: S_l and the shadowed irradiance per light at every texel of the atlas, by the
+//! reference's own estimator (penumbra-trace) at `supersample` points per texel, then dilated
+//! into the padding.
+//!
+//! A texel's points are the centres of a √K × √K grid over it; each point is on at most one
+//! triangle, found by rasterising the triangles' light-map coordinates at that grid (last
+//! triangle wins on shared edges, where both give the same surface point). The texel's value is
+//! the mean over its covered points; texels no point covers are filled from their covered
+//! neighbours, ring by ring, so a bilinear lookup at a chart's edge blends only baked values.
+
+use super::atlas::Atlas;
+use crate::{Error, cancel};
+use glam::{Vec2, Vec3};
+use penumbra_scene::Scene;
+use penumbra_scene::terminator::{Terminator, shadow_point};
+use penumbra_trace::{Progress, ReferenceScene, ReferenceSettings, ShadingPoint};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What one texel of one light holds.
+pub struct Baked {
+    pub width: u32,
+    pub height: u32,
+    /// `visibility[light][texel]`: S_l.
+    pub visibility: Vec<Vec<f32>>,
+    /// `irradiance[light][texel]`: shadowed irradiance [W/m²].
+    pub irradiance: Vec<Vec<Vec3>>,
+    /// Texels some point covers (before dilation).
+    pub covered: usize,
+    /// Shadow rays traced (an upper bound: one per point and punctual light, `light_samples`
+    /// per point and area light).
+    pub rays: u64,
+}
+
+const NO_TRIANGLE: u32 = u32::MAX;
+
+/// Rasterises every triangle's light-map coordinates at `n` × `n` points per texel: the
+/// (mesh, triangle) index covering each point, or NO_TRIANGLE.
+fn point_owners(atlas: &Atlas, n: u32) -> (Vec<u32>, Vec<(u32, u32)>) {
+    let (w, h) = (atlas.width * n, atlas.height * n);
+    let mut owners = vec![NO_TRIANGLE; (w * h) as usize];
+    let mut triangles = Vec::new();
+    for (m, mesh) in atlas.uvs.iter().enumerate() {
+        for (t, uv) in mesh.iter().enumerate() {
+            let id = triangles.len() as u32;
+            triangles.push((m as u32, t as u32));
+            let p = uv.map(|c| c * n as f32);
+            let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
+            if area.abs() <= 0.0 {
+                continue;
+            }
+            let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+            for y in (lo.y.floor().max(0.0) as u32)..(hi.y.ceil() as u32).min(h) {
+                for x in (lo.x.floor().max(0.0) as u32)..(hi.x.ceil() as u32).min(w) {
+                    let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                    let b = barycentrics(p, q, area);
+                    if b.iter().all(|&v| v >= 0.0) {
+                        owners[(y * w + x) as usize] = id;
+                    }
+                }
+            }
+        }
+    }
+    (owners, triangles)
+}
+
+/// Barycentrics of `q` in triangle `p` (signed, so all ≥ 0 inside); `area` its doubled signed area.
+fn barycentrics(p: [Vec2; 3], q: Vec2, area: f32) -> [f32; 3] {
+    let b1 = (q - p[0]).perp_dot(p[2] - p[0]) / area;
+    let b2 = (p[1] - p[0]).perp_dot(q - p[0]) / area;
+    [1.0 - b1 - b2, b1, b2]
+}
+
+/// Bakes every light. `supersample`: points per texel (rounded down to a square).
+pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, settings: &ReferenceSettings, terminator: Terminator) -> Result<Baked, Error> {
+    let scene: &Scene = reference.scene;
+    let n = supersample.isqrt().max(1);
+    let (owners, triangles) = point_owners(atlas, n);
+    let (w, h) = (atlas.width, atlas.height);
+    let lights = reference.light_count();
+    let texels = (w * h) as usize;
+    let (bar, progress) = crate::reference::progress_bar(texels, "light_map bake");
+    let done = AtomicUsize::new(0);
+    let rays = AtomicUsize::new(0);
+    let per_ray = scene.lights.iter().map(|l| if l.is_punctual() { 1 } else { settings.light_samples as usize }).sum::<usize>();
+    let values: Vec<Option<Vec<(f32, Vec3)>>> = (0..texels)
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|texel| {
+            if cancel::flag().load(Ordering::Relaxed) {
+                return None;
+            }
+            let (tx, ty) = ((texel as u32) % w, (texel as u32) / w);
+            let mut sums = vec![(0.0f32, Vec3::ZERO); lights];
+            let mut count = 0u32;
+            for sy in 0..n {
+                for sx in 0..n {
+                    let (px, py) = (tx * n + sx, ty * n + sy);
+                    let owner = owners[(py * w * n + px) as usize];
+                    if owner == NO_TRIANGLE {
+                        continue;
+                    }
+                    let (m, t) = triangles[owner as usize];
+                    let mesh = &scene.meshes[m as usize];
+                    let corners = mesh.triangles[t as usize];
+                    let vertices = corners.map(|i| mesh.ws_positions[i as usize]);
+                    let normals = corners.map(|i| mesh.ws_normals[i as usize]);
+                    let uv = atlas.uvs[m as usize][t as usize].map(|c| c * n as f32);
+                    let area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]);
+                    let b = barycentrics(uv, Vec2::new(px as f32 + 0.5, py as f32 + 0.5), area);
+                    let p = b[0] * vertices[0] + b[1] * vertices[1] + b[2] * vertices[2];
+                    let normal = (b[0] * normals[0] + b[1] * normals[1] + b[2] * normals[2]).normalize_or_zero();
+                    let shadow = match terminator {
+                        Terminator::Offset => shadow_point(vertices, normals, b),
+                        Terminator::Raw => p,
+                    };
+                    let point = ShadingPoint { ws_position: p, ws_normal: normal, ws_shadow_point: shadow };
+                    let sample = (sy * n + sx) as u64;
+                    for (l, sum) in sums.iter_mut().enumerate() {
+                        let e = reference.estimate_light(l, &point, texel as u64, sample, settings);
+                        sum.0 += e.visibility;
+                        sum.1 += e.irradiance;
+                    }
+                    count += 1;
+                }
+            }
+            rays.fetch_add(count as usize * per_ray, Ordering::Relaxed);
+            let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if finished % 4096 == 0 {
+                progress(Progress { done: finished, total: texels });
+            }
+            Some(if count == 0 { Vec::new() } else { sums.into_iter().map(|(s, e)| (s / count as f32, e / count as f32)).collect() })
+        })
+        .collect();
+    bar.finish_and_clear();
+    if cancel::flag().load(Ordering::Relaxed) {
+        return Err(penumbra_trace::TraceError::Cancelled.into());
+    }
+    let values: Vec<Vec<(f32, Vec3)>> = values.into_iter().map(|v| v.unwrap_or_default()).collect();
+    let covered = values.iter().filter(|v| !v.is_empty()).count();
+    let mut baked = Baked {
+        width: w,
+        height: h,
+        visibility: (0..lights).map(|l| values.iter().map(|v| v.get(l).map_or(f32::NAN, |x| x.0)).collect()).collect(),
+        irradiance: (0..lights).map(|l| values.iter().map(|v| v.get(l).map_or(Vec3::NAN, |x| x.1)).collect()).collect(),
+        covered,
+        rays: rays.load(Ordering::Relaxed) as u64,
+    };
+    for l in 0..lights {
+        dilate(&mut baked.visibility[l], &mut baked.irradiance[l], w, h, 2 * super::atlas::PADDING + 1);
+        // Texels no chart reaches stay lit (never read by a lookup inside a chart).
+        for (s, e) in baked.visibility[l].iter_mut().zip(baked.irradiance[l].iter_mut()) {
+            if s.is_nan() {
+                *s = 1.0;
+                *e = Vec3::ZERO;
+            }
+        }
+    }
+    Ok(baked)
+}
+
+/// Fills empty (NaN) texels with the mean of their filled 8-neighbours, `rings` times.
+fn dilate(s: &mut [f32], e: &mut [Vec3], w: u32, h: u32, rings: u32) {
+    for _ in 0..rings {
+        let (s0, e0) = (s.to_vec(), e.to_vec());
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let i = (y * w as i64 + x) as usize;
+                if !s0[i].is_nan() {
+                    continue;
+                }
+                let (mut sum, mut sum_e, mut count) = (0.0, Vec3::ZERO, 0);
+                for dy in -1..=1i64 {
+                    for dx in -1..=1i64 {
+                        let (u, v) = (x + dx, y + dy);
+                        if (0..w as i64).contains(&u) && (0..h as i64).contains(&v) {
+                            let j = (v * w as i64 + u) as usize;
+                            if !s0[j].is_nan() {
+                                sum += s0[j];
+                                sum_e += e0[j];
+                                count += 1;
+                            }
+                        }
+                    }
+                }
+                if count > 0 {
+                    s[i] = sum / count as f32;
+                    e[i] = sum_e / count as f32;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! Technique `light_map`: shadows baked for static scenes. When the technique is built, every
+//! surface of the scene gets light-map coordinates (atlas.rs: xatlas charts at
+//! `texels_per_metre`, capped at `max_size`) and every texel S_l per light from the
+//! reference's own estimator at `supersample` points (bake.rs), dilated into the charts'
+//! padding; per frame the scene's triangles are drawn with those coordinates onto the frame's
+//! surfaces and S_l is one bilinear lookup (lookup.wgsl), the cost of a texture fetch.
+//!
+//! Cost: the bake is texels × points × (one ray per punctual light, `light_samples` per area
+//! light), once; the frame is one pass per light over the scene's triangles.
+
+mod atlas;
+mod bake;
+
+pub use atlas::{Atlas, PADDING, atlas};
+pub use bake::{Baked, bake};
+
+use crate::params::{ParamDesc, ParamKind, Params};
+use crate::technique::{FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::Error;
+use bytemuck::{Pod, Zeroable};
+use penumbra_gpu::layout::{self, SCREEN};
+use penumbra_gpu::wgpu;
+use penumbra_gpu::wgsl::{Value, constants};
+use penumbra_trace::{ReferenceScene, ReferenceSettings};
+use std::time::Instant;
+
+pub const DESC: TechniqueDesc = TechniqueDesc {
+    name: "light_map",
+    description: "Light maps: S_l baked per texel over xatlas charts by the reference's estimator, once per static scene; per frame one bilinear lookup",
+    params: &[
+        ParamDesc { key: "texels_per_metre", kind: ParamKind::Float { min: 0.1, max: 4096.0 }, default: "32", doc: "light-map texel density on every surface" },
+        ParamDesc { key: "max_size", kind: ParamKind::Int { min: 64, max: crate::technique::MAX_TEXTURE_TEXELS as i64 }, default: "4096", doc: "the atlas's largest side in texels; a denser atlas is baked at the density that fits" },
+        ParamDesc { key: "supersample", kind: ParamKind::Int { min: 1, max: 64 }, default: "4", doc: "surface points per texel (a √K × √K grid; rounded down to a square)" },
+        ParamDesc { key: "light_samples", kind: ParamKind::Int { min: 1, max: 65536 }, default: "64", doc: "area lights: stratified emitter samples per point (the reference's light_samples)" },
+    ],
+    rules: &[],
+    debug_aovs: &[],
+    frame_inputs: &[],
+    check_scene: crate::technique::any_scene,
+    applies,
+    baseline: false,
+    shaders: || vec![("light_map/lookup", source())],
+    construct: |params, setup| Ok(Box::new(LightMap::new(params, setup)?)),
+};
+
+fn applies(key: &str, _: &Params, scene: &penumbra_scene::Scene) -> bool {
+    key != "light_samples" || scene.lights.iter().any(|l| !l.is_punctual())
+}
+
+/// surface_on_plane's tolerance (area_subdivision's).
+const PLANE_TOLERANCE: f32 = 1.0 / 32768.0;
+
+fn source() -> String {
+    let own = constants(&[("PLANE_TOLERANCE", Value::F32(PLANE_TOLERANCE))]);
+    crate::shaders::screen_space_source(&[own.as_str(), include_str!("lookup.wgsl")].join("\n"))
+}
+
+/// A triangle corner as lookup.wgsl's vs_map reads it.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct MapVertex {
+    ws_position: [f32; 3],
+    uv: [f32; 2],
+    plane: [f32; 4],
+    mesh: u32,
+}
+
+/// `Lookup` in lookup.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuLookup {
+    layer: u32,
+    _pad: [u32; 3],
+}
+
+struct LightMap {
+    pipeline: wgpu::RenderPipeline,
+    vertices: wgpu::Buffer,
+    vertex_count: u32,
+    groups: Vec<wgpu::BindGroup>,
+    setup_ms: Vec<(String, f64)>,
+}
+
+impl LightMap {
+    fn new(params: &Params, setup: &FrameResources<'_>) -> Result<LightMap, Error> {
+        let (gpu, scene) = (setup.gpu, setup.scene);
+        let device = &gpu.device;
+        let start = Instant::now();
+        let atlas = atlas::atlas(scene, params.float("texels_per_metre") as f32, params.int("max_size") as u32);
+        let charts_ms = start.elapsed().as_secs_f64() * 1e3;
+        let start = Instant::now();
+        let reference = ReferenceScene::new(scene)?;
+        let settings = ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: setup.settings.seed };
+        let baked = bake::bake(&reference, &atlas, params.int("supersample") as u32, &settings, setup.settings.terminator)?;
+        let bake_ms = start.elapsed().as_secs_f64() * 1e3;
+        log::info!(
+            "light_map: {} × {} atlas at {:.2} texels/m ({} texels covered), baked {} rays in {bake_ms:.0} ms ({:.2} M rays/s), {:.1} MB",
+            atlas.width,
+            atlas.height,
+            atlas.texels_per_metre,
+            baked.covered,
+            baked.rays,
+            baked.rays as f64 / bake_ms / 1e3,
+            (atlas.width * atlas.height * scene.lights.len().max(1) as u32 * 4) as f64 / 1e6
+        );
+
+        let layers = scene.lights.len().max(1) as u32;
+        let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
+        let texture = penumbra_gpu::texture_2d(device, "light_map: atlas", [atlas.width, atlas.height], layers, crate::frame::VISIBILITY_FORMAT, usage);
+        for (l, s) in baked.visibility.iter().enumerate() {
+            gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d { x: 0, y: 0, z: l as u32 }, aspect: wgpu::TextureAspect::All },
+                bytemuck::cast_slice(s),
+                wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * atlas.width), rows_per_image: Some(atlas.height) },
+                wgpu::Extent3d { width: atlas.width, height: atlas.height, depth_or_array_layers: 1 },
+            );
+        }
+        let view = texture.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
+
+        let mut corners = Vec::new();
+        for (m, mesh) in scene.meshes.iter().enumerate() {
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                let v = tri.map(|i| mesh.ws_positions[i as usize].as_dvec3());
+                let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+                let plane = [n.x as f32, n.y as f32, n.z as f32, -n.dot(v[0]) as f32];
+                for k in 0..3 {
+                    let uv = atlas.uvs[m][t][k];
+                    corners.push(MapVertex { ws_position: v[k].as_vec3().to_array(), uv: uv.to_array(), plane, mesh: m as u32 });
+                }
+            }
+        }
+        let vertices = penumbra_gpu::buffer_init(device, "light_map: corners", &corners, wgpu::BufferUsages::VERTEX);
+        let group_layout = layout::bind_group_layout(
+            device,
+            "light_map group 2",
+            &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array), layout::uniform(1, SCREEN)],
+        );
+        let groups = (0..scene.lights.len())
+            .map(|l| {
+                let uniform = penumbra_gpu::uniform_buffer(device, "light_map: lookup", &GpuLookup { layer: l as u32, _pad: [0; 3] });
+                layout::bind_group(device, "light_map group 2", &group_layout, &[wgpu::BindingResource::TextureView(&view), uniform.as_entire_binding()])
+            })
+            .collect();
+        let b = setup.bindings;
+        let pipeline_layout = layout::pipeline_layout(device, "light_map", &[Some(&b.frame_layout), None, Some(&group_layout)]);
+        let module = penumbra_gpu::shader_module(device, "light_map/lookup", &source());
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32x4, 3 => Uint32];
+        let buffers = [Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<MapVertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
+        let targets = [Some(wgpu::ColorTargetState { format: crate::frame::VISIBILITY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("light_map lookup"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_map"), compilation_options: Default::default(), buffers: &buffers },
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some("fs_map"), compilation_options: Default::default(), targets: &targets }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let setup_ms = vec![("light_map/charts".to_string(), charts_ms), ("light_map/bake".to_string(), bake_ms)];
+        Ok(LightMap { pipeline, vertex_count: corners.len() as u32, vertices, groups, setup_ms })
+    }
+}
+
+impl Technique for LightMap {
+    fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
+        let frame = ctx.frame;
+        let target = &frame.targets.visibility_layers[light_index];
+        ctx.profiler.gpu_pass(frame.gpu, &format!("light_map/lookup/light{light_index}"), |encoder, stamps| {
+            let mut pass = penumbra_gpu::color_pass(encoder, "light_map lookup", target, wgpu::Color::WHITE, stamps);
+            if self.vertex_count == 0 {
+                return;
+            }
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &frame.bindings.frame_group, &[]);
+            pass.set_bind_group(2, &self.groups[light_index], &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            pass.draw(0..self.vertex_count, 0..1);
+        })?;
+        Ok(())
+    }
+
+    fn setup_timings(&self) -> Vec<(String, f64)> {
+        self.setup_ms.clone()
+    }
+}
