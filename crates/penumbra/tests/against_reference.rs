@@ -351,6 +351,11 @@ fn area_subdivision_within_bounds() {
 }
 
 #[test]
+fn light_map_within_bounds() {
+    check("light_map");
+}
+
+#[test]
 fn every_technique_but_the_reference_and_none_has_rows() {
     let rows = parse(TABLE, TABLE_NAME);
     let missing: Vec<&str> =

@@ -71,8 +71,9 @@ fn barycentrics(p: [Vec2; 3], q: Vec2, area: f32) -> [f32; 3] {
     [1.0 - b1 - b2, b1, b2]
 }
 
-/// Bakes every light. `supersample`: points per texel (rounded down to a square).
-pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, settings: &ReferenceSettings, terminator: Terminator) -> Result<Baked, Error> {
+/// Bakes every light. `supersample`: points per texel (rounded down to a square); `dilate`:
+/// fill the padding (off only to show what it is for, in a test).
+pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, settings: &ReferenceSettings, terminator: Terminator, dilate: bool) -> Result<Baked, Error> {
     let scene: &Scene = reference.scene;
     let n = supersample.isqrt().max(1);
     let (owners, triangles) = point_owners(atlas, n);
@@ -147,7 +148,9 @@ pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, set
         rays: rays.load(Ordering::Relaxed) as u64,
     };
     for l in 0..lights {
-        dilate(&mut baked.visibility[l], &mut baked.irradiance[l], w, h, 2 * super::atlas::PADDING + 1);
+        if dilate {
+            dilate_into_padding(&mut baked.visibility[l], &mut baked.irradiance[l], w, h, 2 * super::atlas::PADDING + 1);
+        }
         // Texels no chart reaches stay lit (never read by a lookup inside a chart).
         for (s, e) in baked.visibility[l].iter_mut().zip(baked.irradiance[l].iter_mut()) {
             if s.is_nan() {
@@ -160,7 +163,7 @@ pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, set
 }
 
 /// Fills empty (NaN) texels with the mean of their filled 8-neighbours, `rings` times.
-fn dilate(s: &mut [f32], e: &mut [Vec3], w: u32, h: u32, rings: u32) {
+fn dilate_into_padding(s: &mut [f32], e: &mut [Vec3], w: u32, h: u32, rings: u32) {
     for _ in 0..rings {
         let (s0, e0) = (s.to_vec(), e.to_vec());
         for y in 0..h as i64 {
@@ -189,5 +192,76 @@ fn dilate(s: &mut [f32], e: &mut [Vec3], w: u32, h: u32, rings: u32) {
                 }
             }
         }
+    }
+}
+
+impl Baked {
+    /// S_l of light `light` at light-map coordinates `uv` (texels), bilinear with clamped
+    /// reads: lookup.wgsl's `bilinear` on the CPU.
+    pub fn lookup(&self, light: usize, uv: Vec2) -> f32 {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let at = |x: i64, y: i64| self.visibility[light][(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+        let st = uv - Vec2::splat(0.5);
+        let (x, y) = (st.x.floor() as i64, st.y.floor() as i64);
+        let f = st - st.floor();
+        let bottom = at(x, y) * (1.0 - f.x) + at(x + 1, y) * f.x;
+        let top = at(x, y + 1) * (1.0 - f.x) + at(x + 1, y + 1) * f.x;
+        bottom * (1.0 - f.y) + top * f.y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The S_l step at the seam of plane-sphere's ground (its two triangles' shared diagonal,
+    /// one chart each): the lookups a quarter texel either side of it against each other and
+    /// against the same chart three texels in, along the seam.
+    fn seam_steps(dilate: bool) -> (f32, usize) {
+        let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
+        let reference = ReferenceScene::new(&scene).unwrap();
+        let atlas = super::super::atlas(&scene, 16.0, 4096);
+        let settings = ReferenceSettings { light_samples: 1, seed: 0 };
+        let baked = bake(&reference, &atlas, 1, &settings, Terminator::Raw, dilate).unwrap();
+        let m = scene.meshes.iter().position(|m| m.name == "ground").unwrap();
+        let (ground, uvs) = (&scene.meshes[m], &atlas.uvs[m]);
+        assert_eq!(ground.triangles.len(), 2);
+        let [t0, t1] = [ground.triangles[0], ground.triangles[1]];
+        let shared: Vec<u32> = t0.iter().copied().filter(|v| t1.contains(v)).collect();
+        assert_eq!(shared.len(), 2, "the ground's triangles share an edge");
+        let corner_uv = |t: usize, vertex: u32| uvs[t][ground.triangles[t].iter().position(|&v| v == vertex).unwrap()];
+        let third = |t: usize| uvs[t][ground.triangles[t].iter().position(|v| !shared.contains(v)).unwrap()];
+        let (mut worst, mut shadowed) = (0.0f32, 0);
+        for k in 1..400 {
+            let s = k as f32 / 400.0;
+            // The same world point of the seam in both charts, moved a quarter texel inward.
+            let side = |t: usize, inward: f32| {
+                let on_edge = corner_uv(t, shared[0]).lerp(corner_uv(t, shared[1]), s);
+                on_edge + (third(t) - on_edge).normalize() * inward
+            };
+            let side = |t: usize| side(t, 0.25);
+            let inside = |t: usize| {
+                let on_edge = corner_uv(t, shared[0]).lerp(corner_uv(t, shared[1]), s);
+                baked.lookup(0, on_edge + (third(t) - on_edge).normalize() * 3.0)
+            };
+            let (a, b) = (baked.lookup(0, side(0)), baked.lookup(0, side(1)));
+            // Where the seam crosses a shadow edge the two sides differ for real: skip those.
+            let edge_nearby = (baked.lookup(0, side(0) + Vec2::X * 3.0) - baked.lookup(0, side(0) - Vec2::X * 3.0)).abs() > 0.01;
+            if !edge_nearby {
+                worst = worst.max((a - b).abs()).max((a - inside(0)).abs()).max((b - inside(1)).abs());
+                shadowed += (a < 0.5) as usize;
+            }
+        }
+        (worst, shadowed)
+    }
+
+    #[test]
+    fn no_step_across_a_chart_seam_and_none_without_dilation_is_false() {
+        let (with, shadowed) = seam_steps(true);
+        let (without, _) = seam_steps(false);
+        eprintln!("S_l step across the ground's seam: {with:.4} dilated, {without:.4} without ({shadowed} points in shadow)");
+        assert!(shadowed > 20, "the seam crosses too little shadow to test: {shadowed}");
+        assert!(with <= 0.02, "a step of {with} across the seam");
+        assert!(without > 0.1, "without dilation the seam should show ({without}): the test could not fail");
     }
 }

@@ -91,7 +91,7 @@ impl LightMap {
         let start = Instant::now();
         let reference = ReferenceScene::new(scene)?;
         let settings = ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: setup.settings.seed };
-        let baked = bake::bake(&reference, &atlas, params.int("supersample") as u32, &settings, setup.settings.terminator)?;
+        let baked = bake::bake(&reference, &atlas, params.int("supersample") as u32, &settings, setup.settings.terminator, true)?;
         let bake_ms = start.elapsed().as_secs_f64() * 1e3;
         log::info!(
             "light_map: {} × {} atlas at {:.2} texels/m ({} texels covered), baked {} rays in {bake_ms:.0} ms ({:.2} M rays/s), {:.1} MB",
