@@ -24,7 +24,7 @@ fn the_error_falls_as_the_texel_density_doubles() {
         let mask = foreground(&reference);
         let errors: Vec<f64> = ["8", "16", "32"]
             .iter()
-            .map(|d| rmse(&render_on(&r, "light_map", &[("texels_per_metre", d)]).visibility[0], &reference.visibility[0], &mask))
+            .map(|d| rmse(&render_on(&r, "light_map", &[("texels_per_metre", d), ("cache", "off")]).visibility[0], &reference.visibility[0], &mask))
             .collect();
         eprintln!("{name}: S_l RMSE at 8, 16, 32 texels/m: {errors:.5?}");
         for (i, (&e, &bound)) in errors.iter().zip(&bounds).enumerate() {
@@ -54,10 +54,54 @@ fn at_the_defaults_each_scene_is_within_its_bounds() {
         let r = renderer(&gpu, &scene, Frame::square(256, 3));
         let reference = render_on(&r, "reference", &[]);
         let mask = foreground(&reference);
-        let images = render_on(&r, "light_map", &[]);
+        let images = render_on(&r, "light_map", &[("cache", "off")]);
         let (e, m) = (rmse(&images.visibility[0], &reference.visibility[0], &mask), misclassified(&images.visibility[0], &reference.visibility[0], &mask));
         eprintln!("{name}: S_l RMSE {e:.5}, misclassified {:.4} %", 100.0 * m);
         assert!(e <= rmse_bound, "{name}: RMSE {e:.5} over {rmse_bound}");
         assert!(m <= misclassified_bound, "{name}: misclassified {:.4} % over {:.4} %", 100.0 * m, 100.0 * misclassified_bound);
     }
+}
+
+/// Builds light_map with `pairs` on `r`, renders a frame, and returns S_l of light 0 and what
+/// its build did (`light_map/bake` or `light_map/cache_load`).
+fn render_timed(r: &penumbra::Renderer<'_>, pairs: &[(&str, &str)]) -> (Vec<f32>, Vec<String>) {
+    let mut technique = penumbra::build_technique("light_map", &common::sets(pairs), r).unwrap();
+    let labels = technique.setup_timings().into_iter().map(|(label, _)| label).collect();
+    let frame = r.render(&mut technique).unwrap();
+    (r.read_images(frame).unwrap().visibility.swap_remove(0), labels)
+}
+
+#[test]
+fn a_second_render_loads_the_bake_and_a_moved_light_or_a_corrupt_file_bakes_again() {
+    let gpu = GpuContext::new().unwrap();
+    let dir = std::env::temp_dir().join(format!("penumbra-light-map-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cache = dir.to_str().unwrap();
+    let pairs = [("texels_per_metre", "8"), ("cache", cache)];
+    let scene = common::scenes::by_name("plane-sphere").unwrap();
+    let (first, labels) = render_timed(&renderer(&gpu, &scene, Frame::square(96, 3)), &pairs);
+    assert!(labels.contains(&"light_map/bake".to_string()), "{labels:?}");
+    // From another camera (another renderer, another size): the same atlas, loaded.
+    let mut other_view = scene.clone();
+    other_view.cameras[0] = penumbra_scene::Camera::look_at("other", glam::Vec3::new(6.0, 3.0, 4.0), glam::Vec3::ZERO, glam::Vec3::Y, scene.cameras[0].projection.clone());
+    let (_, labels) = render_timed(&renderer(&gpu, &other_view, Frame::square(64, 3)), &pairs);
+    assert!(labels.contains(&"light_map/cache_load".to_string()), "the second render baked again: {labels:?}");
+    let (again, labels) = render_timed(&renderer(&gpu, &scene, Frame::square(96, 3)), &pairs);
+    assert!(labels.contains(&"light_map/cache_load".to_string()), "{labels:?}");
+    assert_eq!(first, again, "the loaded atlas renders what the baked one did");
+    // A moved light misses.
+    let mut moved = scene.clone();
+    if let penumbra_scene::LightKind::Point { ws_position, .. } = &mut moved.lights[0].kind {
+        *ws_position += glam::Vec3::new(0.5, 0.0, 0.0);
+    }
+    let (_, labels) = render_timed(&renderer(&gpu, &moved, Frame::square(96, 3)), &pairs);
+    assert!(labels.contains(&"light_map/bake".to_string()), "a moved light hit the cache: {labels:?}");
+    // A corrupt file: a warning and a rebake.
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        std::fs::write(entry.unwrap().path(), b"not an EXR").unwrap();
+    }
+    let (rebaked, labels) = render_timed(&renderer(&gpu, &scene, Frame::square(96, 3)), &pairs);
+    assert!(labels.contains(&"light_map/bake".to_string()), "{labels:?}");
+    assert_eq!(first, rebaked);
+    let _ = std::fs::remove_dir_all(&dir);
 }

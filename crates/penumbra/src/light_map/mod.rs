@@ -10,6 +10,7 @@
 
 mod atlas;
 mod bake;
+pub mod cache;
 
 pub use atlas::{Atlas, PADDING, atlas};
 pub use bake::{Baked, bake};
@@ -32,6 +33,12 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         ParamDesc { key: "max_size", kind: ParamKind::Int { min: 64, max: crate::technique::MAX_TEXTURE_TEXELS as i64 }, default: "4096", doc: "the atlas's largest side in texels; a denser atlas is baked at the density that fits" },
         ParamDesc { key: "supersample", kind: ParamKind::Int { min: 1, max: 64 }, default: "4", doc: "surface points per texel (a √K × √K grid; rounded down to a square)" },
         ParamDesc { key: "light_samples", kind: ParamKind::Int { min: 1, max: 65536 }, default: "64", doc: "area lights: stratified emitter samples per point (the reference's light_samples)" },
+        ParamDesc {
+            key: "cache",
+            kind: ParamKind::Text,
+            default: "auto",
+            doc: "where baked atlases are kept and found again, as EXR named by a hash of the scene, lights and bake parameters: auto (the user's cache folder, $XDG_CACHE_HOME/penumbra/light_map or ~/.cache/penumbra/light_map), off, or a folder",
+        },
     ],
     rules: &[],
     debug_aovs: &[],
@@ -90,19 +97,48 @@ impl LightMap {
         let charts_ms = start.elapsed().as_secs_f64() * 1e3;
         let start = Instant::now();
         let reference = ReferenceScene::new(scene)?;
+        let supersample = params.int("supersample") as u32;
         let settings = ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: setup.settings.seed };
-        let baked = bake::bake(&reference, &atlas, params.int("supersample") as u32, &settings, setup.settings.terminator, true)?;
+        let key = cache::BakeKey {
+            texels_per_metre: atlas.texels_per_metre,
+            max_size: params.int("max_size") as u32,
+            supersample,
+            light_samples: settings.light_samples,
+            seed: settings.seed,
+            terminator: setup.settings.terminator,
+        };
+        let cache_path = match params.text("cache") {
+            "off" => None,
+            "auto" => cache::default_dir(),
+            dir => Some(std::path::PathBuf::from(dir)),
+        }
+        .map(|dir| dir.join(cache::file_name(scene, &key)));
+        let lights = scene.lights.len();
+        let (baked, label) = match cache_path.as_deref().and_then(|p| cache::load(p, atlas.width, atlas.height, lights)) {
+            Some(baked) => {
+                log::info!("light_map: loaded the bake from {}", cache_path.as_deref().map_or(String::new(), |p| p.display().to_string()));
+                (baked, "light_map/cache_load")
+            }
+            None => {
+                let baked = bake::bake(&reference, &atlas, supersample, &settings, setup.settings.terminator, true)?;
+                let ms = start.elapsed().as_secs_f64() * 1e3;
+                log::info!(
+                    "light_map: {} × {} atlas at {:.2} texels/m ({} texels covered), baked {} rays in {ms:.0} ms ({:.2} M rays/s), {:.1} MB",
+                    atlas.width,
+                    atlas.height,
+                    atlas.texels_per_metre,
+                    baked.covered,
+                    baked.rays,
+                    baked.rays as f64 / ms / 1e3,
+                    (atlas.width as f64 * atlas.height as f64 * lights.max(1) as f64 * 4.0) / 1e6
+                );
+                if let Some(path) = &cache_path {
+                    cache::store(path, &baked);
+                }
+                (baked, "light_map/bake")
+            }
+        };
         let bake_ms = start.elapsed().as_secs_f64() * 1e3;
-        log::info!(
-            "light_map: {} × {} atlas at {:.2} texels/m ({} texels covered), baked {} rays in {bake_ms:.0} ms ({:.2} M rays/s), {:.1} MB",
-            atlas.width,
-            atlas.height,
-            atlas.texels_per_metre,
-            baked.covered,
-            baked.rays,
-            baked.rays as f64 / bake_ms / 1e3,
-            (atlas.width * atlas.height * scene.lights.len().max(1) as u32 * 4) as f64 / 1e6
-        );
 
         let layers = scene.lights.len().max(1) as u32;
         let usage = wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST;
@@ -158,7 +194,7 @@ impl LightMap {
             multiview_mask: None,
             cache: None,
         });
-        let setup_ms = vec![("light_map/charts".to_string(), charts_ms), ("light_map/bake".to_string(), bake_ms)];
+        let setup_ms = vec![("light_map/charts".to_string(), charts_ms), (label.to_string(), bake_ms)];
         Ok(LightMap { pipeline, vertex_count: corners.len() as u32, vertices, groups, setup_ms })
     }
 }
