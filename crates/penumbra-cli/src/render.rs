@@ -98,7 +98,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     write_outputs(&images, &outputs, args.image.exposure)?;
     for image in debug_images {
         for (_, path) in outputs.aovs.iter().filter(|(kind, _)| kind == image.name) {
-            penumbra::frame::images::write_exr(path, width, height, image.channels.clone())?;
+            let (w, h) = image.size.unwrap_or((width, height));
+            penumbra::frame::images::write_exr(path, w, h, image.channels.clone())?;
         }
     }
     log::info!("{} {}x{} with {}: {total:.2} ms on {}", scene.name, width, height, args.technique, gpu.describe());

@@ -254,4 +254,6 @@ pub trait Technique {
 pub struct DebugImage {
     pub name: &'static str,
     pub channels: Vec<(String, Vec<f32>)>,
+    /// Width and height when not the frame's (light_map's atlas).
+    pub size: Option<(u32, u32)>,
 }

@@ -105,3 +105,30 @@ fn a_second_render_loads_the_bake_and_a_moved_light_or_a_corrupt_file_bakes_agai
     assert_eq!(first, rebaked);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_debug_aovs_show_the_atlas_and_a_density_that_doubles_with_it() {
+    let gpu = GpuContext::new().unwrap();
+    let scene = common::scenes::by_name("plane-sphere").unwrap();
+    let r = renderer(&gpu, &scene, Frame::square(96, 3));
+    let mut densities = Vec::new();
+    for d in ["8", "16"] {
+        let mut technique = penumbra::build_technique("light_map", &common::sets(&[("texels_per_metre", d), ("cache", "off")]), &r).unwrap();
+        let frame = r.render(&mut technique).unwrap();
+        let aovs = r.debug_aovs(&mut technique, &["light_map", "texel_density"]).unwrap();
+        let images = r.read_images(frame).unwrap();
+        let atlas = aovs.iter().find(|a| a.name == "light_map").unwrap();
+        let (w, h) = atlas.size.expect("the atlas has its own size");
+        let charts = &atlas.channels.iter().find(|(n, _)| n == "charts").unwrap().1;
+        assert_eq!(charts.len(), (w * h) as usize);
+        let borders = charts.iter().filter(|&&c| c > 0.5).count();
+        assert!(borders > 100 && borders < charts.len() / 2, "{borders} border texels of {}", charts.len());
+        let density = &aovs.iter().find(|a| a.name == "texel_density").unwrap().channels[0].1;
+        let surface: Vec<f32> = (0..density.len()).filter(|&i| images.ws_position[i].is_some()).map(|i| density[i]).collect();
+        assert!(surface.iter().all(|&x| x > 0.0), "a surface pixel without a density");
+        densities.push(surface.iter().map(|&x| x as f64).sum::<f64>() / surface.len() as f64);
+    }
+    let ratio = densities[1] / densities[0];
+    eprintln!("texel_density: mean {:.3} and {:.3} texels per pixel at 8 and 16 texels/m (× {ratio:.3})", densities[0], densities[1]);
+    assert!((ratio - 2.0).abs() < 0.05, "doubling texels_per_metre should double the density: × {ratio}");
+}

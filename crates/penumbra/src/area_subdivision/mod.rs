@@ -328,7 +328,7 @@ impl Technique for AreaSubdivision {
                 channels.push((format!("light{l}.{channel}"), penumbra_gpu::read_f32_layer(gpu, &texture, 0, 1)?));
             }
         }
-        Ok(vec![DebugImage { name: "shadow_polygons", channels }])
+        Ok(vec![DebugImage { name: "shadow_polygons", channels, size: None }])
     }
 }
 

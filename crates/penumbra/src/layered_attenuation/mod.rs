@@ -437,7 +437,7 @@ impl Technique for LayeredAttenuation<'_> {
                     if no_layer > 0 { log::warn!("{line}") } else { log::info!("{line}") }
                 }
             }
-            images.push(DebugImage { name, channels });
+            images.push(DebugImage { name, channels, size: None });
         }
         Ok(images)
     }

@@ -71,6 +71,11 @@ fn barycentrics(p: [Vec2; 3], q: Vec2, area: f32) -> [f32; 3] {
     [1.0 - b1 - b2, b1, b2]
 }
 
+/// Texels whose centre lies in some chart (the texels a bake covers at one point per texel).
+pub fn coverage(atlas: &Atlas) -> Vec<bool> {
+    point_owners(atlas, 1).0.into_iter().map(|o| o != NO_TRIANGLE).collect()
+}
+
 /// Bakes every light. `supersample`: points per texel (rounded down to a square); `dilate`:
 /// fill the padding (off only to show what it is for, in a test).
 pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, settings: &ReferenceSettings, terminator: Terminator, dilate: bool) -> Result<Baked, Error> {

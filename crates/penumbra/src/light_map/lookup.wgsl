@@ -49,3 +49,15 @@ fn fs_map(v: MapVertex) -> @location(0) vec4<f32> {
     }
     return vec4<f32>(bilinear(v.uv), 0.0, 0.0, 0.0);
 }
+
+// Debug AOV `texel_density`: light-map texels per screen pixel (the geometric mean of the
+// light-map coordinates' screen derivatives), on the frame's own surfaces.
+@fragment
+fn fs_density(v: MapVertex) -> @location(0) vec4<f32> {
+    let density = sqrt(length(dpdx(v.uv)) * length(dpdy(v.uv)));
+    let pixel = vec2<u32>(v.clip.xy);
+    if !surface_on_plane(load_surface(pixel), pixel, v.mesh, v.plane, PLANE_TOLERANCE) {
+        discard;
+    }
+    return vec4<f32>(density, 0.0, 0.0, 0.0);
+}

@@ -13,10 +13,10 @@ mod bake;
 pub mod cache;
 
 pub use atlas::{Atlas, PADDING, atlas};
-pub use bake::{Baked, bake};
+pub use bake::{Baked, bake, coverage};
 
 use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
@@ -41,7 +41,13 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         },
     ],
     rules: &[],
-    debug_aovs: &[],
+    debug_aovs: &[
+        DebugAov {
+            name: "light_map",
+            doc: "the atlas itself, at its own size: `lightL` S_l per light, `charts` 1 on the texels along every chart's border (covered texels next to padding)",
+        },
+        DebugAov { name: "texel_density", doc: "light-map texels per screen pixel at each surface (1: one texel per pixel)" },
+    ],
     frame_inputs: &[],
     check_scene: crate::technique::any_scene,
     applies,
@@ -82,6 +88,9 @@ struct GpuLookup {
 
 struct LightMap {
     pipeline: wgpu::RenderPipeline,
+    density: wgpu::RenderPipeline,
+    /// The `light_map` AOV: the atlas's size, S_l per light and the chart borders.
+    atlas_image: (u32, u32, Vec<(String, Vec<f32>)>),
     vertices: wgpu::Buffer,
     vertex_count: u32,
     groups: Vec<wgpu::BindGroup>,
@@ -183,19 +192,58 @@ impl LightMap {
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32x4, 3 => Uint32];
         let buffers = [Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<MapVertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
         let targets = [Some(wgpu::ColorTargetState { format: crate::frame::VISIBILITY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("light_map lookup"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_map"), compilation_options: Default::default(), buffers: &buffers },
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: None,
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some("fs_map"), compilation_options: Default::default(), targets: &targets }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = |fs: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("light_map lookup"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_map"), compilation_options: Default::default(), buffers: &buffers },
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets: &targets }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let covered = coverage(&atlas);
+        let (w, h) = (atlas.width as usize, atlas.height as usize);
+        let border = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let open = |dx: i64, dy: i64| {
+                    let (u, v) = (x as i64 + dx, y as i64 + dy);
+                    !(0..w as i64).contains(&u) || !(0..h as i64).contains(&v) || !covered[v as usize * w + u as usize]
+                };
+                (covered[i] && (open(1, 0) || open(-1, 0) || open(0, 1) || open(0, -1))) as u8 as f32
+            })
+            .collect();
+        let mut atlas_channels: Vec<(String, Vec<f32>)> = baked.visibility.iter().enumerate().map(|(l, s)| (format!("light{l}"), s.clone())).collect();
+        atlas_channels.push(("charts".to_string(), border));
         let setup_ms = vec![("light_map/charts".to_string(), charts_ms), (label.to_string(), bake_ms)];
-        Ok(LightMap { pipeline, vertex_count: corners.len() as u32, vertices, groups, setup_ms })
+        Ok(LightMap {
+            pipeline: pipeline("fs_map"),
+            density: pipeline("fs_density"),
+            atlas_image: (atlas.width, atlas.height, atlas_channels),
+            vertex_count: corners.len() as u32,
+            vertices,
+            groups,
+            setup_ms,
+        })
+    }
+}
+
+impl LightMap {
+    /// One pass drawing every triangle into `target` cleared to `clear`.
+    fn draw(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources<'_>, target: &wgpu::TextureView, clear: wgpu::Color, pipeline: &wgpu::RenderPipeline, light: usize, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
+        let mut pass = penumbra_gpu::color_pass(encoder, "light_map lookup", target, clear, stamps);
+        if self.vertex_count == 0 || self.groups.is_empty() {
+            return;
+        }
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &frame.bindings.frame_group, &[]);
+        pass.set_bind_group(2, &self.groups[light], &[]);
+        pass.set_vertex_buffer(0, self.vertices.slice(..));
+        pass.draw(0..self.vertex_count, 0..1);
     }
 }
 
@@ -204,17 +252,30 @@ impl Technique for LightMap {
         let frame = ctx.frame;
         let target = &frame.targets.visibility_layers[light_index];
         ctx.profiler.gpu_pass(frame.gpu, &format!("light_map/lookup/light{light_index}"), |encoder, stamps| {
-            let mut pass = penumbra_gpu::color_pass(encoder, "light_map lookup", target, wgpu::Color::WHITE, stamps);
-            if self.vertex_count == 0 {
-                return;
-            }
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &frame.bindings.frame_group, &[]);
-            pass.set_bind_group(2, &self.groups[light_index], &[]);
-            pass.set_vertex_buffer(0, self.vertices.slice(..));
-            pass.draw(0..self.vertex_count, 0..1);
+            self.draw(encoder, &frame, target, wgpu::Color::WHITE, &self.pipeline, light_index, stamps);
         })?;
         Ok(())
+    }
+
+    fn render_debug_aovs(&mut self, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
+        let mut images = Vec::new();
+        if names.contains(&"light_map") {
+            let (w, h, channels) = &self.atlas_image;
+            images.push(DebugImage { name: "light_map", channels: channels.clone(), size: Some((*w, *h)) });
+        }
+        if names.contains(&"texel_density") {
+            let frame = ctx.frame;
+            let (gpu, targets) = (frame.gpu, frame.targets);
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+            let texture = penumbra_gpu::texture_2d(&gpu.device, "light_map: density", [targets.width, targets.height], 1, crate::frame::VISIBILITY_FORMAT, usage);
+            let view = texture.create_view(&Default::default());
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            self.draw(&mut encoder, &frame, &view, wgpu::Color::BLACK, &self.density, 0, None);
+            gpu.queue.submit([encoder.finish()]);
+            let density = penumbra_gpu::read_f32_layer(gpu, &texture, 0, 1)?;
+            images.push(DebugImage { name: "texel_density", channels: vec![("density".to_string(), density)], size: None });
+        }
+        Ok(images)
     }
 
     fn setup_timings(&self) -> Vec<(String, f64)> {

@@ -201,7 +201,7 @@ impl Technique for Reference<'_> {
             return Err(Error::Invalid("reference: visible_area asked for before a frame was traced".into()));
         }
         let channels = self.visible_area.iter().enumerate().map(|(l, a)| (format!("light{l}"), a.clone())).collect();
-        Ok(vec![DebugImage { name: "visible_area", channels }])
+        Ok(vec![DebugImage { name: "visible_area", channels, size: None }])
     }
 }
 

@@ -258,7 +258,7 @@ impl Technique for ShadowMap {
                 })?;
                 channels.push((format!("light{l}"), penumbra_gpu::read_f32_layer(gpu, &texture, 0, 1)?));
             }
-            images.push(DebugImage { name, channels });
+            images.push(DebugImage { name, channels, size: None });
         }
         Ok(images)
     }

@@ -174,7 +174,7 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
         }
         let mut channels: Vec<(String, Vec<f32>)> = ["R", "G", "B"].into_iter().map(String::from).zip(rgb).collect();
         channels.extend(counts.into_iter().enumerate().map(|(l, c)| (format!("light{l}"), c)));
-        images.push(DebugImage { name: "stencil", channels });
+        images.push(DebugImage { name: "stencil", channels, size: None });
     }
     if want_volumes {
         let view = debug.composite.create_view(&Default::default());
@@ -199,7 +199,7 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
             fragments / fill.len().max(1) as f64
         );
         let channels = vec![("R".into(), channel(0)), ("G".into(), channel(1)), ("B".into(), channel(2)), ("A".into(), fill)];
-        images.push(DebugImage { name: "volumes", channels });
+        images.push(DebugImage { name: "volumes", channels, size: None });
     }
     Ok(images)
 }
