@@ -2,7 +2,8 @@
 //! [`crate::gltf_load`] reads back into the same scene.
 //!
 //! - One node per mesh with an identity transform (meshes are already in world space), one
-//!   primitive each: f32 positions (with min/max), normals, optional uvs, u32 indices.
+//!   primitive each: f32 positions (with min/max), normals, optional uvs (TEXCOORD_0) and
+//!   light-map uvs (TEXCOORD_1), u32 indices.
 //! - Materials as `pbrMetallicRoughness` (metallic 0, roughness 1); emission above 1 uses
 //!   `KHR_materials_emissive_strength` (factor = emission / max, strength = max).
 //! - Point, spot and directional lights as `KHR_lights_punctual` on their own nodes: color =
@@ -179,6 +180,10 @@ fn mesh_json(mesh: &Mesh, bin: &mut BinaryBuffer) -> Value {
     if let Some(uvs) = &mesh.uvs {
         let uvs: Vec<[f32; 2]> = uvs.iter().map(|uv| uv.to_array()).collect();
         attributes["TEXCOORD_0"] = json!(bin.push_floats(&uvs, "VEC2", false));
+    }
+    if let Some(uvs) = &mesh.lightmap_uvs {
+        let uvs: Vec<[f32; 2]> = uvs.iter().map(|uv| uv.to_array()).collect();
+        attributes["TEXCOORD_1"] = json!(bin.push_floats(&uvs, "VEC2", false));
     }
     json!({
         "name": mesh.name,

@@ -211,6 +211,7 @@ struct LocalPrimitive {
     positions: Vec<Vec3>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
+    lightmap_uvs: Option<Vec<Vec2>>,
     triangles: Vec<[u32; 3]>,
 }
 
@@ -347,6 +348,10 @@ impl Loader<'_> {
             Some(a) => Some(accessor::read_floats::<2>(&a, buffers, what)?.into_iter().map(Vec2::from).collect()),
             None => None,
         };
+        let lightmap_uvs = match attribute(Semantic::TexCoords(1), "TEXCOORD_1")? {
+            Some(a) => Some(accessor::read_floats::<2>(&a, buffers, what)?.into_iter().map(Vec2::from).collect()),
+            None => None,
+        };
         let indices = match primitive.indices() {
             Some(a) => accessor::read_indices(&a, buffers, what)?,
             None => (0..count as u32).collect(),
@@ -358,7 +363,7 @@ impl Loader<'_> {
             log::warn!("{what}: {:?} primitives are skipped; penumbra renders triangles only.", primitive.mode());
             return Ok(None);
         };
-        Ok(Some(LocalPrimitive { positions, normals, uvs, triangles }))
+        Ok(Some(LocalPrimitive { positions, normals, uvs, lightmap_uvs, triangles }))
     }
 
     fn add_primitive(
@@ -394,6 +399,7 @@ impl Loader<'_> {
             ws_positions: local.positions.into_iter().map(|p| world.transform_point3(p)).collect(),
             ws_normals,
             uvs: local.uvs,
+            lightmap_uvs: local.lightmap_uvs,
             triangles,
             material,
         };

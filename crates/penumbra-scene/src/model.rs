@@ -20,6 +20,9 @@ pub struct Mesh {
     pub ws_normals: Vec<Vec3>,
     /// Texture coordinates, when the source has them.
     pub uvs: Option<Vec<Vec2>>,
+    /// Light-map coordinates (glTF `TEXCOORD_1`, the convention of three.js, Unity and Godot),
+    /// when the source has them.
+    pub lightmap_uvs: Option<Vec<Vec2>>,
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`Scene::materials`].
     pub material: usize,

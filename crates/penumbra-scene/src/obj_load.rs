@@ -86,7 +86,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
         let uvs = (m.texcoords.len() == 2 * vertex_count)
             .then(|| m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])).collect());
         let triangles = m.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-        let mut mesh = Mesh { name: name.clone(), ws_positions, ws_normals, uvs, triangles, material };
+        let mut mesh = Mesh { name: name.clone(), ws_positions, ws_normals, uvs, lightmap_uvs: None, triangles, material };
         if mesh.ws_normals.is_empty() {
             shapes::flat_shade(&mut mesh);
         }

@@ -30,6 +30,7 @@ pub fn load(path: &Path) -> Result<Scene> {
         ws_positions: ply.positions,
         ws_normals: ply.normals.unwrap_or_default(),
         uvs: None,
+        lightmap_uvs: None,
         triangles: ply.triangles,
         material: 0,
     };

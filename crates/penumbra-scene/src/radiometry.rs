@@ -348,6 +348,6 @@ mod tests {
     }
 
     fn empty_mesh() -> Mesh {
-        Mesh { name: String::new(), ws_positions: vec![], ws_normals: vec![], uvs: None, triangles: vec![], material: 0 }
+        Mesh { name: String::new(), ws_positions: vec![], ws_normals: vec![], uvs: None, lightmap_uvs: None, triangles: vec![], material: 0 }
     }
 }

@@ -29,6 +29,7 @@ impl Geometry {
             ws_positions: self.ws_positions,
             ws_normals: self.ws_normals,
             uvs: None,
+            lightmap_uvs: None,
             triangles: self.triangles,
             material,
         }
@@ -203,10 +204,14 @@ pub fn flat_shade(mesh: &mut Mesh) {
     let mut ws_positions = Vec::with_capacity(3 * mesh.triangles.len());
     let mut ws_normals = Vec::with_capacity(3 * mesh.triangles.len());
     let mut uvs = mesh.uvs.as_ref().map(|_| Vec::with_capacity(3 * mesh.triangles.len()));
+    let mut lightmap_uvs = mesh.lightmap_uvs.as_ref().map(|_| Vec::with_capacity(3 * mesh.triangles.len()));
     for t in &mut mesh.triangles {
         let [a, b, c] = t.map(|i| mesh.ws_positions[i as usize]);
         let n = face_normal(a, b, c).normalize_or_zero();
         if let (Some(out), Some(src)) = (uvs.as_mut(), mesh.uvs.as_ref()) {
+            out.extend(t.map(|i| src[i as usize]));
+        }
+        if let (Some(out), Some(src)) = (lightmap_uvs.as_mut(), mesh.lightmap_uvs.as_ref()) {
             out.extend(t.map(|i| src[i as usize]));
         }
         let base = ws_positions.len() as u32;
@@ -217,6 +222,7 @@ pub fn flat_shade(mesh: &mut Mesh) {
     mesh.ws_positions = ws_positions;
     mesh.ws_normals = ws_normals;
     mesh.uvs = uvs;
+    mesh.lightmap_uvs = lightmap_uvs;
 }
 
 /// Unit tangents `(u, v)` with `u × v = n` for a unit `n`.

@@ -96,12 +96,14 @@ fn validate_mesh(what: &str, mesh: &mut Mesh, material_count: usize) -> Result<(
     if let Some(i) = mesh.ws_normals.iter().position(|n| !n.is_finite()) {
         return Err(invalid(format!("{what}: vertex {i} has a non-finite normal {}.", mesh.ws_normals[i])));
     }
-    if let Some(uvs) = &mesh.uvs {
-        if uvs.len() != vertex_count {
-            return Err(invalid(format!("{what} has {} texture coordinates for {vertex_count} vertices.", uvs.len())));
-        }
-        if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
-            return Err(invalid(format!("{what}: vertex {i} has non-finite texture coordinates {}.", uvs[i])));
+    for (uvs, which) in [(&mesh.uvs, "texture"), (&mesh.lightmap_uvs, "light-map")] {
+        if let Some(uvs) = uvs {
+            if uvs.len() != vertex_count {
+                return Err(invalid(format!("{what} has {} {which} coordinates for {vertex_count} vertices.", uvs.len())));
+            }
+            if let Some(i) = uvs.iter().position(|uv| !uv.is_finite()) {
+                return Err(invalid(format!("{what}: vertex {i} has non-finite {which} coordinates {}.", uvs[i])));
+            }
         }
     }
     if let Some((t, tri)) =
@@ -160,6 +162,9 @@ fn remove_unused_vertices(mesh: &mut Mesh) {
         retain_flagged(&mut mesh.ws_normals, &used);
     }
     if let Some(uvs) = &mut mesh.uvs {
+        retain_flagged(uvs, &used);
+    }
+    if let Some(uvs) = &mut mesh.lightmap_uvs {
         retain_flagged(uvs, &used);
     }
     mesh.triangles.iter_mut().flatten().for_each(|i| *i = new_index[*i as usize]);
@@ -321,6 +326,7 @@ mod tests {
             ws_positions: vec![Vec3::ZERO, Vec3::X, Vec3::Z],
             ws_normals: vec![-Vec3::Y * 2.0; 3],
             uvs: None,
+            lightmap_uvs: None,
             triangles: vec![[0, 2, 1]],
             material: 0,
         };

@@ -26,6 +26,7 @@ fn assert_meshes(name: &str, a: &Mesh, b: &Mesh) {
     assert!(a.ws_positions.iter().zip(&b.ws_positions).all(|(p, q)| close3(*p, *q)), "{what}: positions");
     assert!(a.ws_normals.iter().zip(&b.ws_normals).all(|(n, m)| close3(*n, *m)), "{what}: normals");
     assert_eq!(a.uvs, b.uvs, "{what}: uvs");
+    assert_eq!(a.lightmap_uvs, b.lightmap_uvs, "{what}: light-map uvs (TEXCOORD_1)");
 }
 
 fn assert_materials(name: &str, a: &Material, b: &Material) {
@@ -134,7 +135,9 @@ fn ambient_and_every_light_kind_round_trip() {
     let (ws_positions, ws_normals, triangles) = penumbra_scene::shapes::area_light_mesh(&shape);
     scene.materials.push(Material { name: "disk emitter".into(), base_color: Vec3::ZERO, emission: Vec3::splat(7.0), double_sided: false });
     let material = scene.materials.len() - 1;
-    scene.meshes.push(Mesh { name: "disk".into(), ws_positions, ws_normals, uvs: None, triangles, material });
+    // With light-map coordinates, which must come back as TEXCOORD_1.
+    let lightmap_uvs = Some(ws_positions.iter().map(|p| glam::Vec2::new(0.5 + p.x, 0.5 + p.z)).collect());
+    scene.meshes.push(Mesh { name: "disk".into(), ws_positions, ws_normals, uvs: None, lightmap_uvs, triangles, material });
     let area = AreaLight { shape, radiance: Vec3::splat(7.0), two_sided: false, mesh: scene.meshes.len() - 1 };
     scene.lights.push(Light { name: "disk".into(), kind: LightKind::Area(area) });
     scene.lights.push(Light {

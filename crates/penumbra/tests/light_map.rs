@@ -132,3 +132,99 @@ fn the_debug_aovs_show_the_atlas_and_a_density_that_doubles_with_it() {
     eprintln!("texel_density: mean {:.3} and {:.3} texels per pixel at 8 and 16 texels/m (× {ratio:.3})", densities[0], densities[1]);
     assert!((ratio - 2.0).abs() < 0.05, "doubling texels_per_metre should double the density: × {ratio}");
 }
+
+/// A hand-made glTF (.gltf + .bin): a 6 m ground quad and a 1 m roof square above it, both
+/// with TEXCOORD_1 (the ground in [0.3, 0.7]², the roof in `roof_uv`²), no lights or cameras
+/// (the tests add them).
+fn write_gltf_with_texcoord_1(dir: &std::path::Path, roof_uv: (f32, f32)) -> std::path::PathBuf {
+    let quad = |y: f32, h: f32| [[-h, y, -h], [h, y, -h], [h, y, h], [-h, y, h]];
+    let uv = |lo: f32, hi: f32| [[lo, lo], [hi, lo], [hi, hi], [lo, hi]];
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut push = |bytes: Vec<u8>| {
+        views.push((bin.len(), bytes.len()));
+        bin.extend(bytes);
+    };
+    let floats = |v: &[[f32; 3]]| v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let floats2 = |v: &[[f32; 2]]| v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    for (y, h, lo, hi) in [(0.0, 3.0, 0.3, 0.7), (1.0, 0.5, roof_uv.0, roof_uv.1)] {
+        push(floats(&quad(y, h)));
+        push(floats(&[[0.0, 1.0, 0.0]; 4]));
+        push(floats2(&uv(lo, hi)));
+        push([0u16, 2, 1, 0, 3, 2].iter().flat_map(|i| i.to_le_bytes()).collect());
+    }
+    std::fs::write(dir.join("scene.bin"), &bin).unwrap();
+    let views_json: Vec<String> = views.iter().map(|(o, l)| format!(r#"{{"buffer":0,"byteOffset":{o},"byteLength":{l}}}"#)).collect();
+    let mut accessors = Vec::new();
+    for (m, (y, h)) in [(0.0f32, 3.0f32), (1.0, 0.5)].iter().enumerate() {
+        let v = 4 * m;
+        accessors.push(format!(r#"{{"bufferView":{},"componentType":5126,"count":4,"type":"VEC3","min":[{},{y},{}],"max":[{h},{y},{h}]}}"#, v, -h, -h));
+        accessors.push(format!(r#"{{"bufferView":{},"componentType":5126,"count":4,"type":"VEC3"}}"#, v + 1));
+        accessors.push(format!(r#"{{"bufferView":{},"componentType":5126,"count":4,"type":"VEC2"}}"#, v + 2));
+        accessors.push(format!(r#"{{"bufferView":{},"componentType":5123,"count":6,"type":"SCALAR"}}"#, v + 3));
+    }
+    let mesh = |m: usize, name: &str| format!(r#"{{"name":"{name}","primitives":[{{"attributes":{{"POSITION":{},"NORMAL":{},"TEXCOORD_1":{}}},"indices":{}}}]}}"#, 4 * m, 4 * m + 1, 4 * m + 2, 4 * m + 3);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0,1]}}],"nodes":[{{"mesh":0}},{{"mesh":1}}],"meshes":[{},{}],"accessors":[{}],"bufferViews":[{}],"buffers":[{{"uri":"scene.bin","byteLength":{}}}]}}"#,
+        mesh(0, "ground"),
+        mesh(1, "roof"),
+        accessors.join(","),
+        views_json.join(","),
+        bin.len()
+    );
+    let path = dir.join("texcoord1.gltf");
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+#[test]
+fn a_scene_with_its_own_texcoord_1_is_baked_on_it() {
+    let gpu = GpuContext::new().unwrap();
+    let dir = std::env::temp_dir().join(format!("penumbra-texcoord1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut scene = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.05, 0.15))).unwrap();
+    assert!(scene.meshes.iter().all(|m| m.lightmap_uvs.is_some()), "the loader keeps TEXCOORD_1");
+    scene.lights.push(penumbra_scene::Light { name: "point".into(), kind: penumbra_scene::LightKind::Point { ws_position: glam::Vec3::new(0.8, 4.0, 0.4), intensity: glam::Vec3::splat(20.0) } });
+    let projection = penumbra_scene::Projection::Perspective { yfov: 0.9, aspect: None, znear: 0.1, zfar: Some(50.0) };
+    scene.cameras.push(penumbra_scene::Camera::look_at("main", glam::Vec3::new(0.0, 5.0, 5.0), glam::Vec3::ZERO, glam::Vec3::Y, projection));
+    let r = renderer(&gpu, &scene, Frame::square(128, 3));
+    let mut technique = penumbra::build_technique("light_map", &common::sets(&[("cache", "off")]), &r).unwrap();
+    let frame = r.render(&mut technique).unwrap();
+    let aovs = r.debug_aovs(&mut technique, &["light_map"]).unwrap();
+    let images = r.read_images(frame).unwrap();
+    // Every chart border lies in the file's two regions: the file's coordinates were used.
+    let (w, h) = aovs[0].size.unwrap();
+    let charts = &aovs[0].channels.iter().find(|(n, _)| n == "charts").unwrap().1;
+    let inside = |v: f32, lo: f32, hi: f32, side: u32| v >= lo * side as f32 - 2.0 && v <= hi * side as f32 + 2.0;
+    let stray = (0..charts.len())
+        .filter(|&i| charts[i] > 0.5)
+        .filter(|&i| {
+            let (x, y) = ((i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
+            !(inside(x, 0.3, 0.7, w) && inside(y, 0.3, 0.7, h)) && !(inside(x, 0.05, 0.15, w) && inside(y, 0.05, 0.15, h))
+        })
+        .count();
+    assert_eq!(stray, 0, "{stray} chart-border texels outside the file's TEXCOORD_1 regions");
+    // And the shadow is the reference's.
+    let reference = render_on(&r, "reference", &[]);
+    let mask = foreground(&reference);
+    let shadowed = (0..mask.len()).filter(|&i| mask[i] && reference.visibility[0][i] < 0.5).count();
+    let off = misclassified(&images.visibility[0], &reference.visibility[0], &mask);
+    eprintln!("TEXCOORD_1 scene: {w} × {h} atlas, misclassified {:.3} % ({shadowed} shadowed pixels)", 100.0 * off);
+    assert!(shadowed > 300, "the roof's shadow is not in view ({shadowed} pixels)");
+    // The file's charts give the ground 13 texels per metre and no padding of its own: 0.31 %
+    // on lavapipe, texel-wide shadow edges.
+    assert!(off <= 0.005, "misclassified {:.3} %", 100.0 * off);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn overlapping_texcoord_1_charts_fall_back_to_generated_ones() {
+    let dir = std::env::temp_dir().join(format!("penumbra-texcoord1-overlap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The roof's chart on top of the ground's.
+    let scene = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.4, 0.6))).unwrap();
+    assert!(penumbra::light_map::from_file(&scene, 32.0, 4096).is_none(), "overlapping charts were used");
+    let fine = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.05, 0.15))).unwrap();
+    assert!(penumbra::light_map::from_file(&fine, 32.0, 4096).is_some());
+    let _ = std::fs::remove_dir_all(&dir);
+}

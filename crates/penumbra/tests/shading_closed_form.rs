@@ -20,6 +20,7 @@ fn quad(name: &str, corners: [Vec3; 4], material: usize) -> Mesh {
         ws_positions: corners.to_vec(),
         ws_normals: vec![n; 4],
         uvs: None,
+        lightmap_uvs: None,
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         material,
     }

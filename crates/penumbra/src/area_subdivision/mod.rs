@@ -417,7 +417,7 @@ pub fn shadow_scene(scene: &penumbra_scene::Scene, light: usize) -> Result<penum
             let ws_normals = triangles.iter().flatten().map(|(_, n)| n.as_vec3()).collect();
             let indices = (0..triangles.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
             let name = format!("{} {}", mesh.name, if part == 0 { "lit" } else { "shadowed" });
-            out.meshes.push(Mesh { name, ws_positions, ws_normals, uvs: None, triangles: indices, material });
+            out.meshes.push(Mesh { name, ws_positions, ws_normals, uvs: None, lightmap_uvs: None, triangles: indices, material });
         }
     }
     for l in &mut out.lights {

@@ -83,6 +83,43 @@ fn pack(scene: &Scene, texels_per_metre: f32) -> Atlas {
     Atlas { width: width as u32, height: (y + row).ceil().max(1.0) as u32, texels_per_metre, uvs }
 }
 
+/// The atlas from the scene's own light-map coordinates (glTF `TEXCOORD_1`, in [0, 1]) when
+/// every mesh has them: a square of the side that gives `texels_per_metre` over the scene's
+/// area, at most `max_size`. `None` when some mesh has none, or when the file's charts overlap
+/// (more than 1 % of their texels claimed twice: a warning with the fraction) or leave a mesh
+/// without area (a warning by name): then the generated atlas is used.
+pub fn from_file(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Option<Atlas> {
+    if scene.meshes.is_empty() || scene.meshes.iter().any(|m| m.lightmap_uvs.is_none()) {
+        if scene.meshes.iter().any(|m| m.lightmap_uvs.is_some()) {
+            log::warn!("light_map: only some meshes bring light-map coordinates (TEXCOORD_1); generating charts for all");
+        }
+        return None;
+    }
+    let area: f64 = scene.meshes.iter().map(|m| penumbra_scene::shapes::surface_area(&m.ws_positions, &m.triangles) as f64).sum();
+    let side = ((area.sqrt() * texels_per_metre as f64).ceil() as u32).clamp(16, max_size);
+    let uvs: Vec<Vec<[Vec2; 3]>> = (scene.meshes.iter())
+        .map(|m| {
+            let file = m.lightmap_uvs.as_ref().expect("checked above");
+            m.triangles.iter().map(|t| t.map(|i| file[i as usize] * side as f32)).collect()
+        })
+        .collect();
+    for (m, mesh_uvs) in uvs.iter().enumerate() {
+        let flat = mesh_uvs.iter().all(|uv| (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() < 1e-6);
+        if flat {
+            log::warn!("light_map: mesh '{}' has degenerate light-map coordinates (no area in TEXCOORD_1); generating charts", scene.meshes[m].name);
+            return None;
+        }
+    }
+    let atlas = Atlas { width: side, height: side, texels_per_metre: side as f32 / area.sqrt().max(1e-9) as f32, uvs };
+    let (covered, twice) = super::bake::overlaps(&atlas);
+    let fraction = twice as f64 / covered.max(1) as f64;
+    if fraction > 0.01 {
+        log::warn!("light_map: the file's light-map charts overlap on {:.1} % of their texels; generating charts instead", 100.0 * fraction);
+        return None;
+    }
+    Some(atlas)
+}
+
 /// The atlas at `texels_per_metre`, or at the highest density whose atlas side is at most
 /// `max_size`.
 pub fn atlas(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Atlas {

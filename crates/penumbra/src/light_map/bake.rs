@@ -71,6 +71,31 @@ fn barycentrics(p: [Vec2; 3], q: Vec2, area: f32) -> [f32; 3] {
     [1.0 - b1 - b2, b1, b2]
 }
 
+/// Texels whose centre lies in some chart, and of those how many lie in two or more.
+pub fn overlaps(atlas: &Atlas) -> (usize, usize) {
+    let (w, h) = (atlas.width, atlas.height);
+    let mut count = vec![0u8; (w * h) as usize];
+    for mesh in &atlas.uvs {
+        for p in mesh {
+            let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
+            if area.abs() <= 0.0 {
+                continue;
+            }
+            let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+            for y in (lo.y.floor().max(0.0) as u32)..(hi.y.ceil() as u32).min(h) {
+                for x in (lo.x.floor().max(0.0) as u32)..(hi.x.ceil() as u32).min(w) {
+                    // Strictly inside: a texel centre on an edge two triangles share is no overlap.
+                    if barycentrics(*p, Vec2::new(x as f32 + 0.5, y as f32 + 0.5), area).iter().all(|&v| v > 0.0) {
+                        let c = &mut count[(y * w + x) as usize];
+                        *c = c.saturating_add(1);
+                    }
+                }
+            }
+        }
+    }
+    (count.iter().filter(|&&c| c > 0).count(), count.iter().filter(|&&c| c > 1).count())
+}
+
 /// Texels whose centre lies in some chart (the texels a bake covers at one point per texel).
 pub fn coverage(atlas: &Atlas) -> Vec<bool> {
     point_owners(atlas, 1).0.into_iter().map(|o| o != NO_TRIANGLE).collect()

@@ -53,6 +53,9 @@ pub fn file_name(scene: &Scene, key: &BakeKey) -> String {
         h.bytes(bytemuck::cast_slice(&mesh.ws_positions));
         h.bytes(bytemuck::cast_slice(&mesh.ws_normals));
         h.bytes(bytemuck::cast_slice(&mesh.triangles));
+        if let Some(uvs) = &mesh.lightmap_uvs {
+            h.bytes(bytemuck::cast_slice(uvs));
+        }
     }
     for light in &scene.lights {
         // Debug prints f32 in their shortest round-trip form: every bit of every value counts.

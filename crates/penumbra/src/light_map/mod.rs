@@ -12,7 +12,7 @@ mod atlas;
 mod bake;
 pub mod cache;
 
-pub use atlas::{Atlas, PADDING, atlas};
+pub use atlas::{Atlas, PADDING, atlas, from_file};
 pub use bake::{Baked, bake, coverage};
 
 use crate::params::{ParamDesc, ParamKind, Params};
@@ -102,7 +102,14 @@ impl LightMap {
         let (gpu, scene) = (setup.gpu, setup.scene);
         let device = &gpu.device;
         let start = Instant::now();
-        let atlas = atlas::atlas(scene, params.float("texels_per_metre") as f32, params.int("max_size") as u32);
+        let (density, max_size) = (params.float("texels_per_metre") as f32, params.int("max_size") as u32);
+        let atlas = match atlas::from_file(scene, density, max_size) {
+            Some(atlas) => {
+                log::info!("light_map: using the scene's own light-map coordinates (TEXCOORD_1)");
+                atlas
+            }
+            None => atlas::atlas(scene, density, max_size),
+        };
         let charts_ms = start.elapsed().as_secs_f64() * 1e3;
         let start = Instant::now();
         let reference = ReferenceScene::new(scene)?;
