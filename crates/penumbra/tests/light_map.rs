@@ -218,13 +218,16 @@ fn a_scene_with_its_own_texcoord_1_is_baked_on_it() {
 }
 
 #[test]
-fn overlapping_texcoord_1_charts_fall_back_to_generated_ones() {
+fn overlapping_texcoord_1_charts_fall_back_and_degenerate_ones_stay_unbaked() {
     let dir = std::env::temp_dir().join(format!("penumbra-texcoord1-overlap-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The roof's chart on top of the ground's.
     let scene = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.4, 0.6))).unwrap();
     assert!(penumbra::light_map::from_file(&scene, 32.0, 4096).is_none(), "overlapping charts were used");
     let fine = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.05, 0.15))).unwrap();
-    assert!(penumbra::light_map::from_file(&fine, 32.0, 4096).is_some());
+    assert_eq!(penumbra::light_map::from_file(&fine, 32.0, 4096).map(|a| a.unbaked), Some(vec![false, false]));
+    // A roof whose coordinates are one point: left unbaked (drawn lit), the ground still baked.
+    let flat = penumbra_scene::load(&write_gltf_with_texcoord_1(&dir, (0.05, 0.05))).unwrap();
+    assert_eq!(penumbra::light_map::from_file(&flat, 32.0, 4096).map(|a| a.unbaked), Some(vec![false, true]));
     let _ = std::fs::remove_dir_all(&dir);
 }

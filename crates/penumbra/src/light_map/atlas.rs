@@ -25,6 +25,8 @@ pub struct Atlas {
     pub texels_per_metre: f32,
     /// `uvs[mesh][triangle]`.
     pub uvs: Vec<Vec<[Vec2; 3]>>,
+    /// Per mesh: left unbaked (its own light-map coordinates have no area), drawn lit.
+    pub unbaked: Vec<bool>,
 }
 
 /// One triangle flattened in its plane (metres), its longest edge along +u from the origin.
@@ -80,14 +82,16 @@ fn pack(scene: &Scene, texels_per_metre: f32) -> Atlas {
         x += size.x;
         row = row.max(size.y);
     }
-    Atlas { width: width as u32, height: (y + row).ceil().max(1.0) as u32, texels_per_metre, uvs }
+    let unbaked = vec![false; scene.meshes.len()];
+    Atlas { width: width as u32, height: (y + row).ceil().max(1.0) as u32, texels_per_metre, uvs, unbaked }
 }
 
 /// The atlas from the scene's own light-map coordinates (glTF `TEXCOORD_1`, in [0, 1]) when
 /// every mesh has them: a square of the side that gives `texels_per_metre` over the scene's
 /// area, at most `max_size`. `None` when some mesh has none, or when the file's charts overlap
-/// (more than 1 % of their texels claimed twice: a warning with the fraction) or leave a mesh
-/// without area (a warning by name): then the generated atlas is used.
+/// (more than 1 % of their texels claimed twice: a warning with the fraction): then the
+/// generated atlas is used. A mesh whose coordinates have no area is left unbaked and drawn
+/// lit (a warning by name).
 pub fn from_file(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Option<Atlas> {
     if scene.meshes.is_empty() || scene.meshes.iter().any(|m| m.lightmap_uvs.is_none()) {
         if scene.meshes.iter().any(|m| m.lightmap_uvs.is_some()) {
@@ -103,14 +107,16 @@ pub fn from_file(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Option<
             m.triangles.iter().map(|t| t.map(|i| file[i as usize] * side as f32)).collect()
         })
         .collect();
-    for (m, mesh_uvs) in uvs.iter().enumerate() {
-        let flat = mesh_uvs.iter().all(|uv| (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() < 1e-6);
-        if flat {
-            log::warn!("light_map: mesh '{}' has degenerate light-map coordinates (no area in TEXCOORD_1); generating charts", scene.meshes[m].name);
-            return None;
-        }
-    }
-    let atlas = Atlas { width: side, height: side, texels_per_metre: side as f32 / area.sqrt().max(1e-9) as f32, uvs };
+    let unbaked: Vec<bool> = (uvs.iter().enumerate())
+        .map(|(m, mesh_uvs)| {
+            let flat = mesh_uvs.iter().all(|uv| (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() < 1e-6);
+            if flat {
+                log::warn!("light_map: mesh '{}' has degenerate light-map coordinates (no area in TEXCOORD_1): left unbaked, lit", scene.meshes[m].name);
+            }
+            flat
+        })
+        .collect();
+    let atlas = Atlas { width: side, height: side, texels_per_metre: side as f32 / area.sqrt().max(1e-9) as f32, uvs, unbaked };
     let (covered, twice) = super::bake::overlaps(&atlas);
     let fraction = twice as f64 / covered.max(1) as f64;
     if fraction > 0.01 {

@@ -171,6 +171,9 @@ impl LightMap {
 
         let mut corners = Vec::new();
         for (m, mesh) in scene.meshes.iter().enumerate() {
+            if atlas.unbaked[m] {
+                continue;
+            }
             for (t, tri) in mesh.triangles.iter().enumerate() {
                 let v = tri.map(|i| mesh.ws_positions[i as usize].as_dvec3());
                 let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
