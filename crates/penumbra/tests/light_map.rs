@@ -83,7 +83,7 @@ fn a_second_render_loads_the_bake_and_a_moved_light_or_a_corrupt_file_bakes_agai
     assert!(labels.contains(&"light_map/bake".to_string()), "{labels:?}");
     // From another camera (another renderer, another size): the same atlas, loaded.
     let mut other_view = scene.clone();
-    other_view.cameras[0] = penumbra_scene::Camera::look_at("other", glam::Vec3::new(6.0, 3.0, 4.0), glam::Vec3::ZERO, glam::Vec3::Y, scene.cameras[0].projection.clone());
+    other_view.cameras[0] = penumbra_scene::Camera::look_at("other", glam::Vec3::new(6.0, 3.0, 4.0), glam::Vec3::ZERO, glam::Vec3::Y, scene.cameras[0].projection);
     let (_, labels) = render_timed(&renderer(&gpu, &other_view, Frame::square(64, 3)), &pairs);
     assert!(labels.contains(&"light_map/cache_load".to_string()), "the second render baked again: {labels:?}");
     let (again, labels) = render_timed(&renderer(&gpu, &scene, Frame::square(96, 3)), &pairs);
@@ -200,7 +200,9 @@ fn a_scene_with_its_own_texcoord_1_is_baked_on_it() {
         .filter(|&i| charts[i] > 0.5)
         .filter(|&i| {
             let (x, y) = ((i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
-            !(inside(x, 0.3, 0.7, w) && inside(y, 0.3, 0.7, h)) && !(inside(x, 0.05, 0.15, w) && inside(y, 0.05, 0.15, h))
+            let in_ground = inside(x, 0.3, 0.7, w) && inside(y, 0.3, 0.7, h);
+            let in_roof = inside(x, 0.05, 0.15, w) && inside(y, 0.05, 0.15, h);
+            !(in_ground || in_roof)
         })
         .count();
     assert_eq!(stray, 0, "{stray} chart-border texels outside the file's TEXCOORD_1 regions");
