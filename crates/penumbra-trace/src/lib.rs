@@ -17,6 +17,7 @@ pub mod bench;
 pub mod bvh;
 pub mod emitter_points;
 pub mod gbuffer;
+pub mod indirect;
 pub mod lights;
 pub mod offset;
 pub mod reference;

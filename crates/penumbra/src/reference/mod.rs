@@ -12,7 +12,7 @@
 //! irradiance over those samples, so that the frame's S_l · E_l shades exactly. The visible
 //! fraction of the emitter's area (unweighted) is the debug AOV `visible_area`.
 
-use crate::params::{ParamDesc, ParamKind, Params, words};
+use crate::params::{ParamDesc, ParamKind, Params, Rule, words};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
 use crate::{Error, cancel};
 use glam::Vec3;
@@ -49,8 +49,30 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
             default: "stratified",
             doc: "light_points > 0: how the fixed points are placed (multi_point's `pattern`)",
         },
+        ParamDesc {
+            key: "bounces",
+            kind: ParamKind::Int { min: 0, max: 32 },
+            default: "0",
+            doc: "indirect light: Lambertian bounces after the first, with next-event estimation at each (0: direct light only); changes the radiance, not S_l",
+        },
+        ParamDesc {
+            key: "bounce_samples",
+            kind: ParamKind::Int { min: 1, max: 4096 },
+            default: "16",
+            doc: "bounces > 0: cosine-weighted paths per pixel",
+        },
     ],
-    rules: &[],
+    rules: &[Rule {
+        keys: &["points", "bounces"],
+        doc: "bounces > 0 traces from the G-buffer's points (points=gbuffer)",
+        check: |p| {
+            if p.int("bounces") > 0 && p.choice::<Points>("points") == Points::Traced {
+                Err("indirect bounces are traced from the G-buffer's points: use points=gbuffer".into())
+            } else {
+                Ok(())
+            }
+        },
+    }],
     debug_aovs: &[DebugAov {
         name: "visible_area",
         doc: "the unoccluded fraction of each light's area above the tangent plane, unweighted (S_l is \
@@ -73,6 +95,7 @@ fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
         "light_samples" => area && !fixed,
         "light_points" => area,
         "light_pattern" => area && fixed,
+        "bounce_samples" => params.int("bounces") > 0,
         _ => true,
     }
 }
@@ -99,6 +122,7 @@ struct Reference<'a> {
     frame: Option<(Vec<Vec<f32>>, ReplacedOutputs)>,
     /// This frame's visible area fraction per light (the `visible_area` AOV).
     visible_area: Vec<Vec<f32>>,
+    indirect: penumbra_trace::indirect::IndirectSettings,
 }
 
 impl<'a> Reference<'a> {
@@ -116,6 +140,7 @@ impl<'a> Reference<'a> {
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
             frame: None,
             visible_area: Vec::new(),
+            indirect: penumbra_trace::indirect::IndirectSettings { bounces: params.int("bounces") as u32, samples: params.int("bounce_samples") as u32 },
         })
     }
 }
@@ -153,12 +178,21 @@ impl Technique for Reference<'_> {
                         .map_err(Error::from)
                 })?;
                 bar.finish_and_clear();
-                let radiance = (0..points.len())
+                let mut radiance: Vec<Vec3> = (0..points.len())
                     .map(|i| match points[i] {
                         None => Vec3::ZERO,
                         Some(_) => gbuffer_radiance(scene, gbuffer.albedo[i], gbuffer.emission[i], lit.irradiance.iter().map(|e| e[i])),
                     })
                     .collect();
+                if self.indirect.bounces > 0 {
+                    let (bar, progress) = progress_bar(points.len(), "reference (indirect)");
+                    let indirect = ctx.profiler.cpu_section(gpu, "reference/indirect", || {
+                        penumbra_trace::indirect::gbuffer_indirect(&self.tracer, &points, &gbuffer.albedo, &self.indirect, &self.settings, self.terminator, &progress, cancel::flag())
+                            .map_err(Error::from)
+                    })?;
+                    bar.finish_and_clear();
+                    radiance.iter_mut().zip(indirect).for_each(|(l, i)| *l += i);
+                }
                 self.visible_area = lit.visible_area;
                 (lit.visibility, ReplacedOutputs { radiance, surfaces: None })
             }

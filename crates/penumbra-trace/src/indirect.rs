@@ -1,0 +1,109 @@
+//! Indirect light for the reference (`reference --set bounces=N`): Lambertian paths with
+//! next-event estimation at every bounce, so that a technique carrying interreflected light
+//! (radiosity) has a truth with the same light transport.
+//!
+//! From a surface point x with albedo ρ, a path picks a cosine-weighted direction (pdf cos θ/π,
+//! so a Lambertian bounce's throughput is its albedo), finds the surface it sees (camera-ray
+//! rules: single-sided back faces let it through), adds there the direct light that point
+//! reflects (ρ'/π Σ_l E_l by the same light estimator, which is where emitters enter: their
+//! emission is never added on a bounce, or it would count twice) and continues, N bounces in
+//! all. L_indirect(x) = the mean over `samples` paths. Every path draws from its own stream
+//! (seed, pixel, BOUNCE_SLOT, sample), so the result is independent of threads.
+
+use crate::lights::ShadingPoint;
+use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
+use crate::rng::Pcg32;
+use crate::sampling::concentric_disk;
+use crate::traced::primary_hit;
+use crate::Ray;
+use glam::{Vec2, Vec3};
+use penumbra_scene::terminator::Terminator;
+use std::sync::atomic::AtomicBool;
+
+/// The stream slot of bounce directions (light l uses l + 1, the camera 0).
+const BOUNCE_SLOT: u64 = u64::MAX;
+/// Pixel samples of the lights' estimates on a bounce: far above any `spp`, so they never
+/// reuse a camera sample's stream.
+const BOUNCE_SAMPLE_BASE: u64 = 1 << 40;
+
+/// How many bounces and paths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IndirectSettings {
+    pub bounces: u32,
+    /// Paths per point.
+    pub samples: u32,
+}
+
+/// A cosine-weighted direction around the unit normal `n` (Malley's method).
+fn cosine_direction(n: Vec3, u: Vec2) -> Vec3 {
+    let d = concentric_disk(u);
+    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
+    let (t, b) = n.any_orthonormal_pair();
+    (d.x * t + d.y * b + z * n).normalize_or(n)
+}
+
+/// L_indirect at `point` (albedo `albedo`) for pixel `pixel`.
+pub fn indirect_radiance(
+    reference: &ReferenceScene,
+    point: &ShadingPoint,
+    albedo: Vec3,
+    pixel: u64,
+    indirect: &IndirectSettings,
+    settings: &ReferenceSettings,
+    terminator: Terminator,
+) -> Vec3 {
+    if indirect.bounces == 0 || albedo == Vec3::ZERO {
+        return Vec3::ZERO;
+    }
+    let scene = reference.scene;
+    let mut total = Vec3::ZERO;
+    for sample in 0..indirect.samples.max(1) as u64 {
+        let mut rng = Pcg32::for_key(settings.seed, pixel, BOUNCE_SLOT, sample);
+        let (mut x, mut throughput) = (*point, albedo);
+        for bounce in 0..indirect.bounces as u64 {
+            let direction = cosine_direction(x.ws_normal, Vec2::new(rng.next_f32(), rng.next_f32()));
+            let ray = Ray { ws_origin: reference.offset().origin(x.ws_shadow_point, x.ws_normal), ws_direction: direction, t_max: f32::INFINITY };
+            let Some(hit) = primary_hit(reference, &ray) else { break };
+            let material = &scene.materials[scene.meshes[hit.hit.mesh as usize].material];
+            let rho = material.base_color;
+            let next = ShadingPoint {
+                ws_position: hit.ws_position,
+                ws_normal: hit.ws_normal.normalize_or_zero(),
+                ws_shadow_point: match terminator {
+                    Terminator::Offset => hit.ws_smooth_point,
+                    Terminator::Raw => hit.ws_position,
+                },
+            };
+            let key = BOUNCE_SAMPLE_BASE + sample * indirect.bounces as u64 + bounce;
+            let direct: Vec3 = (0..reference.light_count()).map(|l| reference.estimate_light(l, &next, pixel, key, settings).irradiance).sum();
+            total += throughput * (rho * (direct / std::f32::consts::PI + scene.ambient));
+            throughput *= rho;
+            if throughput == Vec3::ZERO {
+                break;
+            }
+            x = next;
+        }
+    }
+    total / indirect.samples.max(1) as f32
+}
+
+/// [`indirect_radiance`] at every G-buffer point (`None`: background, 0), in parallel with
+/// progress and cancellation; `albedo[i]` is pixel i's.
+pub fn gbuffer_indirect(
+    reference: &ReferenceScene,
+    points: &[Option<ShadingPoint>],
+    albedo: &[Vec3],
+    indirect: &IndirectSettings,
+    settings: &ReferenceSettings,
+    terminator: Terminator,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Vec<Vec3>, TraceError> {
+    run_chunked(points.len(), 64, progress, cancel, |i| match points[i] {
+        None => Vec3::ZERO,
+        Some(point) => {
+            let point = ShadingPoint { ws_normal: point.ws_normal.normalize_or_zero(), ..point };
+            indirect_radiance(reference, &point, albedo[i], i as u64, indirect, settings, terminator)
+        }
+    })
+}
