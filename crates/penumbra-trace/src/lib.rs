@@ -16,6 +16,7 @@
 pub mod bench;
 pub mod bvh;
 pub mod emitter_points;
+pub mod form_factor;
 pub mod gbuffer;
 pub mod indirect;
 pub mod lights;

@@ -1,0 +1,168 @@
+//! Form factors by point-to-element sampling (Wallace, Elmquist & Haines 89, "A Ray Tracing
+//! Algorithm for Progressive Radiosity"), the ray-cast half of issue 16's radiosity: the
+//! fraction of the energy leaving one surface that arrives at another.
+//!
+//! From a differential area at x (unit normal n) to a source element j of area A_j (centre c_j,
+//! unit normal n_j), the disk approximation
+//!
+//! ```text
+//! F(dA_x → A_j) ≈ A_j cos θ cos θ_j / (π r² + A_j),   r = |c_j − x|,
+//! ```
+//!
+//! is exact for a disk facing x head-on and stays finite where r → 0 (unlike A cos cos / π r²).
+//! A surface-to-surface form factor F_ij is the area-weighted mean over the receiving surface's
+//! points of the sum over the source's elements, each term multiplied by its visibility (a
+//! shadow ray through penumbra-trace's BVH, or 1 in the closed-form tests).
+
+use glam::DVec3;
+
+/// A small planar piece of a surface: its centre, unit normal (the side it emits from and
+/// receives on) and area.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Element {
+    pub ws_center: DVec3,
+    pub ws_normal: DVec3,
+    pub area: f64,
+}
+
+/// F(dA_x → A_j) by the disk approximation; 0 where either faces away.
+pub fn point_to_element(x: DVec3, n: DVec3, source: &Element) -> f64 {
+    let d = source.ws_center - x;
+    let r2 = d.length_squared();
+    if r2 == 0.0 {
+        return 0.0;
+    }
+    let r = r2.sqrt();
+    let (cos_x, cos_j) = (n.dot(d) / r, -source.ws_normal.dot(d) / r);
+    if cos_x <= 0.0 || cos_j <= 0.0 {
+        return 0.0;
+    }
+    source.area * cos_x * cos_j / (std::f64::consts::PI * r2 + source.area)
+}
+
+/// F from the surface `receiver` (its elements, used as area-weighted points) to the surface
+/// `source`, each pair weighted by `visible(receiver point, source centre)` ∈ [0, 1].
+pub fn surface_to_surface(receiver: &[Element], source: &[Element], visible: impl Fn(DVec3, DVec3) -> f64) -> f64 {
+    let area: f64 = receiver.iter().map(|e| e.area).sum();
+    if area <= 0.0 {
+        return 0.0;
+    }
+    let sum: f64 = receiver
+        .iter()
+        .map(|p| {
+            p.area
+                * source
+                    .iter()
+                    .map(|s| {
+                        let f = point_to_element(p.ws_center, p.ws_normal, s);
+                        if f > 0.0 { f * visible(p.ws_center, s.ws_center) } else { 0.0 }
+                    })
+                    .sum::<f64>()
+        })
+        .sum();
+    sum / area
+}
+
+/// A rectangle `corner + [0, 1]² spanned by u and v`, split into `n` × `n` elements facing
+/// `u × v` (or the other way with `flip`).
+pub fn rectangle(corner: DVec3, u: DVec3, v: DVec3, n: u32, flip: bool) -> Vec<Element> {
+    let normal = u.cross(v).normalize() * if flip { -1.0 } else { 1.0 };
+    let area = u.cross(v).length() / (n * n) as f64;
+    let mut out = Vec::with_capacity((n * n) as usize);
+    for i in 0..n {
+        for j in 0..n {
+            let c = corner + u * ((i as f64 + 0.5) / n as f64) + v * ((j as f64 + 0.5) / n as f64);
+            out.push(Element { ws_center: c, ws_normal: normal, area });
+        }
+    }
+    out
+}
+
+/// Parallel, coaxial, directly opposed a × b rectangles at distance c (the standard closed
+/// form, e.g. Howell's catalogue, C-11).
+pub fn parallel_rectangles(a: f64, b: f64, c: f64) -> f64 {
+    let (x, y) = (a / c, b / c);
+    let (x2, y2) = (x * x, y * y);
+    let term = (((1.0 + x2) * (1.0 + y2)) / (1.0 + x2 + y2)).sqrt().ln()
+        + x * (1.0 + y2).sqrt() * (x / (1.0 + y2).sqrt()).atan()
+        + y * (1.0 + x2).sqrt() * (y / (1.0 + x2).sqrt()).atan()
+        - x * x.atan()
+        - y * y.atan();
+    2.0 / (std::f64::consts::PI * x * y) * term
+}
+
+/// From a w × l rectangle to an h × l rectangle perpendicular to it along their common edge
+/// of length l (Howell C-14), W = w / l, H = h / l.
+pub fn perpendicular_rectangles(w: f64, h: f64, l: f64) -> f64 {
+    let (w, h) = (w / l, h / l);
+    let (w2, h2) = (w * w, h * h);
+    let s = (w2 + h2).sqrt();
+    let log = ((1.0 + w2) * (1.0 + h2) / (1.0 + w2 + h2)).ln()
+        + w2 * (w2 * (1.0 + w2 + h2) / ((1.0 + w2) * (w2 + h2))).ln()
+        + h2 * (h2 * (1.0 + w2 + h2) / ((1.0 + h2) * (w2 + h2))).ln();
+    (w * (1.0 / w).atan() + h * (1.0 / h).atan() - s * (1.0 / s).atan() + 0.25 * log) / (std::f64::consts::PI * w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const X: DVec3 = DVec3::X;
+    const Y: DVec3 = DVec3::Y;
+    const Z: DVec3 = DVec3::Z;
+
+    #[test]
+    fn the_closed_forms_are_the_textbook_values() {
+        // Unit squares one apart: 0.19982; sharing an edge at right angles: 0.20004.
+        assert!((parallel_rectangles(1.0, 1.0, 1.0) - 0.19982).abs() < 1e-4, "{}", parallel_rectangles(1.0, 1.0, 1.0));
+        assert!((perpendicular_rectangles(1.0, 1.0, 1.0) - 0.20004).abs() < 1e-4, "{}", perpendicular_rectangles(1.0, 1.0, 1.0));
+    }
+
+    /// |sampled / closed form − 1| at n × n elements per surface, for both configurations.
+    fn errors(n: u32) -> (f64, f64) {
+        // Facing squares: the lower at z = 0 facing +z, the upper at z = 1 facing −z.
+        let lower = rectangle(DVec3::ZERO, X, Y, n, false);
+        let upper = rectangle(Z, X, Y, n, true);
+        let parallel = surface_to_surface(&lower, &upper, |_, _| 1.0) / parallel_rectangles(1.0, 1.0, 1.0) - 1.0;
+        // A floor (facing +z) and a wall (the x = 0 plane, facing +x) sharing the y axis edge.
+        let floor = rectangle(DVec3::ZERO, X, Y, n, false);
+        let wall = rectangle(DVec3::ZERO, Y, Z, n, false);
+        let perpendicular = surface_to_surface(&floor, &wall, |_, _| 1.0) / perpendicular_rectangles(1.0, 1.0, 1.0) - 1.0;
+        (parallel.abs(), perpendicular.abs())
+    }
+
+    #[test]
+    fn sampled_form_factors_converge_to_the_closed_forms() {
+        let coarse = errors(4);
+        let fine = errors(24);
+        eprintln!("relative error at 4² elements: {coarse:?}; at 24²: {fine:?}");
+        // Measured: 0.27 % and 3.6 % at 4², 0.0066 % and 0.91 % at 24² (bounds about 1.5 ×;
+        // the shared edge, where r → 0, converges slowest).
+        assert!(coarse.0 < 0.004 && coarse.1 < 0.055, "{coarse:?}");
+        assert!(fine.0 < 0.0001 && fine.1 < 0.014, "{fine:?}");
+        assert!(fine.0 < coarse.0 && fine.1 < coarse.1, "no convergence: {coarse:?} → {fine:?}");
+    }
+
+    #[test]
+    fn reciprocity_and_a_closed_box_sums_to_one() {
+        // A 1 × 2 floor and a 1 × 1 wall: A_floor F_fw = A_wall F_wf.
+        let floor = rectangle(DVec3::ZERO, X * 2.0, Y, 24, false);
+        let wall = rectangle(DVec3::ZERO, Y, Z, 24, false);
+        let (fw, wf) = (surface_to_surface(&floor, &wall, |_, _| 1.0), surface_to_surface(&wall, &floor, |_, _| 1.0));
+        assert!((2.0 * fw / wf - 1.0).abs() < 0.02, "A_f F_fw = {} against A_w F_wf = {wf}", 2.0 * fw);
+        // The unit cube's floor sees the five other faces (all facing inward): Σ F = 1.
+        let n = 16;
+        let faces = [
+            rectangle(Z, X, Y, n, true),
+            rectangle(DVec3::ZERO, Y, Z, n, false),
+            rectangle(X, Y, Z, n, true),
+            rectangle(DVec3::ZERO, X, Z, n, true),
+            rectangle(Y, X, Z, n, false),
+        ];
+        let bottom = rectangle(DVec3::ZERO, X, Y, n, false);
+        let total: f64 = faces.iter().map(|f| surface_to_surface(&bottom, f, |_, _| 1.0)).sum();
+        eprintln!("Σ F from the floor of a cube: {total:.4}");
+        // Measured 0.9896 at 16² (the four faces sharing an edge with the floor converge slowest).
+        assert!((total - 1.0).abs() < 0.015, "Σ F = {total}");
+    }
+}
