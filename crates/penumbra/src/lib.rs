@@ -14,6 +14,7 @@ pub mod none;
 pub mod params;
 pub mod planar_projection;
 pub mod projective_texture;
+pub mod radiosity;
 pub mod ray_traced;
 pub mod reference;
 pub mod registry;
