@@ -34,6 +34,24 @@ pub struct Baked {
 
 const NO_TRIANGLE: u32 = u32::MAX;
 
+/// Calls `inside(x, y)` for the grid cells of a `w` × `h` grid whose centres lie in triangle
+/// `p` (grid units): on its edges too when `edges`, strictly inside otherwise.
+fn rasterise(p: [Vec2; 3], w: u32, h: u32, edges: bool, mut inside: impl FnMut(u32, u32)) {
+    let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
+    if area.abs() <= 0.0 {
+        return;
+    }
+    let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+    for y in (lo.y.floor().max(0.0) as u32)..(hi.y.ceil() as u32).min(h) {
+        for x in (lo.x.floor().max(0.0) as u32)..(hi.x.ceil() as u32).min(w) {
+            let b = barycentrics(p, Vec2::new(x as f32 + 0.5, y as f32 + 0.5), area);
+            if b.iter().all(|&v| if edges { v >= 0.0 } else { v > 0.0 }) {
+                inside(x, y);
+            }
+        }
+    }
+}
+
 /// Rasterises every triangle's light-map coordinates at `n` × `n` points per texel: the
 /// (mesh, triangle) index covering each point, or NO_TRIANGLE.
 fn point_owners(atlas: &Atlas, n: u32) -> (Vec<u32>, Vec<(u32, u32)>) {
@@ -44,21 +62,7 @@ fn point_owners(atlas: &Atlas, n: u32) -> (Vec<u32>, Vec<(u32, u32)>) {
         for (t, uv) in mesh.iter().enumerate() {
             let id = triangles.len() as u32;
             triangles.push((m as u32, t as u32));
-            let p = uv.map(|c| c * n as f32);
-            let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
-            if area.abs() <= 0.0 {
-                continue;
-            }
-            let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
-            for y in (lo.y.floor().max(0.0) as u32)..(hi.y.ceil() as u32).min(h) {
-                for x in (lo.x.floor().max(0.0) as u32)..(hi.x.ceil() as u32).min(w) {
-                    let q = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                    let b = barycentrics(p, q, area);
-                    if b.iter().all(|&v| v >= 0.0) {
-                        owners[(y * w + x) as usize] = id;
-                    }
-                }
-            }
+            rasterise(uv.map(|c| c * n as f32), w, h, true, |x, y| owners[(y * w + x) as usize] = id);
         }
     }
     (owners, triangles)
@@ -71,27 +75,16 @@ fn barycentrics(p: [Vec2; 3], q: Vec2, area: f32) -> [f32; 3] {
     [1.0 - b1 - b2, b1, b2]
 }
 
-/// Texels whose centre lies in some chart, and of those how many lie in two or more.
+/// Texels whose centre lies in some chart, and of those how many lie in two or more (strictly
+/// inside: a texel centre on an edge two triangles share is no overlap).
 pub fn overlaps(atlas: &Atlas) -> (usize, usize) {
     let (w, h) = (atlas.width, atlas.height);
     let mut count = vec![0u8; (w * h) as usize];
-    for mesh in &atlas.uvs {
-        for p in mesh {
-            let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
-            if area.abs() <= 0.0 {
-                continue;
-            }
-            let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
-            for y in (lo.y.floor().max(0.0) as u32)..(hi.y.ceil() as u32).min(h) {
-                for x in (lo.x.floor().max(0.0) as u32)..(hi.x.ceil() as u32).min(w) {
-                    // Strictly inside: a texel centre on an edge two triangles share is no overlap.
-                    if barycentrics(*p, Vec2::new(x as f32 + 0.5, y as f32 + 0.5), area).iter().all(|&v| v > 0.0) {
-                        let c = &mut count[(y * w + x) as usize];
-                        *c = c.saturating_add(1);
-                    }
-                }
-            }
-        }
+    for p in atlas.uvs.iter().flatten() {
+        rasterise(*p, w, h, false, |x, y| {
+            let c = &mut count[(y * w + x) as usize];
+            *c = c.saturating_add(1);
+        });
     }
     (count.iter().filter(|&&c| c > 0).count(), count.iter().filter(|&&c| c > 1).count())
 }
