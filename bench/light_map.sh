@@ -8,12 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 frames=${1:-5}
 warmup=${2:-1}
-out=${OUT:-out/bench/light_map}
-mkdir -p "$out"
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
-cargo build --release --quiet -p penumbra-cli
-penumbra=target/release/penumbra
-[ -n "${CARGO_TARGET_DIR:-}" ] && penumbra="$CARGO_TARGET_DIR/release/penumbra"
+source bench/setup.sh
+bench_setup light_map
 
 echo "## The bake"
 echo

@@ -13,12 +13,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 frames=${1:-3}
 warmup=${2:-1}
-out=${OUT:-out/bench/ray_traced}
-mkdir -p "$out"
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
-cargo build --release --quiet -p penumbra-cli
-penumbra=target/release/penumbra
-[ -n "${CARGO_TARGET_DIR:-}" ] && penumbra="$CARGO_TARGET_DIR/release/penumbra"
+source bench/setup.sh
+bench_setup ray_traced
 
 echo "## Shadow rays per second"
 echo

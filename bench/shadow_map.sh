@@ -8,11 +8,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 frames=${1:-10}
 warmup=${2:-2}
-out=${OUT:-out/bench/shadow_map}
-mkdir -p "$out"
-cargo build --release --quiet -p penumbra-cli
-penumbra=target/release/penumbra
-[ -n "${CARGO_TARGET_DIR:-}" ] && penumbra="$CARGO_TARGET_DIR/release/penumbra"
+source bench/setup.sh
+bench_setup shadow_map
 
 # name|--set arguments ("" for the defaults)
 common=(

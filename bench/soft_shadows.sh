@@ -12,12 +12,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 frames=${1:-5}
 warmup=${2:-1}
-out=${OUT:-out/bench/soft_shadows}
-mkdir -p "$out"
-export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-$(mktemp -d)}
-cargo build --release --quiet -p penumbra-cli
-penumbra=target/release/penumbra
-[ -n "${CARGO_TARGET_DIR:-}" ] && penumbra="$CARGO_TARGET_DIR/release/penumbra"
+source bench/setup.sh
+bench_setup soft_shadows
 
 # name|technique|--set words|points per area light (0: not a point method)
 variants=(
