@@ -103,7 +103,8 @@ pub fn load(path: &Path, width: u32, height: u32, lights: usize) -> Option<Baked
     }
 }
 
-/// Writes `baked` to `path` (creating its folder); a failure is a warning, not an error.
+/// Writes `baked` to `path` (creating its folder), atomically; a failure is a warning, not an
+/// error.
 pub fn store(path: &Path, baked: &Baked) {
     let mut channels = Vec::new();
     for (l, (s, e)) in baked.visibility.iter().zip(&baked.irradiance).enumerate() {
@@ -112,11 +113,20 @@ pub fn store(path: &Path, baked: &Baked) {
             channels.push((format!("light{l}.E.{name}"), e.iter().map(|v| v[c]).collect()));
         }
     }
+    // Written beside and renamed into place, so a render reading the cache at the same time
+    // (parallel tests, two processes) never sees half a file.
+    static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let partial = path.with_extension(format!("{}-{n}.partial.exr", std::process::id()));
     let written = path
         .parent()
         .map_or(Ok(()), std::fs::create_dir_all)
         .map_err(|e| e.to_string())
-        .and_then(|_| crate::frame::images::write_exr(path, baked.width, baked.height, channels).map_err(|e| e.to_string()));
+        .and_then(|_| crate::frame::images::write_exr(&partial, baked.width, baked.height, channels).map_err(|e| e.to_string()))
+        .and_then(|_| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
     if let Err(e) = written {
         log::warn!("light_map: cannot write the bake cache {}: {e}", path.display());
     }
