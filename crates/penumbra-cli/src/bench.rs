@@ -179,7 +179,7 @@ fn gpu_rays(set: &penumbra_trace::bench::RaySet<'_>, seconds: f64) -> anyhow::Re
     let uploaded = batch.upload(&set.rays)?;
     gpu.wait_idle()?;
     let upload_ms = start.elapsed().as_secs_f64() * 1e3;
-    let answers = batch.occluded(&set.rays)?;
+    let answers = batch.occluded_uploaded(&uploaded)?;
     let cpu = set.reference.bvh.occluded_batch(&set.rays);
     let mismatches = answers.iter().zip(&cpu).filter(|(a, b)| a != b).count();
     let mut failure = None;

@@ -81,12 +81,13 @@ pub mod shaders {
     /// that weigh point visibilities (multi_point, layered_attenuation).
     pub const EMITTER_POINTS: &str = include_str!("common/emitter_points.wgsl");
 
-    /// The Rust constants the shared WGSL reads: the `LIGHT_*` kinds, π, and the sides of
-    /// the polygon that stands in for a disk light.
+    /// The Rust constants the shared WGSL reads: the `LIGHT_*` kinds, π, the sides of the
+    /// polygon that stands in for a disk light, and `surface_on_plane`'s tolerance.
     pub fn shared_constants() -> String {
         let mut values: Vec<(&str, Value)> = LightCode::ALL.iter().map(|&c| (c.wgsl_name(), Value::U32(c as u32))).collect();
         values.push(("PI", Value::F32(std::f32::consts::PI)));
         values.push(("DISK_SEGMENTS", Value::U32(penumbra_scene::radiometry::DISK_SEGMENTS as u32)));
+        values.push(("PLANE_TOLERANCE", Value::F32(crate::frame::PLANE_TOLERANCE)));
         wgsl::constants(&values)
     }
 

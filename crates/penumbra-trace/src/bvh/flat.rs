@@ -52,10 +52,6 @@ impl FlatBvh {
     /// never rejects a ray the watertight triangle test accepts.
     pub const ROBUST_FAR: f32 = super::traverse::ROBUST_FAR;
 
-    /// Bytes of the three arrays.
-    pub fn bytes(&self) -> usize {
-        self.nodes.len() * std::mem::size_of::<FlatNode>() + self.packs.len() * (144 + 16)
-    }
 }
 
 impl Bvh {

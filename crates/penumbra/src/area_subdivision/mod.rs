@@ -21,7 +21,6 @@ use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
-use penumbra_gpu::wgsl::{Value, constants};
 use penumbra_trace::{PrimRef, ReferenceScene};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -44,14 +43,9 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     construct: |_, setup| Ok(Box::new(AreaSubdivision::new(setup)?)),
 };
 
-/// A fragment is on its receiver when the G-buffer point is this close to the receiver's
-/// plane, relative to its largest coordinate (2⁻¹⁵: a few hundred ulps of the interpolated
-/// position, far below any two surfaces of one mesh).
-const PLANE_TOLERANCE: f32 = 1.0 / 32768.0;
 
 fn source() -> String {
-    let own = constants(&[("PLANE_TOLERANCE", Value::F32(PLANE_TOLERANCE))]);
-    crate::shaders::screen_space_source(&[own.as_str(), include_str!("polygons.wgsl")].join("\n"))
+    crate::shaders::screen_space_source(include_str!("polygons.wgsl"))
 }
 
 /// `Receiver` in polygons.wgsl.

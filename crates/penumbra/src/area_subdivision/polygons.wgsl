@@ -1,7 +1,7 @@
 // area_subdivision's per-frame passes: the shadow polygons (and their outlines, for the debug
 // AOV), world-space triangles on their receivers' planes, drawn from the camera. A fragment
 // counts only where the frame's own surface at that pixel is its receiver: the same mesh,
-// and the G-buffer point on the receiver's plane to within PLANE_TOLERANCE of its coordinates
+// and the G-buffer point on the receiver's plane (surface_on_plane)
 // (the depth test, in world space: the polygons' vertices are not the mesh's, so their
 // rasterised depth would not equal the G-buffer's).
 
@@ -31,7 +31,7 @@ fn on_receiver(v: PolygonVertex) -> bool {
     let pixel = vec2<u32>(v.clip.xy);
     let surface = load_surface(pixel);
     let r = receivers[v.receiver];
-    if !surface_on_plane(surface, pixel, r.mesh, r.plane, PLANE_TOLERANCE) {
+    if !surface_on_plane(surface, pixel, r.mesh, r.plane) {
         return false;
     }
     // The camera sees the receiver's side away from the light (its plane normal points to the

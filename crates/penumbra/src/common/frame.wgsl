@@ -69,14 +69,14 @@ fn load_mesh(pixel: vec2<u32>) -> u32 {
 }
 
 // Whether the frame's surface at `pixel` is a triangle of `mesh` on `plane` (unit normal and
-// offset: dot(plane.xyz, p) + plane.w = 0), to within `tolerance` of its largest coordinate:
+// offset: dot(plane.xyz, p) + plane.w = 0), to within PLANE_TOLERANCE of its largest coordinate:
 // the world-space depth test of passes that draw geometry other than the G-buffer's own
 // vertices onto it (area_subdivision's polygons, light_map's unwelded triangles).
-fn surface_on_plane(surface: Surface, pixel: vec2<u32>, mesh: u32, plane: vec4<f32>, tolerance: f32) -> bool {
+fn surface_on_plane(surface: Surface, pixel: vec2<u32>, mesh: u32, plane: vec4<f32>) -> bool {
     if !surface.valid || load_mesh(pixel) != mesh {
         return false;
     }
     let p = surface.ws_position;
     let scale = max(max(abs(p.x), abs(p.y)), max(abs(p.z), 1e-3));
-    return abs(dot(plane.xyz, p) + plane.w) <= tolerance * scale;
+    return abs(dot(plane.xyz, p) + plane.w) <= PLANE_TOLERANCE * scale;
 }

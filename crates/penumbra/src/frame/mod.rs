@@ -34,6 +34,11 @@ use std::cell::OnceCell;
 
 pub const GBUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+
+/// `surface_on_plane` (common/frame.wgsl): a G-buffer point lies on a plane when it is this
+/// close to it relative to its largest coordinate (2⁻¹⁵: a few hundred ulps of the
+/// interpolated position, far below any two surfaces of one mesh).
+pub const PLANE_TOLERANCE: f32 = 1.0 / 32768.0;
 pub const RADIANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 /// `Frame` in common/frame_uniform.wgsl.

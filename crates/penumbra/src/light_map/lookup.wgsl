@@ -44,7 +44,7 @@ fn bilinear(uv: vec2<f32>) -> f32 {
 @fragment
 fn fs_map(v: MapVertex) -> @location(0) vec4<f32> {
     let pixel = vec2<u32>(v.clip.xy);
-    if !surface_on_plane(load_surface(pixel), pixel, v.mesh, v.plane, PLANE_TOLERANCE) {
+    if !surface_on_plane(load_surface(pixel), pixel, v.mesh, v.plane) {
         discard;
     }
     return vec4<f32>(bilinear(v.uv), 0.0, 0.0, 0.0);
@@ -56,7 +56,7 @@ fn fs_map(v: MapVertex) -> @location(0) vec4<f32> {
 fn fs_density(v: MapVertex) -> @location(0) vec4<f32> {
     let density = sqrt(length(dpdx(v.uv)) * length(dpdy(v.uv)));
     let pixel = vec2<u32>(v.clip.xy);
-    if !surface_on_plane(load_surface(pixel), pixel, v.mesh, v.plane, PLANE_TOLERANCE) {
+    if !surface_on_plane(load_surface(pixel), pixel, v.mesh, v.plane) {
         discard;
     }
     return vec4<f32>(density, 0.0, 0.0, 0.0);

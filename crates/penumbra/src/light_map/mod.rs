@@ -1,6 +1,6 @@
 //! Technique `light_map`: shadows baked for static scenes. When the technique is built, every
-//! surface of the scene gets light-map coordinates (atlas.rs: xatlas charts at
-//! `texels_per_metre`, capped at `max_size`) and every texel S_l per light from the
+//! surface of the scene gets light-map coordinates (atlas.rs: the file's own
+//! `TEXCOORD_1`, or one chart per triangle at `texels_per_metre`, capped at `max_size`) and every texel S_l per light from the
 //! reference's own estimator at `supersample` points (bake.rs), dilated into the charts'
 //! padding; per frame the scene's triangles are drawn with those coordinates onto the frame's
 //! surfaces and S_l is one bilinear lookup (lookup.wgsl), the cost of a texture fetch.
@@ -21,13 +21,12 @@ use crate::Error;
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
-use penumbra_gpu::wgsl::{Value, constants};
 use penumbra_trace::{ReferenceScene, ReferenceSettings};
 use std::time::Instant;
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "light_map",
-    description: "Light maps: S_l baked per texel over xatlas charts by the reference's estimator, once per static scene; per frame one bilinear lookup",
+    description: "Light maps: S_l baked per texel (over the file's TEXCOORD_1 or generated charts) by the reference's estimator, once per static scene; per frame one bilinear lookup",
     params: &[
         ParamDesc { key: "texels_per_metre", kind: ParamKind::Float { min: 0.1, max: 4096.0 }, default: "32", doc: "light-map texel density on every surface" },
         ParamDesc { key: "max_size", kind: ParamKind::Int { min: 64, max: crate::technique::MAX_TEXTURE_TEXELS as i64 }, default: "4096", doc: "the atlas's largest side in texels; a denser atlas is baked at the density that fits" },
@@ -60,12 +59,9 @@ fn applies(key: &str, _: &Params, scene: &penumbra_scene::Scene) -> bool {
     key != "light_samples" || scene.lights.iter().any(|l| !l.is_punctual())
 }
 
-/// surface_on_plane's tolerance (area_subdivision's).
-const PLANE_TOLERANCE: f32 = 1.0 / 32768.0;
 
 fn source() -> String {
-    let own = constants(&[("PLANE_TOLERANCE", Value::F32(PLANE_TOLERANCE))]);
-    crate::shaders::screen_space_source(&[own.as_str(), include_str!("lookup.wgsl")].join("\n"))
+    crate::shaders::screen_space_source(include_str!("lookup.wgsl"))
 }
 
 /// A triangle corner as lookup.wgsl's vs_map reads it.

@@ -106,9 +106,13 @@ impl<'g> RayBatch<'g> {
 
     /// Whether each ray is occluded; an error if a walk ran out of stack.
     pub fn occluded(&self, rays: &[Ray]) -> Result<Vec<bool>, Error> {
-        let uploaded = self.upload(rays)?;
+        self.occluded_uploaded(&self.upload(rays)?)
+    }
+
+    /// [`RayBatch::occluded`] for rays already on the device.
+    pub fn occluded_uploaded(&self, uploaded: &UploadedRays) -> Result<Vec<bool>, Error> {
         self.gpu.queue.write_buffer(&self.bvh.info, 4, bytemuck::bytes_of(&0u32));
-        self.gpu.scoped(|| self.trace(&uploaded))??;
+        self.gpu.scoped(|| self.trace(uploaded))??;
         let answers = read_words(self.gpu, &uploaded.answers)?;
         let info = read_words(self.gpu, &self.bvh.info)?;
         if info[1] != 0 {
@@ -118,7 +122,7 @@ impl<'g> RayBatch<'g> {
                 self.bvh.stack_entries
             )));
         }
-        Ok(answers[..rays.len()].iter().map(|&a| a != 0).collect())
+        Ok(answers[..uploaded.count as usize].iter().map(|&a| a != 0).collect())
     }
 }
 

@@ -49,11 +49,12 @@ fn offset_epsilon(p: vec3<f32>) -> f32 {
     return max(OFFSET_RELATIVE * max(max(a.x, a.y), a.z), trace.offset_floor);
 }
 
-// Whether the segment from `origin` to just before `ray_end` (RayOffset::segment) is blocked.
-fn blocked(origin: vec3<f32>, ray_end: vec3<f32>) -> bool {
+// Whether the segment from `origin` to just before `ray_end` (RayOffset::segment) is blocked
+// by anything but mesh `skip_mesh` (NO_MESH: by anything).
+fn blocked(origin: vec3<f32>, ray_end: vec3<f32>, skip_mesh: u32) -> bool {
     let direction = ray_end - origin;
     let t_max = 1.0 - offset_epsilon(ray_end) / sqrt(dot(direction, direction));
-    return t_max > 0.0 && occluded(origin, direction, t_max, trace.own_mesh);
+    return t_max > 0.0 && occluded(origin, direction, t_max, skip_mesh);
 }
 
 // glam's normalize_or_zero.
@@ -214,7 +215,7 @@ fn area_visibility(p: vec3<f32>, n: vec3<f32>, origin: vec3<f32>, pixel_index: u
         let k = cos_receiver * abs(dot(s.normal, to_q)) / (r2 * r2);
         counted++;
         unshadowed += k;
-        if !blocked(origin, s.ray_end) {
+        if !blocked(origin, s.ray_end, trace.own_mesh) {
             unoccluded++;
             shadowed += k;
         }
@@ -247,7 +248,7 @@ fn cs_trace(@builtin(global_invocation_id) id: vec3<u32>) {
                 s = select(0.0, 1.0, dot(n, to_light) > 0.0 && !occluded(origin, to_light, trace.infinity, NO_MESH));
             }
             case TRACE_POSITIONAL: {
-                let lit = dot(n, trace.center - p) > 0.0 && !blocked_by_any(origin, trace.center);
+                let lit = dot(n, trace.center - p) > 0.0 && !blocked(origin, trace.center, NO_MESH);
                 s = select(0.0, 1.0, lit);
             }
             default: {
@@ -256,11 +257,4 @@ fn cs_trace(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     textureStore(out_visibility, id.xy, vec4<f32>(s, 0.0, 0.0, 0.0));
-}
-
-// `blocked` for punctual lights, whose rays ignore no mesh.
-fn blocked_by_any(origin: vec3<f32>, ray_end: vec3<f32>) -> bool {
-    let direction = ray_end - origin;
-    let t_max = 1.0 - offset_epsilon(ray_end) / sqrt(dot(direction, direction));
-    return t_max > 0.0 && occluded(origin, direction, t_max, NO_MESH);
 }
