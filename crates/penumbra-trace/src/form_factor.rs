@@ -40,6 +40,53 @@ pub fn point_to_element(x: DVec3, n: DVec3, source: &Element) -> f64 {
     source.area * cos_x * cos_j / (std::f64::consts::PI * r2 + source.area)
 }
 
+/// The most corners [`point_to_polygon`] takes.
+pub const MAX_POLYGON_CORNERS: usize = 8;
+
+/// F(dA_x → polygon) exactly, unoccluded, by Lambert's contour integral (as in Baum, Rushmeier
+/// & Winget 89): (1 / 2π) Σ_edges γ_k n · (R_k × R_k+1) / |R_k × R_k+1|, R the unit directions
+/// from x to the polygon's corners and γ_k the angle between two of them, after clipping the
+/// polygon to the half-space above x's tangent plane. Unlike the disk approximation it is exact
+/// at any distance, where a receiver touches its source's edge included. 0 where the polygon
+/// (planar, wound about `source_normal`, the side it emits from) faces away from x. Polygons
+/// of up to [`MAX_POLYGON_CORNERS`] corners (clipping adds at most one).
+pub fn point_to_polygon(x: DVec3, n: DVec3, polygon: &[DVec3], source_normal: DVec3) -> f64 {
+    assert!(polygon.len() <= MAX_POLYGON_CORNERS, "point_to_polygon takes polygons of up to {MAX_POLYGON_CORNERS} corners");
+    if polygon.len() < 3 || source_normal.dot(x - polygon[0]) <= 0.0 {
+        return 0.0;
+    }
+    // Sutherland–Hodgman against the one plane n · (p − x) ≥ 0, on the stack: this runs once
+    // per receiver and source, in the solver's inner loop.
+    let mut clipped = [DVec3::ZERO; MAX_POLYGON_CORNERS + 1];
+    let mut count = 0;
+    for (k, &p) in polygon.iter().enumerate() {
+        let q = polygon[(k + 1) % polygon.len()];
+        let (dp, dq) = (n.dot(p - x), n.dot(q - x));
+        if dp >= 0.0 {
+            clipped[count] = p;
+            count += 1;
+        }
+        if (dp >= 0.0) != (dq >= 0.0) {
+            clipped[count] = p + (q - p) * (dp / (dp - dq));
+            count += 1;
+        }
+    }
+    if count < 3 {
+        return 0.0;
+    }
+    let clipped = &clipped[..count];
+    let mut sum = 0.0;
+    for (k, &p) in clipped.iter().enumerate() {
+        let (a, b) = ((p - x).normalize_or_zero(), (clipped[(k + 1) % clipped.len()] - x).normalize_or_zero());
+        let c = a.cross(b);
+        let length = c.length();
+        if length > 0.0 {
+            sum += length.atan2(a.dot(b)) * n.dot(c) / length;
+        }
+    }
+    (sum / (2.0 * std::f64::consts::PI)).abs()
+}
+
 /// F from the surface `receiver` (its elements, used as area-weighted points) to the surface
 /// `source`, each pair weighted by `visible(receiver point, source centre)` ∈ [0, 1].
 pub fn surface_to_surface(receiver: &[Element], source: &[Element], visible: impl Fn(DVec3, DVec3) -> f64) -> f64 {
@@ -141,6 +188,44 @@ mod tests {
         assert!(coarse.0 < 0.004 && coarse.1 < 0.055, "{coarse:?}");
         assert!(fine.0 < 0.0001 && fine.1 < 0.014, "{fine:?}");
         assert!(fine.0 < coarse.0 && fine.1 < coarse.1, "no convergence: {coarse:?} → {fine:?}");
+    }
+
+    /// The exact point-to-polygon form factor against the differential-area-to-rectangle closed
+    /// form (Howell B-3: a point on the normal through one corner of an a × b rectangle at
+    /// distance c), and over a closed cube (Σ F = 1 from any inside point, the faces beside the
+    /// point's own face included, where the disk approximation is at its worst).
+    #[test]
+    fn the_polygon_form_factor_is_exact() {
+        let corner = |a: f64, b: f64, c: f64| {
+            let (x, y) = (a / c, b / c);
+            (x / (1.0 + x * x).sqrt() * (y / (1.0 + x * x).sqrt()).atan() + y / (1.0 + y * y).sqrt() * (x / (1.0 + y * y).sqrt()).atan()) / (2.0 * std::f64::consts::PI)
+        };
+        for (a, b, c) in [(1.0, 1.0, 1.0), (0.3, 2.0, 0.5), (5.0, 0.1, 0.01)] {
+            let rect = [DVec3::new(0.0, 0.0, c), DVec3::new(0.0, b, c), DVec3::new(a, b, c), DVec3::new(a, 0.0, c)];
+            let f = point_to_polygon(DVec3::ZERO, Z, &rect, -Z);
+            assert!((f - corner(a, b, c)).abs() < 1e-12, "{a} × {b} at {c}: {f} against {}", corner(a, b, c));
+            assert_eq!(point_to_polygon(DVec3::ZERO, Z, &rect, Z), 0.0, "seen from behind");
+        }
+        // The unit cube's six inward faces from a point on its floor (the floor itself gives 0).
+        let faces: [[DVec3; 4]; 6] = [
+            [DVec3::ZERO, Y, X + Y, X],
+            [Z, Z + X, Z + X + Y, Z + Y],
+            [DVec3::ZERO, Z, Y + Z, Y],
+            [X, X + Y, X + Y + Z, X + Z],
+            [DVec3::ZERO, X, X + Z, Z],
+            [Y, Y + Z, X + Y + Z, X + Y],
+        ];
+        let normals = [Z, -Z, X, -X, Y, -Y];
+        for x in [DVec3::new(0.5, 0.5, 0.0), DVec3::new(0.01, 0.3, 0.0), DVec3::new(1e-9, 1e-9, 0.0)] {
+            let total: f64 = faces.iter().zip(normals).map(|(f, normal)| point_to_polygon(x, Z, f, normal)).sum();
+            assert!((total - 1.0).abs() < 1e-9, "Σ F from {x} = {total}");
+        }
+        // A wall that straddles the receiver's horizon is clipped there: a vertical square
+        // centred on the horizon gives exactly what its upper half gives.
+        let straddling = [DVec3::new(1.0, -0.5, -0.5), DVec3::new(1.0, 0.5, -0.5), DVec3::new(1.0, 0.5, 0.5), DVec3::new(1.0, -0.5, 0.5)];
+        let upper = [DVec3::new(1.0, -0.5, 0.0), DVec3::new(1.0, 0.5, 0.0), DVec3::new(1.0, 0.5, 0.5), DVec3::new(1.0, -0.5, 0.5)];
+        let (f, g) = (point_to_polygon(DVec3::ZERO, Z, &straddling, -X), point_to_polygon(DVec3::ZERO, Z, &upper, -X));
+        assert!(f > 0.0 && (f - g).abs() < 1e-12, "{f} against {g}");
     }
 
     #[test]

@@ -356,6 +356,11 @@ fn light_map_within_bounds() {
 }
 
 #[test]
+fn radiosity_within_bounds() {
+    check("radiosity");
+}
+
+#[test]
 fn every_technique_but_the_reference_and_none_has_rows() {
     let rows = parse(TABLE, TABLE_NAME);
     let missing: Vec<&str> =

@@ -49,3 +49,19 @@ fn bounces_need_the_gbuffer_points() {
     assert!(error.contains("points=gbuffer"), "{error}");
     assert!(desc.parse(&common::sets(&[("bounces", "2")])).is_ok());
 }
+
+/// `bounces=0` (the default) is the direct-only reference it always was: setting it changes
+/// no bit of any output.
+#[test]
+fn zero_bounces_is_the_direct_reference_bit_for_bit() {
+    let gpu = GpuContext::new().unwrap();
+    let scene = penumbra_scene::builtin::by_name("cornell").unwrap();
+    let r = renderer(&gpu, &scene, Frame::square(24, 5));
+    let (default, zero) = (render_on(&r, "reference", &[]), render_on(&r, "reference", &[("bounces", "0"), ("bounce_samples", "64")]));
+    let bits = |images: &penumbra::FrameImages| {
+        let radiance: Vec<u32> = images.radiance.iter().flat_map(|l| l.to_array()).map(f32::to_bits).collect();
+        let visibility: Vec<u32> = images.visibility.iter().flatten().map(|s| s.to_bits()).collect();
+        (radiance, visibility)
+    };
+    assert!(bits(&default) == bits(&zero), "bounces=0 changed the reference");
+}
