@@ -48,22 +48,23 @@ report, none = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 errors = {}
 for t in report["techniques"]:
     p = {e["key"]: e["value"] for e in t["params"]}
-    image = t["metrics"]["image"]
-    errors[(p["form_factors"], p["subdivide"], p["element_area"])] = (image["flip_mean"], image["psnr_linear_db"])
+    image, s_l = t["metrics"]["image"], t["metrics"]["visibility"]["per_light"][0]
+    errors[(p["form_factors"], p["subdivide"], p["element_area"])] = (image["flip_mean"], image["psnr_linear_db"], s_l["rmse"])
 none_ms = none["frame"]["median_ms"]
 print(f"## radiosity on cornell, {none['device']}\n")
+print("S_l RMSE is against the direct reference's S_l (the shadow edges); FLIP and PSNR are the radiance's.\n")
 print("Cost of building the solution (ms, wall clock, 2 cores) and the radiance error against `reference bounces=8` (128², 512 paths a pixel):\n")
-print("| form factors | subdivide | element_area m² | patches | elements | vertices | shots | mesh + direct | subdivide | FF set-up | solve | FLIP | PSNR dB | frame × none |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+print("| form factors | subdivide | element_area m² | patches | elements | vertices | shots | mesh + direct | subdivide | FF set-up | solve | FLIP | PSNR dB | S_l RMSE | frame × none |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for entry in sys.argv[3:]:
     ff, sub, area, path, log = entry.split("|")
     r = json.load(open(path))
     built = {b["label"]: b["milliseconds"] for b in r.get("build", [])}
     m = re.search(r"radiosity: (\d+) patches, (\d+) elements, (\d+) vertices; (\d+) shots", open(log).read())
     patches, elements, vertices, shots = m.groups() if m else ("?",) * 4
-    flip, psnr = errors.get((ff, sub, area), (float("nan"), float("nan")))
+    flip, psnr, rmse = errors.get((ff, sub, area), (float("nan"),) * 3)
     stage = lambda k: built.get(f"radiosity/{k}", float("nan"))
     print(f"| {ff} | {sub} | {area} | {patches} | {elements} | {vertices} | {shots} | {stage('mesh_direct'):.0f} | {stage('subdivide'):.0f} | "
-          f"{stage('form_factor_setup'):.0f} | {stage('solve'):.0f} | {flip:.4f} | {psnr:.1f} | {r['frame']['median_ms'] / none_ms:.2f} |")
+          f"{stage('form_factor_setup'):.0f} | {stage('solve'):.0f} | {flip:.4f} | {psnr:.1f} | {rmse:.4f} | {r['frame']['median_ms'] / none_ms:.2f} |")
 print(f"\nThe `none` frame at {none['width']}x{none['height']}: {none_ms:.1f} ms (median of {none['frames']}).")
 PY
