@@ -15,6 +15,7 @@ mod subdivide;
 
 pub use subdivide::{Coverage, Receiver, Setup, Source, subdivide};
 
+use crate::frame::{SurfacePass, surface_pipeline};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::{Error, cancel};
 use bytemuck::{Pod, Zeroable};
@@ -241,8 +242,6 @@ impl AreaSubdivision {
             setup_ms.push((format!("area_subdivision/subdivide/light{l}"), ms));
             lights.push(upload(device, &layout, &receivers, light.emitter_mesh().is_some()));
         }
-        let b = setup.bindings;
-        let pipeline_layout = layout::pipeline_layout(device, "area_subdivision", &[Some(&b.frame_layout), None, Some(&layout)]);
         let module = penumbra_gpu::shader_module(device, "area_subdivision/polygons", &source());
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32];
         let buffers = [Some(wgpu::VertexBufferLayout {
@@ -250,19 +249,9 @@ impl AreaSubdivision {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &attributes,
         })];
-        let pipeline = |label: &str, fs: &str, topology: wgpu::PrimitiveTopology| {
-            let targets = [Some(wgpu::ColorTargetState { format: crate::frame::VISIBILITY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_polygon"), compilation_options: Default::default(), buffers: &buffers },
-                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets: &targets }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let pipeline = |label: &str, fragment: &str, topology: wgpu::PrimitiveTopology| {
+            let format = crate::frame::VISIBILITY_FORMAT;
+            surface_pipeline(setup, &SurfacePass { label, module: &module, vertex: "vs_polygon", fragment, buffers: &buffers, topology, format, technique_layout: &layout })
         };
         use wgpu::PrimitiveTopology::{LineList, TriangleList};
         Ok(AreaSubdivision {

@@ -91,6 +91,38 @@ pub fn visibility_pipeline(
     )
 }
 
+/// A pass that draws a technique's own triangles (or lines) onto the frame's surfaces: its
+/// fragments keep only the pixels whose G-buffer surface they lie on (`surface_on_plane` in
+/// frame.wgsl), so it has no depth buffer and culls nothing. Groups 0 (frame) and 2 (the
+/// technique's); area_subdivision's shadow polygons, light_map's charts and radiosity's elements.
+pub struct SurfacePass<'a> {
+    pub label: &'a str,
+    pub module: &'a wgpu::ShaderModule,
+    pub vertex: &'a str,
+    pub fragment: &'a str,
+    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub topology: wgpu::PrimitiveTopology,
+    pub format: wgpu::TextureFormat,
+    pub technique_layout: &'a wgpu::BindGroupLayout,
+}
+
+pub fn surface_pipeline(setup: &FrameResources<'_>, pass: &SurfacePass<'_>) -> wgpu::RenderPipeline {
+    let device = &setup.gpu.device;
+    let layout = pipeline_layout(device, pass.label, &[Some(&setup.bindings.frame_layout), None, Some(pass.technique_layout)]);
+    let targets = [Some(wgpu::ColorTargetState { format: pass.format, blend: None, write_mask: wgpu::ColorWrites::ALL })];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(pass.label),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState { module: pass.module, entry_point: Some(pass.vertex), compilation_options: Default::default(), buffers: pass.buffers },
+        primitive: wgpu::PrimitiveState { topology: pass.topology, cull_mode: None, ..Default::default() },
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState { module: pass.module, entry_point: Some(pass.fragment), compilation_options: Default::default(), targets: &targets }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// The pipeline layout of a technique pass with the frame's groups 0 and 1 and its own group 2.
 pub fn technique_pipeline_layout(setup: &FrameResources<'_>, label: &str, technique_layout: &wgpu::BindGroupLayout) -> wgpu::PipelineLayout {
     let b = setup.bindings;

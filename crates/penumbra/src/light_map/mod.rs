@@ -16,6 +16,7 @@ pub use atlas::{Atlas, PADDING, atlas, from_file};
 pub use bake::{Baked, bake, coverage};
 
 use crate::params::{ParamDesc, ParamKind, Params};
+use crate::frame::{SurfacePass, surface_pipeline};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
@@ -192,24 +193,13 @@ impl LightMap {
                 layout::bind_group(device, "light_map group 2", &group_layout, &[wgpu::BindingResource::TextureView(&view), uniform.as_entire_binding()])
             })
             .collect();
-        let b = setup.bindings;
-        let pipeline_layout = layout::pipeline_layout(device, "light_map", &[Some(&b.frame_layout), None, Some(&group_layout)]);
         let module = penumbra_gpu::shader_module(device, "light_map/lookup", &source());
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32x4, 3 => Uint32];
         let buffers = [Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<MapVertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })];
-        let targets = [Some(wgpu::ColorTargetState { format: crate::frame::VISIBILITY_FORMAT, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-        let pipeline = |fs: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("light_map lookup"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_map"), compilation_options: Default::default(), buffers: &buffers },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets: &targets }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let pipeline = |fragment: &str| {
+            let format = crate::frame::VISIBILITY_FORMAT;
+            let pass = SurfacePass { label: "light_map lookup", module: &module, vertex: "vs_map", fragment, buffers: &buffers, topology: wgpu::PrimitiveTopology::TriangleList, format, technique_layout: &group_layout };
+            surface_pipeline(setup, &pass)
         };
         let covered = coverage(&atlas);
         let (w, h) = (atlas.width as usize, atlas.height as usize);

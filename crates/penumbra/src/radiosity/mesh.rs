@@ -29,6 +29,8 @@ pub struct Vertex {
     /// beside it and would see that wall edge-on (F = 0), when every point a hair away sees it
     /// as half its hemisphere; inside a surface the move changes nothing measurable.
     pub ws_receiver: DVec3,
+    /// The scene triangle it was made on (for the terminator's shadow point).
+    pub owner: PrimRef,
     /// Unit shading normal (the mesh's, interpolated along the edges it was split from).
     pub ws_normal: Vec3,
     /// The scene mesh it lies on (its material's albedo).
@@ -79,6 +81,18 @@ fn levels(area: f64, most: f64) -> u32 {
     if area <= most { 0 } else { ((area / most).log(4.0).ceil() as u32).max(1) }
 }
 
+/// The barycentric coordinates of `p` in triangle `t` (p in its plane).
+pub fn barycentric(t: [DVec3; 3], p: DVec3) -> [f32; 3] {
+    let (e1, e2, d) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let (d11, d12, d22, d1, d2) = (e1.dot(e1), e1.dot(e2), e2.dot(e2), d.dot(e1), d.dot(e2));
+    let det = d11 * d22 - d12 * d12;
+    if det == 0.0 {
+        return [1.0, 0.0, 0.0];
+    }
+    let (b1, b2) = ((d22 * d1 - d12 * d2) / det, (d11 * d2 - d12 * d1) / det);
+    [(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32]
+}
+
 /// `point` moved a thousandth of the way to `target` ([`Vertex::ws_receiver`]).
 fn toward(point: DVec3, target: DVec3) -> DVec3 {
     point + (target - point) * 1e-3
@@ -119,11 +133,11 @@ impl RadiosityMesh {
                 // Welds corners by position and normal bits: a mesh that repeats a vertex per
                 // triangle still gets one continuous surface, a crease (two normals) stays two.
                 let mut welded: HashMap<([u32; 3], [u32; 3]), u32> = HashMap::new();
-                let mut vertex = |out: &mut RadiosityMesh, i: u32, centroid: DVec3| {
+                let mut vertex = |out: &mut RadiosityMesh, i: u32, centroid: DVec3, owner: PrimRef| {
                     let (p, n) = (mesh.ws_positions[i as usize], side * mesh.ws_normals[i as usize]);
                     let key = (p.to_array().map(f32::to_bits), n.to_array().map(f32::to_bits));
                     *welded.entry(key).or_insert_with(|| {
-                        out.vertices.push(Vertex { ws_position: p.as_dvec3(), ws_receiver: toward(p.as_dvec3(), centroid), ws_normal: n, mesh: m as u32 });
+                        out.vertices.push(Vertex { ws_position: p.as_dvec3(), ws_receiver: toward(p.as_dvec3(), centroid), owner, ws_normal: n, mesh: m as u32 });
                         out.vertices.len() as u32 - 1
                     })
                 };
@@ -134,16 +148,16 @@ impl RadiosityMesh {
                         continue;
                     }
                     let centroid = tri.iter().map(|&i| mesh.ws_positions[i as usize].as_dvec3()).sum::<DVec3>() / 3.0;
-                    let mut corners = tri.map(|i| vertex(&mut out, i, centroid));
+                    let owner = PrimRef { mesh: m as u32, triangle: t as u32 };
+                    let mut corners = tri.map(|i| vertex(&mut out, i, centroid, owner));
                     if back {
                         corners.swap(1, 2);
                     }
-                    let owner = PrimRef { mesh: m as u32, triangle: t as u32 };
-                    for patch in out.split_levels(corners, levels(area, patch_area)) {
+                    for patch in out.split_levels(corners, levels(area, patch_area), owner) {
                         let index = out.patches.len() as u32;
                         out.patches.push(Patch { triangle: patch, disk: out.disk(patch), mesh: m as u32 });
                         let element_levels = levels(out.disk(patch).area, element_area);
-                        for vertices in out.split_levels(patch, element_levels) {
+                        for vertices in out.split_levels(patch, element_levels, owner) {
                             out.elements.push(Element { vertices, patch: index, owner, level: 0, two_sided });
                         }
                     }
@@ -154,8 +168,8 @@ impl RadiosityMesh {
     }
 
     /// The vertex halfway between `a` and `b`, made once for both triangles beside the edge.
-    /// `centroid` is the triangle being split's.
-    fn midpoint(&mut self, a: u32, b: u32, centroid: DVec3) -> u32 {
+    /// `centroid` is the triangle being split's, `owner` the scene triangle it lies on.
+    fn midpoint(&mut self, a: u32, b: u32, centroid: DVec3, owner: PrimRef) -> u32 {
         let key = (a.min(b), a.max(b));
         if let Some(&m) = self.midpoints.get(&key) {
             return m;
@@ -163,23 +177,23 @@ impl RadiosityMesh {
         let (va, vb) = (self.vertices[key.0 as usize], self.vertices[key.1 as usize]);
         let normal = (va.ws_normal + vb.ws_normal).normalize_or(va.ws_normal);
         let ws_position = (va.ws_position + vb.ws_position) / 2.0;
-        self.vertices.push(Vertex { ws_position, ws_receiver: toward(ws_position, centroid), ws_normal: normal, mesh: va.mesh });
+        self.vertices.push(Vertex { ws_position, ws_receiver: toward(ws_position, centroid), owner, ws_normal: normal, mesh: va.mesh });
         let m = self.vertices.len() as u32 - 1;
         self.midpoints.insert(key, m);
         m
     }
 
     /// The four midpoint pieces of a triangle, wound as it is.
-    fn quarters(&mut self, [a, b, c]: [u32; 3]) -> [[u32; 3]; 4] {
+    fn quarters(&mut self, [a, b, c]: [u32; 3], owner: PrimRef) -> [[u32; 3]; 4] {
         let centroid = self.disk([a, b, c]).ws_center;
-        let (ab, bc, ca) = (self.midpoint(a, b, centroid), self.midpoint(b, c, centroid), self.midpoint(c, a, centroid));
+        let (ab, bc, ca) = (self.midpoint(a, b, centroid, owner), self.midpoint(b, c, centroid, owner), self.midpoint(c, a, centroid, owner));
         [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
     }
 
-    fn split_levels(&mut self, triangle: [u32; 3], levels: u32) -> Vec<[u32; 3]> {
+    fn split_levels(&mut self, triangle: [u32; 3], levels: u32, owner: PrimRef) -> Vec<[u32; 3]> {
         let mut pieces = vec![triangle];
         for _ in 0..levels {
-            pieces = pieces.into_iter().flat_map(|t| self.quarters(t)).collect();
+            pieces = pieces.into_iter().flat_map(|t| self.quarters(t, owner)).collect();
         }
         pieces
     }
@@ -188,7 +202,7 @@ impl RadiosityMesh {
     /// appended), returning the new elements' indices.
     pub fn split(&mut self, e: usize) -> [usize; 4] {
         let element = self.elements[e];
-        let [first, rest @ ..] = self.quarters(element.vertices);
+        let [first, rest @ ..] = self.quarters(element.vertices, element.owner);
         let child = |vertices| Element { vertices, level: element.level + 1, ..element };
         self.elements[e] = child(first);
         let start = self.elements.len();

@@ -27,14 +27,16 @@ pub mod mesh;
 pub mod solve;
 
 use crate::params::{ParamDesc, ParamKind, Params, Rule, words};
+use crate::frame::{SurfacePass, surface_pipeline};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, ReplacedOutputs, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
-use glam::{DVec3, Vec3};
-use mesh::{Corner, RadiosityMesh};
+use glam::Vec3;
+use mesh::{Corner, RadiosityMesh, barycentric};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use penumbra_scene::Scene;
+use penumbra_scene::terminator::Terminator;
 use penumbra_trace::{ReferenceScene, ReferenceSettings};
 use solve::{Direct, FormFactors, RayCast, SolveSettings, Solution};
 use std::time::Instant;
@@ -122,7 +124,7 @@ pub struct Solved {
 }
 
 /// Steps 1 to 4 of the module's description.
-pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Params, seed: u64) -> Result<Solved, Error> {
+pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Params, seed: u64, terminator: Terminator) -> Result<Solved, Error> {
     let mut timings = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |label: &str, timings: &mut Vec<(String, f64)>| {
@@ -147,7 +149,7 @@ pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Param
     let reference = ReferenceScene::new(scene)?;
     let settings = ReferenceSettings { light_samples: params.int("light_samples") as u32, seed };
     let mut direct = Direct::default();
-    direct.extend(&reference, &mesh, &settings)?;
+    direct.extend(&reference, &mesh, &settings, terminator)?;
     lap("mesh_direct", &mut timings);
 
     let (threshold, levels) = (params.float("subdivide") as f32, if params.float("subdivide") > 0.0 { params.int("subdivision_levels") } else { 0 });
@@ -175,13 +177,13 @@ pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Param
         for &(e, _) in candidates.iter().take(room) {
             mesh.split(e);
         }
-        direct.extend(&reference, &mesh, &settings)?;
+        direct.extend(&reference, &mesh, &settings, terminator)?;
     }
     lap("subdivide", &mut timings);
 
     let albedo: Vec<Vec3> = scene.meshes.iter().map(|m| scene.materials[m.material].base_color).collect();
     let mut form_factors: Box<dyn FormFactors + '_> = match params.choice::<FormFactorMethod>("form_factors") {
-        FormFactorMethod::Raycast => Box::new(RayCast::new(&reference, &mesh, &albedo)),
+        FormFactorMethod::Raycast => Box::new(RayCast::new(&reference, &mesh, &albedo, terminator)),
         FormFactorMethod::Hemicube => Box::new(solve::HemicubeShooter::new(gpu, &mesh, params.int("hemicube") as u32, reference.offset())?),
     };
     lap("form_factor_setup", &mut timings);
@@ -237,18 +239,6 @@ struct GpuDisplay {
     _pad: f32,
 }
 
-/// The barycentric coordinates of `p` in triangle `t` (p in its plane).
-fn barycentric(t: [DVec3; 3], p: DVec3) -> [f32; 3] {
-    let (e1, e2, d) = (t[1] - t[0], t[2] - t[0], p - t[0]);
-    let (d11, d12, d22, d1, d2) = (e1.dot(e1), e1.dot(e2), e2.dot(e2), d.dot(e1), d.dot(e2));
-    let det = d11 * d22 - d12 * d12;
-    if det == 0.0 {
-        return [1.0, 0.0, 0.0];
-    }
-    let (b1, b2) = ((d22 * d1 - d12 * d2) / det, (d11 * d2 - d12 * d1) / det);
-    [(1.0 - b1 - b2) as f32, b1 as f32, b2 as f32]
-}
-
 struct Radiosity {
     radiance_pipeline: wgpu::RenderPipeline,
     visibility_pipeline: wgpu::RenderPipeline,
@@ -268,7 +258,7 @@ impl Radiosity {
     fn new(params: &Params, setup: &FrameResources<'_>) -> Result<Radiosity, Error> {
         let (gpu, scene) = (setup.gpu, setup.scene);
         let device = &gpu.device;
-        let solved = solve_scene(gpu, scene, params, setup.settings.seed)?;
+        let solved = solve_scene(gpu, scene, params, setup.settings.seed, setup.settings.terminator)?;
         let (mesh, solution) = (&solved.mesh, &solved.solution);
         let start = Instant::now();
 
@@ -312,8 +302,6 @@ impl Radiosity {
         let uniform = penumbra_gpu::uniform_buffer(device, "radiosity: display", &GpuDisplay { ambient: ambient.to_array(), _pad: 0.0 });
         let group_layout = layout::bind_group_layout(device, "radiosity group 2", &[layout::uniform(0, SCREEN)]);
         let group = layout::bind_group(device, "radiosity group 2", &group_layout, &[uniform.as_entire_binding()]);
-        let b = setup.bindings;
-        let pipeline_layout = layout::pipeline_layout(device, "radiosity", &[Some(&b.frame_layout), None, Some(&group_layout)]);
         let module = penumbra_gpu::shader_module(device, "radiosity/display", &display_source());
         let corner_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32, 3 => Float32x3, 5 => Uint32];
         let value_attributes = wgpu::vertex_attr_array![4 => Float32x4];
@@ -321,19 +309,9 @@ impl Radiosity {
             Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<DisplayCorner>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &corner_attributes }),
             Some(wgpu::VertexBufferLayout { array_stride: 16, step_mode: wgpu::VertexStepMode::Vertex, attributes: &value_attributes }),
         ];
-        let pipeline = |fs: &str, format: wgpu::TextureFormat| {
-            let targets = [Some(wgpu::ColorTargetState { format, blend: None, write_mask: wgpu::ColorWrites::ALL })];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("radiosity display"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState { module: &module, entry_point: Some("vs_display"), compilation_options: Default::default(), buffers: &buffers },
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fs), compilation_options: Default::default(), targets: &targets }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let pipeline = |fragment: &str, format: wgpu::TextureFormat| {
+            let pass = SurfacePass { label: "radiosity display", module: &module, vertex: "vs_display", fragment, buffers: &buffers, topology: wgpu::PrimitiveTopology::TriangleList, format, technique_layout: &group_layout };
+            surface_pipeline(setup, &pass)
         };
         let mut setup_ms = solved.timings.clone();
         setup_ms.push(("radiosity/display_setup".to_string(), start.elapsed().as_secs_f64() * 1e3));

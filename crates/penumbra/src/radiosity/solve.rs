@@ -23,6 +23,7 @@ use crate::cancel;
 use crate::Error;
 use glam::{DVec3, Vec3};
 use penumbra_trace::form_factor::point_to_polygon;
+use penumbra_scene::terminator::{Terminator, shadow_offset};
 use penumbra_trace::{ReferenceScene, ReferenceSettings, ShadingPoint};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
@@ -51,10 +52,30 @@ pub fn emitters(scene: &penumbra_scene::Scene) -> Vec<Option<(usize, Vec3)>> {
     out
 }
 
+/// Where a vertex's shadow rays start: its receiving point, or under `--terminator offset` that
+/// point moved out to the curved surface its triangle's vertex normals describe (the frame's
+/// rule, penumbra_scene::terminator), so that a coarse sphere's facets do not shadow their own
+/// smooth side.
+pub fn shadow_point(scene: &penumbra_scene::Scene, vertex: &super::mesh::Vertex, terminator: Terminator) -> Vec3 {
+    let p = vertex.ws_receiver.as_vec3();
+    if terminator == Terminator::Raw {
+        return p;
+    }
+    let mesh = &scene.meshes[vertex.owner.mesh as usize];
+    let triangle = mesh.triangles[vertex.owner.triangle as usize];
+    let (corners, mut normals) = (triangle.map(|i| mesh.ws_positions[i as usize]), triangle.map(|i| mesh.ws_normals[i as usize]));
+    // A double-sided surface's back copy sees its normals reversed.
+    if normals.iter().sum::<Vec3>().dot(vertex.ws_normal) < 0.0 {
+        normals = normals.map(|n| -n);
+    }
+    let barycentrics = super::mesh::barycentric(corners.map(|c| c.as_dvec3()), vertex.ws_receiver);
+    p + shadow_offset(p, corners, normals, barycentrics)
+}
+
 impl Direct {
     /// Estimates the vertices this does not hold yet (those an adaptive split just made); the
     /// lights that are emitting patches ([`emitters`]) are left to the solver.
-    pub fn extend(&mut self, reference: &ReferenceScene<'_>, mesh: &RadiosityMesh, settings: &ReferenceSettings) -> Result<(), Error> {
+    pub fn extend(&mut self, reference: &ReferenceScene<'_>, mesh: &RadiosityMesh, settings: &ReferenceSettings, terminator: Terminator) -> Result<(), Error> {
         let lights = reference.scene.lights.len();
         let patches: Vec<bool> = {
             let mut by_light = vec![false; lights];
@@ -70,7 +91,7 @@ impl Direct {
                     return None;
                 }
                 let vertex = &mesh.vertices[v];
-                let point = ShadingPoint::at(vertex.ws_receiver.as_vec3(), vertex.ws_normal);
+                let point = ShadingPoint { ws_position: vertex.ws_receiver.as_vec3(), ws_normal: vertex.ws_normal, ws_shadow_point: shadow_point(reference.scene, vertex, terminator) };
                 let mut incident = Vec3::ZERO;
                 let visibility = (0..lights)
                     .map(|l| {
@@ -109,14 +130,18 @@ pub trait FormFactors {
 pub struct RayCast<'a> {
     reference: &'a ReferenceScene<'a>,
     patch_elements: Vec<Vec<u32>>,
+    /// Where each vertex's rays start ([`shadow_point`]), lifted off the surface.
+    origins: Vec<Vec3>,
     /// Vertices that reflect nothing need no factor (they receive light but pass none on).
     reflects: Vec<bool>,
 }
 
 impl<'a> RayCast<'a> {
-    pub fn new(reference: &'a ReferenceScene<'a>, mesh: &RadiosityMesh, albedo: &[Vec3]) -> RayCast<'a> {
+    pub fn new(reference: &'a ReferenceScene<'a>, mesh: &RadiosityMesh, albedo: &[Vec3], terminator: Terminator) -> RayCast<'a> {
+        let offset = reference.offset();
+        let origins = mesh.vertices.iter().map(|v| offset.origin(shadow_point(reference.scene, v, terminator), v.ws_normal)).collect();
         let reflects = mesh.vertices.iter().map(|v| albedo[v.mesh as usize] != Vec3::ZERO).collect();
-        RayCast { reference, patch_elements: mesh.patch_elements(), reflects }
+        RayCast { reference, patch_elements: mesh.patch_elements(), origins, reflects }
     }
 }
 
@@ -141,7 +166,7 @@ impl FormFactors for RayCast<'_> {
                 return;
             }
             let (x, n) = (mesh.vertices[v].ws_receiver, mesh.vertices[v].ws_normal.as_dvec3());
-            let origin = offset.origin(x.as_vec3(), mesh.vertices[v].ws_normal);
+            let origin = self.origins[v];
             let visible = |target: DVec3| !offset.segment(origin, target.as_vec3()).is_some_and(|(d, t_max)| bvh.occluded(origin, d, t_max));
             let pieces = if (source.disk.ws_center - x).length_squared() < near { &elements[..] } else { &whole[..] };
             *g = pieces
