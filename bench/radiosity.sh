@@ -54,8 +54,8 @@ none_ms = none["frame"]["median_ms"]
 print(f"## radiosity on cornell, {none['device']}\n")
 print("S_l RMSE is against the direct reference's S_l (the shadow edges); FLIP and PSNR are the radiance's.\n")
 print("Cost of building the solution (ms, wall clock, 2 cores) and the radiance error against `reference bounces=8` (128², 512 paths a pixel):\n")
-print("| form factors | subdivide | element_area m² | patches | elements | vertices | shots | mesh + direct | subdivide | FF set-up | solve | FLIP | PSNR dB | S_l RMSE | frame × none |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+print("| form factors | subdivide | element_area m² | patches | elements | vertices | shots | mesh + direct | subdivide | FF set-up | solve | ms / shot | FLIP | PSNR dB | S_l RMSE | frame × none |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for entry in sys.argv[3:]:
     ff, sub, area, path, log = entry.split("|")
     r = json.load(open(path))
@@ -65,6 +65,6 @@ for entry in sys.argv[3:]:
     flip, psnr, rmse = errors.get((ff, sub, area), (float("nan"),) * 3)
     stage = lambda k: built.get(f"radiosity/{k}", float("nan"))
     print(f"| {ff} | {sub} | {area} | {patches} | {elements} | {vertices} | {shots} | {stage('mesh_direct'):.0f} | {stage('subdivide'):.0f} | "
-          f"{stage('form_factor_setup'):.0f} | {stage('solve'):.0f} | {flip:.4f} | {psnr:.1f} | {rmse:.4f} | {r['frame']['median_ms'] / none_ms:.2f} |")
+          f"{stage('form_factor_setup'):.0f} | {stage('solve'):.0f} | {stage('solve') / max(int(shots), 1) if shots != '?' else float('nan'):.2f} | {flip:.4f} | {psnr:.1f} | {rmse:.4f} | {r['frame']['median_ms'] / none_ms:.2f} |")
 print(f"\nThe `none` frame at {none['width']}x{none['height']}: {none_ms:.1f} ms (median of {none['frames']}).")
 PY

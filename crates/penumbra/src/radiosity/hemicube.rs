@@ -635,30 +635,4 @@ mod tests {
         // No elements: nothing to draw, and an empty answer.
         assert!(Hemicube::new(&gpu, &[], 8).unwrap().form_factors(Vec3::ZERO, Vec3::Z, None, 1e-3).unwrap().is_empty());
     }
-
-    /// `cargo test -p penumbra --lib hemicube_timing -- --ignored --nocapture`: one call's time
-    /// in a closed, subdivided cube.
-    #[test]
-    #[ignore]
-    fn hemicube_timing() {
-        let gpu = GpuContext::new().unwrap();
-        eprintln!("{}", gpu.describe());
-        for k in [9, 91] {
-            let triangles = cube(k);
-            for n in [128, 512] {
-                let start = std::time::Instant::now();
-                let hemicube = Hemicube::new(&gpu, &triangles, n).unwrap();
-                let built = start.elapsed();
-                factors(&gpu, &hemicube, DVec3::ZERO, Z, None);
-                let calls = 20;
-                let start = std::time::Instant::now();
-                for i in 0..calls {
-                    let normal = DVec3::new((i as f64).sin(), (i as f64).cos(), 0.5).normalize();
-                    factors(&gpu, &hemicube, DVec3::splat(0.1 * (i % 5) as f64), normal, Some(i));
-                }
-                let per_call = start.elapsed().as_secs_f64() * 1e3 / calls as f64;
-                eprintln!("{} triangles, N = {n}: new {:.1} ms, form_factors {per_call:.2} ms per call", triangles.len(), built.as_secs_f64() * 1e3);
-            }
-        }
-    }
 }

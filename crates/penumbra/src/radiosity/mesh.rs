@@ -143,7 +143,7 @@ impl RadiosityMesh {
                 };
                 for (t, tri) in mesh.triangles.iter().enumerate() {
                     let area = triangle_area(tri.map(|i| mesh.ws_positions[i as usize].as_dvec3()));
-                    if !(area > 0.0) {
+                    if !area.is_finite() || area <= 0.0 {
                         out.dropped += !back as usize;
                         continue;
                     }
@@ -203,10 +203,10 @@ impl RadiosityMesh {
     pub fn split(&mut self, e: usize) -> [usize; 4] {
         let element = self.elements[e];
         let [first, rest @ ..] = self.quarters(element.vertices, element.owner);
-        let child = |vertices| Element { vertices, level: element.level + 1, ..element };
-        self.elements[e] = child(first);
+        let level = element.level + 1;
+        self.elements[e] = Element { vertices: first, level, ..element };
         let start = self.elements.len();
-        self.elements.extend(rest.map(child));
+        self.elements.extend(rest.map(|vertices| Element { vertices, level, ..element }));
         [e, start, start + 1, start + 2]
     }
 

@@ -117,7 +117,6 @@ fn sizes(params: &Params, scene: &Scene) -> (f64, f64) {
 /// The meshed, subdivided and solved scene.
 pub struct Solved {
     pub mesh: RadiosityMesh,
-    pub direct: Direct,
     pub solution: Solution,
     /// Wall-clock milliseconds by stage.
     pub timings: Vec<(String, f64)>,
@@ -215,7 +214,7 @@ pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Param
         solution.shots,
         solution.unshot * 100.0
     );
-    Ok(Solved { mesh, direct, solution, timings })
+    Ok(Solved { mesh, solution, timings })
 }
 
 /// A display corner as display.wgsl's vs_display reads it (its value in another buffer).
