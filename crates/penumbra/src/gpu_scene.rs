@@ -59,6 +59,12 @@ impl LightCode {
     }
 }
 
+/// The `LIGHT_KINDS` override of common/lights.wgsl for `scene`: bit k set when some light has
+/// [`LightCode`] k, so a pass built for the scene compiles only the light code it can run.
+pub fn light_kind_mask(scene: &Scene) -> u32 {
+    scene.lights.iter().map(|l| 1u32 << GpuLight::to_gpu(l, scene, 0).kind).fold(0, |mask, bit| mask | bit)
+}
+
 /// A light as `common/frame.wgsl`'s `Light` reads it (see there); fields a kind does not use
 /// are zero.
 #[repr(C)]

@@ -111,6 +111,16 @@ fn on_emitting_side(p: vec3<f32>, on_plane: vec3<f32>, emit_normal: vec3<f32>, t
     return h > 0.0 || (two_sided && h < 0.0);
 }
 
+// The light kinds a pipeline may meet, one bit per LIGHT_* code. A pass built for one scene sets
+// it (penumbra::gpu_scene::light_kind_mask) so that the code of the kinds the scene lacks folds
+// away at pipeline creation: llvmpipe runs every branch of a switch under a lane mask, so an
+// area-light branch no pixel takes costs as much as one they all take.
+override LIGHT_KINDS: u32 = 0xffffffffu;
+
+fn may_be(kind: u32) -> bool {
+    return (LIGHT_KINDS & (1u << kind)) != 0u;
+}
+
 // Projected solid angle of an area light's emitting side seen from (p, n); 0 for punctual lights.
 fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let kind = light.kind;
@@ -118,6 +128,9 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
     let center = light.ws_position;
     switch kind {
         case LIGHT_RECT: {
+            if !may_be(LIGHT_RECT) {
+                return 0.0;
+            }
             let u = light.ws_u_half;
             let v = light.ws_v_half;
             if !on_emitting_side(p, center, cross(u, v), two_sided) {
@@ -126,6 +139,9 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
             return polygon_projected_solid_angle(p, n, Polygon(POLY_QUAD, center, u, v, 0u));
         }
         case LIGHT_DISK: {
+            if !may_be(LIGHT_DISK) {
+                return 0.0;
+            }
             let normal = light.ws_direction;
             if !on_emitting_side(p, center, normal, two_sided) {
                 return 0.0;
@@ -133,6 +149,9 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
             return polygon_projected_solid_angle(p, n, disk_polygon(center, normal, light.radius));
         }
         case LIGHT_SPHERE: {
+            if !may_be(LIGHT_SPHERE) {
+                return 0.0;
+            }
             // The sphere's silhouette disk subtends the same directions (radiometry::sphere_silhouette_disk).
             let radius = light.radius;
             let to_center = center - p;
@@ -147,6 +166,9 @@ fn area_projected_solid_angle(light: Light, p: vec3<f32>, n: vec3<f32>) -> f32 {
             return polygon_projected_solid_angle(p, n, poly);
         }
         case LIGHT_MESH: {
+            if !may_be(LIGHT_MESH) {
+                return 0.0;
+            }
             var total = 0.0;
             for (var t = 0u; t < light.emitter_triangles; t++) {
                 let first = light.first_emitter_vertex + 3u * t;
@@ -187,14 +209,20 @@ fn light_faces_surface(light: Light, p: vec3<f32>, n: vec3<f32>) -> bool {
 fn unshadowed_irradiance(light: Light, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     switch light.kind {
         case LIGHT_DIRECTIONAL: {
+            if !may_be(LIGHT_DIRECTIONAL) {
+                return vec3<f32>(0.0);
+            }
             return light.color * max(dot(n, -light.ws_direction), 0.0);
         }
         case LIGHT_POINT, LIGHT_SPOT: {
+            if !may_be(LIGHT_POINT) && !may_be(LIGHT_SPOT) {
+                return vec3<f32>(0.0);
+            }
             let to_light = light.ws_position - p;
             let r2 = dot(to_light, to_light);
             let l = to_light / sqrt(r2);
             var cone = 1.0;
-            if light.kind == LIGHT_SPOT {
+            if may_be(LIGHT_SPOT) && light.kind == LIGHT_SPOT {
                 let t = clamp((dot(light.ws_direction, -l) - light.spot_cos_outer) * light.spot_scale, 0.0, 1.0);
                 cone = t * t;
             }

@@ -72,8 +72,9 @@ impl GpuFrame {
 }
 
 /// A full-screen pass that writes one light's S_l: groups 0 (frame), 1 (light) and, when
-/// given, 2 (the technique's), the fragment entry point `fragment` of `source` with the WGSL
-/// `override` constants that pick the technique's variant.
+/// given, 2 (the technique's), the fragment entry point `fragment` of `source` (composed by
+/// `shaders::screen_space_source`) with the WGSL `override` constants that pick the technique's
+/// variant, and the scene's `LIGHT_KINDS`.
 pub fn visibility_pipeline(
     setup: &FrameResources<'_>,
     label: &str,
@@ -85,9 +86,11 @@ pub fn visibility_pipeline(
     let module = penumbra_gpu::shader_module(&setup.gpu.device, label, source);
     let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), technique_layout];
     let groups = if technique_layout.is_some() { &groups[..] } else { &groups[..2] };
+    // Only the scene's light kinds (common/lights.wgsl's LIGHT_KINDS).
+    let constants: Vec<(&str, f64)> = constants.iter().copied().chain([("LIGHT_KINDS", crate::gpu_scene::light_kind_mask(setup.scene) as f64)]).collect();
     penumbra_gpu::fullscreen_pipeline(
         &setup.gpu.device,
-        &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups, targets: &[Some(VISIBILITY_FORMAT.into())], constants },
+        &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups, targets: &[Some(VISIBILITY_FORMAT.into())], constants: &constants },
     )
 }
 
@@ -175,7 +178,7 @@ impl<'a> Renderer<'a> {
             let frame_uniform = penumbra_gpu::uniform_buffer(&gpu.device, "frame uniform", &GpuFrame::to_gpu(&view, scene, settings));
             let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform);
             let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format, settings.terminator);
-            let shade = shade::ShadePass::new(gpu, &bindings, &targets);
+            let shade = shade::ShadePass::new(gpu, scene, &bindings, &targets);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
             Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, light_sets: typed_arena::Arena::new() }

@@ -16,7 +16,7 @@ pub struct ShadePass {
 }
 
 impl ShadePass {
-    pub fn new(gpu: &GpuContext, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
+    pub fn new(gpu: &GpuContext, scene: &penumbra_scene::Scene, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
         let device = &gpu.device;
         let layout = layout::bind_group_layout(device, "shade group 1: S_l", &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array)]);
         let view = targets.visibility.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
@@ -30,7 +30,9 @@ impl ShadePass {
                 fragment: "fs_shade",
                 groups: &[Some(&bindings.frame_layout), Some(&layout)],
                 targets: &[Some(RADIANCE_FORMAT.into())],
-                constants: &[],
+                // Only the scene's light kinds: the other kinds' code would run anyway on a
+                // masked SIMD rasteriser (measured: 170 → see issue 17's notes).
+                constants: &[("LIGHT_KINDS", crate::gpu_scene::light_kind_mask(scene) as f64)],
             },
         );
         ShadePass { pipeline, visibility_group, radiance_view: targets.radiance.create_view(&Default::default()) }
