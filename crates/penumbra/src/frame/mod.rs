@@ -71,6 +71,12 @@ impl GpuFrame {
     }
 }
 
+/// The `LIGHT_KINDS` override of common/lights.wgsl for `scene`, for every pipeline built from a
+/// `shaders::screen_space_source` module: only the scene's light kinds are compiled.
+pub fn light_kinds(scene: &Scene) -> (&'static str, f64) {
+    ("LIGHT_KINDS", crate::gpu_scene::light_kind_mask(scene) as f64)
+}
+
 /// A full-screen pass that writes one light's S_l: groups 0 (frame), 1 (light) and, when
 /// given, 2 (the technique's), the fragment entry point `fragment` of `source` (composed by
 /// `shaders::screen_space_source`) with the WGSL `override` constants that pick the technique's
@@ -86,8 +92,7 @@ pub fn visibility_pipeline(
     let module = penumbra_gpu::shader_module(&setup.gpu.device, label, source);
     let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), technique_layout];
     let groups = if technique_layout.is_some() { &groups[..] } else { &groups[..2] };
-    // Only the scene's light kinds (common/lights.wgsl's LIGHT_KINDS).
-    let constants: Vec<(&str, f64)> = constants.iter().copied().chain([("LIGHT_KINDS", crate::gpu_scene::light_kind_mask(setup.scene) as f64)]).collect();
+    let constants: Vec<(&str, f64)> = constants.iter().copied().chain([light_kinds(setup.scene)]).collect();
     penumbra_gpu::fullscreen_pipeline(
         &setup.gpu.device,
         &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups, targets: &[Some(VISIBILITY_FORMAT.into())], constants: &constants },

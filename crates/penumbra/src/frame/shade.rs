@@ -30,9 +30,9 @@ impl ShadePass {
                 fragment: "fs_shade",
                 groups: &[Some(&bindings.frame_layout), Some(&layout)],
                 targets: &[Some(RADIANCE_FORMAT.into())],
-                // Only the scene's light kinds: the other kinds' code would run anyway on a
-                // masked SIMD rasteriser (measured: 170 → see issue 17's notes).
-                constants: &[("LIGHT_KINDS", crate::gpu_scene::light_kind_mask(scene) as f64)],
+                // Only the scene's light kinds: a masked SIMD rasteriser (llvmpipe) would run the
+                // others' code too (plane-sphere at 1080p: 171 → 54 ms).
+                constants: &[super::light_kinds(scene)],
             },
         );
         ShadePass { pipeline, visibility_group, radiance_view: targets.radiance.create_view(&Default::default()) }

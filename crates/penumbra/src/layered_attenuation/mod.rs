@@ -242,7 +242,7 @@ impl<'a> LayeredAttenuation<'a> {
                         fragment: "fs_layered",
                         groups: &groups,
                         targets: &[Some(crate::frame::VISIBILITY_FORMAT.into())],
-                        constants: &[("OUTPUT", crate::params::code(output) as f64)],
+                        constants: &[("OUTPUT", crate::params::code(output) as f64), crate::frame::light_kinds(setup.scene)],
                     },
                 )
             })

@@ -243,7 +243,7 @@ impl<'a> MultiPoint<'a> {
                     fragment: "fs_combine",
                     groups: &groups,
                     targets: &[Some(format.into())],
-                    constants: &[("SLOTS", slots as f64), ("RESOLVE", resolve as u8 as f64)],
+                    constants: &[("SLOTS", slots as f64), ("RESOLVE", resolve as u8 as f64), crate::frame::light_kinds(setup.scene)],
                 },
             )
         };

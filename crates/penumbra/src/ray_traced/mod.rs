@@ -260,6 +260,7 @@ impl RayTraced {
             &[layout::uniform(0, SCREEN), storage_out(1), layout::storage(2, SCREEN), layout::storage(3, SCREEN)],
         );
         let b = setup.bindings;
+        let constants = [crate::frame::light_kinds(setup.scene)];
         let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
             let module = penumbra_gpu::shader_module(device, label, source);
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -267,7 +268,7 @@ impl RayTraced {
                 layout: Some(&layout::pipeline_layout(device, label, groups)),
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 cache: None,
             })
         };
