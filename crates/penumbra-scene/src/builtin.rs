@@ -15,6 +15,13 @@ use crate::shapes::{self, Geometry};
 pub const NAMES: &[&str] =
     &["plane-sphere", "columns", "spot-room", "area-light", "cornell", "mesh-on-plane", "mesh-on-plane-loop3"];
 
+/// Families of built-in scenes named by a parameter, for `penumbra scene list` and errors:
+/// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m).
+pub const FAMILIES: &[&str] = &["sphere-box-N"];
+
+/// The largest triangle count `sphere-box-N` makes (a 50 M-triangle sphere is ~2 GB of mesh).
+pub const MAX_SPHERE_BOX_TRIANGLES: u64 = 50_000_000;
+
 /// The Stanford bunny (see `scenes/bunny/LICENSE.md`), embedded so the binary is self-contained.
 const BUNNY_PLY: &[u8] = include_bytes!("../../../scenes/bunny/bunny.ply");
 
@@ -29,8 +36,39 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "mesh-on-plane" => mesh_on_plane(),
         // The benchmark scene: the bunny Loop-subdivided three times, 235 136 triangles.
         "mesh-on-plane-loop3" => crate::subdivide::subdivided_bunny_scene(3),
-        _ => return None,
+        _ => sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?),
     })
+}
+
+/// "100k" → 100 000, "1m" → 1 000 000, "2500" → 2 500; `None` beyond
+/// [`MAX_SPHERE_BOX_TRIANGLES`] or below 100.
+fn triangle_count(text: &str) -> Option<u64> {
+    let (digits, scale) = match text.as_bytes().last()? {
+        b'k' | b'K' => (&text[..text.len() - 1], 1_000),
+        b'm' | b'M' => (&text[..text.len() - 1], 1_000_000),
+        _ => (text, 1),
+    };
+    let n = digits.parse::<u64>().ok()?.checked_mul(scale)?;
+    (100..=MAX_SPHERE_BOX_TRIANGLES).contains(&n).then_some(n)
+}
+
+/// The performance benchmark's scene (issue 17), the one its peers render too: a 20 m ground, a
+/// 1.5 m box and a unit sphere tessellated so that the scene has about `triangles` triangles
+/// (the sphere takes all but the ground's 2 and the box's 12), under a sun 50° up (3 W/m²).
+pub fn sphere_box(triangles: u64) -> Scene {
+    let mut b = Builder::new(&format!("sphere-box-{triangles}"));
+    ground(&mut b, 10.0);
+    // A UV sphere of `segments` = 2 · rings has 2 · segments · (rings − 1) triangles.
+    let sphere_triangles = triangles.saturating_sub(14).max(16) as f64;
+    let rings = (1.0f64 + (sphere_triangles / 4.0).sqrt()).round().max(3.0) as u32;
+    let segments = ((sphere_triangles / (2.0 * (rings - 1) as f64)).round() as u32).max(3);
+    let sphere = b.material("sphere", Vec3::new(0.8, 0.35, 0.25));
+    b.mesh("sphere", shapes::uv_sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, segments, rings), sphere);
+    let block = b.material("box", Vec3::new(0.3, 0.45, 0.8));
+    b.mesh("box", shapes::cuboid(Vec3::new(-2.5, 0.75, 0.5), Vec3::splat(0.75), Quat::from_rotation_y(0.5)), block);
+    b.light("sun", LightKind::Directional { ws_direction: sun_direction(50.0, 30.0), irradiance: Vec3::splat(3.0) });
+    b.camera(Vec3::new(0.0, 4.5, 9.0), Vec3::new(-0.5, 0.8, 0.0), 45.0, 0.1, 100.0);
+    b.build()
 }
 
 /// A perspective camera named "auto" whose 45° vertical field of view fits the bounding
@@ -308,6 +346,18 @@ fn signed_volume(ws_positions: &[Vec3], triangles: &[[u32; 3]]) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn sphere_box_has_the_triangles_its_name_asks_for() {
+        for (name, triangles) in [("sphere-box-10k", 10_000u64), ("sphere-box-100k", 100_000), ("sphere-box-1m", 1_000_000), ("sphere-box-2500", 2_500)] {
+            let scene = by_name(name).unwrap_or_else(|| panic!("{name}"));
+            let count: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
+            assert!((count as f64 / triangles as f64 - 1.0).abs() < 0.01, "{name}: {count} triangles");
+        }
+        for bad in ["sphere-box-", "sphere-box-99", "sphere-box-1x", "sphere-box-51m", "sphere-box--5"] {
+            assert!(by_name(bad).is_none(), "{bad}");
+        }
+    }
+
     use super::*;
     use crate::validate::validate;
 

@@ -85,7 +85,7 @@ pub fn load_named_or_path_with(name_or_path: &str, options: &LoadOptions) -> Res
     if path.extension().is_none() && !path.exists() {
         return Err(SceneError::UnknownBuiltin {
             name: name_or_path.to_string(),
-            known: builtin::NAMES.join(", "),
+            known: builtin::NAMES.iter().chain(builtin::FAMILIES).copied().collect::<Vec<_>>().join(", "),
         });
     }
     load_with(path, options)
