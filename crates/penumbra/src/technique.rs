@@ -199,7 +199,7 @@ impl FrameContext<'_> {
 }
 
 /// Outputs a technique computes itself instead of the frame's (the reference tracer's unbiased
-/// radiance; a fully traced image's own surfaces).
+/// radiance, radiosity's interreflected solution; a fully traced image's own surfaces).
 pub struct ReplacedOutputs {
     /// Linear RGB radiance per pixel, replacing the shade pass's result.
     pub radiance: Vec<Vec3>,
@@ -238,7 +238,7 @@ pub trait Technique {
     }
 
     /// Outputs this technique computed itself, after the frame's passes; `None` for techniques
-    /// that only fill S_l (all but the reference).
+    /// that only fill S_l (all but the reference and radiosity).
     fn replaced_outputs(&mut self) -> Option<ReplacedOutputs> {
         None
     }
