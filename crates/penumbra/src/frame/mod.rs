@@ -103,6 +103,7 @@ pub fn visibility_pipeline(
 /// fragments keep only the pixels whose G-buffer surface they lie on (`surface_on_plane` in
 /// frame.wgsl), so it has no depth buffer and culls nothing. Groups 0 (frame) and 2 (the
 /// technique's); area_subdivision's shadow polygons, light_map's charts and radiosity's elements.
+/// `module` is composed by `shaders::screen_space_source`.
 pub struct SurfacePass<'a> {
     pub label: &'a str,
     pub module: &'a wgpu::ShaderModule,
@@ -118,14 +119,17 @@ pub fn surface_pipeline(setup: &FrameResources<'_>, pass: &SurfacePass<'_>) -> w
     let device = &setup.gpu.device;
     let layout = pipeline_layout(device, pass.label, &[Some(&setup.bindings.frame_layout), None, Some(pass.technique_layout)]);
     let targets = [Some(wgpu::ColorTargetState { format: pass.format, blend: None, write_mask: wgpu::ColorWrites::ALL })];
+    // Its module is a screen-space one, so it takes the scene's LIGHT_KINDS like every other.
+    let constants = [light_kinds(setup.scene)];
+    let options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(pass.label),
         layout: Some(&layout),
-        vertex: wgpu::VertexState { module: pass.module, entry_point: Some(pass.vertex), compilation_options: Default::default(), buffers: pass.buffers },
+        vertex: wgpu::VertexState { module: pass.module, entry_point: Some(pass.vertex), compilation_options: options(), buffers: pass.buffers },
         primitive: wgpu::PrimitiveState { topology: pass.topology, cull_mode: None, ..Default::default() },
         depth_stencil: None,
         multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState { module: pass.module, entry_point: Some(pass.fragment), compilation_options: Default::default(), targets: &targets }),
+        fragment: Some(wgpu::FragmentState { module: pass.module, entry_point: Some(pass.fragment), compilation_options: options(), targets: &targets }),
         multiview_mask: None,
         cache: None,
     })
