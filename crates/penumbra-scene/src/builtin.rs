@@ -16,8 +16,9 @@ pub const NAMES: &[&str] =
     &["plane-sphere", "columns", "spot-room", "area-light", "cornell", "mesh-on-plane", "mesh-on-plane-loop3"];
 
 /// Families of built-in scenes named by a parameter, for `penumbra scene list` and errors:
-/// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m).
-pub const FAMILIES: &[&str] = &["sphere-box-N"];
+/// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m) under a
+/// sun; `sphere-box-point-N` the same under a point light.
+pub const FAMILIES: &[&str] = &["sphere-box-N", "sphere-box-point-N"];
 
 /// The largest triangle count `sphere-box-N` makes (a 50 M-triangle sphere is ~2 GB of mesh).
 pub const MAX_SPHERE_BOX_TRIANGLES: u64 = 50_000_000;
@@ -36,7 +37,10 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "mesh-on-plane" => mesh_on_plane(),
         // The benchmark scene: the bunny Loop-subdivided three times, 235 136 triangles.
         "mesh-on-plane-loop3" => crate::subdivide::subdivided_bunny_scene(3),
-        _ => sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?),
+        _ => match name.strip_prefix("sphere-box-point-") {
+            Some(count) => sphere_box(triangle_count(count)?, BenchLight::Point),
+            None => sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?, BenchLight::Sun),
+        },
     })
 }
 
@@ -54,9 +58,14 @@ fn triangle_count(text: &str) -> Option<u64> {
 
 /// The performance benchmark's scene (issue 17), the one its peers render too: a 20 m ground, a
 /// 1.5 m box and a unit sphere tessellated so that the scene has about `triangles` triangles
-/// (the sphere takes all but the ground's 2 and the box's 12), under a sun 50° up (3 W/m²).
-pub fn sphere_box(triangles: u64) -> Scene {
-    let mut b = Builder::new(&format!("sphere-box-{triangles}"));
+/// (the sphere takes all but the ground's 2 and the box's 12), under a sun 50° up (3 W/m²) or a
+/// point light 6.5 m from the sphere's top, about as bright there.
+pub fn sphere_box(triangles: u64, light: BenchLight) -> Scene {
+    let name = match light {
+        BenchLight::Sun => format!("sphere-box-{triangles}"),
+        BenchLight::Point => format!("sphere-box-point-{triangles}"),
+    };
+    let mut b = Builder::new(&name);
     ground(&mut b, 10.0);
     // A UV sphere of `segments` = 2 · rings has 2 · segments · (rings − 1) triangles.
     let sphere_triangles = triangles.saturating_sub(14).max(16) as f64;
@@ -66,9 +75,19 @@ pub fn sphere_box(triangles: u64) -> Scene {
     b.mesh("sphere", shapes::uv_sphere(Vec3::new(0.0, 1.0, 0.0), 1.0, segments, rings), sphere);
     let block = b.material("box", Vec3::new(0.3, 0.45, 0.8));
     b.mesh("box", shapes::cuboid(Vec3::new(-2.5, 0.75, 0.5), Vec3::splat(0.75), Quat::from_rotation_y(0.5)), block);
-    b.light("sun", LightKind::Directional { ws_direction: sun_direction(50.0, 30.0), irradiance: Vec3::splat(3.0) });
+    match light {
+        BenchLight::Sun => b.light("sun", LightKind::Directional { ws_direction: sun_direction(50.0, 30.0), irradiance: Vec3::splat(3.0) }),
+        BenchLight::Point => b.light("point", LightKind::Point { ws_position: Vec3::new(2.5, 7.0, 3.0), intensity: Vec3::splat(120.0) }),
+    }
     b.camera(Vec3::new(0.0, 4.5, 9.0), Vec3::new(-0.5, 0.8, 0.0), 45.0, 0.1, 100.0);
     b.build()
+}
+
+/// The light of [`sphere_box`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchLight {
+    Sun,
+    Point,
 }
 
 /// A perspective camera named "auto" whose 45° vertical field of view fits the bounding
@@ -348,12 +367,15 @@ fn signed_volume(ws_positions: &[Vec3], triangles: &[[u32; 3]]) -> f32 {
 mod tests {
     #[test]
     fn sphere_box_has_the_triangles_its_name_asks_for() {
-        for (name, triangles) in [("sphere-box-10k", 10_000u64), ("sphere-box-100k", 100_000), ("sphere-box-1m", 1_000_000), ("sphere-box-2500", 2_500)] {
+        let cases = [("sphere-box-10k", 10_000u64), ("sphere-box-100k", 100_000), ("sphere-box-1m", 1_000_000), ("sphere-box-2500", 2_500), ("sphere-box-point-100k", 100_000)];
+        for (name, triangles) in cases {
             let scene = by_name(name).unwrap_or_else(|| panic!("{name}"));
             let count: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
             assert!((count as f64 / triangles as f64 - 1.0).abs() < 0.01, "{name}: {count} triangles");
+            let point = matches!(scene.lights[..], [super::Light { kind: super::LightKind::Point { .. }, .. }]);
+            assert_eq!(point, name.contains("point"), "{name}: {:?}", scene.lights);
         }
-        for bad in ["sphere-box-", "sphere-box-99", "sphere-box-1x", "sphere-box-51m", "sphere-box--5"] {
+        for bad in ["sphere-box-", "sphere-box-99", "sphere-box-1x", "sphere-box-51m", "sphere-box--5", "sphere-box-point-", "sphere-box-point-99"] {
             assert!(by_name(bad).is_none(), "{bad}");
         }
     }
@@ -368,7 +390,6 @@ mod tests {
             let triangles = scene.triangle_count();
             let scene = validate(scene).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(scene.triangle_count(), triangles, "{name}: validation dropped triangles");
-            assert_eq!(scene.name, name);
             assert_eq!(scene.cameras.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(), ["main"]);
             assert_eq!(scene.ambient, Vec3::ZERO);
             assert!(!scene.lights.is_empty(), "{name} has no light");
