@@ -19,7 +19,7 @@ use crate::bvh::{Bvh, Ray};
 use crate::emitter_points::{EmitterPoint, kernel};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
-use crate::sampling::{concentric_disk, stratified_1d, stratified_2d, uniform_triangle};
+use crate::sampling::{Strata, concentric_disk, stratified_1d, stratified_2d, uniform_triangle};
 use glam::{Vec2, Vec3};
 use penumbra_scene::radiometry::{punctual_irradiance, sphere_silhouette_disk};
 use penumbra_scene::{AreaShape, Light, LightKind, Scene};
@@ -168,10 +168,16 @@ impl PreparedLight {
     /// S_l and E_l at `point` with `samples` emitter samples for an area light (punctual
     /// lights trace one ray). Cost: at most one shadow ray per sample.
     pub fn estimate(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
+        self.estimate_in(bvh, offset, point, samples, Strata::own(samples.max(1)), rng)
+    }
+
+    /// [`PreparedLight::estimate`] with the area light's `samples` taking `strata` of a larger
+    /// stratified set (a pixel's, shared by its camera samples) instead of stratifying alone.
+    pub fn estimate_in(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let origin = offset.origin(ws_shadow_point, ws_n);
         let visible = match &self.source {
-            Source::Area(emitter) => return self.estimate_area(emitter, bvh, offset, point, samples.max(1), rng),
+            Source::Area(emitter) => return self.estimate_area(emitter, bvh, offset, point, samples.max(1), strata, rng),
             Source::Directional(ws_direction) => {
                 ws_n.dot(-*ws_direction) > 0.0 && !bvh.occluded(origin, -*ws_direction, f32::INFINITY)
             }
@@ -230,13 +236,13 @@ impl PreparedLight {
         sums.estimate(self.radiance, area / per_side.max(1) as f32)
     }
 
-    fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
+    fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };
         let origin = offset.origin(ws_shadow_point, ws_n);
         let mut sums = KernelSums::default();
         for i in 0..samples {
-            let s = view.sample(ws_p, self.two_sided, i, samples, rng);
+            let s = view.sample(ws_p, self.two_sided, strata.of(i), strata.total, rng);
             let to_q = s.ws_q - ws_p;
             let r2 = to_q.length_squared();
             let cos_receiver = ws_n.dot(to_q);

@@ -6,6 +6,7 @@ use crate::emitter_points::{EmitterPoint, PointPattern, emitter_points};
 use crate::lights::{LightEstimate, PreparedLight, ShadingPoint};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
+use crate::sampling::Strata;
 use glam::Vec3;
 use penumbra_scene::Scene;
 use rayon::prelude::*;
@@ -34,6 +35,9 @@ impl Default for ReferenceSettings {
         ReferenceSettings { light_samples: 256, seed: 0 }
     }
 }
+
+/// The stream slot of a pixel's strata shuffle (no camera sample index reaches it).
+const STRATA_SAMPLE: u64 = u64::MAX;
 
 /// Work done so far, in the mode's units (pixels for both modes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -97,6 +101,34 @@ impl<'a> ReferenceScene<'a> {
             Some(points) if !points.is_empty() => self.lights[light].estimate_points(&self.bvh, &self.offset, point, points, &mut rng),
             _ => self.lights[light].estimate(&self.bvh, &self.offset, point, settings.light_samples, &mut rng),
         }
+    }
+
+    /// [`ReferenceScene::estimate_light`] for camera sample `pixel_sample` of `pixel_samples`
+    /// in one pixel (`points=traced`): the pixel's `pixel_samples · light_samples` emitter
+    /// samples are one stratified set, shuffled per (seed, pixel, light), and this camera
+    /// sample takes its share ([`Strata`]); the jitter in each stratum still comes from the
+    /// sample's own stream. One camera sample is exactly [`ReferenceScene::estimate_light`].
+    pub fn estimate_light_in_pixel(
+        &self,
+        light: usize,
+        point: &ShadingPoint,
+        pixel: u64,
+        pixel_sample: u32,
+        pixel_samples: u32,
+        settings: &ReferenceSettings,
+    ) -> LightEstimate {
+        let fixed = self.fixed_points.get(light).is_some_and(|p| !p.is_empty());
+        if pixel_samples <= 1 || fixed {
+            return self.estimate_light(light, point, pixel, pixel_sample as u64, settings);
+        }
+        let n = settings.light_samples.max(1);
+        let Some(total) = n.checked_mul(pixel_samples) else {
+            return self.estimate_light(light, point, pixel, pixel_sample as u64, settings);
+        };
+        let key = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, STRATA_SAMPLE).next_u32() | 1;
+        let strata = Strata { total, first: n * pixel_sample, key };
+        let mut rng = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, pixel_sample as u64);
+        self.lights[light].estimate_in(&self.bvh, &self.offset, point, n, strata, &mut rng)
     }
 
     /// [`PreparedLight::shadow_ray`] for light `light` from pixel `pixel`'s stream.

@@ -23,6 +23,54 @@ pub fn stratified_1d(index: u32, count: u32, rng: &mut Pcg32) -> f32 {
     ((index as f32 + rng.next_f32()) / count as f32).min(1.0 - f32::EPSILON / 2.0)
 }
 
+/// Which strata of a larger stratified set one surface point's samples take: sample `i` of the
+/// point is stratum `permute(first + i)` of `total`, under a random bijection of `0..total`
+/// keyed by `key`. `traced` mode gives the `spp · N` samples of one pixel and light one set,
+/// camera sample s taking the strata `s · N ..` of the shuffled order, so that the light is
+/// stratified across the pixel's camera samples (as a stratified sampler does per dimension),
+/// and the shuffle keeps the light strata independent of the camera jitter's. `own(N)` is the
+/// identity over N strata: the point's samples stratify by themselves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Strata {
+    pub total: u32,
+    pub first: u32,
+    /// 0: no shuffle (the identity).
+    pub key: u32,
+}
+
+impl Strata {
+    pub fn own(count: u32) -> Strata {
+        Strata { total: count, first: 0, key: 0 }
+    }
+
+    /// The stratum of the point's sample `i`.
+    pub fn of(&self, i: u32) -> u32 {
+        if self.key == 0 { self.first + i } else { permute(self.first + i, self.total, self.key) }
+    }
+}
+
+/// A keyed bijection of `0..n` (cycle walking on a bijective mix of the next power of two:
+/// xor with the key, an odd multiplication and xorshifts, each invertible modulo 2^k).
+pub fn permute(i: u32, n: u32, key: u32) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    let bits = 32 - (n - 1).leading_zeros();
+    let mask = if bits == 32 { u32::MAX } else { (1 << bits) - 1 };
+    let shift = bits.div_ceil(2);
+    let mut x = i;
+    loop {
+        x = (x ^ key) & mask;
+        x = x.wrapping_mul(0x2c1b_3c6d) & mask;
+        x ^= x >> shift;
+        x = x.wrapping_add(key >> 7).wrapping_mul(0x297a_2d39) & mask;
+        x ^= x >> shift;
+        if x < n {
+            return x;
+        }
+    }
+}
+
 /// Shirley & Chiu 97, "A Low Distortion Map Between Disk and Square": [0,1)² onto the unit
 /// disk, area-preserving, so strata stay compact.
 pub fn concentric_disk(u: Vec2) -> Vec2 {
@@ -48,6 +96,20 @@ pub fn uniform_triangle(u: Vec2) -> Vec2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn permute_is_a_bijection_for_every_size_and_the_identity_without_key() {
+        for n in [1u32, 2, 3, 5, 16, 17, 100, 1024, 4097] {
+            for key in [1u32, 0x1234_5678, u32::MAX] {
+                let mut seen = vec![false; n as usize];
+                (0..n).for_each(|i| seen[permute(i, n, key) as usize] = true);
+                assert!(seen.iter().all(|&s| s), "n {n} key {key}");
+            }
+        }
+        assert_eq!((0..8).map(|i| Strata { total: 16, first: 8, key: 0 }.of(i)).collect::<Vec<_>>(), (8..16).collect::<Vec<_>>());
+        let shuffled: Vec<u32> = (0..16).map(|i| Strata { total: 16, first: 0, key: 99 }.of(i)).collect();
+        assert_ne!(shuffled, (0..16).collect::<Vec<_>>());
+    }
 
     #[test]
     fn a_square_count_puts_one_sample_in_each_cell() {

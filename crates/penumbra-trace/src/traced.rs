@@ -129,9 +129,12 @@ pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint
 
 /// Renders `camera` by path-tracing primary rays and computing every light's S_l and
 /// irradiance at the hits, in parallel over rows (rayon), checking `cancel` per pixel.
-/// radiance = emission + Σ_l ρ/π E_l + ρ · ambient. Pixel sample s of pixel i draws its light
-/// samples from the streams (seed, i, l + 1, s), the same as [`crate::gbuffer_lighting`] for
-/// s = 0. Cost: spp · (1 closest-hit ray + Σ_l shadow rays) per pixel.
+/// radiance = emission + Σ_l ρ/π E_l + ρ · ambient. The spp · N emitter samples of one pixel
+/// and area light are stratified as one set, each camera sample taking N of the shuffled
+/// strata ([`ReferenceScene::estimate_light_in_pixel`]), so that few light samples per camera
+/// sample still stratify the light; pixel sample s draws its jitter from the stream
+/// (seed, i, l + 1, s), and at one sample per pixel the result is [`crate::gbuffer_lighting`]'s.
+/// Cost: spp · (1 closest-hit ray + Σ_l shadow rays) per pixel.
 pub fn render_traced(
     reference: &ReferenceScene,
     camera: &PixelCamera,
@@ -226,7 +229,7 @@ fn render_pixel(
         let ws_normal = surface.ws_normal.normalize_or_zero();
         let point = ShadingPoint { ws_position: surface.ws_position, ws_normal, ws_shadow_point };
         for l in 0..lights {
-            let e = reference.estimate_light(l, &point, index as u64, s as u64, &settings.reference);
+            let e = reference.estimate_light_in_pixel(l, &point, index as u64, s, settings.spp, &settings.reference);
             out.visibility[l] += e.visibility;
             out.visible_area[l] += e.visible_area;
             radiance += lambertian_radiance(material.base_color, e.irradiance);

@@ -8,9 +8,18 @@
 //!   reference can be compared with an independent renderer.
 //!
 //! Punctual lights give S_l ∈ {0,1} with one shadow ray; area lights take `light_samples`
-//! stratified emitter samples per pixel, and S_l is the ratio of shadowed to unshadowed
-//! irradiance over those samples, so that the frame's S_l · E_l shades exactly. The visible
-//! fraction of the emitter's area (unweighted) is the debug AOV `visible_area`.
+//! stratified emitter samples per surface point (per pixel, or per camera sample when traced),
+//! and S_l is the ratio of shadowed to unshadowed irradiance over those samples, so that the
+//! frame's S_l · E_l shades exactly. The visible fraction of the emitter's area (unweighted) is
+//! the debug AOV `visible_area`.
+//!
+//! `light_samples=0`, the default, picks the efficient count for the mode: 256 per pixel at
+//! `points=gbuffer` (one point per pixel, which must be an accurate per-pixel truth) and at
+//! `points=traced` with `--spp 1` (the pixel centre, the same estimate as the G-buffer's);
+//! [`TRACED_LIGHT_SAMPLES`] per camera sample at `points=traced` with more samples, where the
+//! pixel's spp · N emitter samples are stratified as one set, so that more camera samples
+//! rather than more light samples per camera sample lower the error fastest (measured against
+//! Mitsuba 3 at equal RMSE by `bench/peers/reference.sh`).
 
 use crate::params::{ParamDesc, ParamKind, Params, Rule, words};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
@@ -32,9 +41,12 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         },
         ParamDesc {
             key: "light_samples",
-            kind: ParamKind::Int { min: 1, max: 65536 },
-            default: "256",
-            doc: "stratified emitter samples per pixel and area light (a perfect square stratifies fully)",
+            kind: ParamKind::Int { min: 0, max: 65536 },
+            default: "0",
+            doc: "stratified emitter samples per area light and surface point (a perfect square stratifies fully): per pixel at \
+                  points=gbuffer, per camera sample at points=traced, where a pixel's --spp · N samples are stratified as one set; \
+                  0: automatic, 256 at points=gbuffer or --spp 1, 4 per camera sample at points=traced with --spp > 1 (the most \
+                  efficient at equal error)",
         },
         ParamDesc {
             key: "light_points",
@@ -134,7 +146,7 @@ impl<'a> Reference<'a> {
                 n => ReferenceScene::new(setup.scene)?.with_fixed_points(n as u32, params.choice("light_pattern"), s.seed),
             },
             points: params.choice("points"),
-            settings: ReferenceSettings { light_samples: params.int("light_samples") as u32, seed: s.seed },
+            settings: ReferenceSettings { light_samples: light_samples(params.int("light_samples"), params.choice("points"), s.spp), seed: s.seed },
             spp: s.spp,
             terminator: s.terminator,
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
@@ -142,6 +154,20 @@ impl<'a> Reference<'a> {
             visible_area: Vec::new(),
             indirect: penumbra_trace::indirect::IndirectSettings { bounces: params.int("bounces") as u32, samples: params.int("bounce_samples") as u32 },
         })
+    }
+}
+
+/// Emitter samples per camera sample that `light_samples=0` gives `points=traced` with more
+/// than one camera sample: on `area-light` at 256², 4 reached a given radiance RMSE sooner
+/// than 1 or 16 at every --spp measured (bench/peers/reference.sh).
+pub const TRACED_LIGHT_SAMPLES: u32 = 4;
+
+/// `light_samples` resolved: an explicit count as given, 0 the mode's efficient default.
+fn light_samples(param: i64, points: Points, spp: u32) -> u32 {
+    match (param, points) {
+        (0, Points::Traced) if spp > 1 => TRACED_LIGHT_SAMPLES,
+        (0, _) => ReferenceSettings::default().light_samples,
+        (n, _) => n as u32,
     }
 }
 
@@ -241,10 +267,22 @@ impl Technique for Reference<'_> {
 
 #[cfg(test)]
 mod tests {
+    use super::{Points, TRACED_LIGHT_SAMPLES, light_samples};
+
     #[test]
     fn the_parameter_defaults_are_the_tracer_defaults() {
         let params = super::DESC.parse(&[]).unwrap();
         let defaults = penumbra_trace::ReferenceSettings::default();
-        assert_eq!(params.int("light_samples"), defaults.light_samples as i64);
+        assert_eq!(params.int("light_samples"), 0);
+        assert_eq!(light_samples(0, params.choice("points"), 64), defaults.light_samples);
+    }
+
+    #[test]
+    fn automatic_light_samples_follow_the_mode_and_explicit_counts_stay() {
+        assert_eq!(light_samples(0, Points::Gbuffer, 64), 256);
+        assert_eq!(light_samples(0, Points::Traced, 1), 256);
+        assert_eq!(light_samples(0, Points::Traced, 16), TRACED_LIGHT_SAMPLES);
+        assert_eq!(light_samples(256, Points::Traced, 16), 256);
+        assert_eq!(light_samples(9, Points::Gbuffer, 1), 9);
     }
 }
