@@ -81,7 +81,31 @@ fn cpu_and_gpu_extraction_give_identical_stencil_images() {
             assert!(cpu == gpu_counts, "{} mode={mode}: CPU and GPU stencil counts differ", scene.name);
             assert_eq!(cpu_s, gpu_s, "{} mode={mode}", scene.name);
         }
+        // A stream of a quarter of the worst case (15 vertices of 16 bytes a triangle, about):
+        // the GPU extracts and counts in chunks, as it does where the worst case exceeds a
+        // storage buffer, and must count the same.
+        let triangles: usize = scene.meshes.iter().map(|m| m.triangles.len()).sum();
+        let kib = (triangles * 15 * 16 / 4 / 1024).max(1).to_string();
+        let (cpu, cpu_s) = stencil(&renderer, &[("mode", "auto"), ("extract", "cpu")]);
+        let (chunked, chunked_s) = stencil(&renderer, &[("mode", "auto"), ("extract", "gpu"), ("stream_kib", &kib)]);
+        assert!(cpu == chunked, "{}: the chunked GPU extraction's stencil counts differ from the CPU's", scene.name);
+        assert_eq!(cpu_s, chunked_s, "{}: chunked", scene.name);
     }
+}
+
+#[test]
+fn the_chunked_extraction_draws_every_chunk_in_the_volumes_view() {
+    let gpu = GpuContext::new().unwrap();
+    let scene = builtin::by_name("plane-sphere").unwrap();
+    let renderer = common::renderer(&gpu, &scene, FRAME);
+    let fill = |params: &[(&str, &str)]| {
+        let mut t = penumbra::build_technique("shadow_volume", &common::sets(params), &renderer).unwrap();
+        renderer.render(&mut t).unwrap();
+        let images = renderer.debug_aovs(&mut t, &["volumes"]).unwrap();
+        images[0].channels.iter().find(|(n, _)| n == "A").unwrap().1.clone()
+    };
+    // 4 KiB: 256 vertices a chunk, dozens of chunks.
+    assert_eq!(fill(&[("stream_kib", "4")]), fill(&[]), "the volumes' fill counts every chunk's triangles once");
 }
 
 #[test]

@@ -248,7 +248,7 @@ impl<'a> Renderer<'a> {
             return Err(Error::Invalid(format!("technique '{}' has no debug AOV '{unknown}'", technique.desc.name)));
         }
         let gpu = self.gpu;
-        let mut profiler = PassProfiler::new(gpu, 8 + 8 * self.scene.lights.len() as u32);
+        let mut profiler = PassProfiler::new(gpu, 8 + 8 * self.scene.lights.len() as u32 + technique.technique.extra_timed_passes());
         let cpu_gbuffer = OnceCell::new();
         let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer);
         gpu.scoped(|| technique.technique.render_debug_aovs(&mut ctx, names))?

@@ -132,7 +132,29 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
     let (want_stencil, want_volumes) = (names.contains(&"stencil"), names.contains(&"volumes"));
     let mut counts = Vec::new();
     for l in 0..lights {
-        sv.count(ctx, l)?;
+        for chunk in 0..sv.chunk_count() {
+            sv.count_chunk(ctx, l, chunk)?;
+            if want_volumes {
+                // The stream holds this chunk only: draw it before the next one overwrites it.
+                let debug = sv.debug.as_ref().expect("built above");
+                let view = debug.wire.create_view(&Default::default());
+                let draws = sv.draws();
+                ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_wire/light{l}"), |encoder, _| {
+                    let load = if l == 0 && chunk == 0 { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
+                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some("shadow_volume wireframe"),
+                        color_attachments: &[Some(penumbra_gpu::color_attachment(&view, load))],
+                        depth_stencil_attachment: None,
+                        timestamp_writes: None,
+                        occlusion_query_set: None,
+                        multiview_mask: None,
+                    });
+                    pass.set_bind_group(0, &ctx.frame.bindings.frame_group, &[]);
+                    pass.set_bind_group(2, &debug.wire_group, &[]);
+                    draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
+                })?;
+            }
+        }
         let debug = sv.debug.as_ref().expect("built above");
         if want_stencil {
             let view = debug.count.create_view(&Default::default());
@@ -141,24 +163,6 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
                 fullscreen(encoder, &view, &debug.count_pipeline, group)
             })?;
             counts.push(read_f32_layer(gpu, &debug.count, 0, 1)?);
-        }
-        if want_volumes {
-            let view = debug.wire.create_view(&Default::default());
-            let draws = sv.draws();
-            ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_wire/light{l}"), |encoder, _| {
-                let load = if l == 0 { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("shadow_volume wireframe"),
-                    color_attachments: &[Some(penumbra_gpu::color_attachment(&view, load))],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
-                pass.set_bind_group(0, &ctx.frame.bindings.frame_group, &[]);
-                pass.set_bind_group(2, &debug.wire_group, &[]);
-                draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
-            })?;
         }
     }
     let debug = sv.debug.as_ref().expect("built above");

@@ -1,19 +1,27 @@
-// Shadow volumes, GPU silhouette extraction: silhouette.rs's `extract` as three dispatches.
-// cs_faces: each face's weight w_f and its caps; cs_edges: each edge's multiplicity and its
-// sides; cs_finish: the two indirect draws. Triangles are appended with atomics, z-pass ones
-// from the start of `stream` upwards and z-fail ones from its end downwards; their order
-// differs from the CPU's, but the wrapping stencil sum does not depend on it.
+// Shadow volumes, GPU silhouette extraction: silhouette.rs's `extract` as dispatches.
+// cs_weights: each face's weight w_f (every face, once per light); then per chunk (a range of
+// faces and a range of edges whose worst case fits the stream, gpu_extract.rs): cs_caps, the
+// caps of the chunk's faces; cs_edges, each of its edges' multiplicity and sides; cs_finish,
+// the two indirect draws. Triangles are appended with atomics, z-pass ones from the start of
+// `stream` upwards and z-fail ones from its end downwards; their order differs from the
+// CPU's, but the wrapping stencil sum does not depend on it, nor on the chunks.
 
-// `GpuVolumeLight` in gpu_extract.rs.
+// `GpuVolumeChunk` in gpu_extract.rs: one light, one chunk.
 struct VolumeLight {
     // (L, 1) for a point light, (−direction, 0) for a directional one.
     ws_light: vec4<f32>,
     // The stream's capacity in vertices.
     capacity: u32,
+    // Every face (cs_weights).
     faces: u32,
-    edges: u32,
     // silhouette::Extrusion's far_epsilon (0: to infinity).
     far_epsilon: f32,
+    _pad: u32,
+    // The chunk: faces [first_face, first_face + chunk_faces), edges likewise.
+    first_face: u32,
+    chunk_faces: u32,
+    first_edge: u32,
+    chunk_edges: u32,
 };
 
 struct Face {
@@ -90,8 +98,8 @@ fn allocate(zfail: bool, n: u32) -> u32 {
 }
 
 @compute @workgroup_size(WORKGROUP)
-fn cs_faces(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
-            @builtin(local_invocation_index) local: u32) {
+fn cs_weights(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+              @builtin(local_invocation_index) local: u32) {
     let f = thread_index(group, groups, local);
     if f >= light.faces {
         return;
@@ -104,6 +112,19 @@ fn cs_faces(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gr
         weight = select(0, s, s > 0 || (flags & TWO_SIDED) != 0u);
     }
     weights[f] = weight;
+}
+
+@compute @workgroup_size(WORKGROUP)
+fn cs_caps(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
+           @builtin(local_invocation_index) local: u32) {
+    let i = thread_index(group, groups, local);
+    if i >= light.chunk_faces {
+        return;
+    }
+    let f = light.first_face + i;
+    let face = faces[f];
+    let flags = caster_flags[face.vertices.w];
+    let weight = weights[f];
     let zfail = (flags & ZFAIL) != 0u;
     // z-pass needs no caps on a closed mesh (see silhouette.rs).
     if weight == 0 || !(zfail || (flags & TWO_SIDED) != 0u) {
@@ -125,10 +146,11 @@ fn cs_faces(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gr
 @compute @workgroup_size(WORKGROUP)
 fn cs_edges(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
             @builtin(local_invocation_index) local: u32) {
-    let e = thread_index(group, groups, local);
-    if e >= light.edges {
+    let i = thread_index(group, groups, local);
+    if i >= light.chunk_edges {
         return;
     }
+    let e = light.first_edge + i;
     let edge = edges[e];
     var m = 0;
     for (var k = 0u; k < edge.w; k++) {

@@ -1,5 +1,11 @@
 //! `extract=gpu`: the silhouette and the volume triangles found by a compute shader
 //! (extract.wgsl) from the edge table built once on the CPU, drawn indirectly.
+//!
+//! The stream holds the worst case of what it is given: 6 vertices a face (both caps) and 6 a
+//! side (an edge of a closed mesh has at most one, of an open one as many as its faces). When
+//! the whole scene's worst case is more than one storage binding holds (a 1M-triangle sphere:
+//! 240 MB), the faces and edges are cut into chunks that each fit ([`chunks`]), and a light's
+//! volumes are extracted and drawn a chunk at a time into the same stencil.
 
 use super::adjacency::{CasterMesh, REVERSED};
 use super::silhouette::{CasterFlags, Extrusion};
@@ -7,6 +13,7 @@ use crate::Error;
 use penumbra_gpu::layout::{self, SCREEN};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use std::ops::Range;
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
 use penumbra_gpu::{GpuContext, PassTimestamps};
 
@@ -26,23 +33,62 @@ pub fn source() -> String {
     [shared.as_str(), include_str!("extract.wgsl")].join("\n")
 }
 
-/// `VolumeLight` in extract.wgsl.
+/// `VolumeLight` in extract.wgsl: one light, one chunk.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
-pub struct GpuVolumeLight {
-    pub ws_light: [f32; 4],
+struct GpuVolumeChunk {
+    ws_light: [f32; 4],
     /// The stream's capacity in vertices.
-    pub capacity: u32,
-    pub faces: u32,
-    pub edges: u32,
+    capacity: u32,
+    faces: u32,
     /// silhouette::Extrusion's far_epsilon (0: to infinity).
-    pub far_epsilon: f32,
+    far_epsilon: f32,
+    _pad: u32,
+    first_face: u32,
+    chunk_faces: u32,
+    first_edge: u32,
+    chunk_edges: u32,
 }
 
-impl GpuVolumeLight {
-    pub fn to_gpu(extrusion: Extrusion, capacity: u32, faces: u32, edges: u32) -> GpuVolumeLight {
-        GpuVolumeLight { ws_light: extrusion.ws_light.to_array(), capacity, faces, edges, far_epsilon: extrusion.far_epsilon }
+/// Faces and edges whose volume triangles one stream of `capacity` vertices holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    pub faces: Range<u32>,
+    pub edges: Range<u32>,
+}
+
+/// The faces, then the edges, cut greedily into chunks whose worst case (6 vertices a face,
+/// `edge_vertices[e]` an edge) fits `capacity`. `None` when one edge alone needs more.
+pub fn chunks(faces: u32, edge_vertices: &[u32], capacity: u32) -> Option<Vec<Chunk>> {
+    if capacity < 6 || edge_vertices.iter().any(|&v| v > capacity) {
+        return None;
     }
+    let mut chunks = Vec::new();
+    let mut current = Chunk { faces: 0..0, edges: 0..0 };
+    let mut used = 0u64;
+    let mut face = 0;
+    while face < faces {
+        let room = ((capacity as u64 - used) / 6) as u32;
+        if room == 0 {
+            chunks.push(std::mem::replace(&mut current, Chunk { faces: face..face, edges: 0..0 }));
+            used = 0;
+            continue;
+        }
+        let n = room.min(faces - face);
+        current.faces.end = face + n;
+        used += 6 * n as u64;
+        face += n;
+    }
+    for (e, &need) in (0u32..).zip(edge_vertices) {
+        if used + need as u64 > capacity as u64 {
+            chunks.push(std::mem::replace(&mut current, Chunk { faces: faces..faces, edges: e..e }));
+            used = 0;
+        }
+        current.edges.end = e + 1;
+        used += need as u64;
+    }
+    chunks.push(current);
+    Some(chunks)
 }
 
 /// `Face` in extract.wgsl.
@@ -62,34 +108,91 @@ fn storage(gpu: &GpuContext, label: &str, contents: &[u8], usage: wgpu::BufferUs
 
 pub struct GpuExtract {
     faces: u32,
-    edges: u32,
-    light_groups: Vec<wgpu::BindGroup>,
+    chunks: Vec<Chunk>,
+    /// Per light, per chunk: its uniform and the light's caster flags.
+    light_groups: Vec<Vec<wgpu::BindGroup>>,
     group: wgpu::BindGroup,
     /// The two DrawIndirectArgs (z-pass, z-fail), then the two append counters.
     pub draws: wgpu::Buffer,
-    pipelines: [wgpu::ComputePipeline; 3],
+    /// cs_weights, cs_caps, cs_edges, cs_finish.
+    pipelines: [wgpu::ComputePipeline; 4],
+}
+
+/// The caster tables extract.wgsl reads, every caster's indices made global.
+struct Tables {
+    positions: Vec<[f32; 4]>,
+    faces: Vec<GpuFace>,
+    edges: Vec<[u32; 4]>,
+    adjacency: Vec<u32>,
+    /// Each edge's worst case in stream vertices (silhouette::worst_case_vertices).
+    edge_vertices: Vec<u32>,
+}
+
+impl Tables {
+    fn new(casters: &[(&CasterMesh, &[Vec3])]) -> Tables {
+        let mut t = Tables { positions: Vec::new(), faces: Vec::new(), edges: Vec::new(), adjacency: Vec::new(), edge_vertices: Vec::new() };
+        for (index, (mesh, ws_positions)) in casters.iter().enumerate() {
+            let (vertex_base, face_base, entry_base) = (t.positions.len() as u32, t.faces.len() as u32, t.adjacency.len() as u32);
+            t.positions.extend(ws_positions.iter().map(|p| p.extend(1.0).to_array()));
+            t.faces.extend(mesh.triangles.iter().zip(&mesh.welded).map(|(tri, w)| GpuFace {
+                vertices: [tri[0] + vertex_base, tri[1] + vertex_base, tri[2] + vertex_base, index as u32],
+                welded: [w[0] + vertex_base, w[1] + vertex_base, w[2] + vertex_base, 0],
+            }));
+            t.edges.extend(mesh.edges.iter().map(|e| [e.v[0] + vertex_base, e.v[1] + vertex_base, e.first + entry_base, e.count]));
+            let closed = mesh.is_closed_manifold();
+            t.edge_vertices.extend(mesh.edges.iter().map(|e| 6 * if closed { 1 } else { e.count }));
+            t.adjacency.extend(mesh.adjacency.iter().map(|a| ((a & !REVERSED) + face_base) | (a & REVERSED)));
+        }
+        t
+    }
+}
+
+/// The volume triangles of one light (or one chunk), `capacity` vec4 vertices, which the
+/// volume pass draws from.
+pub fn stream_buffer(gpu: &GpuContext, capacity: u32) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("shadow_volume stream"),
+        size: 16 * capacity as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The stream's capacity and the chunks: the whole worst case when it fits in `max_vertices`,
+/// else chunks of at most that.
+fn plan(tables: &Tables, max_vertices: u64) -> Result<(u32, Vec<Chunk>), Error> {
+    let total = 6 * tables.faces.len() as u64 + tables.edge_vertices.iter().map(|&v| v as u64).sum::<u64>();
+    let capacity = total.clamp(6, max_vertices.min(u32::MAX as u64)) as u32;
+    let chunks = chunks(tables.faces.len() as u32, &tables.edge_vertices, capacity)
+        .ok_or_else(|| Error::Invalid("shadow_volume: one edge's volume is larger than this device's storage buffers; use extract=cpu".into()))?;
+    Ok((capacity, chunks))
 }
 
 impl GpuExtract {
     /// Uploads every caster (vertices, faces, edges, adjacency; indices made global) and one
-    /// uniform and flag buffer per light. `lights[l]` is (its extrusion, flags per caster).
+    /// uniform per light and chunk, and makes the stream they are extracted into (returned
+    /// beside), of at most `stream_bytes`. `lights[l]` is (its extrusion, flags per caster).
     pub fn new(
         gpu: &GpuContext,
         casters: &[(&CasterMesh, &[Vec3])],
         lights: &[(Extrusion, Vec<CasterFlags>)],
-        stream: &wgpu::Buffer,
-        capacity: u32,
-    ) -> Result<GpuExtract, Error> {
-        let (mut positions, mut faces, mut edges, mut adjacency) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for (index, (mesh, ws_positions)) in casters.iter().enumerate() {
-            let (vertex_base, face_base, entry_base) = (positions.len() as u32, faces.len() as u32, adjacency.len() as u32);
-            positions.extend(ws_positions.iter().map(|p| p.extend(1.0).to_array()));
-            faces.extend(mesh.triangles.iter().zip(&mesh.welded).map(|(t, w)| GpuFace {
-                vertices: [t[0] + vertex_base, t[1] + vertex_base, t[2] + vertex_base, index as u32],
-                welded: [w[0] + vertex_base, w[1] + vertex_base, w[2] + vertex_base, 0],
-            }));
-            edges.extend(mesh.edges.iter().map(|e| [e.v[0] + vertex_base, e.v[1] + vertex_base, e.first + entry_base, e.count]));
-            adjacency.extend(mesh.adjacency.iter().map(|a| ((a & !REVERSED) + face_base) | (a & REVERSED)));
+        stream_bytes: u64,
+    ) -> Result<(GpuExtract, wgpu::Buffer), Error> {
+        let limit = gpu.device.limits().max_storage_buffer_binding_size.min(gpu.device.limits().max_buffer_size);
+        let tables = Tables::new(casters);
+        let (capacity, chunks) = plan(&tables, stream_bytes / 16)?;
+        if chunks.len() > 1 {
+            log::info!("shadow_volume: volumes extracted in {} chunks of at most {} bytes", chunks.len(), 16 * capacity as u64);
+        }
+        let Tables { positions, faces, edges, adjacency, .. } = tables;
+        let stream = stream_buffer(gpu, capacity);
+        let largest = (16 * positions.len()).max(32 * faces.len()).max(16 * edges.len()).max(4 * adjacency.len()) as u64;
+        if largest > limit {
+            return Err(Error::Invalid(format!(
+                "shadow_volume: the caster tables need a {largest}-byte buffer ({} faces, {} edges), more than this device's {limit}-byte storage buffers; use extract=cpu",
+                faces.len(),
+                edges.len()
+            )));
         }
         let limits = gpu.device.limits();
         let groups_x = limits.max_compute_workgroups_per_dimension;
@@ -107,22 +210,33 @@ impl GpuExtract {
         let light_groups = lights
             .iter()
             .map(|(extrusion, flags)| {
-                let light = GpuVolumeLight::to_gpu(*extrusion, capacity, faces.len() as u32, edges.len() as u32);
-                let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("shadow_volume light"),
-                    contents: bytemuck::bytes_of(&light),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
                 let bits: Vec<u32> = flags.iter().map(|f| f.to_gpu()).collect();
                 let flags = storage(gpu, "shadow_volume caster flags", bytemuck::cast_slice(&bits), wgpu::BufferUsages::empty());
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("shadow_volume extract light"),
-                    layout: &light_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                        wgpu::BindGroupEntry { binding: 1, resource: flags.as_entire_binding() },
-                    ],
-                })
+                chunks
+                    .iter()
+                    .map(|chunk| {
+                        let uniform = GpuVolumeChunk {
+                            ws_light: extrusion.ws_light.to_array(),
+                            capacity,
+                            faces: faces.len() as u32,
+                            far_epsilon: extrusion.far_epsilon,
+                            _pad: 0,
+                            first_face: chunk.faces.start,
+                            chunk_faces: chunk.faces.len() as u32,
+                            first_edge: chunk.edges.start,
+                            chunk_edges: chunk.edges.len() as u32,
+                        };
+                        let uniform = penumbra_gpu::uniform_buffer(device, "shadow_volume light chunk", &uniform);
+                        device.create_bind_group(&wgpu::BindGroupDescriptor {
+                            label: Some("shadow_volume extract light"),
+                            layout: &light_layout,
+                            entries: &[
+                                wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
+                                wgpu::BindGroupEntry { binding: 1, resource: flags.as_entire_binding() },
+                            ],
+                        })
+                    })
+                    .collect()
             })
             .collect();
         let none = wgpu::BufferUsages::empty();
@@ -139,7 +253,7 @@ impl GpuExtract {
             storage(gpu, "shadow_volume edges", bytemuck::cast_slice(&edges), none),
             storage(gpu, "shadow_volume adjacency", bytemuck::cast_slice(&adjacency), none),
         ];
-        let resources = [&buffers[0], &buffers[1], &buffers[2], &buffers[3], &weights, stream, &draws];
+        let resources = [&buffers[0], &buffers[1], &buffers[2], &buffers[3], &weights, &stream, &draws];
         let group_entries: Vec<wgpu::BindGroupEntry> =
             resources.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("shadow_volume extract"), layout: &layout, entries: &group_entries });
@@ -159,14 +273,20 @@ impl GpuExtract {
                 cache: None,
             })
         };
-        Ok(GpuExtract {
+        let extract = GpuExtract {
             faces: faces.len() as u32,
-            edges: edges.len() as u32,
+            chunks,
             light_groups,
             group,
             draws,
-            pipelines: [pipeline("cs_faces"), pipeline("cs_edges"), pipeline("cs_finish")],
-        })
+            pipelines: [pipeline("cs_weights"), pipeline("cs_caps"), pipeline("cs_edges"), pipeline("cs_finish")],
+        };
+        Ok((extract, stream))
+    }
+
+    /// How many chunks each light's volumes are extracted in.
+    pub fn chunk_count(&self) -> usize {
+        self.chunks.len()
     }
 
     /// Workgroups for `n` threads: 1D while it fits, else 2D (extract.wgsl's thread_index).
@@ -176,22 +296,53 @@ impl GpuExtract {
         if total <= max { (total, 1) } else { (max, total.div_ceil(max)) }
     }
 
-    /// Light `light`'s volume into the stream and the indirect draws.
-    pub fn record(&self, gpu: &GpuContext, encoder: &mut wgpu::CommandEncoder, light: usize, stamps: Option<PassTimestamps<'_>>) {
+    /// Chunk `chunk` of light `light`'s volume into the stream and the indirect draws; the
+    /// first chunk also finds every face's weight.
+    pub fn record(&self, gpu: &GpuContext, encoder: &mut wgpu::CommandEncoder, light: usize, chunk: usize, stamps: Option<PassTimestamps<'_>>) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shadow_volume extract"),
             timestamp_writes: stamps.as_ref().map(|t| t.compute()),
         });
-        pass.set_bind_group(1, &self.light_groups[light], &[]);
+        pass.set_bind_group(1, &self.light_groups[light][chunk], &[]);
         pass.set_bind_group(2, &self.group, &[]);
-        for (pipeline, n) in [(&self.pipelines[0], self.faces), (&self.pipelines[1], self.edges)] {
+        let range = &self.chunks[chunk];
+        let weights = if chunk == 0 { self.faces } else { 0 };
+        let dispatches = [(&self.pipelines[0], weights), (&self.pipelines[1], range.faces.len() as u32), (&self.pipelines[2], range.edges.len() as u32)];
+        for (pipeline, n) in dispatches {
             let (x, y) = Self::groups(gpu, n);
             if x > 0 {
                 pass.set_pipeline(pipeline);
                 pass.dispatch_workgroups(x, y, 1);
             }
         }
-        pass.set_pipeline(&self.pipelines[2]);
+        pass.set_pipeline(&self.pipelines[3]);
         pass.dispatch_workgroups(1, 1, 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Chunk, chunks};
+
+    /// Every face and edge in exactly one chunk, in order, each chunk's worst case within the
+    /// capacity.
+    #[test]
+    fn chunks_cover_everything_once_within_the_capacity() {
+        let edges: Vec<u32> = (0..1000).map(|e| 6 * (1 + e % 3)).collect();
+        for (faces, capacity) in [(0u32, 18u32), (10, 18), (500, 600), (500, 1_000_000), (333, 97), (0, 18)] {
+            let all = chunks(faces, &edges, capacity).unwrap();
+            let (mut next_face, mut next_edge) = (0, 0);
+            for Chunk { faces: f, edges: e } in &all {
+                assert_eq!((f.start, e.start), (next_face, next_edge), "{all:?}");
+                let need = 6 * f.len() as u64 + edges[e.start as usize..e.end as usize].iter().map(|&v| v as u64).sum::<u64>();
+                assert!(need <= capacity as u64, "{need} > {capacity}");
+                (next_face, next_edge) = (f.end, e.end);
+            }
+            assert_eq!((next_face, next_edge), (faces, edges.len() as u32));
+            if 6 * faces as u64 + edges.iter().map(|&v| v as u64).sum::<u64>() <= capacity as u64 {
+                assert_eq!(all.len(), 1);
+            }
+        }
+        assert_eq!(chunks(10, &[24], 18), None, "an edge larger than the stream");
     }
 }

@@ -60,6 +60,13 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
                   cpu (uploaded); both give the same triangles",
         },
         ParamDesc {
+            key: "stream_kib",
+            kind: ParamKind::Int { min: 0, max: 4 << 20 },
+            default: "0",
+            doc: "extract=gpu: the most memory the volume triangles of one pass may take, in KiB (0: one storage buffer, \
+                  the device's limit); a scene whose worst case needs more is extracted and counted in chunks",
+        },
+        ParamDesc {
             key: "far",
             kind: ParamKind::Choice(words::<Far>()),
             default: "infinite",
@@ -87,8 +94,13 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
 };
 
 /// `far` keeps z-fail's dark caps: it changes nothing when every caster counts z-pass.
+/// `stream_kib` sizes the GPU extraction's stream.
 fn applies(key: &str, params: &Params, _: &Scene) -> bool {
-    key != "far" || params.choice::<Mode>("mode") != Mode::Zpass
+    match key {
+        "far" => params.choice::<Mode>("mode") != Mode::Zpass,
+        "stream_kib" => params.choice::<Extract>("extract") == Extract::Gpu,
+        _ => true,
+    }
 }
 
 /// How the stencil counts (`mode`).
@@ -233,44 +245,55 @@ impl<'a> ShadowVolume<'a> {
         let scene = setup.scene;
         let casters = casters(scene);
         let lights = volume_lights(scene, &casters, setup.view, mode);
-        let capacity = casters.iter().map(silhouette::worst_case_vertices).sum::<usize>().max(3);
-        let bytes = 16 * capacity as u64;
-        let limits = setup.gpu.device.limits();
-        let gpu_extraction = params.choice::<Extract>("extract") == Extract::Gpu;
-        let limit = if gpu_extraction { limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) } else { limits.max_buffer_size };
-        if bytes > limit {
-            return Err(Error::Invalid(format!(
-                "shadow_volume: the volumes may need {bytes} bytes, more than this device's {limit}-byte buffers{}",
-                if gpu_extraction { "; try extract=cpu" } else { "" }
-            )));
-        }
         let gpu = setup.gpu;
         gpu.scoped(|| {
-            let stream = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("shadow_volume stream"),
-                size: bytes,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            let extraction = if gpu_extraction {
-                let meshes: Vec<(&CasterMesh, &[Vec3])> =
-                    casters.iter().zip(&scene.meshes).map(|(c, m)| (c, m.ws_positions.as_slice())).collect();
+            let (extraction, stream) = if params.choice::<Extract>("extract") == Extract::Gpu {
+                let meshes: Vec<(&CasterMesh, &[Vec3])> = casters.iter().zip(&scene.meshes).map(|(c, m)| (c, m.ws_positions.as_slice())).collect();
                 let per_light: Vec<(Extrusion, Vec<CasterFlags>)> = lights.iter().map(|l| (l.extrusion, l.flags.clone())).collect();
-                Extraction::Gpu(GpuExtract::new(gpu, &meshes, &per_light, &stream, capacity as u32)?)
+                let limits = gpu.device.limits();
+                let mut stream_bytes = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+                if params.int("stream_kib") > 0 {
+                    stream_bytes = stream_bytes.min(params.int("stream_kib") as u64 * 1024);
+                }
+                let (extract, stream) = GpuExtract::new(gpu, &meshes, &per_light, stream_bytes)?;
+                (Extraction::Gpu(extract), stream)
             } else {
-                Extraction::Cpu { stream: VolumeStream::default(), facings: Vec::new(), ranges: (0, 0) }
+                // What the CPU found, at most the worst case, in one buffer.
+                let capacity = casters.iter().map(silhouette::worst_case_vertices).sum::<usize>().max(3);
+                let bytes = 16 * capacity as u64;
+                let limit = gpu.device.limits().max_buffer_size;
+                if bytes > limit {
+                    return Err(Error::Invalid(format!("shadow_volume: the volumes may need {bytes} bytes, more than this device's {limit}-byte buffers")));
+                }
+                let cpu = Extraction::Cpu { stream: VolumeStream::default(), facings: Vec::new(), ranges: (0, 0) };
+                (cpu, gpu_extract::stream_buffer(gpu, capacity as u32))
             };
             let passes = Passes::new(setup, setup.camera_depth_stencil()?, far)?;
             Ok(ShadowVolume { scene, casters, lights, extraction, stream, far, passes, debug: None })
         })?
     }
 
-    /// Builds light `l`'s volume: a compute pass, or a timed CPU section and an upload.
-    fn extract(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
+    /// How many chunks a light's volumes are extracted and counted in (gpu_extract.rs).
+    fn chunk_count(&self) -> usize {
+        match &self.extraction {
+            Extraction::Gpu(extract) => extract.chunk_count(),
+            Extraction::Cpu { .. } => 1,
+        }
+    }
+
+    /// A pass's name, with the chunk when there are several.
+    fn pass_label(&self, pass: &str, l: usize, chunk: usize) -> String {
+        if self.chunk_count() > 1 { format!("shadow_volume/{pass}/light{l}/chunk{chunk}") } else { format!("shadow_volume/{pass}/light{l}") }
+    }
+
+    /// Builds chunk `chunk` of light `l`'s volume: a compute pass, or a timed CPU section and
+    /// an upload (one chunk).
+    fn extract(&mut self, ctx: &mut FrameContext<'_>, l: usize, chunk: usize) -> Result<(), Error> {
         let gpu = ctx.frame.gpu;
+        let label = self.pass_label("extract", l, chunk);
         match &mut self.extraction {
             Extraction::Gpu(extract) => {
-                ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/extract/light{l}"), |encoder, stamps| extract.record(gpu, encoder, l, stamps))?;
+                ctx.profiler.gpu_pass(gpu, &label, |encoder, stamps| extract.record(gpu, encoder, l, chunk, stamps))?;
             }
             Extraction::Cpu { stream, facings, ranges } => {
                 let (casters, scene, light, buffer) = (&self.casters, self.scene, &self.lights[l], &self.stream);
@@ -306,20 +329,34 @@ impl<'a> ShadowVolume<'a> {
         }
     }
 
-    /// Extraction and the stencil count of light `l`.
-    fn count(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
-        self.extract(ctx, l)?;
+    /// Extraction and the stencil count of chunk `chunk` of light `l`: the first chunk clears
+    /// the stencil, the others add to it.
+    fn count_chunk(&mut self, ctx: &mut FrameContext<'_>, l: usize, chunk: usize) -> Result<(), Error> {
+        self.extract(ctx, l, chunk)?;
+        let label = self.pass_label("volumes", l, chunk);
         let draws = self.draws();
         let (passes, stream) = (&self.passes, &self.stream);
         let (depth_stencil, frame_group) = (ctx.frame.camera_depth_stencil()?, &ctx.frame.bindings.frame_group);
-        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("shadow_volume/volumes/light{l}"), |encoder, stamps| {
-            passes.record_volumes(encoder, depth_stencil, frame_group, stream, &draws, stamps)
+        let stencil = if chunk == 0 { wgpu::LoadOp::Clear(0) } else { wgpu::LoadOp::Load };
+        ctx.profiler.gpu_pass(ctx.frame.gpu, &label, |encoder, stamps| {
+            passes.record_volumes(encoder, depth_stencil, frame_group, stream, &draws, stencil, stamps)
         })?;
         Ok(())
+    }
+
+    /// Light `l`'s stencil count, every chunk.
+    fn count(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
+        (0..self.chunk_count()).try_for_each(|chunk| self.count_chunk(ctx, l, chunk))
     }
 }
 
 impl Technique for ShadowVolume<'_> {
+    /// Each chunk after the first: its extraction and volume passes (and its wireframe in the
+    /// debug AOVs).
+    fn extra_timed_passes(&self) -> u32 {
+        (3 * (self.chunk_count() - 1) * self.lights.len()) as u32
+    }
+
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         self.count(ctx, light_index)?;
         let output = &ctx.frame.targets.visibility_layers[light_index];

@@ -162,7 +162,9 @@ impl Passes {
         })
     }
 
-    /// One light's volumes into a cleared stencil, tested against the frame's camera depth.
+    /// One light's volumes (or a chunk of them) into the stencil, cleared or loaded by
+    /// `stencil`, tested against the frame's camera depth.
+    #[allow(clippy::too_many_arguments)]
     pub fn record_volumes(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -170,12 +172,13 @@ impl Passes {
         frame_group: &wgpu::BindGroup,
         stream: &wgpu::Buffer,
         draws: &VolumeDraws<'_>,
+        stencil: wgpu::LoadOp<u32>,
         stamps: Option<PassTimestamps<'_>>,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shadow_volume volumes"),
             color_attachments: &[],
-            depth_stencil_attachment: Some(depth_stencil.attachment(wgpu::LoadOp::Clear(0))),
+            depth_stencil_attachment: Some(depth_stencil.attachment(stencil)),
             timestamp_writes: stamps.as_ref().map(|t| t.render()),
             occlusion_query_set: None,
             multiview_mask: None,
