@@ -151,6 +151,9 @@ impl GpuLight {
 pub struct MeshDraw {
     pub indices: std::ops::Range<u32>,
     pub double_sided: bool,
+    /// Every triangle's three vertex normals are the same bits (a flat-shaded mesh: a plane,
+    /// a box), so its terminator offset is 0 everywhere and the G-buffer need not compute it.
+    pub flat: bool,
 }
 
 pub struct GpuScene {
@@ -174,7 +177,7 @@ impl GpuScene {
     pub fn upload(gpu: &GpuContext, scene: &Scene) -> GpuScene {
         let mut vertices = Vec::new();
         let (mut single, mut double) = (Vec::new(), Vec::new());
-        // (double-sided, start within its group, end) per mesh, made absolute below.
+        // (double-sided, flat, start within its group, end) per mesh, made absolute below.
         let mut ranges = Vec::new();
         let mut mesh_first_vertex = Vec::with_capacity(scene.meshes.len());
         for (mesh_index, mesh) in scene.meshes.iter().enumerate() {
@@ -190,16 +193,18 @@ impl GpuScene {
             let out = if double_sided { &mut double } else { &mut single };
             let start = out.len() as u32;
             out.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| base + i)));
-            ranges.push((double_sided, start, out.len() as u32));
+            let bits = |i: u32| mesh.ws_normals[i as usize].to_array().map(f32::to_bits);
+            let flat = mesh.triangles.iter().all(|t| bits(t[0]) == bits(t[1]) && bits(t[1]) == bits(t[2]));
+            ranges.push((double_sided, flat, start, out.len() as u32));
         }
         let single_len = single.len() as u32;
         let double_len = double.len() as u32;
         single.extend(double);
         let mesh_indices = ranges
             .into_iter()
-            .map(|(double_sided, start, end)| {
+            .map(|(double_sided, flat, start, end)| {
                 let offset = if double_sided { single_len } else { 0 };
-                MeshDraw { indices: start + offset..end + offset, double_sided }
+                MeshDraw { indices: start + offset..end + offset, double_sided, flat }
             })
             .collect();
 
@@ -278,5 +283,22 @@ impl GpuScene {
                 pass.draw_indexed(range.clone(), 0, first_triangle..first_triangle + 1);
             }
         }
+    }
+
+    /// The G-buffer's draws with the terminator offset: per run of consecutive meshes alike in
+    /// sidedness and flatness, its index range, whether it is double-sided and whether it is
+    /// flat (each draw's instance is again its first triangle).
+    pub fn terminator_draws(&self) -> Vec<MeshDraw> {
+        let mut draws: Vec<MeshDraw> = Vec::new();
+        for mesh in &self.mesh_indices {
+            match draws.last_mut() {
+                Some(last) if last.double_sided == mesh.double_sided && last.flat == mesh.flat && last.indices.end == mesh.indices.start => {
+                    last.indices.end = mesh.indices.end;
+                }
+                _ => draws.push(mesh.clone()),
+            }
+        }
+        draws.retain(|d| !d.indices.is_empty());
+        draws
     }
 }

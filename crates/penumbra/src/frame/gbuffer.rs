@@ -40,6 +40,10 @@ pub struct GbufferPass {
     culled: wgpu::RenderPipeline,
     /// Both faces drawn: double-sided materials.
     unculled: wgpu::RenderPipeline,
+    /// With the terminator offset, the same without it (`fs_gbuffer`) for flat meshes, whose
+    /// offset is 0: culled, unculled. Its storage reads cost llvmpipe more than the rest of
+    /// the pass (sphere-box-100k at 1080p: gbuffer 150 ms raw, 390 ms offset on every mesh).
+    flat: Option<[wgpu::RenderPipeline; 2]>,
     /// The frame uniform, the materials, and the vertex and index buffers as words.
     group: wgpu::BindGroup,
     /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
@@ -69,7 +73,7 @@ impl GbufferPass {
         let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout)]);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32];
         let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into())];
-        let pipeline = |cull_mode| {
+        let pipeline = |cull_mode, fragment_entry| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("gbuffer"),
                 layout: Some(&pipeline_layout),
@@ -98,7 +102,9 @@ impl GbufferPass {
                 cache: None,
             })
         };
-        GbufferPass { culled: pipeline(Some(wgpu::Face::Back)), unculled: pipeline(None), group, terminator }
+        let back = Some(wgpu::Face::Back);
+        let flat = (terminator == Terminator::Offset).then(|| [pipeline(back, "fs_gbuffer"), pipeline(None, "fs_gbuffer")]);
+        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, group, terminator }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
@@ -121,6 +127,21 @@ impl GbufferPass {
         pass.set_bind_group(0, &self.group, &[]);
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        scene.draw_culled_and_unculled(&mut pass, &self.culled, &self.unculled);
+        match &self.flat {
+            None => scene.draw_culled_and_unculled(&mut pass, &self.culled, &self.unculled),
+            Some([flat_culled, flat_unculled]) => {
+                for draw in scene.terminator_draws() {
+                    let pipeline = match (draw.flat, draw.double_sided) {
+                        (false, false) => &self.culled,
+                        (false, true) => &self.unculled,
+                        (true, false) => flat_culled,
+                        (true, true) => flat_unculled,
+                    };
+                    let first_triangle = draw.indices.start / 3;
+                    pass.set_pipeline(pipeline);
+                    pass.draw_indexed(draw.indices, 0, first_triangle..first_triangle + 1);
+                }
+            }
+        }
     }
 }
