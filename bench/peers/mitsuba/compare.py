@@ -1,7 +1,9 @@
 """Radiance RMSE between renders of penumbra and Mitsuba, and the equal-error table.
 
   python compare.py rmse GLB SIZE A B      prints the RMSE of image A against image B
-  python compare.py table GLB SIZE TRUTH RUNS.jsonl   prints the Markdown table of reference.sh
+  python compare.py agree GLB SIZE P P2 M M2  how far two engines' converged images differ
+                                             beyond their noise (P2, M2: the same at another seed)
+  python compare.py table GLB SIZE TRUTH TRUTH2 RUNS.jsonl   prints reference.sh's Markdown tables
 
 Images are .exr (read with Mitsuba's Bitmap) or .pfm (penumbra-trace's render_traced example).
 The RMSE is over every colour channel of every pixel except those whose square overlaps a rect
@@ -93,20 +95,26 @@ def log_interp_time(points, target):
     return math.exp(y0 + (y1 - y0) * (x - x0) / (x1 - x0)), pts[0][0] <= x <= pts[-1][0]
 
 
-def table(glb, size, truth_path, runs_path):
+def table(glb, size, truth_path, truth2_path, runs_path):
     truth = read_image(truth_path)
     excluded = back_of_light_mask(glb, size)
+    # The truth's own variance, from a second truth with another seed, is taken out of each
+    # squared error: E[(x − t)²] = err(x)² + var(t).
+    truth_var = rmse(truth, read_image(truth2_path), excluded) ** 2 / 2
     runs = [json.loads(line) for line in open(runs_path) if line.strip()]
     groups = {}
     for run in runs:
-        run["rmse"] = rmse(read_image(run["image"]), truth, excluded)
+        raw = rmse(read_image(run["image"]), truth, excluded)
+        run["raw"] = raw
+        run["rmse"] = math.sqrt(max(raw * raw - truth_var, 1e-30))
         run["ms"] = float(np.median(run["render_ms"]))
         groups.setdefault((run["engine"], run["group"]), []).append(run)
-    print(f"Truth: {truth_path}; {int(excluded.sum())} of {size * size} pixels left out (the light's back).\n")
-    print("| engine | setting | render ms (median) | radiance RMSE |")
-    print("|---|---|---:|---:|")
+    print(f"Truth: {truth_path}, its own RMSE {math.sqrt(truth_var):.6f} taken out of every RMSE below; "
+          f"{int(excluded.sum())} of {size * size} pixels left out (the light's back).\n")
+    print("| engine | setting | render ms (median) | min | radiance RMSE | RMSE against the truth as is |")
+    print("|---|---|---:|---:|---:|---:|")
     for run in runs:
-        print(f"| {run['engine']} | {run['setting']} | {run['ms']:.1f} | {run['rmse']:.5f} |")
+        print(f"| {run['engine']} | {run['setting']} | {run['ms']:.1f} | {min(run['render_ms']):.1f} | {run['rmse']:.5f} | {run['raw']:.5f} |")
     mitsuba = {k: v for k, v in groups.items() if k[0] == "mitsuba"}
     penumbra = {k: v for k, v in groups.items() if k[0] == "penumbra"}
     print("\nTime to reach each Mitsuba run's RMSE, interpolated on each curve's log-log time-vs-RMSE line")
@@ -133,8 +141,17 @@ def main():
         glb, size, a, b = sys.argv[2], int(sys.argv[3]), sys.argv[4], sys.argv[5]
         excluded = back_of_light_mask(glb, size)
         print(f"{rmse(read_image(a), read_image(b), excluded):.6f} ({int(excluded.sum())} pixels left out)")
+    elif sys.argv[1] == "agree":
+        glb, size, p, p2, m, m2 = sys.argv[2], int(sys.argv[3]), *sys.argv[4:8]
+        excluded = back_of_light_mask(glb, size)
+        var_p = rmse(read_image(p), read_image(p2), excluded) ** 2 / 2
+        var_m = rmse(read_image(m), read_image(m2), excluded) ** 2 / 2
+        cross = rmse(read_image(p), read_image(m), excluded)
+        rest = math.sqrt(max(cross * cross - var_p - var_m, 0.0))
+        print(f"RMSE penumbra vs Mitsuba {cross:.6f}; their noise alone explains {math.sqrt(var_p + var_m):.6f} "
+              f"(penumbra {math.sqrt(var_p):.6f}, Mitsuba {math.sqrt(var_m):.6f}); the rest, a systematic difference: {rest:.6f}")
     elif sys.argv[1] == "table":
-        table(sys.argv[2], int(sys.argv[3]), sys.argv[4], sys.argv[5])
+        table(sys.argv[2], int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6])
     else:
         sys.exit(__doc__)
 
