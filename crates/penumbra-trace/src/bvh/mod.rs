@@ -172,7 +172,7 @@ impl Bvh {
             .map(|(i, v)| {
                 let mut bounds = Aabb::EMPTY;
                 v.iter().for_each(|&p| bounds.grow(p));
-                PrimInfo { bounds, centroid: 0.5 * (bounds.min + bounds.max), index: i as u32 }
+                PrimInfo::new(&bounds, i as u32)
             })
             .collect();
         let mut bvh = Bvh {
@@ -368,21 +368,23 @@ impl Flatten<'_> {
             BuildNode::Leaf { start, count, .. } => return self.emit_leaf(*start as usize, *count as usize),
             BuildNode::Inner { children, .. } => children,
         };
-        let mut slots: Vec<&BuildNode> = vec![&children[0], &children[1]];
-        while slots.len() < 4 {
-            let widest = slots
+        let mut slots: [&BuildNode; 4] = [&children[0], &children[1], &children[1], &children[1]];
+        let mut used = 2;
+        while used < 4 {
+            let widest = slots[..used]
                 .iter()
                 .enumerate()
                 .filter(|(_, n)| matches!(n, BuildNode::Inner { .. }))
                 .max_by(|a, b| a.1.bounds().half_area().total_cmp(&b.1.bounds().half_area()));
             let Some((i, BuildNode::Inner { children: grand, .. })) = widest.map(|(i, n)| (i, *n)) else { break };
             slots[i] = &grand[0];
-            slots.push(&grand[1]);
+            slots[used] = &grand[1];
+            used += 1;
         }
         let index = self.bvh.nodes.len();
         self.bvh.nodes.push(Node4::EMPTY);
         let mut wide = Node4::EMPTY;
-        for (lane, child) in slots.into_iter().enumerate() {
+        for (lane, child) in slots.into_iter().take(used).enumerate() {
             let b = child.bounds();
             for axis in 0..3 {
                 wide.bounds[axis][lane] = b.min[axis];
@@ -397,8 +399,9 @@ impl Flatten<'_> {
     fn emit_leaf(&mut self, start: usize, count: usize) -> u32 {
         let first_pack = self.bvh.packs.len() as u32;
         for chunk in self.prims[start..start + count].chunks(4) {
-            let tris: Vec<[Vec3; 3]> = chunk.iter().map(|p| self.triangles[p.index as usize]).collect();
-            self.bvh.packs.push(TrianglePack::new(&tris));
+            let mut tris = [[Vec3::ZERO; 3]; 4];
+            chunk.iter().zip(&mut tris).for_each(|(p, t)| *t = self.triangles[p.index as usize]);
+            self.bvh.packs.push(TrianglePack::new(&tris[..chunk.len()]));
             let refs = chunk.iter().map(|p| self.prim_refs[p.index as usize]);
             self.bvh.prim_refs.extend(refs.chain(std::iter::repeat(NO_PRIM)).take(4));
         }
