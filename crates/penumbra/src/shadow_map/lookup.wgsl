@@ -65,7 +65,16 @@ struct ShadowLight {
 // and maps to 0).
 const VSM_BLEEDING: f32 = 0.2;
 
+// The layouts this pipeline's lights use, one bit per LAYOUT_* code (shadow_map/mod.rs). With
+// one bit, layout_of() is a constant and every branch on it folds away when the pipeline is
+// created: llvmpipe runs a branch's code under a mask even where no pixel takes it (the cube
+// seam code in every PCF tap of a sun's map: sphere-box-1m at 1080p, PCF 16 lookup 620 → 150 ms).
+override LAYOUTS: u32 = 0xfu;
+
 fn layout_of() -> u32 {
+    if countOneBits(LAYOUTS) == 1u {
+        return firstTrailingBit(LAYOUTS);
+    }
     return shadow.face_layout;
 }
 

@@ -188,6 +188,9 @@ impl ShadowMap {
         let mut constants = filter.constants().to_vec();
         constants.push(("RECEIVER_PLANE", bias.receiver_plane as u32 as f64));
         constants.push(("CASCADES", (params.choice::<WarpKind>("warp") == WarpKind::Cascades) as u32 as f64));
+        // Only the lights' layouts are compiled (lookup.wgsl's layout_of).
+        let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
+        constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
         let lights = setup
             .scene
