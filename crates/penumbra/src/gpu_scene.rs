@@ -171,6 +171,9 @@ pub struct GpuScene {
     pub lights: wgpu::Buffer,
     pub emitter_vertices: wgpu::Buffer,
     pub gpu_lights: Vec<GpuLight>,
+    /// Whether any material emits: without, the G-buffer's emission is 0 everywhere and the
+    /// frame neither writes nor reads it.
+    pub has_emission: bool,
 }
 
 impl GpuScene {
@@ -227,6 +230,7 @@ impl GpuScene {
             lights,
             emitter_vertices,
             gpu_lights,
+            has_emission: scene.materials.iter().any(|m| m.emission != glam::Vec3::ZERO),
         }
     }
 
@@ -245,6 +249,7 @@ impl GpuScene {
             lights,
             emitter_vertices,
             gpu_lights,
+            has_emission: self.has_emission,
         }
     }
 }

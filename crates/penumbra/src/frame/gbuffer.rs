@@ -48,6 +48,9 @@ pub struct GbufferPass {
     group: wgpu::BindGroup,
     /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
     pub terminator: Terminator,
+    /// Whether any material emits. Without, the emission target is not attached: it keeps
+    /// the zeros it was created with, and the pass writes 48 bytes a pixel instead of 64.
+    writes_emission: bool,
 }
 
 impl GbufferPass {
@@ -72,7 +75,8 @@ impl GbufferPass {
         let group = layout::bind_group(device, "gbuffer group 0", &group_layout, &resources);
         let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout)]);
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32];
-        let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into())];
+        let writes_emission = scene.has_emission;
+        let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), writes_emission.then(|| GBUFFER_FORMAT.into())];
         let pipeline = |cull_mode, fragment_entry| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("gbuffer"),
@@ -104,7 +108,7 @@ impl GbufferPass {
         };
         let back = Some(wgpu::Face::Back);
         let flat = (terminator == Terminator::Offset).then(|| [pipeline(back, "fs_gbuffer"), pipeline(None, "fs_gbuffer")]);
-        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, group, terminator }
+        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, group, terminator, writes_emission }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
@@ -112,7 +116,7 @@ impl GbufferPass {
         let v = &targets.gbuffer_views;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("gbuffer"),
-            color_attachments: &[clear(&v[0]), clear(&v[1]), clear(&v[2]), clear(&v[3])],
+            color_attachments: &[clear(&v[0]), clear(&v[1]), clear(&v[2]), if self.writes_emission { clear(&v[3]) } else { None }],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth_stencil.view,
                 // reversed-Z: clear to the far plane

@@ -187,7 +187,7 @@ impl<'a> Renderer<'a> {
             let frame_uniform = penumbra_gpu::uniform_buffer(&gpu.device, "frame uniform", &GpuFrame::to_gpu(&view, scene, settings));
             let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform);
             let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format, settings.terminator);
-            let shade = shade::ShadePass::new(gpu, scene, &bindings, &targets);
+            let shade = shade::ShadePass::new(gpu, scene, &gpu_scene, &bindings, &targets);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
             Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, light_sets: typed_arena::Arena::new() }

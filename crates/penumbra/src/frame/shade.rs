@@ -16,7 +16,7 @@ pub struct ShadePass {
 }
 
 impl ShadePass {
-    pub fn new(gpu: &GpuContext, scene: &penumbra_scene::Scene, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
+    pub fn new(gpu: &GpuContext, scene: &penumbra_scene::Scene, gpu_scene: &crate::gpu_scene::GpuScene, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
         let device = &gpu.device;
         let layout = layout::bind_group_layout(device, "shade group 1: S_l", &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array)]);
         let view = targets.visibility.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
@@ -32,7 +32,7 @@ impl ShadePass {
                 targets: &[Some(RADIANCE_FORMAT.into())],
                 // Only the scene's light kinds: a masked SIMD rasteriser (llvmpipe) would run the
                 // others' code too (plane-sphere at 1080p: 171 → 54 ms).
-                constants: &[super::light_kinds(scene)],
+                constants: &[super::light_kinds(scene), ("HAS_EMISSION", gpu_scene.has_emission as u32 as f64)],
             },
         );
         ShadePass { pipeline, visibility_group, radiance_view: targets.radiance.create_view(&Default::default()) }

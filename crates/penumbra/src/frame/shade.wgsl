@@ -1,6 +1,10 @@
 // Shading pass: L = emission + Σ_l S_l · ρ/π · E_l(unshadowed) + ρ · ambient.
 // Needs common/frame.wgsl and common/lights.wgsl.
 
+// Whether any material emits (gpu_scene::GpuScene::has_emission); without, the G-buffer's
+// emission is 0 and is not read.
+override HAS_EMISSION: bool = true;
+
 // Layer l holds S_l for light l.
 @group(1) @binding(0) var visibility: texture_2d_array<f32>;
 
@@ -12,7 +16,10 @@ fn fs_shade(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
     let albedo = textureLoad(gbuffer_albedo, pixel, 0).rgb;
-    var radiance = textureLoad(gbuffer_emission, pixel, 0).rgb + albedo * frame.ambient.rgb;
+    var radiance = albedo * frame.ambient.rgb;
+    if HAS_EMISSION {
+        radiance += textureLoad(gbuffer_emission, pixel, 0).rgb;
+    }
     for (var l = 0u; l < frame.light_count; l++) {
         let s = textureLoad(visibility, pixel, l, 0).r;
         if s > 0.0 {
