@@ -44,6 +44,8 @@ pub struct GbufferPass {
     /// offset is 0: culled, unculled. Its storage reads cost llvmpipe more than the rest of
     /// the pass (sphere-box-100k at 1080p: gbuffer 150 ms raw, 390 ms offset on every mesh).
     flat: Option<[wgpu::RenderPipeline; 2]>,
+    /// The draws with `flat` (`GpuScene::terminator_draws`), made once.
+    terminator_draws: Vec<crate::gpu_scene::MeshDraw>,
     /// The frame uniform, the materials, and the vertex and index buffers as words.
     group: wgpu::BindGroup,
     /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
@@ -108,7 +110,8 @@ impl GbufferPass {
         };
         let back = Some(wgpu::Face::Back);
         let flat = (terminator == Terminator::Offset).then(|| [pipeline(back, "fs_gbuffer"), pipeline(None, "fs_gbuffer")]);
-        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, group, terminator, writes_emission }
+        let terminator_draws = if flat.is_some() { scene.terminator_draws() } else { Vec::new() };
+        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, terminator_draws, group, terminator, writes_emission }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
@@ -134,7 +137,7 @@ impl GbufferPass {
         match &self.flat {
             None => scene.draw_culled_and_unculled(&mut pass, &self.culled, &self.unculled),
             Some([flat_culled, flat_unculled]) => {
-                for draw in scene.terminator_draws() {
+                for draw in &self.terminator_draws {
                     let pipeline = match (draw.flat, draw.double_sided) {
                         (false, false) => &self.culled,
                         (false, true) => &self.unculled,
@@ -143,7 +146,7 @@ impl GbufferPass {
                     };
                     let first_triangle = draw.indices.start / 3;
                     pass.set_pipeline(pipeline);
-                    pass.draw_indexed(draw.indices, 0, first_triangle..first_triangle + 1);
+                    pass.draw_indexed(draw.indices.clone(), 0, first_triangle..first_triangle + 1);
                 }
             }
         }
