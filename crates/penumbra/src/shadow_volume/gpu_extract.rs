@@ -8,7 +8,7 @@
 //! volumes are extracted and drawn a chunk at a time into the same stencil.
 
 use super::adjacency::{CasterMesh, REVERSED};
-use super::silhouette::{CasterFlags, Extrusion};
+use super::silhouette::{CasterFlags, Extrusion, worst_case_edge_vertices};
 use crate::Error;
 use penumbra_gpu::layout::{self, SCREEN};
 use bytemuck::{Pod, Zeroable};
@@ -140,7 +140,7 @@ impl Tables {
             }));
             t.edges.extend(mesh.edges.iter().map(|e| [e.v[0] + vertex_base, e.v[1] + vertex_base, e.first + entry_base, e.count]));
             let closed = mesh.is_closed_manifold();
-            t.edge_vertices.extend(mesh.edges.iter().map(|e| 6 * if closed { 1 } else { e.count }));
+            t.edge_vertices.extend(mesh.edges.iter().map(|e| worst_case_edge_vertices(closed, e.count)));
             t.adjacency.extend(mesh.adjacency.iter().map(|a| ((a & !REVERSED) + face_base) | (a & REVERSED)));
         }
         t
@@ -185,7 +185,6 @@ impl GpuExtract {
             log::info!("shadow_volume: volumes extracted in {} chunks of at most {} bytes", chunks.len(), 16 * capacity as u64);
         }
         let Tables { positions, faces, edges, adjacency, .. } = tables;
-        let stream = stream_buffer(gpu, capacity);
         let largest = (16 * positions.len()).max(32 * faces.len()).max(16 * edges.len()).max(4 * adjacency.len()) as u64;
         if largest > limit {
             return Err(Error::Invalid(format!(
@@ -199,6 +198,7 @@ impl GpuExtract {
         if (faces.len().max(edges.len()) as u64).div_ceil(WORKGROUP as u64) > groups_x as u64 * groups_x as u64 {
             return Err(Error::Invalid(format!("shadow_volume: {} faces are too many for one dispatch; use extract=cpu", faces.len())));
         }
+        let stream = stream_buffer(gpu, capacity);
         let device = &gpu.device;
         let light_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow_volume extract light"),

@@ -132,8 +132,13 @@ impl VolumeStream {
 /// face, and |m| ≤ (1 if closed, else the face count) sides of six vertices per edge.
 pub fn worst_case_vertices(mesh: &CasterMesh) -> usize {
     let closed = mesh.is_closed_manifold();
-    let sides: usize = mesh.edges.iter().map(|e| if closed { 1 } else { e.count as usize }).sum();
-    6 * mesh.triangles.len() + 6 * sides
+    6 * mesh.triangles.len() + mesh.edges.iter().map(|e| worst_case_edge_vertices(closed, e.count) as usize).sum::<usize>()
+}
+
+/// The most vertices one edge's sides can have: |m| ≤ 1 on a closed mesh, else ≤ its face
+/// count, six vertices a side.
+pub fn worst_case_edge_vertices(closed: bool, faces: u32) -> u32 {
+    6 * if closed { 1 } else { faces }
 }
 
 /// w_f: how face `f` enters the multiplicities and the caps.
