@@ -45,6 +45,11 @@ pub fn depth_texture(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::Bind
     texture(binding, visibility, wgpu::TextureSampleType::Depth, wgpu::TextureViewDimension::D2)
 }
 
+/// A non-filtering sampler: nearest texels, as `textureGather` reads them.
+pub fn non_filtering_sampler(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    entry(binding, visibility, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering))
+}
+
 pub fn comparison_sampler(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     entry(binding, visibility, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison))
 }

@@ -60,6 +60,8 @@ struct ShadowLight {
 @group(2) @binding(2) var shadow_compare: sampler_comparison;
 // VSM: (d, d²); ESM: exp(c·d); of linear depth d (moments.wgsl), blurred.
 @group(2) @binding(3) var shadow_moments: texture_2d<f32>;
+// Nearest texels, clamped at the atlas's edge: PCF's textureGather.
+@group(2) @binding(4) var shadow_gather: sampler;
 
 // The VSM light-bleeding cut (Lauritzen 07: p below it is bleeding through a nearer caster
 // and maps to 0).
@@ -244,15 +246,10 @@ fn face_origin(face: u32) -> vec2<f32> {
     return vec2<f32>(f32(face % columns), f32(face / columns)) * shadow.face_texels;
 }
 
-// The texel of `face` under `uv`, for a receiver at `uvz` whose plane `ws_plane` has depth
-// gradient `grad` there (paraboloids evaluate the plane itself).
-fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, uv: vec2<f32>) -> Tap {
-    let size = shadow.face_texels;
-    let texel = floor(uv * size);
-    let centre = (texel + 0.5) / size;
-    if any(texel < vec2<f32>(0.0)) || any(texel >= vec2<f32>(size)) {
-        return Tap(false, 0.0, 0.0, face, centre);
-    }
+// The receiver's depth, bias applied, at `centre` (u, v) of `face`, for a receiver at `uvz`
+// whose plane `ws_plane` has depth gradient `grad` there (paraboloids evaluate the plane
+// itself).
+fn receiver_depth(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, centre: vec2<f32>) -> f32 {
     var z = uvz.z;
     if RECEIVER_PLANE {
         // Only toward the light: where the plane runs on past a crease (a wall meeting the
@@ -263,17 +260,38 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
             z = max(z, z + dot(grad, centre - uvz.xy));
         }
     }
-    let stored = textureLoad(shadow_atlas, vec2<i32>(face_origin(face) + texel), 0);
-    return Tap(true, z * (1.0 + shadow.relative_bias), stored, face, centre);
+    return z * (1.0 + shadow.relative_bias);
 }
 
-// The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless:
-// past the face's edge the tap's direction from the light is looked up in the face that
-// holds it, with the receiver (and its plane) projected into that face, so kernels (PCF,
-// PCSS's wide blocker search) need no margin there.
+// Whether texel `texel` (integer coordinates) lies in its face: outside nothing was rendered,
+// so nothing casts.
+fn inside_face(texel: vec2<f32>) -> bool {
+    return all(texel >= vec2<f32>(0.0)) && all(texel < vec2<f32>(shadow.face_texels));
+}
+
+// The texel of `face` under `uv`, for a receiver at `uvz` whose plane `ws_plane` has depth
+// gradient `grad` there.
+fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, uv: vec2<f32>) -> Tap {
+    let size = shadow.face_texels;
+    let texel = floor(uv * size);
+    let centre = (texel + 0.5) / size;
+    if !inside_face(texel) {
+        return Tap(false, 0.0, 0.0, face, centre);
+    }
+    let stored = textureLoad(shadow_atlas, vec2<i32>(face_origin(face) + texel), 0);
+    return Tap(true, receiver_depth(face, grad, ws_plane, uvz, centre), stored, face, centre);
+}
+
+// The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless
+// for PCSS: past the face's edge the tap's direction from the light is looked up in the face
+// that holds it, with the receiver (and its plane) projected into that face, so its wide
+// blocker search (up to an eighth of the map) needs no margin there. Every other kernel stays
+// inside its face, which is widened by the kernel's reach (`Filter::reach_texels`), so the
+// seam code is compiled for PCSS alone: llvmpipe ran it under a mask in every PCF tap
+// (sphere-box-point-1m at 1080p, PCF 16 lookup 1020 → 320 ms).
 fn texel_depths(l: Lookup, uv: vec2<f32>) -> Tap {
     let outside = any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0));
-    if outside && layout_of() == LAYOUT_CUBE {
+    if FILTER == FILTER_PCSS && outside && layout_of() == LAYOUT_CUBE {
         // Any depth in (0, 1] is a point in front of the light on the tap's ray.
         let on_ray = unproject(l.face, vec3<f32>(uv, 0.5));
         let face = cube_face(on_ray - shadow.ws_position);
@@ -397,19 +415,42 @@ fn esm(l: Lookup) -> f32 {
     return clamp(exp(-ESM_C * moments_depth(l)) * moments_at(l).x, 0.0, 1.0);
 }
 
+// PCF (Reeves 87) over a k × k grid of taps one texel apart around the receiver: tap (i, j)
+// reads texel first + (i, j), so the kernel is a k × k block of texels, read here in 2 × 2
+// gathers (one textureGather instead of four loads; llvmpipe at 1080p, PCF 16 lookup on
+// sphere-box-1m's sun 290 → 175 ms, on sphere-box-point-1m's cube 325 → 185 ms). Odd k leaves the last row and column of gathers half used. The
+// kernel stays inside its face (the face is widened by its reach, `Filter::reach_texels`).
+fn pcf_gathered(l: Lookup) -> f32 {
+    let size = shadow.face_texels;
+    let k = u32(round(sqrt(f32(TAPS))));
+    let first = floor(l.uvz.xy * size - 0.5 * f32(k - 1u));
+    let blocks = (k + 1u) / 2u;
+    var sum = 0.0;
+    for (var bj = 0u; bj < blocks; bj++) {
+        for (var bi = 0u; bi < blocks; bi++) {
+            let base = first + 2.0 * vec2<f32>(f32(bi), f32(bj));
+            // Sampled at the block's shared corner, the gather returns texels
+            // (0, 1), (1, 1), (1, 0), (0, 0) from `base`, in that order.
+            let stored = textureGather(shadow_atlas, shadow_gather, (l.origin + base + 1.0) / shadow.atlas_texels);
+            let offsets = array<vec2<f32>, 4>(vec2<f32>(0.0, 1.0), vec2<f32>(1.0, 1.0), vec2<f32>(1.0, 0.0), vec2<f32>(0.0, 0.0));
+            for (var c = 0u; c < 4u; c++) {
+                let step = offsets[c];
+                let in_kernel = 2u * bi + u32(step.x) < k && 2u * bj + u32(step.y) < k;
+                let texel = base + step;
+                let receiver = receiver_depth(l.face, l.grad, l.ws_plane, l.uvz, (texel + 0.5) / size);
+                let lit = !inside_face(texel) || receiver >= stored[c];
+                sum += select(0.0, select(0.0, 1.0, lit), in_kernel);
+            }
+        }
+    }
+    return sum / f32(k * k);
+}
+
 fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
     let texel = 1.0 / shadow.face_texels;
     switch FILTER {
         case FILTER_PCF: {
-            let k = u32(round(sqrt(f32(TAPS))));
-            var sum = 0.0;
-            for (var j = 0u; j < k; j++) {
-                for (var i = 0u; i < k; i++) {
-                    let offset = vec2<f32>(f32(i), f32(j)) - 0.5 * f32(k - 1u);
-                    sum += tap(l, l.uvz.xy + offset * texel);
-                }
-            }
-            return sum / f32(k * k);
+            return pcf_gathered(l);
         }
         case FILTER_POISSON: {
             return poisson_pcf(l, rotation(pixel), shadow.kernel_radius_texels);

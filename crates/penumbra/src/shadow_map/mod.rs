@@ -174,6 +174,8 @@ impl ShadowMap {
             compare: Some(wgpu::CompareFunction::GreaterEqual),
             ..Default::default()
         });
+        // PCF reads its grid's depths four at a time (lookup.wgsl's pcf_gathered).
+        let gather = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow_map gather"), ..Default::default() });
         let layouts = pipelines::Layouts::new(device);
         let caster_module = penumbra_gpu::shader_module(device, "shadow_map caster", &caster_source());
         let casters = pipelines::Casters::new(device, &caster_module, &layouts.caster, bias.rasterizer(), unclipped_depth, any_paraboloid, None);
@@ -206,6 +208,7 @@ impl ShadowMap {
                     wgpu::BindingResource::TextureView(&atlas_view),
                     wgpu::BindingResource::Sampler(&sampler),
                     wgpu::BindingResource::TextureView(moments_view),
+                    wgpu::BindingResource::Sampler(&gather),
                 ];
                 let lookup_group = layout::bind_group(device, "shadow_map lookup", &layouts.lookup, &resources);
                 let paraboloid = projection.layout == Layout::Paraboloid;

@@ -11,7 +11,8 @@ pub const SHADOW_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float
 pub struct Layouts {
     /// Caster pass group 2: the face's clip_from_world (and, for moments, the light).
     pub caster: wgpu::BindGroupLayout,
-    /// Lookup group 2: `ShadowLight`, the depth atlas, the comparison sampler.
+    /// Lookup group 2: `ShadowLight`, the depth atlas, the comparison sampler, the moments and
+    /// the gather sampler.
     pub lookup: wgpu::BindGroupLayout,
 }
 
@@ -28,6 +29,7 @@ impl Layouts {
                     layout::depth_texture(1, fragment),
                     layout::comparison_sampler(2, fragment),
                     layout::float_texture(3, SCREEN, wgpu::TextureViewDimension::D2),
+                    layout::non_filtering_sampler(4, fragment),
                 ],
             ),
         }
