@@ -16,7 +16,7 @@ pub fn source() -> String {
 pub fn read_visibility(gpu: &GpuContext, targets: &FrameTargets, bindings: &FrameBindings, lights: usize) -> Result<Vec<Vec<f32>>, Error> {
     let device = &gpu.device;
     let layer_layout = layout::bind_group_layout(device, "facing S_l", &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2)]);
-    let module = penumbra_gpu::shader_module(device, "facing", &source());
+    let module = penumbra_gpu::shader_module(device, "facing", &bindings.light_source(&source()));
     let pipeline = penumbra_gpu::fullscreen_pipeline(
         device,
         &penumbra_gpu::Fullscreen {

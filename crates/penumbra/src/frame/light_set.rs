@@ -5,10 +5,10 @@
 //! The set shares the frame's G-buffer, camera depth-stencil and vertex buffers (the G-buffer
 //! pass is not repeated); it has its own lights, light uniforms, frame uniform (with its light
 //! count) and S_l layers, fewer than its lights ([`FrameTargets::sharing_gbuffer`]). The sets
-//! live in the renderer's arena, as long as the renderer, so that a technique built over one
+//! hold their lights in storage buffers ([`LightBinding`]). The sets live in the renderer's arena, as long as the renderer, so that a technique built over one
 //! can borrow it like it borrows the frame.
 
-use super::{FrameBindings, FrameTargets, GpuFrame};
+use super::{FrameBindings, FrameTargets, GpuFrame, LightBinding};
 use crate::Error;
 use crate::gpu_scene::GpuScene;
 use crate::technique::{FrameResources, TechniqueDesc};
@@ -37,7 +37,7 @@ impl<'a> FrameResources<'a> {
             let gpu_scene = self.gpu_scene.with_lights(gpu, &scene);
             let targets = self.targets.sharing_gbuffer(gpu, scene.lights.len(), slots);
             let frame_uniform = penumbra_gpu::uniform_buffer(&gpu.device, "light set frame uniform", &GpuFrame::to_gpu(self.view, &scene, self.settings));
-            let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform);
+            let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform, LightBinding::Storage);
             LightSet { scene, gpu_scene, targets, bindings }
         })?;
         let set: &'a LightSet = self.light_sets.alloc(set);

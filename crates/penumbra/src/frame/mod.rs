@@ -20,7 +20,7 @@ pub use camera::{View, image_size};
 pub use images::{CpuGbuffer, FrameImages};
 pub use light_set::LightSet;
 pub use penumbra_scene::terminator::Terminator;
-pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets};
+pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets, LightBinding};
 
 use crate::Error;
 use crate::gpu_scene::GpuScene;
@@ -89,7 +89,7 @@ pub fn visibility_pipeline(
     technique_layout: Option<&wgpu::BindGroupLayout>,
     constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
-    let module = penumbra_gpu::shader_module(&setup.gpu.device, label, source);
+    let module = penumbra_gpu::shader_module(&setup.gpu.device, label, &setup.bindings.light_source(source));
     let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), technique_layout];
     let groups = if technique_layout.is_some() { &groups[..] } else { &groups[..2] };
     let constants: Vec<(&str, f64)> = constants.iter().copied().chain([light_kinds(setup.scene)]).collect();
@@ -185,7 +185,7 @@ impl<'a> Renderer<'a> {
             let targets = FrameTargets::new(gpu, settings.width, settings.height, scene.lights.len());
             // Uploaded once; group 0 of every pass binds it.
             let frame_uniform = penumbra_gpu::uniform_buffer(&gpu.device, "frame uniform", &GpuFrame::to_gpu(&view, scene, settings));
-            let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform);
+            let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform, LightBinding::Uniform);
             let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format, settings.terminator);
             let shade = shade::ShadePass::new(gpu, scene, &gpu_scene, &bindings, &targets);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.

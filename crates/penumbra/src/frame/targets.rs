@@ -128,6 +128,21 @@ impl FrameTargets {
     }
 }
 
+/// How group 1 holds each light (`Light` in common/frame.wgsl).
+///
+/// lavapipe compiles a uniform that decides a branch, or fills a local read often, into the
+/// shader as a constant, one variant per set of values ("inlined uniforms"). For the frame's
+/// few lights that folds each light's kind and position into its passes: shadow_map's PCF 16
+/// lookup is 1.8 times slower reading the light from a storage buffer. A light set's many
+/// lights would each compile their own variant: multi_point's points cost 0.36 s each on a
+/// cold shader cache, growing its tests to 500–750 s on a fresh machine. So the frame's lights
+/// are uniforms and a light set's are storage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightBinding {
+    Uniform,
+    Storage,
+}
+
 /// Bind groups shared by the screen-space passes: group 0 (frame) and group 1 (one per light).
 pub struct FrameBindings {
     /// The frame uniform (all stages: camera passes draw through its clip_from_world), the
@@ -136,10 +151,11 @@ pub struct FrameBindings {
     pub frame_group: wgpu::BindGroup,
     pub light_layout: wgpu::BindGroupLayout,
     pub light_groups: Vec<wgpu::BindGroup>,
+    pub light_binding: LightBinding,
 }
 
 impl FrameBindings {
-    pub(super) fn new(gpu: &GpuContext, scene: &GpuScene, targets: &FrameTargets, frame_uniform: &wgpu::Buffer) -> FrameBindings {
+    pub(super) fn new(gpu: &GpuContext, scene: &GpuScene, targets: &FrameTargets, frame_uniform: &wgpu::Buffer, light_binding: LightBinding) -> FrameBindings {
         let device = &gpu.device;
         let d2 = wgpu::TextureViewDimension::D2;
         let frame_layout = layout::bind_group_layout(
@@ -171,15 +187,34 @@ impl FrameBindings {
                 scene.lights.as_entire_binding(),
             ],
         );
-        let light_layout = layout::bind_group_layout(device, "group 1: light", &[layout::uniform(0, ALL_STAGES)]);
+        let entry = match light_binding {
+            LightBinding::Uniform => layout::uniform(0, ALL_STAGES),
+            LightBinding::Storage => layout::storage(0, ALL_STAGES),
+        };
+        let light_layout = layout::bind_group_layout(device, "group 1: light", &[entry]);
         let light_groups = scene
             .gpu_lights
             .iter()
             .map(|light| {
-                let uniform = penumbra_gpu::uniform_buffer(device, "light uniform", light);
-                layout::bind_group(device, "group 1: light", &light_layout, &[uniform.as_entire_binding()])
+                let buffer = match light_binding {
+                    LightBinding::Uniform => penumbra_gpu::uniform_buffer(device, "light uniform", light),
+                    LightBinding::Storage => penumbra_gpu::buffer_init(device, "light", std::slice::from_ref(light), wgpu::BufferUsages::STORAGE),
+                };
+                layout::bind_group(device, "group 1: light", &light_layout, &[buffer.as_entire_binding()])
             })
             .collect();
-        FrameBindings { frame_layout, frame_group, light_layout, light_groups }
+        FrameBindings { frame_layout, frame_group, light_layout, light_groups, light_binding }
+    }
+
+    /// `source` with group 1's `light` declared as these bindings hold it: every module that
+    /// reads the light goes through here (its WGSL declares it `var<uniform>`).
+    pub fn light_source(&self, source: &str) -> String {
+        match self.light_binding {
+            LightBinding::Uniform => source.to_string(),
+            LightBinding::Storage => source.replace(UNIFORM_LIGHT, "@group(1) @binding(0) var<storage, read> light: Light;"),
+        }
     }
 }
+
+/// Group 1's declaration in the WGSL of every pass that reads one light.
+const UNIFORM_LIGHT: &str = "@group(1) @binding(0) var<uniform> light: Light;";

@@ -229,7 +229,7 @@ impl<'a> LayeredAttenuation<'a> {
             "layered_attenuation lookup",
             &[layout::uniform(0, SCREEN), layout::storage(1, SCREEN), layout::storage(2, SCREEN), layout::storage(3, SCREEN), layout::storage_read_write(4, SCREEN)],
         );
-        let module = penumbra_gpu::shader_module(device, "layered_attenuation lookup", &lookup_source());
+        let module = penumbra_gpu::shader_module(device, "layered_attenuation lookup", &setup.bindings.light_source(&lookup_source()));
         let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), Some(&group_layout)];
         let pipelines = <Output as strum::VariantArray>::VARIANTS
             .iter()

@@ -232,7 +232,7 @@ impl<'a> MultiPoint<'a> {
                 layout::float_texture(3, SCREEN, wgpu::TextureViewDimension::D2),
             ],
         );
-        let module = penumbra_gpu::shader_module(device, "multi_point combine", &source());
+        let module = penumbra_gpu::shader_module(device, "multi_point combine", &setup.bindings.light_source(&source()));
         let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), Some(&group_layout)];
         let pipeline = |resolve: bool, format: wgpu::TextureFormat| {
             penumbra_gpu::fullscreen_pipeline(

@@ -114,7 +114,7 @@ impl<'a> PlanarProjection<'a> {
         let projections = penumbra_gpu::buffer_init(device, "planar_projection projections", &plan.projections, wgpu::BufferUsages::STORAGE);
         let group = layout::bind_group(device, "planar_projection group 2", &layout, &[projections.as_entire_binding()]);
         let pipeline_layout = technique_pipeline_layout(setup, "planar_projection", &layout);
-        let pipelines = Pipelines::new(device, &source(), &pipeline_layout, setup.camera_depth_stencil()?.format);
+        let pipelines = Pipelines::new(device, &setup.bindings.light_source(&source()), &pipeline_layout, setup.camera_depth_stencil()?.format);
         Ok(PlanarProjection {
             gpu_scene: setup.gpu_scene,
             pipelines,

@@ -262,7 +262,7 @@ impl RayTraced {
         let b = setup.bindings;
         let constants = [crate::frame::light_kinds(setup.scene)];
         let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
-            let module = penumbra_gpu::shader_module(device, label, source);
+            let module = penumbra_gpu::shader_module(device, label, &b.light_source(source));
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout::pipeline_layout(device, label, groups)),

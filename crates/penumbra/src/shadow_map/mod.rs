@@ -238,7 +238,7 @@ impl Technique for ShadowMap {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
         let texture = penumbra_gpu::texture_2d(&gpu.device, "shadow_map debug", [w, h], 1, crate::frame::VISIBILITY_FORMAT, usage);
         let target = texture.create_view(&Default::default());
-        let module = penumbra_gpu::shader_module(&gpu.device, "shadow_map debug", &lookup_source());
+        let module = penumbra_gpu::shader_module(&gpu.device, "shadow_map debug", &ctx.frame.bindings.light_source(&lookup_source()));
         let groups = [Some(&ctx.frame.bindings.frame_layout), Some(&ctx.frame.bindings.light_layout), Some(&self.lookup_layout)];
         let mut images = Vec::new();
         for (aov, &DebugAov { name, .. }) in AOVS.iter().enumerate().filter(|(_, a)| names.contains(&a.name)) {
