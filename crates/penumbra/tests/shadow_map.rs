@@ -263,3 +263,34 @@ fn column_shadows_touch_the_columns_under_every_warp() {
     }
     assert!(failures.is_empty(), "the shadow leaves the columns (peter-panning): {failures:?}");
 }
+
+/// Drawing only the lit side of closed meshes (`cull_casters`, the default) leaves the depth
+/// map as it is with every triangle drawn, where no slope-scaled bias pushes the two sides
+/// apart, and every S_l as it is with the default bias: under a cube (point light), a spot, an
+/// area light's centre cube with its emitter's plane, a sun's uniform, PSM and cascaded maps.
+/// With the bias, a texel where the lit side runs at a grazing angle keeps that side's depth
+/// pushed back, where a back face's, pushed less, won before.
+#[test]
+fn culling_closed_casters_changes_neither_the_map_nor_the_shadows() {
+    let gpu = GpuContext::new().unwrap();
+    let cases: [(&str, Sets); 6] = [
+        ("plane-sphere", &[]),
+        ("spot-room", &[("filter", "pcf"), ("taps", "9")]),
+        ("area-light", &[]),
+        ("columns", &[]),
+        ("columns", &[("warp", "psm")]),
+        ("mesh-on-plane", &[("warp", "cascades"), ("filter", "pcf"), ("taps", "9")]),
+    ];
+    let no_slope_bias: Sets = &[("bias", "manual"), ("slope_bias", "0")];
+    let differing = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| (*x - *y).abs() > 1e-6).count() as f64 / a.len() as f64;
+    for (name, sets) in cases {
+        let scene = builtin::by_name(name).unwrap();
+        let renderer = common::renderer(&gpu, &scene, FRAME);
+        let map = |cull: &'static str| debug_aovs(&renderer, &[sets, no_slope_bias, &[("cull_casters", cull)]].concat()).swap_remove(0).1.swap_remove(0);
+        let s_l = |cull: &'static str| render_on(&renderer, "shadow_map", &[sets, &[("cull_casters", cull)]].concat()).visibility.swap_remove(0);
+        let (map_off, s_off) = (differing(&map("true"), &map("false")), differing(&s_l("true"), &s_l("false")));
+        eprintln!("{name} {sets:?}, culled against every triangle: the map without slope bias differs on {:.4} % of pixels, S_l on {:.4} %", 100.0 * map_off, 100.0 * s_off);
+        assert!(map_off <= 0.0002, "{name} {sets:?}: the culled map differs on {:.3} % of pixels", 100.0 * map_off);
+        assert!(s_off <= 0.0002, "{name} {sets:?}: culling changed S_l on {:.3} % of pixels", 100.0 * s_off);
+    }
+}

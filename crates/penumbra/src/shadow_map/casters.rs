@@ -55,13 +55,13 @@ pub(crate) fn caster_ranges(gpu_scene: &GpuScene, excluded: Option<usize>) -> Ve
 
 /// Indices into the scene's vertex buffer of every triangle of every mesh but `excluded` that
 /// is not wholly behind `ws_emitter_plane`, and their clusters.
-fn indices_in_front(scene: &Scene, gpu_scene: &GpuScene, excluded: Option<usize>, ws_emitter_plane: Vec4) -> (Vec<u32>, Vec<Cluster>) {
+fn indices_in_front(scene: &Scene, gpu_scene: &GpuScene, excluded: Option<usize>, ws_emitter_plane: Vec4, light_facing: &[bool]) -> (Vec<u32>, Vec<Cluster>) {
     let mut out = Vec::new();
     let mut clusters = Vec::new();
     for (i, mesh) in scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded) {
         let base = gpu_scene.mesh_first_vertex[i];
         let casting: Vec<[u32; 3]> = mesh.triangles.iter().filter(|t| can_cast(ws_emitter_plane, &mesh.ws_positions, t)).copied().collect();
-        clusters.extend(Cluster::split(&mesh.ws_positions, &casting, out.len() as u32));
+        clusters.extend(Cluster::split(&mesh.ws_positions, &casting, out.len() as u32, light_facing[i]));
         out.extend(casting.iter().flat_map(|t| t.map(|v| base + v)));
     }
     (out, clusters)
@@ -81,12 +81,14 @@ struct Cluster {
     indices: Range<u32>,
     ws_min: Vec3,
     ws_max: Vec3,
+    /// Only its triangles that face the light need be drawn (`light_facing_meshes`).
+    light_facing: bool,
 }
 
 impl Cluster {
     /// The clusters of `triangles` (vertices of `ws_positions`), whose indices start at
     /// `first_index` in their index buffer.
-    fn split(ws_positions: &[Vec3], triangles: &[[u32; 3]], first_index: u32) -> Vec<Cluster> {
+    fn split(ws_positions: &[Vec3], triangles: &[[u32; 3]], first_index: u32, light_facing: bool) -> Vec<Cluster> {
         let mut start = first_index;
         triangles
             .chunks(CLUSTER_TRIANGLES)
@@ -94,7 +96,7 @@ impl Cluster {
                 let points = chunk.iter().flatten().map(|&v| ws_positions[v as usize]);
                 let (ws_min, ws_max) = points.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
                 let end = start + 3 * chunk.len() as u32;
-                let cluster = Cluster { indices: start..end, ws_min, ws_max };
+                let cluster = Cluster { indices: start..end, ws_min, ws_max, light_facing };
                 start = end;
                 cluster
             })
@@ -115,24 +117,113 @@ impl Cluster {
     }
 }
 
+/// What one face draws: index ranges with both sides of their triangles, and ranges of closed
+/// meshes' triangles of which only those facing the light are drawn.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Draws {
+    both_sides: Vec<Range<u32>>,
+    light_facing: Vec<Range<u32>>,
+}
+
 /// The index ranges of `clusters` a face with `clip_from_world` draws, adjacent ones merged.
-fn face_draws(clusters: &[Cluster], clip_from_world: &glam::Mat4) -> Vec<Range<u32>> {
-    let mut ranges: Vec<Range<u32>> = Vec::new();
+fn face_draws(clusters: &[Cluster], clip_from_world: &glam::Mat4) -> Draws {
+    let mut draws = Draws::default();
     for cluster in clusters.iter().filter(|c| !c.outside(clip_from_world)) {
+        let ranges = if cluster.light_facing { &mut draws.light_facing } else { &mut draws.both_sides };
         match ranges.last_mut() {
             Some(last) if last.end == cluster.indices.start => last.end = cluster.indices.end,
             _ => ranges.push(cluster.indices.clone()),
         }
     }
-    ranges
+    draws
+}
+
+/// Per mesh of `scene`, the winding of a watertight mesh: 1 when its triangles wind
+/// counter-clockwise seen from outside (a positive volume), −1 when clockwise, 0 when it is
+/// not watertight: every edge, between vertices at bit-identical positions, walked exactly once
+/// each way. Exact positions rather than shadow_volume's welding tolerance: a crack lets light
+/// through in the reference too. One sort of the edges, not an adjacency map: 0.1 s rather than
+/// 4 s at a million triangles.
+pub fn watertight_windings(scene: &Scene) -> Vec<i8> {
+    use rayon::prelude::*;
+    scene.meshes.par_iter().map(|mesh| watertight_winding(&mesh.ws_positions, &mesh.triangles)).collect()
+}
+
+fn watertight_winding(ws_positions: &[Vec3], triangles: &[[u32; 3]]) -> i8 {
+    let mut first = std::collections::HashMap::with_capacity(ws_positions.len());
+    let welded: Vec<u32> = ws_positions.iter().enumerate().map(|(i, p)| *first.entry(p.to_array().map(f32::to_bits)).or_insert(i as u32)).collect();
+    if welded.len() >= 1 << 31 {
+        return 0;
+    }
+    // Each directed edge a → b as (min, max, whether a < b), so that an edge's two walks sort
+    // next to each other, the backward one first.
+    let mut edges = Vec::with_capacity(3 * triangles.len());
+    for t in triangles {
+        let v = t.map(|i| welded[i as usize]);
+        for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+            if a == b {
+                return 0;
+            }
+            edges.push(((a.min(b) as u64) << 33) | ((a.max(b) as u64) << 1) | (a < b) as u64);
+        }
+    }
+    edges.sort_unstable();
+    let paired = edges.len() % 2 == 0
+        && edges.chunks_exact(2).enumerate().all(|(i, pair)| {
+            let next = edges.get(2 * i + 2).map(|e| e >> 1);
+            pair[0] >> 1 == pair[1] >> 1 && pair[0] & 1 == 0 && pair[1] & 1 == 1 && next != Some(pair[0] >> 1)
+        });
+    if !paired {
+        return 0;
+    }
+    let volume: f64 = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| ws_positions[i as usize].as_dvec3());
+            a.dot(b.cross(c))
+        })
+        .sum();
+    if volume > 0.0 { 1 } else if volume < 0.0 { -1 } else { 0 }
+}
+
+/// Per mesh of `scene`, whether a caster pass may draw only its triangles that face the light
+/// at `ws_light` (None: a directional light, which lies outside everything): a watertight mesh
+/// wound counter-clockwise from outside (`watertight_windings` 1) with the light outside its
+/// box. A ray from the light meets such a mesh first where it enters it, through a
+/// triangle facing the light, so the map is the same without the other half, which the
+/// rasterizer no longer has to fill (sphere-box-1m's sun at 1080p: casters 160 → 85 ms).
+pub fn light_facing_meshes(scene: &Scene, closed_windings: &[i8], ws_light: Option<Vec3>) -> Vec<bool> {
+    scene
+        .meshes
+        .iter()
+        .zip(closed_windings)
+        .map(|(mesh, &winding)| {
+            let outside = ws_light.is_none_or(|l| {
+                let (lo, hi) = mesh.ws_positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+                l.cmplt(lo).any() || l.cmpgt(hi).any()
+            });
+            winding == 1 && outside
+        })
+        .collect()
+}
+
+/// The winding of the triangles that face the light in a face's framebuffer: unproject a
+/// triangle that winds counter-clockwise in clip space and see which side of it looks at the
+/// light (a mirrored warp flips it).
+fn light_facing_winding(clip_from_world: &glam::Mat4, projection: &LightProjection, ws_direction: Vec3) -> wgpu::FrontFace {
+    let world_from_clip = clip_from_world.inverse();
+    let [a, b, c] = [glam::vec3(0.0, 0.0, 0.5), glam::vec3(0.25, 0.0, 0.5), glam::vec3(0.0, 0.25, 0.5)].map(|p| world_from_clip.project_point3(p));
+    let normal = (b - a).cross(c - a);
+    let to_light = if projection.perspective { projection.ws_position - a } else { -ws_direction };
+    if normal.dot(to_light) > 0.0 { wgpu::FrontFace::Ccw } else { wgpu::FrontFace::Cw }
 }
 
 /// The clusters of the scene's index buffer (`mesh_indices`, GpuScene's) over every mesh but
-/// `excluded`.
-fn scene_clusters(scene: &Scene, mesh_indices: &[MeshDraw], excluded: Option<usize>) -> Vec<Cluster> {
+/// `excluded`; `light_facing` per mesh ([`light_facing_meshes`]).
+fn scene_clusters(scene: &Scene, mesh_indices: &[MeshDraw], excluded: Option<usize>, light_facing: &[bool]) -> Vec<Cluster> {
     let mut clusters: Vec<Cluster> = Vec::new();
     for (i, mesh) in scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded) {
-        clusters.extend(Cluster::split(&mesh.ws_positions, &mesh.triangles, mesh_indices[i].indices.start));
+        clusters.extend(Cluster::split(&mesh.ws_positions, &mesh.triangles, mesh_indices[i].indices.start, light_facing[i]));
     }
     clusters.sort_by_key(|c| c.indices.start);
     clusters
@@ -155,12 +246,13 @@ enum Geometry {
     Tessellated { casters: TessellatedCasters },
 }
 
-/// One face of a light's caster pass: where it lies in the atlas, its caster bind group and the
-/// index ranges it draws.
+/// One face of a light's caster pass: where it lies in the atlas, its caster bind group, the
+/// index ranges it draws and the winding of its triangles that face the light.
 struct FaceDraws {
     origin: [u32; 2],
     group: wgpu::BindGroup,
-    draws: Vec<Range<u32>>,
+    draws: Draws,
+    light_facing: wgpu::FrontFace,
 }
 
 /// One light's caster pass: its faces and geometry.
@@ -171,7 +263,9 @@ pub struct LightCasters {
 
 impl LightCasters {
     /// `paraboloid`: the light's faces are paraboloids (`projection.layout`), whose casters are
-    /// tessellated for a map of `size` texels.
+    /// tessellated for a map of `size` texels. `light_facing`: per mesh, whether only its
+    /// triangles facing the light need be drawn ([`light_facing_meshes`]; paraboloids draw
+    /// every triangle).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
@@ -182,8 +276,13 @@ impl LightCasters {
         paraboloid: bool,
         caster_layout: &wgpu::BindGroupLayout,
         atlas: &Atlas,
+        light_facing: &[bool],
     ) -> LightCasters {
         let ws_emitter_plane = emitter_plane(&light.kind);
+        let ws_direction = match light.kind {
+            LightKind::Directional { ws_direction, .. } => ws_direction,
+            _ => Vec3::ZERO,
+        };
         let excluded = light.emitter_mesh();
         // Each face's draws: paraboloids' clip space is not a matrix, so they draw everything.
         let (geometry, clusters, count) = if paraboloid {
@@ -196,11 +295,11 @@ impl LightCasters {
             };
             (Geometry::Tessellated { casters }, None, t.indices.len() as u32)
         } else if ws_emitter_plane != Vec4::ZERO {
-            let (indices, clusters) = indices_in_front(scene, gpu_scene, excluded, ws_emitter_plane);
+            let (indices, clusters) = indices_in_front(scene, gpu_scene, excluded, ws_emitter_plane, light_facing);
             let buffer = penumbra_gpu::buffer_init(device, "shadow_map casters in front of the emitter", &indices, wgpu::BufferUsages::INDEX);
             (Geometry::InFront { indices: buffer }, Some(clusters), indices.len() as u32)
         } else {
-            (Geometry::Scene, Some(scene_clusters(scene, &gpu_scene.mesh_indices, excluded)), 0)
+            (Geometry::Scene, Some(scene_clusters(scene, &gpu_scene.mesh_indices, excluded, light_facing)), 0)
         };
         let faces = projection
             .faces
@@ -208,11 +307,12 @@ impl LightCasters {
             .enumerate()
             .map(|(i, face)| {
                 let buffer = penumbra_gpu::uniform_buffer(device, "shadow_map face", &GpuCaster::to_gpu(face, projection, ws_emitter_plane));
-                let draws = match &clusters {
-                    Some(clusters) => face_draws(clusters, &face.clip_from_world),
-                    None => vec![0..count],
+                let (draws, light_facing) = match &clusters {
+                    Some(clusters) => (face_draws(clusters, &face.clip_from_world), light_facing_winding(&face.clip_from_world, projection, ws_direction)),
+                    None => (Draws { both_sides: vec![0..count], light_facing: Vec::new() }, wgpu::FrontFace::Ccw),
                 };
-                FaceDraws { origin: atlas.origin(i), group: layout::bind_group(device, "shadow_map caster", caster_layout, &[buffer.as_entire_binding()]), draws }
+                let group = layout::bind_group(device, "shadow_map caster", caster_layout, &[buffer.as_entire_binding()]);
+                FaceDraws { origin: atlas.origin(i), group, draws, light_facing }
             })
             .collect();
         LightCasters { faces, geometry }
@@ -248,7 +348,7 @@ impl LightCasters {
             Geometry::InFront { indices } => (&gpu_scene.vertices, indices),
             Geometry::Tessellated { casters } => (&casters.vertices, &casters.indices),
         };
-        pass.set_pipeline(pipelines.get(matches!(self.geometry, Geometry::Tessellated { .. })));
+        let both_sides = pipelines.get(matches!(self.geometry, Geometry::Tessellated { .. }));
         pass.set_vertex_buffer(0, vertices.slice(..));
         pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
         let s = face_texels;
@@ -257,8 +357,14 @@ impl LightCasters {
             pass.set_viewport(x as f32, y as f32, s as f32, s as f32, 0.0, 1.0);
             pass.set_scissor_rect(x, y, s, s);
             pass.set_bind_group(2, &face.group, &[]);
-            for range in &face.draws {
-                pass.draw_indexed(range.clone(), 0, 0..1);
+            for (pipeline, ranges) in [(both_sides, &face.draws.both_sides), (pipelines.light_facing(face.light_facing), &face.draws.light_facing)] {
+                if ranges.is_empty() {
+                    continue;
+                }
+                pass.set_pipeline(pipeline);
+                for range in ranges {
+                    pass.draw_indexed(range.clone(), 0, 0..1);
+                }
             }
         }
     }
@@ -290,7 +396,7 @@ mod tests {
     fn clusters_cover_every_triangle_once_inside_their_boxes() {
         let scene = builtin::by_name("sphere-box-10k").unwrap();
         let draws = mesh_indices(&scene);
-        let clusters = scene_clusters(&scene, &draws, None);
+        let clusters = scene_clusters(&scene, &draws, None, &vec![false; scene.meshes.len()]);
         let total: u32 = scene.meshes.iter().map(|m| 3 * m.triangles.len() as u32).sum();
         assert_eq!(clusters.first().unwrap().indices.start, 0);
         assert_eq!(clusters.last().unwrap().indices.end, total);
@@ -317,11 +423,11 @@ mod tests {
         let LightKind::Point { ws_position, .. } = scene.lights[0].kind else { panic!("a point light") };
         let projection = light_space::cube(ws_position, &scene.bounds(), 1024, 2.0);
         let draws = mesh_indices(&scene);
-        let clusters = scene_clusters(&scene, &draws, None);
+        let clusters = scene_clusters(&scene, &draws, None, &vec![false; scene.meshes.len()]);
         let sphere = scene.meshes.iter().position(|m| m.name == "sphere").unwrap();
         let mut skipped_sphere = 0;
         for face in &projection.faces {
-            let ranges = face_draws(&clusters, &face.clip_from_world);
+            let ranges = face_draws(&clusters, &face.clip_from_world).both_sides;
             let drawn = |index: u32| ranges.iter().any(|r| r.contains(&index));
             for (i, mesh) in scene.meshes.iter().enumerate() {
                 for (t, triangle) in mesh.triangles.iter().enumerate() {
@@ -338,5 +444,68 @@ mod tests {
         }
         // The light hangs above the sphere: only the −Y face sees it.
         assert_eq!(skipped_sphere, 5);
+    }
+
+    /// The sphere is watertight and lit from outside; the ground is open, and the box's faces
+    /// have their own vertices (flat normals) at the same positions, so it is watertight too.
+    /// The light inside a closed mesh's box keeps its every triangle.
+    #[test]
+    fn closed_meshes_lit_from_outside_draw_only_their_lit_side() {
+        let scene = builtin::by_name("sphere-box-point-10k").unwrap();
+        let windings = watertight_windings(&scene);
+        let names: Vec<&str> = scene.meshes.iter().map(|m| m.name.as_str()).collect();
+        let facing = |light| -> Vec<(&str, bool)> { names.iter().copied().zip(light_facing_meshes(&scene, &windings, light)).collect() };
+        assert_eq!(facing(None), [("ground", false), ("sphere", true), ("box", true)]);
+        let LightKind::Point { ws_position, .. } = scene.lights[0].kind else { panic!("a point light") };
+        assert_eq!(facing(Some(ws_position)), [("ground", false), ("sphere", true), ("box", true)]);
+        assert_eq!(facing(Some(Vec3::new(0.0, 1.0, 0.0))), [("ground", false), ("sphere", false), ("box", true)], "the light at the sphere's centre");
+    }
+
+    /// A triangle that faces the light winds counter-clockwise in every face penumbra builds
+    /// (right-handed views), and clockwise in a mirrored one.
+    #[test]
+    fn light_facing_triangles_wind_counter_clockwise_unless_the_face_mirrors() {
+        let scene = builtin::by_name("sphere-box-point-10k").unwrap();
+        let LightKind::Point { ws_position, .. } = scene.lights[0].kind else { panic!("a point light") };
+        let cube = light_space::cube(ws_position, &scene.bounds(), 1024, 2.0);
+        for face in &cube.faces {
+            assert_eq!(light_facing_winding(&face.clip_from_world, &cube, Vec3::ZERO), wgpu::FrontFace::Ccw);
+            let mirrored = glam::Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * face.clip_from_world;
+            assert_eq!(light_facing_winding(&mirrored, &cube, Vec3::ZERO), wgpu::FrontFace::Cw);
+        }
+        // The winding agrees with the triangle's own normal: a triangle facing the light,
+        // projected into the face that holds it, is counter-clockwise there.
+        let sphere = &scene.meshes[1];
+        for t in sphere.triangles.iter().step_by(97) {
+            let [a, b, c] = t.map(|v| sphere.ws_positions[v as usize]);
+            if (b - a).cross(c - a).dot(ws_position - a) <= 0.0 {
+                continue;
+            }
+            let face = &cube.faces[3]; // −Y holds the sphere
+            let [pa, pb, pc] = [a, b, c].map(|p| face.clip_from_world.project_point3(p).truncate());
+            assert!((pb - pa).perp_dot(pc - pa) > 0.0, "a lit triangle winds clockwise in −Y");
+        }
+    }
+
+    #[test]
+    fn watertight_means_every_edge_walked_once_each_way() {
+        let quad = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        assert_eq!(watertight_winding(&quad, &[[0, 1, 2], [0, 2, 3]]), 0, "an open quad");
+        // A tetrahedron, counter-clockwise from outside, then inside out, then with a face
+        // flipped (inconsistent) and with a face missing.
+        let p = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z];
+        let outward = [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        assert_eq!(watertight_winding(&p, &outward), 1);
+        assert_eq!(watertight_winding(&p, &outward.map(|[a, b, c]| [a, c, b])), -1);
+        assert_eq!(watertight_winding(&p, &[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 3, 2]]), 0);
+        assert_eq!(watertight_winding(&p, &outward[..3]), 0);
+        // The same with a vertex repeated at the same position: welded, still watertight; a
+        // hair apart: a crack.
+        let split = [p[0], p[1], p[2], p[3], p[3]];
+        assert_eq!(watertight_winding(&split, &[[0, 2, 1], [0, 1, 3], [0, 4, 2], [1, 2, 4]]), 1);
+        let cracked = [p[0], p[1], p[2], p[3], p[3] + Vec3::splat(1e-6)];
+        assert_eq!(watertight_winding(&cracked, &[[0, 2, 1], [0, 1, 3], [0, 4, 2], [1, 2, 4]]), 0);
+        // A fin: three triangles on one edge.
+        assert_eq!(watertight_winding(&[p[0], p[1], p[2], p[3], Vec3::NEG_Z], &[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3], [0, 1, 4]]), 0);
     }
 }

@@ -85,6 +85,12 @@ const PARAMS: &[ParamDesc] = &[
     ParamDesc { key: "normal_offset", kind: ParamKind::Float { min: 0.0, max: 16.0 }, default: "1", doc: "bias=manual: lookup offset along the normal, in texels (× sin θ)" },
     ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" },
     ParamDesc {
+        key: "cull_casters",
+        kind: ParamKind::Bool,
+        default: "true",
+        doc: "draw only the triangles that face the light of closed meshes the light is outside (the same map: a ray meets such a mesh first on its lit side); false: every triangle of every mesh",
+    },
+    ParamDesc {
         key: "warp",
         kind: ParamKind::Choice(words::<WarpKind>()),
         default: "uniform",
@@ -194,6 +200,8 @@ impl ShadowMap {
         let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
+        // Per mesh, the winding of a watertight mesh (0: open), for the caster passes' culling.
+        let windings = if params.flag("cull_casters") { casters::watertight_windings(setup.scene) } else { vec![0; setup.scene.meshes.len()] };
         let lights = setup
             .scene
             .lights
@@ -212,7 +220,8 @@ impl ShadowMap {
                 ];
                 let lookup_group = layout::bind_group(device, "shadow_map lookup", &layouts.lookup, &resources);
                 let paraboloid = projection.layout == Layout::Paraboloid;
-                let casters = LightCasters::new(device, setup.scene, setup.gpu_scene, light, projection, paraboloid, &layouts.caster, &atlas);
+                let light_facing = casters::light_facing_meshes(setup.scene, &windings, projection.perspective.then_some(projection.ws_position));
+                let casters = LightCasters::new(device, setup.scene, setup.gpu_scene, light, projection, paraboloid, &layouts.caster, &atlas, &light_facing);
                 LightMaps { casters, lookup_group }
             })
             .collect();

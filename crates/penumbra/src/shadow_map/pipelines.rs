@@ -49,11 +49,15 @@ pub struct CasterFragment<'a> {
 pub struct Casters {
     matrix: wgpu::RenderPipeline,
     paraboloid: Option<wgpu::RenderPipeline>,
+    /// Through each face's matrix, only the triangles facing the light (closed meshes,
+    /// `casters::light_facing_meshes`), whose framebuffer winding is counter-clockwise (0) or
+    /// clockwise (1).
+    light_facing: [wgpu::RenderPipeline; 2],
 }
 
 impl Casters {
     /// Both faces drawn (a closed room's walls and single-sided quads cast whichever side faces
-    /// the light), depth clamped instead of clipped when `unclipped_depth`, except on
+    /// the light), and for closed meshes only the side facing the light; depth clamped instead of clipped when `unclipped_depth`, except on
     /// paraboloids, whose vertex shader culls what lies behind the face by depth clipping.
     /// The paraboloid pipeline reads tessellated position-only vertices (tessellate.rs).
     /// With a `fragment` (moments.wgsl) the vertex entry point is `vs_moments`, else the
@@ -71,7 +75,7 @@ impl Casters {
         let attributes = wgpu::vertex_attr_array![0 => Float32x3];
         let entry = if fragment.is_some() { "vs_moments" } else { "vs_caster" };
         let targets: [Option<wgpu::ColorTargetState>; 1] = [fragment.as_ref().map(|f| f.format.into())];
-        let build = |on_paraboloid: bool| {
+        let build = |on_paraboloid: bool, light_facing: Option<wgpu::FrontFace>| {
             let stride = if on_paraboloid { std::mem::size_of::<[f32; 3]>() } else { std::mem::size_of::<GpuVertex>() };
             let constants = [("PARABOLOID", on_paraboloid as u32 as f64)];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -83,7 +87,12 @@ impl Casters {
                     compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                     buffers: &[Some(wgpu::VertexBufferLayout { array_stride: stride as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
                 },
-                primitive: wgpu::PrimitiveState { cull_mode: None, unclipped_depth: unclipped_depth && !on_paraboloid, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    front_face: light_facing.unwrap_or(wgpu::FrontFace::Ccw),
+                    cull_mode: light_facing.map(|_| wgpu::Face::Back),
+                    unclipped_depth: unclipped_depth && !on_paraboloid,
+                    ..Default::default()
+                },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: SHADOW_FORMAT,
                     depth_write_enabled: Some(true),
@@ -103,7 +112,17 @@ impl Casters {
                 cache: None,
             })
         };
-        Casters { matrix: build(false), paraboloid: paraboloid.then(|| build(true)) }
+        Casters {
+            matrix: build(false, None),
+            paraboloid: paraboloid.then(|| build(true, None)),
+            light_facing: [wgpu::FrontFace::Ccw, wgpu::FrontFace::Cw].map(|winding| build(false, Some(winding))),
+        }
+    }
+
+    /// The pipeline for closed meshes' triangles that face the light, which wind `winding` in
+    /// the face's framebuffer.
+    pub fn light_facing(&self, winding: wgpu::FrontFace) -> &wgpu::RenderPipeline {
+        &self.light_facing[(winding == wgpu::FrontFace::Cw) as usize]
     }
 
     /// The pipeline for a light's faces.
