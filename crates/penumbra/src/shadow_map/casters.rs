@@ -138,17 +138,27 @@ fn face_draws(clusters: &[Cluster], clip_from_world: &glam::Mat4) -> Draws {
     draws
 }
 
-/// Per mesh of `scene`, the winding of a watertight mesh: 1 when its triangles wind
-/// counter-clockwise seen from outside (a positive volume), −1 when clockwise, 0 when it is
-/// not watertight: every edge, between vertices at bit-identical positions, walked exactly once
-/// each way. Exact positions rather than shadow_volume's welding tolerance: a crack lets light
-/// through in the reference too. One sort of the edges, not an adjacency map: 0.1 s rather than
-/// 4 s at a million triangles.
-pub fn watertight_windings(scene: &Scene) -> Vec<i8> {
+/// Per mesh of `scene`, the box of a watertight mesh wound counter-clockwise from outside
+/// (`watertight_winding` 1), whose caster passes may draw only the triangles facing a light
+/// outside that box ([`light_facing_meshes`]); None for every other mesh.
+pub fn closed_mesh_boxes(scene: &Scene) -> Vec<Option<(Vec3, Vec3)>> {
     use rayon::prelude::*;
-    scene.meshes.par_iter().map(|mesh| watertight_winding(&mesh.ws_positions, &mesh.triangles)).collect()
+    scene
+        .meshes
+        .par_iter()
+        .map(|mesh| {
+            let closed = watertight_winding(&mesh.ws_positions, &mesh.triangles) == 1;
+            closed.then(|| mesh.ws_positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p))))
+        })
+        .collect()
 }
 
+/// The winding of a watertight mesh: 1 when its triangles wind counter-clockwise seen from
+/// outside (a positive volume), −1 when clockwise, 0 when it is not watertight: every edge,
+/// between vertices at bit-identical positions, walked exactly once each way. Exact positions
+/// rather than shadow_volume's welding tolerance: a crack lets light through in the reference
+/// too. One sort of the edges, not an adjacency map: 0.1 s rather than 4 s at a million
+/// triangles.
 fn watertight_winding(ws_positions: &[Vec3], triangles: &[[u32; 3]]) -> i8 {
     let mut first = std::collections::HashMap::with_capacity(ws_positions.len());
     let welded: Vec<u32> = ws_positions.iter().enumerate().map(|(i, p)| *first.entry(p.to_array().map(f32::to_bits)).or_insert(i as u32)).collect();
@@ -186,29 +196,19 @@ fn watertight_winding(ws_positions: &[Vec3], triangles: &[[u32; 3]]) -> i8 {
     if volume > 0.0 { 1 } else if volume < 0.0 { -1 } else { 0 }
 }
 
-/// Per mesh of `scene`, whether a caster pass may draw only its triangles that face the light
-/// at `ws_light` (None: a directional light, which lies outside everything): a watertight mesh
-/// wound counter-clockwise from outside (`watertight_windings` 1) with the light outside its
-/// box. A ray from the light meets such a mesh first where it enters it, through a
-/// triangle facing the light, so the map is the same without the other half, which the
-/// rasterizer no longer has to fill (sphere-box-1m's sun at 1080p: casters 160 → 85 ms).
-pub fn light_facing_meshes(scene: &Scene, closed_windings: &[i8], ws_light: Option<Vec3>) -> Vec<bool> {
-    scene
-        .meshes
-        .iter()
-        .zip(closed_windings)
-        .map(|(mesh, &winding)| {
-            let outside = ws_light.is_none_or(|l| {
-                let (lo, hi) = mesh.ws_positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-                l.cmplt(lo).any() || l.cmpgt(hi).any()
-            });
-            winding == 1 && outside
-        })
-        .collect()
+/// Per mesh, whether a caster pass may draw only its triangles that face the light at
+/// `ws_light` (None: a directional light, which lies outside everything): a closed mesh
+/// ([`closed_mesh_boxes`]) with the light outside its box. A ray from the light meets such a
+/// mesh first where it enters it, through a triangle facing the light, so the map is the same
+/// without the other half, which the rasterizer no longer has to fill (sphere-box-1m's sun at
+/// 1080p: casters 160 → 85 ms).
+pub fn light_facing_meshes(closed_boxes: &[Option<(Vec3, Vec3)>], ws_light: Option<Vec3>) -> Vec<bool> {
+    let outside = |(lo, hi): (Vec3, Vec3)| ws_light.is_none_or(|l| l.cmplt(lo).any() || l.cmpgt(hi).any());
+    closed_boxes.iter().map(|b| b.is_some_and(outside)).collect()
 }
 
 /// The winding of the triangles that face the light in a face's framebuffer: unproject a
-/// triangle that winds counter-clockwise in clip space and see which side of it looks at the
+/// triangle that winds counter-clockwise in normalized device coordinates and see which side of it looks at the
 /// light (a mirrored warp flips it).
 fn light_facing_winding(clip_from_world: &glam::Mat4, projection: &LightProjection, ws_direction: Vec3) -> wgpu::FrontFace {
     let world_from_clip = clip_from_world.inverse();
@@ -452,9 +452,9 @@ mod tests {
     #[test]
     fn closed_meshes_lit_from_outside_draw_only_their_lit_side() {
         let scene = builtin::by_name("sphere-box-point-10k").unwrap();
-        let windings = watertight_windings(&scene);
+        let boxes = closed_mesh_boxes(&scene);
         let names: Vec<&str> = scene.meshes.iter().map(|m| m.name.as_str()).collect();
-        let facing = |light| -> Vec<(&str, bool)> { names.iter().copied().zip(light_facing_meshes(&scene, &windings, light)).collect() };
+        let facing = |light| -> Vec<(&str, bool)> { names.iter().copied().zip(light_facing_meshes(&boxes, light)).collect() };
         assert_eq!(facing(None), [("ground", false), ("sphere", true), ("box", true)]);
         let LightKind::Point { ws_position, .. } = scene.lights[0].kind else { panic!("a point light") };
         assert_eq!(facing(Some(ws_position)), [("ground", false), ("sphere", true), ("box", true)]);

@@ -200,8 +200,8 @@ impl ShadowMap {
         let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
-        // Per mesh, the winding of a watertight mesh (0: open), for the caster passes' culling.
-        let windings = if params.flag("cull_casters") { casters::watertight_windings(setup.scene) } else { vec![0; setup.scene.meshes.len()] };
+        // The closed meshes, whose caster passes may draw only what faces the light.
+        let closed_boxes = if params.flag("cull_casters") { casters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
         let lights = setup
             .scene
             .lights
@@ -220,7 +220,7 @@ impl ShadowMap {
                 ];
                 let lookup_group = layout::bind_group(device, "shadow_map lookup", &layouts.lookup, &resources);
                 let paraboloid = projection.layout == Layout::Paraboloid;
-                let light_facing = casters::light_facing_meshes(setup.scene, &windings, projection.perspective.then_some(projection.ws_position));
+                let light_facing = casters::light_facing_meshes(&closed_boxes, projection.perspective.then_some(projection.ws_position));
                 let casters = LightCasters::new(device, setup.scene, setup.gpu_scene, light, projection, paraboloid, &layouts.caster, &atlas, &light_facing);
                 LightMaps { casters, lookup_group }
             })
