@@ -24,13 +24,6 @@ struct VolumeLight {
     chunk_edges: u32,
 };
 
-struct Face {
-    // The caster's own vertex indices (caps); w: caster index.
-    vertices: vec4<u32>,
-    // Welded indices (facing, extrusion).
-    welded: vec4<u32>,
-};
-
 struct Draws {
     // Two DrawIndirectArgs: z-pass, then z-fail.
     args: array<u32, 8>,
@@ -46,7 +39,11 @@ struct Draws {
 @group(1) @binding(1) var<storage, read> caster_flags: array<u32>;
 
 @group(2) @binding(0) var<storage, read> positions: array<vec4<f32>>;
-@group(2) @binding(1) var<storage, read> faces: array<Face>;
+// Per face, the caster's own vertex indices (caps) and, in w, the caster's index; and the
+// welded indices (facing, extrusion). Two tables, not one of 32-byte faces, so that 5M faces
+// still fit one storage binding each.
+@group(2) @binding(1) var<storage, read> face_vertices: array<vec4<u32>>;
+@group(2) @binding(7) var<storage, read> face_welded: array<vec4<u32>>;
 // v[0], v[1], first adjacency entry, entry count.
 @group(2) @binding(2) var<storage, read> edges: array<vec4<u32>>;
 @group(2) @binding(3) var<storage, read> adjacency: array<u32>;
@@ -104,11 +101,12 @@ fn cs_weights(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) 
     if f >= light.faces {
         return;
     }
-    let face = faces[f];
-    let flags = caster_flags[face.vertices.w];
+    let vertices = face_vertices[f];
+    let welded = face_welded[f];
+    let flags = caster_flags[vertices.w];
     var weight = 0;
     if (flags & CASTS) != 0u {
-        let s = facing(positions[face.welded.x].xyz, positions[face.welded.y].xyz, positions[face.welded.z].xyz);
+        let s = facing(positions[welded.x].xyz, positions[welded.y].xyz, positions[welded.z].xyz);
         weight = select(0, s, s > 0 || (flags & TWO_SIDED) != 0u);
     }
     weights[f] = weight;
@@ -122,8 +120,9 @@ fn cs_caps(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gro
         return;
     }
     let f = light.first_face + i;
-    let face = faces[f];
-    let flags = caster_flags[face.vertices.w];
+    let vertices = face_vertices[f];
+    let welded = face_welded[f];
+    let flags = caster_flags[vertices.w];
     let weight = weights[f];
     let zfail = (flags & ZFAIL) != 0u;
     // z-pass needs no caps on a closed mesh (see silhouette.rs).
@@ -133,13 +132,13 @@ fn cs_caps(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gro
     let order = select(vec3<u32>(0u, 2u, 1u), vec3<u32>(0u, 1u, 2u), weight > 0);
     let dark_cap = zfail && !apex();
     let base = allocate(zfail, select(3u, 6u, dark_cap));
-    stream[base] = positions[face.vertices[order.x]];
-    stream[base + 1u] = positions[face.vertices[order.y]];
-    stream[base + 2u] = positions[face.vertices[order.z]];
+    stream[base] = positions[vertices[order.x]];
+    stream[base + 1u] = positions[vertices[order.y]];
+    stream[base + 2u] = positions[vertices[order.z]];
     if dark_cap {
-        stream[base + 3u] = extrude(positions[face.welded[order.z]].xyz);
-        stream[base + 4u] = extrude(positions[face.welded[order.y]].xyz);
-        stream[base + 5u] = extrude(positions[face.welded[order.x]].xyz);
+        stream[base + 3u] = extrude(positions[welded[order.z]].xyz);
+        stream[base + 4u] = extrude(positions[welded[order.y]].xyz);
+        stream[base + 5u] = extrude(positions[welded[order.x]].xyz);
     }
 }
 
@@ -161,7 +160,7 @@ fn cs_edges(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) gr
     if m == 0 {
         return;
     }
-    let zfail = (caster_flags[faces[adjacency[edge.z] & ~REVERSED].vertices.w] & ZFAIL) != 0u;
+    let zfail = (caster_flags[face_vertices[adjacency[edge.z] & ~REVERSED].w] & ZFAIL) != 0u;
     let ends = select(vec2<u32>(edge.y, edge.x), vec2<u32>(edge.x, edge.y), m > 0);
     let a = positions[ends.x];
     let b = positions[ends.y];

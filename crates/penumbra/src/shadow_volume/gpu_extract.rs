@@ -5,7 +5,9 @@
 //! side (an edge of a closed mesh has at most one, of an open one as many as its faces). When
 //! the whole scene's worst case is more than one storage binding holds (a 1M-triangle sphere:
 //! 240 MB), the faces and edges are cut into chunks that each fit ([`chunks`]), and a light's
-//! volumes are extracted and drawn a chunk at a time into the same stencil.
+//! volumes are extracted and drawn a chunk at a time into the same stencil. The tables are
+//! bound whole, each at most 16 bytes a face or edge, so one binding of lavapipe's 128 MiB
+//! holds 8M faces (a face's own and welded indices are two tables for that).
 
 use super::adjacency::{CasterMesh, REVERSED};
 use super::silhouette::{CasterFlags, Extrusion, worst_case_edge_vertices};
@@ -91,14 +93,6 @@ pub fn chunks(faces: u32, edge_vertices: &[u32], capacity: u32) -> Option<Vec<Ch
     Some(chunks)
 }
 
-/// `Face` in extract.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuFace {
-    vertices: [u32; 4],
-    welded: [u32; 4],
-}
-
 fn storage(gpu: &GpuContext, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
     // wgpu forbids empty bindings.
     let padded = [0u8; 16];
@@ -121,7 +115,10 @@ pub struct GpuExtract {
 /// The caster tables extract.wgsl reads, every caster's indices made global.
 struct Tables {
     positions: Vec<[f32; 4]>,
-    faces: Vec<GpuFace>,
+    /// Per face: the caster's own vertex indices and the caster's index (`face_vertices` in
+    /// extract.wgsl), and the welded indices (`face_welded`).
+    face_vertices: Vec<[u32; 4]>,
+    face_welded: Vec<[u32; 4]>,
     edges: Vec<[u32; 4]>,
     adjacency: Vec<u32>,
     /// Each edge's worst case in stream vertices (silhouette::worst_case_vertices).
@@ -130,14 +127,12 @@ struct Tables {
 
 impl Tables {
     fn new(casters: &[(&CasterMesh, &[Vec3])]) -> Tables {
-        let mut t = Tables { positions: Vec::new(), faces: Vec::new(), edges: Vec::new(), adjacency: Vec::new(), edge_vertices: Vec::new() };
+        let mut t = Tables { positions: Vec::new(), face_vertices: Vec::new(), face_welded: Vec::new(), edges: Vec::new(), adjacency: Vec::new(), edge_vertices: Vec::new() };
         for (index, (mesh, ws_positions)) in casters.iter().enumerate() {
-            let (vertex_base, face_base, entry_base) = (t.positions.len() as u32, t.faces.len() as u32, t.adjacency.len() as u32);
+            let (vertex_base, face_base, entry_base) = (t.positions.len() as u32, t.face_vertices.len() as u32, t.adjacency.len() as u32);
             t.positions.extend(ws_positions.iter().map(|p| p.extend(1.0).to_array()));
-            t.faces.extend(mesh.triangles.iter().zip(&mesh.welded).map(|(tri, w)| GpuFace {
-                vertices: [tri[0] + vertex_base, tri[1] + vertex_base, tri[2] + vertex_base, index as u32],
-                welded: [w[0] + vertex_base, w[1] + vertex_base, w[2] + vertex_base, 0],
-            }));
+            t.face_vertices.extend(mesh.triangles.iter().map(|tri| [tri[0] + vertex_base, tri[1] + vertex_base, tri[2] + vertex_base, index as u32]));
+            t.face_welded.extend(mesh.welded.iter().map(|w| [w[0] + vertex_base, w[1] + vertex_base, w[2] + vertex_base, 0]));
             t.edges.extend(mesh.edges.iter().map(|e| [e.v[0] + vertex_base, e.v[1] + vertex_base, e.first + entry_base, e.count]));
             let closed = mesh.is_closed_manifold();
             t.edge_vertices.extend(mesh.edges.iter().map(|e| worst_case_edge_vertices(closed, e.count)));
@@ -161,9 +156,9 @@ pub fn stream_buffer(gpu: &GpuContext, capacity: u32) -> wgpu::Buffer {
 /// The stream's capacity and the chunks: the whole worst case when it fits in `max_vertices`,
 /// else chunks of at most that.
 fn plan(tables: &Tables, max_vertices: u64) -> Result<(u32, Vec<Chunk>), Error> {
-    let total = 6 * tables.faces.len() as u64 + tables.edge_vertices.iter().map(|&v| v as u64).sum::<u64>();
+    let total = 6 * tables.face_vertices.len() as u64 + tables.edge_vertices.iter().map(|&v| v as u64).sum::<u64>();
     let capacity = total.clamp(6, max_vertices.min(u32::MAX as u64)) as u32;
-    let chunks = chunks(tables.faces.len() as u32, &tables.edge_vertices, capacity)
+    let chunks = chunks(tables.face_vertices.len() as u32, &tables.edge_vertices, capacity)
         .ok_or_else(|| Error::Invalid("shadow_volume: one edge's volume is larger than this device's storage buffers; use extract=cpu".into()))?;
     Ok((capacity, chunks))
 }
@@ -184,19 +179,27 @@ impl GpuExtract {
         if chunks.len() > 1 {
             log::info!("shadow_volume: volumes extracted in {} chunks of at most {} bytes", chunks.len(), 16 * capacity as u64);
         }
-        let Tables { positions, faces, edges, adjacency, .. } = tables;
-        let largest = (16 * positions.len()).max(32 * faces.len()).max(16 * edges.len()).max(4 * adjacency.len()) as u64;
+        let Tables { positions, face_vertices, face_welded, edges, adjacency, .. } = tables;
+        let faces = face_vertices.len();
+        let largest = (16 * positions.len()).max(16 * faces).max(16 * edges.len()).max(4 * adjacency.len()) as u64;
         if largest > limit {
             return Err(Error::Invalid(format!(
                 "shadow_volume: the caster tables need a {largest}-byte buffer ({} faces, {} edges), more than this device's {limit}-byte storage buffers; use extract=cpu",
-                faces.len(),
+                faces,
                 edges.len()
             )));
         }
         let limits = gpu.device.limits();
+        // The caster flags and the eight tables of extract.wgsl.
+        if limits.max_storage_buffers_per_shader_stage < 9 {
+            return Err(Error::Invalid(format!(
+                "shadow_volume: extract=gpu binds 9 storage buffers, more than this device's {}; use extract=cpu",
+                limits.max_storage_buffers_per_shader_stage
+            )));
+        }
         let groups_x = limits.max_compute_workgroups_per_dimension;
-        if (faces.len().max(edges.len()) as u64).div_ceil(WORKGROUP as u64) > groups_x as u64 * groups_x as u64 {
-            return Err(Error::Invalid(format!("shadow_volume: {} faces are too many for one dispatch; use extract=cpu", faces.len())));
+        if (faces.max(edges.len()) as u64).div_ceil(WORKGROUP as u64) > groups_x as u64 * groups_x as u64 {
+            return Err(Error::Invalid(format!("shadow_volume: {faces} faces are too many for one dispatch; use extract=cpu")));
         }
         let stream = stream_buffer(gpu, capacity);
         let device = &gpu.device;
@@ -204,8 +207,13 @@ impl GpuExtract {
             label: Some("shadow_volume extract light"),
             entries: &[layout::uniform(0, SCREEN), layout::storage(1, SCREEN)],
         });
-        let entries: Vec<wgpu::BindGroupLayoutEntry> =
-            (0..4).map(|b| layout::storage(b, SCREEN)).chain((4..7).map(|b| layout::storage_read_write(b, wgpu::ShaderStages::COMPUTE))).collect();
+        // Read-only tables 0–3 and 7 (the welded face indices, added last), read-write 4–6.
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = (0..4)
+            .map(|b| layout::storage(b, compute))
+            .chain((4..7).map(|b| layout::storage_read_write(b, compute)))
+            .chain([layout::storage(7, compute)])
+            .collect();
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: Some("shadow_volume extract"), entries: &entries });
         let light_groups = lights
             .iter()
@@ -218,7 +226,7 @@ impl GpuExtract {
                         let uniform = GpuVolumeChunk {
                             ws_light: extrusion.ws_light.to_array(),
                             capacity,
-                            faces: faces.len() as u32,
+                            faces: faces as u32,
                             far_epsilon: extrusion.far_epsilon,
                             _pad: 0,
                             first_face: chunk.faces.start,
@@ -242,18 +250,19 @@ impl GpuExtract {
         let none = wgpu::BufferUsages::empty();
         let weights = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("shadow_volume face weights"),
-            size: 4 * faces.len().max(4) as u64,
+            size: 4 * faces.max(4) as u64,
             usage: wgpu::BufferUsages::STORAGE,
             mapped_at_creation: false,
         });
         let draws = storage(gpu, "shadow_volume draws", &[0u8; 40], wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_SRC);
         let buffers = [
             storage(gpu, "shadow_volume positions", bytemuck::cast_slice(&positions), none),
-            storage(gpu, "shadow_volume faces", bytemuck::cast_slice(&faces), none),
+            storage(gpu, "shadow_volume face vertices", bytemuck::cast_slice(&face_vertices), none),
             storage(gpu, "shadow_volume edges", bytemuck::cast_slice(&edges), none),
             storage(gpu, "shadow_volume adjacency", bytemuck::cast_slice(&adjacency), none),
+            storage(gpu, "shadow_volume welded face vertices", bytemuck::cast_slice(&face_welded), none),
         ];
-        let resources = [&buffers[0], &buffers[1], &buffers[2], &buffers[3], &weights, &stream, &draws];
+        let resources = [&buffers[0], &buffers[1], &buffers[2], &buffers[3], &weights, &stream, &draws, &buffers[4]];
         let group_entries: Vec<wgpu::BindGroupEntry> =
             resources.iter().enumerate().map(|(i, b)| wgpu::BindGroupEntry { binding: i as u32, resource: b.as_entire_binding() }).collect();
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("shadow_volume extract"), layout: &layout, entries: &group_entries });
@@ -274,7 +283,7 @@ impl GpuExtract {
             })
         };
         let extract = GpuExtract {
-            faces: faces.len() as u32,
+            faces: faces as u32,
             chunks,
             light_groups,
             group,
