@@ -3,13 +3,15 @@
 //!
 //! The layout is [`penumbra_trace::FlatBvh`]'s tree: 4-wide nodes, triangles in packs of four
 //! (nine rows of four floats, 144 bytes, the CPU's own packs, so a GPU lane computes what the
-//! CPU's SIMD lane does), each pack's lane meshes (16 bytes). Wide nodes halve the depth of a
+//! CPU's SIMD lane does; uploaded as three tables of one vertex's three rows each, so each
+//! fits one storage binding up to 11M triangles on lavapipe), each pack's lane meshes (16
+//! bytes). Wide nodes halve the depth of a
 //! binary tree and test four boxes with one vector's arithmetic per axis. The nodes' child
 //! boxes are quantised to 8 bits per plane, rounded outward (quantize.rs): 64 bytes a node
 //! with its child references instead of 112, three loads for the slab test instead of six;
 //! the boxes only decide which nodes are opened, so answers stay the CPU's.
 //!
-//! All four arrays are storage buffers read as `array<vec4<…>>`, 16 bytes a load. (Textures
+//! All the arrays are storage buffers read as `array<vec4<…>>`, 16 bytes a load. (Textures
 //! were measured too, before quantisation: on llvmpipe texel fetches were 13 % slower than
 //! storage-buffer loads on `mesh-on-plane-loop3`, 3.87 against 4.46 M rays/s.)
 
@@ -64,19 +66,22 @@ impl GpuBvh {
         let limits = gpu.device.limits();
         let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         check_fits("node", 64 * flat.nodes.len() as u64, limit, flat.triangles)?;
-        check_fits("triangle-pack", 144 * flat.packs.len() as u64, limit, flat.triangles)?;
+        // Each of a pack's three vertices is a table of its own (traverse.wgsl's pack_row).
+        check_fits("triangle-pack", 48 * flat.packs.len() as u64, limit, flat.triangles)?;
         let device = &gpu.device;
         let storage = wgpu::BufferUsages::STORAGE;
         let nodes: Vec<QuantizedNode> = flat.nodes.iter().map(quantize).collect();
-        let rows: Vec<[f32; 4]> = flat.packs.iter().flatten().copied().collect();
         let nodes = penumbra_gpu::buffer_init(device, "ray_traced: nodes", &nodes, storage);
-        let packs = penumbra_gpu::buffer_init(device, "ray_traced: triangle packs", &rows, storage);
+        // A pack's rows are 3 · vertex + axis.
+        let vertex_rows = |vertex: usize| -> Vec<[f32; 4]> { flat.packs.iter().flat_map(|rows| rows[3 * vertex..3 * vertex + 3].iter().copied()).collect() };
+        let packs = [0, 1, 2].map(|vertex| penumbra_gpu::buffer_init(device, "ray_traced: triangle pack vertices", &vertex_rows(vertex), storage));
         let meshes = penumbra_gpu::buffer_init(device, "ray_traced: pack meshes", &flat.pack_meshes, storage);
         let info = GpuBvhInfo { root: flat.root, overflowed: 0, _pad: [0; 2] };
         let info = penumbra_gpu::buffer_init(device, "ray_traced: BVH info", &[info], storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST);
-        let entries: Vec<_> = (0..3).map(|b| layout::storage(b, SCREEN)).chain([layout::storage_read_write(3, SCREEN)]).collect();
+        let entries: Vec<_> =
+            (0..3).map(|b| layout::storage(b, SCREEN)).chain([layout::storage_read_write(3, SCREEN), layout::storage(4, SCREEN), layout::storage(5, SCREEN)]).collect();
         let layout = layout::bind_group_layout(device, "ray_traced group 2: BVH", &entries);
-        let buffers = [&nodes, &packs, &meshes, &info];
+        let buffers = [&nodes, &packs[0], &meshes, &info, &packs[1], &packs[2]];
         let group = layout::bind_group(device, "ray_traced group 2: BVH", &layout, &buffers.map(|b| b.as_entire_binding()));
         let bytes = 64 * flat.nodes.len() + (144 + 16) * flat.packs.len();
         Ok(GpuBvh { layout, group, info, stack_entries: flat.stack_entries, bytes, triangles: flat.triangles })

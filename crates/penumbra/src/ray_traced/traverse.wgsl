@@ -14,15 +14,31 @@ struct BvhInfo {
 // Node i is nodes[4i ..< 4i + 4] (ray_traced::quantize::QuantizedNode): its grid origin and
 // step exponents with the mask of used lanes, its six quantised plane rows (min x, min y,
 // min z, max x, max y, max z; a byte per lane), and its child references. Pack p's triangles
-// are triangle_packs[9p ..< 9p + 9] (row 3 · vertex + axis: that coordinate of each lane's
-// vertex), the scene mesh of each lane pack_meshes[p] (NO_MESH where unused).
+// are pack_vertex_k[3p ..< 3p + 3] for their vertex k (row `axis`: that coordinate of each
+// lane's vertex k), the scene mesh of each lane pack_meshes[p] (NO_MESH where unused). Three
+// tables of 48 bytes a pack rather than one of 144, so that one storage binding (lavapipe's
+// 128 MiB) holds 11M triangles, not 3.7M.
 @group(2) @binding(0) var<storage, read> nodes: array<vec4<u32>>;
-@group(2) @binding(1) var<storage, read> triangle_packs: array<vec4<f32>>;
+@group(2) @binding(1) var<storage, read> pack_vertex_0: array<vec4<f32>>;
 @group(2) @binding(2) var<storage, read> pack_meshes: array<vec4<u32>>;
 @group(2) @binding(3) var<storage, read_write> bvh_info: BvhInfo;
+@group(2) @binding(4) var<storage, read> pack_vertex_1: array<vec4<f32>>;
+@group(2) @binding(5) var<storage, read> pack_vertex_2: array<vec4<f32>>;
 
-fn pack_row(pack: u32, row: u32) -> vec4<f32> {
-    return triangle_packs[9u * pack + row];
+// `vertex` is a constant at every call (shear_vertex's), so the switch folds away.
+fn pack_row(pack: u32, vertex: u32, axis: u32) -> vec4<f32> {
+    let i = 3u * pack + axis;
+    switch vertex {
+        case 0u: {
+            return pack_vertex_0[i];
+        }
+        case 1u: {
+            return pack_vertex_1[i];
+        }
+        default: {
+            return pack_vertex_2[i];
+        }
+    }
 }
 
 // The four lanes' planes of one row: origin + q · 2^e, exact but for one rounding.
@@ -100,9 +116,9 @@ struct Sheared {
 
 fn shear_vertex(ray: TraceRay, p: u32, vertex: u32) -> Sheared {
     let o = ray.permuted_origin;
-    let z = pack_row(p, 3u * vertex + ray.kz) - vec4<f32>(o.z);
-    let x = (pack_row(p, 3u * vertex + ray.kx) - vec4<f32>(o.x)) - ray.shear.x * z;
-    let y = (pack_row(p, 3u * vertex + ray.ky) - vec4<f32>(o.y)) - ray.shear.y * z;
+    let z = pack_row(p, vertex, ray.kz) - vec4<f32>(o.z);
+    let x = (pack_row(p, vertex, ray.kx) - vec4<f32>(o.x)) - ray.shear.x * z;
+    let y = (pack_row(p, vertex, ray.ky) - vec4<f32>(o.y)) - ray.shear.y * z;
     return Sheared(x, y, z);
 }
 
