@@ -2,7 +2,8 @@
 //! file may name, and the loading they drive.
 
 use clap::Args;
-use penumbra_scene::{Light, LoadOptions, Scene};
+use penumbra_scene::look::{self, Look};
+use penumbra_scene::{Camera, Light, LoadOptions, Projection, Scene};
 
 #[derive(Args, Clone, Debug, Default)]
 pub struct SceneOptions {
@@ -33,6 +34,17 @@ pub struct ViewOptions {
     /// the flat triangles themselves (the pure geometric truth). Flat meshes are alike in both.
     #[arg(long, value_enum, default_value_t = TerminatorArg::Offset)]
     pub terminator: TerminatorArg,
+    /// Moves the camera (--camera's) to look from this world-space point, X,Y,Z in metres;
+    /// needs --look-at. Its far plane follows the new eye, so the whole scene stays in view.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub look_from: Option<String>,
+    /// The world-space point the moved camera looks at, X,Y,Z in metres; needs --look-from.
+    /// Up is +Y (-Z when looking straight up or down).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub look_at: Option<String>,
+    /// The camera's full vertical field of view in degrees, in (0, 180) (perspective cameras).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub fov: Option<String>,
 }
 
 /// `--terminator`'s words.
@@ -63,6 +75,59 @@ impl ViewOptions {
         }
         Ok(())
     }
+
+    /// `--look-from`, `--look-at` and `--fov` as one [`Look`], checked; `None` when none is given.
+    /// The numbers are parsed here rather than by clap so that a bad one is an `error:` line
+    /// with exit status 1, like every other bad input.
+    pub fn look(&self) -> anyhow::Result<Option<LookRequest>> {
+        let point = |flag: &str, text: &Option<String>| -> anyhow::Result<Option<glam::Vec3>> {
+            text.as_deref().map(|t| look::parse_point(t).map_err(|e| anyhow::anyhow!("{flag}: {e}"))).transpose()
+        };
+        let ws_eye = point("--look-from", &self.look_from)?;
+        let ws_target = point("--look-at", &self.look_at)?;
+        let fov_degrees = match self.fov.as_deref() {
+            None => None,
+            Some(text) => match text.trim().parse::<f32>() {
+                Ok(fov) if fov.is_finite() && fov > 0.0 && fov < 180.0 => Some(fov),
+                _ => anyhow::bail!("--fov: '{text}' is not a number of degrees in (0, 180)"),
+            },
+        };
+        match (ws_eye, ws_target) {
+            (None, None) if fov_degrees.is_none() => Ok(None),
+            (None, None) => Ok(Some(LookRequest::Fov(fov_degrees.expect("checked above")))),
+            (Some(ws_eye), Some(ws_target)) => Ok(Some(LookRequest::Look(Look { ws_eye, ws_target, fov_degrees }))),
+            (Some(_), None) => anyhow::bail!("--look-from needs --look-at (the point the camera looks at)"),
+            (None, Some(_)) => anyhow::bail!("--look-at needs --look-from (the point the camera looks from)"),
+        }
+    }
+}
+
+/// What `--look-from`/`--look-at`/`--fov` ask of the camera.
+#[derive(Clone, Copy, Debug)]
+pub enum LookRequest {
+    /// Move it (and maybe change its field of view).
+    Look(Look),
+    /// Only change its field of view.
+    Fov(f32),
+}
+
+impl LookRequest {
+    /// `camera` with this request applied, for a scene with bounds `ws_bounds`.
+    pub fn apply(&self, camera: &Camera, ws_bounds: &penumbra_scene::Bounds) -> anyhow::Result<Camera> {
+        let look = match *self {
+            LookRequest::Look(look) => look,
+            // The camera keeps its pose (its roll too) and depth range.
+            LookRequest::Fov(fov) => {
+                let mut kept = camera.clone();
+                match &mut kept.projection {
+                    Projection::Perspective { yfov, .. } => *yfov = fov.to_radians(),
+                    Projection::Orthographic { .. } => anyhow::bail!("--fov: {}", look::LookError::Orthographic(camera.name.clone())),
+                }
+                return Ok(kept);
+            }
+        };
+        look.apply(camera, ws_bounds).map_err(|e| anyhow::anyhow!("--look-from/--look-at/--fov: {e}"))
+    }
 }
 
 impl SceneOptions {
@@ -72,10 +137,13 @@ impl SceneOptions {
 }
 
 /// Loads a built-in scene by name or a file, and makes it renderable from camera `camera`: an
-/// automatic framing when it has no camera, the `--light`s added to its own lights, and a
-/// default sun (with a warning) when it then has none.
+/// automatic framing when it has no camera, the `--light`s added to its own lights, a
+/// default sun (with a warning) when it then has none (placed from the camera before
+/// `--look-from` moves it, so moving the camera never moves that light), and the camera moved
+/// by `--look-from`/`--look-at`/`--fov`.
 pub fn load_scene(name_or_path: &str, options: &SceneOptions, view: &ViewOptions) -> anyhow::Result<Scene> {
     let camera = view.camera;
+    let look = view.look()?;
     let mut scene = penumbra_scene::load_named_or_path_with(name_or_path, &options.load_options())?;
     if scene.cameras.is_empty() {
         log::info!("{name_or_path} has no camera; framing it automatically");
@@ -96,6 +164,10 @@ pub fn load_scene(name_or_path: &str, options: &SceneOptions, view: &ViewOptions
              (add lights with --light, see --help)"
         );
         scene.lights.push(penumbra_scene::light_spec::default_light(&eye));
+    }
+    if let Some(request) = look {
+        let bounds = scene.bounds();
+        scene.cameras[camera] = request.apply(&scene.cameras[camera], &bounds)?;
     }
     Ok(penumbra_scene::validate::validate(scene)?)
 }

@@ -6,6 +6,7 @@ pub mod builtin;
 pub mod gltf_export;
 pub mod gltf_load;
 pub mod light_spec;
+pub mod look;
 pub mod model;
 pub mod obj_load;
 pub mod paths;
