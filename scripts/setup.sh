@@ -2,7 +2,8 @@
 # Installs what penumbra needs on a Debian machine, once: Mesa's lavapipe Vulkan driver (the
 # GPU of machines without one), the Vulkan loader, a C++ compiler (nv-flip builds FLIP's C++),
 # and the packages the sourcing script lists in the array `extra_packages` (test.sh adds
-# chromium, which the report test opens pages in). Safe to run again: it installs nothing that
+# chromium, which the report test opens pages in, and xvfb with the X libraries winit loads,
+# for the viewer's window tests). Safe to run again: it installs nothing that
 # is already there. Sourced by run.sh and test.sh.
 set -euo pipefail
 
@@ -23,7 +24,7 @@ if ! command -v cargo >/dev/null 2>&1; then
   [ -x "$HOME/.cargo/bin/cargo" ] && export PATH="$HOME/.cargo/bin:$PATH"
 fi
 if ! command -v cargo >/dev/null 2>&1; then
-  echo "penumbra: cargo not found; install Rust 1.88 or newer with rustup (https://rustup.rs)" >&2
+  echo "penumbra: cargo not found; install Rust 1.95 or newer with rustup (https://rustup.rs)" >&2
   exit 1
 fi
 

@@ -8,6 +8,7 @@ mod outputs;
 mod render;
 mod scene_args;
 mod scene_cmd;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -36,6 +37,9 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Time each pass of a technique over several frames.
     Bench(bench::BenchArgs),
+    /// Open the interactive viewer: the frame `render` writes, live, with every technique's
+    /// parameters, debug views and per-pass timings.
+    View(view::ViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +67,7 @@ fn main() -> ExitCode {
         Command::Scene(command) => scene_cmd::run(command),
         Command::Compare(args) => compare::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::View(args) => view::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

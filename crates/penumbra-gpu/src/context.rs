@@ -17,7 +17,10 @@ pub struct GpuContext {
     pub queue: wgpu::Queue,
     /// GPU timestamp queries work on this device (else timings fall back to wall clock).
     pub has_timestamps: bool,
-    _instance: wgpu::Instance,
+    /// Kept for a window's surface (the viewer): it must come from the device's own instance
+    /// and be configured for its adapter.
+    instance: wgpu::Instance,
+    adapter: wgpu::Adapter,
 }
 
 impl GpuContext {
@@ -100,8 +103,19 @@ impl GpuContext {
             has_timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             device,
             queue,
-            _instance: instance,
+            instance,
+            adapter,
         })
+    }
+
+    /// The instance the device was opened on, to make a window's surface with.
+    pub fn instance(&self) -> &wgpu::Instance {
+        &self.instance
+    }
+
+    /// The adapter the device was opened on, to ask a surface what it supports.
+    pub fn adapter(&self) -> &wgpu::Adapter {
+        &self.adapter
     }
 
     /// One line naming the device, for logs and reports.

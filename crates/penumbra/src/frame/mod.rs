@@ -286,6 +286,14 @@ pub struct RenderedFrame {
     replaced: Option<ReplacedOutputs>,
 }
 
+impl RenderedFrame {
+    /// The radiance the technique computed itself (the reference, radiosity), which replaces
+    /// the radiance target's in [`Renderer::read_images`]: what a viewer must show instead.
+    pub fn replaced_radiance(&self) -> Option<&[glam::Vec3]> {
+        self.replaced.as_ref().map(|r| r.radiance.as_slice())
+    }
+}
+
 /// The composed WGSL of the frame's own passes, for validation.
 pub fn shaders() -> Vec<(&'static str, String)> {
     vec![

@@ -1,0 +1,602 @@
+//! The viewer's loop: one renderer per scene, camera and viewport size, one technique per
+//! choice of technique and parameters over it, and a window frame per turn.
+
+use crate::camera::{Mode, ViewerCamera};
+use crate::display::{Source, SourceKind, Viewport};
+use crate::lights::LightEdits;
+use crate::timings::TimingChart;
+use crate::widgets::{ParamValues, parameter_widgets};
+use crate::window::Window;
+use crate::{ViewConfig, shell_word};
+use penumbra::{BuiltTechnique, FrameSettings, REGISTRY, Renderer};
+use penumbra_gpu::wgpu;
+use penumbra_gpu::{GpuContext, layer_view};
+use penumbra_scene::look::Look;
+use penumbra_scene::{Bounds, Camera, Scene};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The controls panel's width in points; the viewport is the rest of the window.
+const PANEL_WIDTH: f32 = 320.0;
+
+/// What the viewport shows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum View {
+    Radiance,
+    /// S_l of one light, as grey.
+    Visibility(usize),
+    /// One of the technique's debug AOVs, its first channel scaled to its range.
+    DebugAov(&'static str),
+}
+
+/// The viewer's state that outlives renderers: what the user chose.
+struct Model {
+    scene_arg: String,
+    base_camera: Camera,
+    ws_bounds: Bounds,
+    /// The lights of the renderer on screen (some may be switched off).
+    light_count: usize,
+    lights: LightEdits,
+    camera: ViewerCamera,
+    values: ParamValues,
+    /// The parameters the technique on screen was built from.
+    built: Option<ParamValues>,
+    error: Option<String>,
+    message: Option<String>,
+    exposure: f32,
+    view: View,
+    continuous: bool,
+    timings: TimingChart,
+    /// The viewport in window pixels, as the last UI pass laid it out.
+    viewport_origin: [u32; 2],
+    viewport_size: [u32; 2],
+    requests: Requests,
+}
+
+/// What the UI asked for during one pass, handled after it.
+#[derive(Default)]
+struct Requests {
+    rebuild_technique: bool,
+    rerender: bool,
+    screenshot: bool,
+    load: Option<PathBuf>,
+}
+
+/// Why a renderer's loop ended.
+enum Next {
+    Quit,
+    /// The camera or the viewport changed: a new renderer over the same scene.
+    Rebuild,
+    /// A file was dropped on the window.
+    Load(PathBuf),
+}
+
+/// Frame times, for the report `--frames` prints: the viewer's whole frame against the bare
+/// `Renderer::render` inside it.
+#[derive(Default)]
+struct Stats {
+    rendered: u32,
+    viewer_ms: Vec<f64>,
+    bare_ms: Vec<f64>,
+}
+
+impl Stats {
+    fn summary(&self, model: &Model) -> Option<String> {
+        // The first frames compile shaders (Mesa compiles at the first draw).
+        let skip = |v: &[f64]| -> Option<f64> {
+            let mut v: Vec<f64> = v.iter().copied().skip(if v.len() > 3 { 2 } else { 0 }).collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied()
+        };
+        let (viewer, bare) = (skip(&self.viewer_ms)?, skip(&self.bare_ms)?);
+        let [w, h] = model.viewport_size;
+        Some(format!(
+            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} %",
+            self.rendered,
+            model.values.desc.name,
+            model.scene_arg,
+            1000.0 / viewer,
+            100.0 * (viewer / bare - 1.0)
+        ))
+    }
+}
+
+pub fn run(mut config: ViewConfig) -> anyhow::Result<()> {
+    // The technique and its parameters are checked before any window or device opens, with
+    // the command line's errors.
+    let desc = penumbra::registry::find(&config.technique)?;
+    let params = desc.parse(&config.sets)?;
+    desc.check(&params, &config.scene)?;
+    if let Some(path) = &config.screenshot
+        && !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        anyhow::bail!("--screenshot {}: the screenshot must be a .png file", path.display());
+    }
+    let event_loop = Window::open_event_loop()?;
+    let gpu = GpuContext::new()?;
+    gpu.check_image_size(config.viewport[0], config.viewport[1])?;
+    let inner = [config.viewport[0] + PANEL_WIDTH as u32, config.viewport[1]];
+    let mut window = Window::new(event_loop, &gpu, "penumbra view", inner)?;
+    // The config keeps the rest; the scene is the loop's, replaced by dropped files.
+    let mut scene = std::mem::take(&mut config.scene);
+    let camera_index = config.settings.camera;
+    let values = ParamValues::new(desc, &config.sets);
+    let mut model = Model::new(&scene, camera_index, config.scene_arg.clone(), values, config.initial_look, config.exposure, config.viewport);
+    let mut stats = Stats::default();
+    let mut fitted = false;
+    loop {
+        scene.cameras[camera_index] = model.frame_camera();
+        scene.lights = model.lights.lights();
+        match frames(&mut window, &gpu, &scene, &mut model, &config, &mut stats, &mut fitted)? {
+            Next::Quit => break,
+            Next::Rebuild => {}
+            Next::Load(path) => match (config.load)(&path) {
+                Ok(loaded) => {
+                    model.message = Some(format!("loaded {}", path.display()));
+                    model.error = None;
+                    scene = loaded;
+                    model.new_scene(&scene, camera_index, path.display().to_string());
+                }
+                // The loader's error, in the panel; the scene stays.
+                Err(e) => model.error = Some(format!("{}: {e:#}", path.display())),
+            },
+        }
+    }
+    if config.frames.is_some()
+        && let Some(summary) = stats.summary(&model)
+    {
+        println!("{summary}");
+    }
+    Ok(())
+}
+
+impl Model {
+    fn new(scene: &Scene, camera: usize, scene_arg: String, values: ParamValues, initial: Option<Look>, exposure: f32, viewport: [u32; 2]) -> Model {
+        let base_camera = scene.cameras[camera].clone();
+        let ws_bounds = scene.bounds();
+        Model {
+            scene_arg,
+            camera: ViewerCamera::new(&base_camera, ws_bounds, initial),
+            base_camera,
+            ws_bounds,
+            light_count: scene.lights.len(),
+            lights: LightEdits::new(&scene.lights),
+            values,
+            built: None,
+            error: None,
+            message: None,
+            exposure,
+            view: View::Radiance,
+            continuous: true,
+            timings: TimingChart::default(),
+            viewport_origin: [PANEL_WIDTH as u32, 0],
+            viewport_size: viewport,
+            requests: Requests::default(),
+        }
+    }
+
+    fn new_scene(&mut self, scene: &Scene, camera: usize, scene_arg: String) {
+        self.base_camera = scene.cameras[camera].clone();
+        self.ws_bounds = scene.bounds();
+        self.light_count = scene.lights.len();
+        self.lights = LightEdits::new(&scene.lights);
+        self.camera = ViewerCamera::new(&self.base_camera, self.ws_bounds, None);
+        self.scene_arg = scene_arg;
+        self.built = None;
+        if let View::Visibility(l) = self.view
+            && l >= self.light_count
+        {
+            self.view = View::Radiance;
+        }
+    }
+
+    /// The scene camera the next renderer renders from: the user's look applied to the scene's
+    /// camera as `render --look-from --look-at --fov` applies it.
+    fn frame_camera(&self) -> Camera {
+        match self.camera.look() {
+            Some(look) => look.apply(&self.base_camera, &self.ws_bounds).unwrap_or_else(|_| self.base_camera.clone()),
+            None => self.base_camera.clone(),
+        }
+    }
+
+    /// Builds the chosen technique over `renderer`, or shows why not (the command line's
+    /// error text) and keeps the previous one.
+    fn build<'r>(&mut self, renderer: &'r Renderer<'_>) -> Option<BuiltTechnique<'r>> {
+        let desc = self.values.desc;
+        let built = desc.parse(&self.values.assignments()).map_err(penumbra::Error::from).and_then(|params| desc.build(params, renderer));
+        match built {
+            Ok(technique) => {
+                self.built = Some(self.values.clone());
+                self.error = None;
+                if let View::DebugAov(name) = self.view
+                    && desc.debug_aov(name).is_none()
+                {
+                    self.view = View::Radiance;
+                }
+                Some(technique)
+            }
+            Err(e) => {
+                self.error = Some(format!("error: {e}"));
+                None
+            }
+        }
+    }
+
+    /// `penumbra render` of the frame on screen (the technique as it was built, the
+    /// renderer's camera `look`), written to `out`.
+    fn render_command(&self, config: &ViewConfig, look: Option<Look>, out: &Path) -> String {
+        let values = self.built.as_ref().unwrap_or(&self.values);
+        let mut words: Vec<String> = ["penumbra", "render", "--scene", &self.scene_arg, "--technique", values.desc.name].map(String::from).to_vec();
+        for (key, value) in values.assignments() {
+            words.extend(["--set".to_string(), format!("{key}={value}")]);
+        }
+        words.extend(config.reproduce.iter().cloned());
+        if self.exposure != 1.0 {
+            words.extend(["--exposure".to_string(), self.exposure.to_string()]);
+        }
+        let [w, h] = self.viewport_size;
+        words.extend(["--width".to_string(), w.to_string(), "--height".to_string(), h.to_string()]);
+        if let Some(look) = look {
+            let point = |p: glam::Vec3| format!("{},{},{}", p.x, p.y, p.z);
+            words.extend(["--look-from".to_string(), point(look.ws_eye), "--look-at".to_string(), point(look.ws_target)]);
+            if let Some(fov) = look.fov_degrees {
+                words.extend(["--fov".to_string(), fov.to_string()]);
+            }
+        }
+        words.extend(["--out".to_string(), out.display().to_string()]);
+        words.iter().map(|w| shell_word(w)).collect::<Vec<_>>().join(" ")
+    }
+}
+
+/// What the viewport draws from while a renderer lives, as views made once.
+struct Shown {
+    radiance: wgpu::TextureView,
+    /// Each light's S_l layer.
+    visibility: Vec<wgpu::TextureView>,
+    /// The technique's own radiance (reference, radiosity), uploaded each frame.
+    replaced: Option<wgpu::TextureView>,
+    /// The debug AOV on screen, uploaded each frame it is shown.
+    aov: Option<wgpu::TextureView>,
+}
+
+impl Shown {
+    fn new(renderer: &Renderer<'_>, lights: usize) -> Shown {
+        Shown {
+            radiance: renderer.targets.radiance.create_view(&Default::default()),
+            visibility: (0..lights).map(|l| layer_view(&renderer.targets.visibility, l as u32)).collect(),
+            replaced: None,
+            aov: None,
+        }
+    }
+
+    /// The chosen view of the live frame.
+    fn source(&self, view: View, exposure: f32) -> Option<Source> {
+        let (view, kind) = match view {
+            View::Radiance => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
+            View::Visibility(l) => (self.visibility.get(l)?, SourceKind::Grey),
+            View::DebugAov(_) => (self.aov.as_ref()?, SourceKind::Grey),
+        };
+        Some(Source { view: view.clone(), kind, exposure })
+    }
+}
+
+/// One renderer's life: frames until the camera, the viewport or the scene changes.
+fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Model, config: &ViewConfig, stats: &mut Stats, fitted: &mut bool) -> anyhow::Result<Next> {
+    let size = model.viewport_size;
+    let settings = FrameSettings { width: size[0], height: size[1], ..config.settings.clone() };
+    let frame_look = model.camera.look();
+    let frame_lights = model.lights.version;
+    model.light_count = scene.lights.len();
+    if let View::Visibility(l) = model.view
+        && l >= model.light_count
+    {
+        model.view = View::Radiance;
+    }
+    let renderer = match Renderer::new(gpu, scene, &settings) {
+        Ok(renderer) => Some(renderer),
+        Err(e) => {
+            model.error = Some(format!("error: {e}"));
+            None
+        }
+    };
+    let mut technique = renderer.as_ref().and_then(|r| model.build(r));
+    let mut shown = renderer.as_ref().map(|r| Shown::new(r, scene.lights.len()));
+    let mut dirty = true;
+    let mut last = Instant::now();
+    loop {
+        let started = Instant::now();
+        let seconds = started.duration_since(last).as_secs_f32().min(0.25);
+        last = started;
+        let wait = if dirty || model.continuous { Duration::ZERO } else { Duration::from_millis(50) };
+        window.pump(gpu, wait);
+        if window.close_requested {
+            return Ok(Next::Quit);
+        }
+        let mut ui = window.run_ui(|ui| draw_ui(ui, model, seconds));
+        if !*fitted {
+            // Once, make the window's viewport the asked size whatever the panel's real width.
+            *fitted = true;
+            let [w, h] = window.size();
+            let want = [w as i64 + config.viewport[0] as i64 - model.viewport_size[0] as i64, h as i64 + config.viewport[1] as i64 - model.viewport_size[1] as i64];
+            if want != [w as i64, h as i64] && want[0] > 0 && want[1] > 0 {
+                let _ = window.window.request_inner_size(winit::dpi::PhysicalSize::new(want[0] as u32, want[1] as u32));
+            }
+        }
+        if std::mem::take(&mut model.requests.rebuild_technique)
+            && let Some(renderer) = &renderer
+            && let Some(rebuilt) = model.build(renderer)
+        {
+            technique = Some(rebuilt);
+            dirty = true;
+        }
+        dirty |= std::mem::take(&mut model.requests.rerender);
+        let mut bare_ms = None;
+        if let (Some(renderer), Some(built), Some(shown)) = (&renderer, technique.as_mut(), shown.as_mut())
+            && (dirty || model.continuous)
+        {
+            let start = Instant::now();
+            match render(gpu, renderer, built, model, shown) {
+                Ok(()) => {
+                    bare_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
+                    stats.rendered += 1;
+                    dirty = false;
+                }
+                Err(e) => {
+                    model.error = Some(format!("error: {e}"));
+                    technique = None;
+                }
+            }
+        }
+        // The live frame while a technique is built over this renderer, else the held one.
+        let live = technique.as_ref().and(shown.as_ref()).and_then(|s| s.source(model.view, model.exposure));
+        let source = live.map(|s| (s, size)).or_else(|| window.display.held());
+        let viewport = source.as_ref().map(|(source, _)| Viewport { source: source.clone(), origin: model.viewport_origin, size: model.viewport_size });
+        let finished = config.frames.is_some_and(|n| stats.rendered >= n);
+        if finished && let Some(path) = &config.screenshot {
+            let (rgba, shot_size) = if config.screenshot_ui {
+                window.screenshot_ui(gpu, viewport.as_ref(), &mut ui)?
+            } else {
+                let (source, _) = source.as_ref().ok_or_else(|| anyhow::anyhow!("nothing rendered to take a screenshot of"))?;
+                (window.display.screenshot(gpu, source, model.viewport_size)?, model.viewport_size)
+            };
+            write_png(path, &rgba, shot_size)?;
+            println!("{}", model.render_command(config, frame_look, path));
+        } else if std::mem::take(&mut model.requests.screenshot)
+            && let Some((source, _)) = &source
+        {
+            let path = next_screenshot_path();
+            match window.display.screenshot(gpu, source, model.viewport_size).and_then(|rgba| write_png(&path, &rgba, model.viewport_size)) {
+                Ok(()) => {
+                    let command = model.render_command(config, frame_look, &path);
+                    println!("{command}");
+                    let caveat = if model.lights.edited() { " (but with the scene's own lights: the command line cannot edit them)" } else { "" };
+                    model.message = Some(format!("wrote {}; the same frame{caveat}: {command}", path.display()));
+                }
+                Err(e) => model.error = Some(format!("error: {e:#}")),
+            }
+        }
+        window.present(gpu, viewport.as_ref(), ui)?;
+        if let Some(bare) = bare_ms {
+            let frame_ms = started.elapsed().as_secs_f64() * 1000.0;
+            model.timings.record_viewer_frame(frame_ms);
+            stats.viewer_ms.push(frame_ms);
+            stats.bare_ms.push(bare);
+        }
+        if finished {
+            return Ok(Next::Quit);
+        }
+        if config.frames.is_some() && technique.is_none() && model.requests.load.is_none() {
+            // Nothing will render: a scripted run fails with the panel's error.
+            let error = model.error.clone().unwrap_or_else(|| "nothing could be rendered".into());
+            anyhow::bail!("{}", error.trim_start_matches("error: "));
+        }
+        let next = if let Some(path) = model.requests.load.take() {
+            Some(Next::Load(path))
+        } else if model.camera.look() != frame_look || model.lights.version != frame_lights || model.viewport_size != size {
+            Some(Next::Rebuild)
+        } else {
+            None
+        };
+        if let Some(next) = next {
+            // The frame on screen stays there until the next renderer draws one.
+            if let Some((source, source_size)) = &source {
+                window.display.hold(gpu, source, *source_size);
+            }
+            return Ok(next);
+        }
+    }
+}
+
+/// Renders one frame and uploads what the viewport needs beyond the frame's own targets.
+fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
+    let frame = renderer.render(technique)?;
+    model.timings.record(&frame.timings);
+    shown.replaced = frame.replaced_radiance().map(|radiance| {
+        let rgba: Vec<f32> = radiance.iter().flat_map(|c| [c.x, c.y, c.z, 1.0]).collect();
+        upload_rgba32f(gpu, "replaced radiance", [renderer.targets.width, renderer.targets.height], &rgba).create_view(&Default::default())
+    });
+    shown.aov = None;
+    if let View::DebugAov(name) = model.view {
+        let images = renderer.debug_aovs(technique, &[name])?;
+        if let Some(image) = images.into_iter().find(|i| i.name == name)
+            && let Some((_, samples)) = image.channels.first()
+        {
+            let size = image.size.unwrap_or((renderer.targets.width, renderer.targets.height));
+            let rgba = scaled_to_range(samples);
+            shown.aov = Some(upload_rgba32f(gpu, name, [size.0, size.1], &rgba).create_view(&Default::default()));
+        }
+    }
+    Ok(())
+}
+
+/// A channel scaled from its finite range to [0, 1], as grey RGBA (infinities at the ends).
+fn scaled_to_range(samples: &[f32]) -> Vec<f32> {
+    let finite = samples.iter().copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    samples.iter().flat_map(|&v| {
+        let s = if v.is_finite() { (v - lo) / span } else if v > 0.0 { 1.0 } else { 0.0 };
+        [s, s, s, 1.0]
+    }).collect()
+}
+
+fn upload_rgba32f(gpu: &GpuContext, label: &str, [width, height]: [u32; 2], rgba: &[f32]) -> wgpu::Texture {
+    let texture = penumbra_gpu::texture_2d(&gpu.device, label, [width, height], 1, wgpu::TextureFormat::Rgba32Float, wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST);
+    gpu.queue.write_texture(
+        wgpu::TexelCopyTextureInfo { texture: &texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect: wgpu::TextureAspect::All },
+        bytemuck::cast_slice(rgba),
+        wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(16 * width), rows_per_image: Some(height) },
+        wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+    );
+    texture
+}
+
+fn write_png(path: &Path, rgba: &[u8], [width, height]: [u32; 2]) -> anyhow::Result<()> {
+    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    penumbra_metrics::write_rgb8_png(path, &rgb, width, height).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// `penumbra-<n>.png` in the working folder, the first that does not exist.
+fn next_screenshot_path() -> PathBuf {
+    (1..).map(|n| PathBuf::from(format!("penumbra-{n}.png"))).find(|p| !p.exists()).expect("some name is free")
+}
+
+/// The controls panel and the viewport's pointer and keys.
+fn draw_ui(ui: &mut egui::Ui, model: &mut Model, seconds: f32) {
+    egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).show(ui, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| controls(ui, model));
+    });
+    let ppp = ui.ctx().pixels_per_point();
+    let rect = ui.available_rect_before_wrap();
+    model.viewport_origin = [(rect.min.x * ppp).round().max(0.0) as u32, (rect.min.y * ppp).round().max(0.0) as u32];
+    model.viewport_size = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
+    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+    viewport_input(ui, model, &response, seconds);
+    let dropped: Vec<PathBuf> = ui.ctx().input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+    if let Some(path) = dropped.into_iter().next() {
+        model.requests.load = Some(path);
+    }
+}
+
+fn viewport_input(ui: &egui::Ui, model: &mut Model, response: &egui::Response, seconds: f32) {
+    let (shift, scroll) = ui.input(|i| (i.modifiers.shift, i.smooth_scroll_delta.y));
+    let delta = response.drag_delta();
+    if response.dragged_by(egui::PointerButton::Middle) || response.dragged_by(egui::PointerButton::Secondary) || (shift && response.dragged_by(egui::PointerButton::Primary)) {
+        model.camera.pan(delta.x, delta.y, response.rect.height());
+    } else if response.dragged_by(egui::PointerButton::Primary) {
+        model.camera.drag(delta.x, delta.y);
+    }
+    if response.hovered() && scroll != 0.0 {
+        model.camera.zoom(scroll / 50.0);
+    }
+    if ui.ctx().egui_wants_keyboard_input() {
+        return;
+    }
+    let (reset, frame, shot, fly) = ui.input(|i| {
+        let axis = |plus: egui::Key, minus: egui::Key| i.key_down(plus) as i32 as f32 - i.key_down(minus) as i32 as f32;
+        (
+            i.key_pressed(egui::Key::R),
+            i.key_pressed(egui::Key::F),
+            i.key_pressed(egui::Key::P) || i.key_pressed(egui::Key::F12),
+            [axis(egui::Key::W, egui::Key::S), axis(egui::Key::D, egui::Key::A), axis(egui::Key::E, egui::Key::Q)],
+        )
+    });
+    if reset {
+        model.camera.reset();
+    }
+    if frame {
+        model.camera.frame_scene();
+    }
+    if shot {
+        model.requests.screenshot = true;
+    }
+    if model.camera.mode == Mode::Fly {
+        model.camera.fly(fly[0], fly[1], fly[2], seconds);
+    }
+}
+
+fn controls(ui: &mut egui::Ui, model: &mut Model) {
+    ui.heading("penumbra view");
+    ui.label(format!("scene: {}", model.scene_arg));
+    ui.separator();
+    let current = model.values.desc;
+    egui::ComboBox::from_label("technique").selected_text(current.name).show_ui(ui, |ui| {
+        for desc in REGISTRY {
+            if ui.selectable_label(desc.name == current.name, desc.name).on_hover_text(desc.description).clicked() && desc.name != current.name {
+                model.values = ParamValues::new(desc, &[]);
+                model.requests.rebuild_technique = true;
+            }
+        }
+    });
+    ui.label(egui::RichText::new(current.description).small());
+    if !current.params.is_empty() {
+        egui::CollapsingHeader::new("parameters").default_open(true).show(ui, |ui| {
+            if parameter_widgets(ui, &mut model.values).0 {
+                model.requests.rebuild_technique = true;
+            }
+        });
+    }
+    if let Some(error) = &model.error {
+        ui.colored_label(egui::Color32::from_rgb(255, 110, 110), error);
+    }
+    if let Some(message) = &model.message {
+        ui.label(egui::RichText::new(message).small());
+    }
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("view");
+        let mut view = model.view;
+        egui::ComboBox::from_id_salt("view").selected_text(view_name(view)).show_ui(ui, |ui| {
+            ui.selectable_value(&mut view, View::Radiance, view_name(View::Radiance));
+            for l in 0..model.light_count {
+                ui.selectable_value(&mut view, View::Visibility(l), view_name(View::Visibility(l)));
+            }
+            for aov in current.debug_aovs {
+                ui.selectable_value(&mut view, View::DebugAov(aov.name), view_name(View::DebugAov(aov.name))).on_hover_text(aov.doc);
+            }
+        });
+        if view != model.view {
+            model.view = view;
+            model.requests.rerender = true;
+        }
+    });
+    ui.add(egui::Slider::new(&mut model.exposure, 0.01..=100.0).logarithmic(true).text("exposure"));
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("camera");
+        ui.radio_value(&mut model.camera.mode, Mode::Orbit, "orbit");
+        ui.radio_value(&mut model.camera.mode, Mode::Fly, "fly");
+    });
+    let mut fov = model.camera.fov_degrees;
+    if ui.add(egui::Slider::new(&mut fov, 5.0..=150.0).text("fov °")).changed() {
+        model.camera.set_fov(fov);
+    }
+    ui.horizontal(|ui| {
+        if ui.button("reset (R)").clicked() {
+            model.camera.reset();
+        }
+        if ui.button("frame scene (F)").clicked() {
+            model.camera.frame_scene();
+        }
+        if ui.button("screenshot (P)").clicked() {
+            model.requests.screenshot = true;
+        }
+    });
+    ui.label(egui::RichText::new("drag: orbit / turn · shift- or right-drag: pan · scroll: zoom · fly: W A S D Q E · drop a .gltf/.glb/.obj/.ply to load it").small());
+    ui.checkbox(&mut model.continuous, "render every frame (live timings)");
+    egui::CollapsingHeader::new("lights").show(ui, |ui| model.lights.show(ui, &model.ws_bounds));
+    ui.separator();
+    model.timings.show(ui);
+}
+
+fn view_name(view: View) -> String {
+    match view {
+        View::Radiance => "radiance".into(),
+        View::Visibility(l) => format!("S_l, light {l}"),
+        View::DebugAov(name) => format!("debug: {name}"),
+    }
+}
+
+#[cfg(test)]
+#[path = "app_tests.rs"]
+mod tests;

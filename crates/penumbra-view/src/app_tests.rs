@@ -1,0 +1,137 @@
+//! Scripted interaction: synthetic pointer events on the viewer's own panel (found through the
+//! accessibility tree egui builds, by label), and the viewport's pixels after each, rendered by
+//! the same functions the window's loop calls, on a headless device.
+
+use super::*;
+use crate::display::Display;
+use egui::accesskit;
+
+const SIZE: [u32; 2] = [96, 72];
+
+/// The panel, the viewer state and a renderer of plane-sphere, without a window.
+struct Script {
+    ctx: egui::Context,
+    model: Model,
+}
+
+impl Script {
+    fn new(scene: &Scene, technique: &str) -> Script {
+        let ctx = egui::Context::default();
+        ctx.enable_accesskit();
+        let values = ParamValues::new(penumbra::registry::find(technique).unwrap(), &[]);
+        let model = Model::new(scene, 0, "plane-sphere".into(), values, None, 1.0, SIZE);
+        Script { ctx, model }
+    }
+
+    /// One UI pass with `events`; every widget's label and value (a combo box's selected
+    /// word; its label is its hover text), each with the widget's rect.
+    fn pass(&mut self, events: Vec<egui::Event>) -> Vec<(String, egui::Rect)> {
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(PANEL_WIDTH + SIZE[0] as f32, 900.0))),
+            events,
+            ..Default::default()
+        };
+        let model = &mut self.model;
+        let mut output = self.ctx.run_ui(input, |ui| draw_ui(ui, model, 0.0));
+        output.textures_delta.clear();
+        let update: accesskit::TreeUpdate = output.platform_output.accesskit_update.expect("accesskit is on");
+        update
+            .nodes
+            .iter()
+            .filter_map(|(_, node)| Some((node, node.bounds()?)))
+            .flat_map(|(node, b)| {
+                let rect = egui::Rect::from_min_max(egui::pos2(b.x0 as f32, b.y0 as f32), egui::pos2(b.x1 as f32, b.y1 as f32));
+                [node.label(), node.value()].into_iter().flatten().map(move |text| (text.to_string(), rect))
+            })
+            .collect()
+    }
+
+    /// Clicks the widget labelled `text`; with `row`, the one on the same row as the label
+    /// `row` (a parameter's widget beside its name).
+    fn click(&mut self, text: &str, row: Option<&str>) {
+        let widgets = self.pass(Vec::new());
+        let row_y = row.map(|r| widgets.iter().find(|(l, _)| l == r).unwrap_or_else(|| panic!("no label {r}")).1.center().y);
+        let (_, rect) = widgets
+            .iter()
+            .filter(|(l, _)| l == text)
+            .find(|(_, rect)| row_y.is_none_or(|y| (rect.center().y - y).abs() < 8.0))
+            .unwrap_or_else(|| panic!("no widget '{text}' (row {row:?}) among {:?}", widgets.iter().map(|(l, _)| l).collect::<Vec<_>>()));
+        let pos = rect.center();
+        let button = |pressed| egui::Event::PointerButton { pos, button: egui::PointerButton::Primary, pressed, modifiers: Default::default() };
+        self.pass(vec![egui::Event::PointerMoved(pos), button(true)]);
+        self.pass(vec![button(false)]);
+        // A popup opened by the click shows on the next pass.
+        self.pass(Vec::new());
+    }
+}
+
+/// The technique the model asks for, built over `renderer` if the UI asked, and the viewport's
+/// pixels (RGBA8) of its frame in the model's view: what `frames` does each turn.
+fn viewport<'r>(gpu: &GpuContext, renderer: &'r Renderer<'_>, model: &mut Model, technique: &mut Option<BuiltTechnique<'r>>, display: &Display) -> Vec<u8> {
+    if std::mem::take(&mut model.requests.rebuild_technique) || technique.is_none() {
+        if let Some(built) = model.build(renderer) {
+            *technique = Some(built);
+        }
+    }
+    let mut shown = Shown::new(renderer, renderer.scene.lights.len());
+    render(gpu, renderer, technique.as_mut().expect("a technique"), model, &mut shown).unwrap();
+    let source = shown.source(model.view, model.exposure).expect("a source");
+    display.screenshot(gpu, &source, SIZE).unwrap()
+}
+
+fn changed(a: &[u8], b: &[u8]) -> usize {
+    a.chunks_exact(4).zip(b.chunks_exact(4)).filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 8)).count()
+}
+
+#[test]
+fn switching_technique_parameter_and_view_changes_the_viewport() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe)");
+    let scene = penumbra_scene::load_named_or_path("plane-sphere").unwrap();
+    let settings = FrameSettings { width: SIZE[0], height: SIZE[1], camera: 0, spp: 1, seed: 0, terminator: Default::default() };
+    let renderer = Renderer::new(&gpu, &scene, &settings).unwrap();
+    let display = Display::new(&gpu, wgpu::TextureFormat::Rgba8Unorm);
+    let mut script = Script::new(&scene, "none");
+    let mut technique = None;
+    let unshadowed = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+
+    // The technique picker: none → shadow_map casts the sphere's shadow on the ground.
+    script.click("none", Some("technique"));
+    script.click("shadow_map", None);
+    assert_eq!(script.model.values.desc.name, "shadow_map");
+    let hard = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    let shadowed = changed(&unshadowed, &hard);
+    assert!(shadowed > 50, "shadow_map changed only {shadowed} pixels");
+    assert!(script.model.error.is_none(), "{:?}", script.model.error);
+
+    // A parameter: filter none → pcf softens the shadow's edge.
+    script.click("none", Some("filter"));
+    script.click("pcf", None);
+    assert_eq!(script.model.values.value("filter"), Some("pcf"));
+    let soft = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    let softened = changed(&hard, &soft);
+    assert!(softened > 5 && softened < shadowed, "pcf changed {softened} pixels (the shadow has {shadowed})");
+
+    // A refused combination (pcf with 5 taps is not a square) keeps the technique on screen
+    // and shows the command line's error.
+    script.model.values.set("taps", "5");
+    script.model.requests.rebuild_technique = true;
+    let kept = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    assert_eq!(changed(&soft, &kept), 0);
+    let cli = penumbra::registry::find("shadow_map").unwrap().parse(&[("filter".into(), "pcf".into()), ("taps".into(), "5".into())]).unwrap_err();
+    assert_eq!(script.model.error.as_deref(), Some(format!("error: {cli}").as_str()));
+    script.model.values.set("taps", "16");
+
+    // The view: S_l of the light, grey, is not the radiance.
+    script.click("radiance", None);
+    script.click("S_l, light 0", None);
+    assert_eq!(script.model.view, View::Visibility(0));
+    let visibility = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    assert!(changed(&soft, &visibility) > 100);
+    assert!(visibility.chunks_exact(4).all(|p| p[0] == p[1] && p[1] == p[2]), "S_l is grey");
+
+    // A debug AOV of the technique.
+    script.click("S_l, light 0", None);
+    script.click("debug: shadow_map", None);
+    let aov = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    assert!(changed(&visibility, &aov) > 100);
+}

@@ -1,0 +1,45 @@
+// The viewport: a frame's buffer drawn 1:1 into the window (or a screenshot), tone-mapped as
+// `penumbra render` writes its PNG (penumbra_metrics::linear_to_srgb8): linear radiance ×
+// exposure, NaN as 0, clamped to [0, 1], sRGB-encoded. The target is a *unorm* (not sRGB)
+// format, so the encoded value is stored as it is, rounded to 8 bits like the PNG's.
+
+struct Blit {
+    // The viewport's top-left corner in the target, in pixels.
+    origin: vec2<i32>,
+    exposure: f32,
+    // VIEW_* below.
+    mode: u32,
+}
+
+// Written from Rust's DisplayMode (display.rs).
+const VIEW_RADIANCE: u32 = 0u;
+const VIEW_GREY: u32 = 1u;
+const VIEW_ENCODED: u32 = 2u;
+
+@group(0) @binding(0) var<uniform> blit: Blit;
+@group(0) @binding(1) var source: texture_2d<f32>;
+
+fn srgb_encode(linear: f32) -> f32 {
+    let c = select(clamp(linear, 0.0, 1.0), 0.0, linear != linear);
+    return select(1.055 * pow(c, 1.0 / 2.4) - 0.055, 12.92 * c, c <= 0.0031308);
+}
+
+@fragment
+fn fs_blit(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
+    let texel = vec2<i32>(floor(position.xy)) - blit.origin;
+    let size = vec2<i32>(textureDimensions(source));
+    if any(texel < vec2<i32>(0)) || any(texel >= size) {
+        return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+    }
+    let value = textureLoad(source, texel, 0);
+    if blit.mode == VIEW_ENCODED {
+        return vec4<f32>(value.rgb, 1.0);
+    }
+    if blit.mode == VIEW_GREY {
+        // S_l and other [0, 1] buffers as `write_visibility_png` writes them: not encoded.
+        let s = select(clamp(value.r, 0.0, 1.0), 0.0, value.r != value.r);
+        return vec4<f32>(s, s, s, 1.0);
+    }
+    let c = value.rgb * blit.exposure;
+    return vec4<f32>(srgb_encode(c.r), srgb_encode(c.g), srgb_encode(c.b), 1.0);
+}

@@ -1,0 +1,152 @@
+//! Drawing a frame's buffer into the viewport: radiance tone-mapped exactly as `penumbra
+//! render`'s PNG (blit.wgsl), S_l as grey, and the last good frame kept past the renderer it
+//! came from, so a failed rebuild leaves it on screen.
+
+use bytemuck::{Pod, Zeroable};
+use penumbra_gpu::wgpu;
+use penumbra_gpu::{GpuContext, layout};
+
+/// What the viewport's source texture holds, and how it is drawn (`VIEW_*` in blit.wgsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SourceKind {
+    /// Linear radiance (Rgba32Float): × exposure, clamped, sRGB-encoded.
+    Radiance = 0,
+    /// A [0, 1] value in the red channel (S_l, a debug AOV scaled to its range): grey, as
+    /// `write_visibility_png` writes S_l.
+    Grey = 1,
+    /// Already the target's encoded colours (the held frame).
+    Encoded = 2,
+}
+
+/// `Blit` in blit.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuBlit {
+    origin: [i32; 2],
+    exposure: f32,
+    mode: u32,
+}
+
+impl GpuBlit {
+    fn to_gpu(origin: [i32; 2], exposure: f32, kind: SourceKind) -> GpuBlit {
+        GpuBlit { origin, exposure, mode: kind as u32 }
+    }
+}
+
+const BLIT_WGSL: &str = include_str!("blit.wgsl");
+
+/// The blit pass for one target format.
+pub struct Display {
+    pub format: wgpu::TextureFormat,
+    layout: wgpu::BindGroupLayout,
+    pipeline: wgpu::RenderPipeline,
+    /// The last frame shown, encoded, at its own size.
+    held: Option<(wgpu::Texture, wgpu::TextureView)>,
+}
+
+/// The composed WGSL of the blit (for validation).
+pub fn source() -> String {
+    [penumbra_gpu::FULLSCREEN_WGSL, BLIT_WGSL].join("\n")
+}
+
+/// One draw of the viewport: a source texture, what it holds, the exposure.
+#[derive(Clone)]
+pub struct Source {
+    pub view: wgpu::TextureView,
+    pub kind: SourceKind,
+    pub exposure: f32,
+}
+
+/// Where the viewport lies in the window, in pixels, and what it shows.
+#[derive(Clone)]
+pub struct Viewport {
+    pub source: Source,
+    pub origin: [u32; 2],
+    pub size: [u32; 2],
+}
+
+impl Display {
+    pub fn new(gpu: &GpuContext, format: wgpu::TextureFormat) -> Display {
+        let device = &gpu.device;
+        let stages = wgpu::ShaderStages::FRAGMENT;
+        let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), layout::float_texture(1, stages, wgpu::TextureViewDimension::D2)]);
+        let module = penumbra_gpu::shader_module(device, "viewport blit", &source());
+        let pipeline = penumbra_gpu::fullscreen_pipeline(
+            device,
+            &penumbra_gpu::Fullscreen { label: "viewport blit", module: &module, fragment: "fs_blit", groups: &[Some(&layout)], targets: &[Some(format.into())], constants: &[] },
+        );
+        Display { format, layout, pipeline, held: None }
+    }
+
+    /// Records the blit of `source` into `pass`, its top-left texel at `origin` (pixels) of the
+    /// pass's target, drawn over `size` pixels.
+    pub fn draw(&self, gpu: &GpuContext, pass: &mut wgpu::RenderPass<'_>, source: &Source, origin: [u32; 2], size: [u32; 2]) {
+        let uniform = penumbra_gpu::uniform_buffer(&gpu.device, "viewport blit", &GpuBlit::to_gpu([origin[0] as i32, origin[1] as i32], source.exposure, source.kind));
+        let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view)]);
+        pass.set_viewport(origin[0] as f32, origin[1] as f32, size[0] as f32, size[1] as f32, 0.0, 1.0);
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+
+    /// `source` drawn alone into a texture of `size` of the target format, as RGBA8 rows top
+    /// to bottom: the viewport screenshot, and the held frame.
+    fn draw_to_texture(&self, gpu: &GpuContext, source: &Source, size: [u32; 2], usage: wgpu::TextureUsages) -> wgpu::Texture {
+        let texture = penumbra_gpu::texture_2d(&gpu.device, "viewport", size, 1, self.format, wgpu::TextureUsages::RENDER_ATTACHMENT | usage);
+        let view = texture.create_view(&Default::default());
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("viewport") });
+        {
+            let mut pass = penumbra_gpu::color_pass(&mut encoder, "viewport", &view, wgpu::Color::BLACK, None);
+            self.draw(gpu, &mut pass, source, [0, 0], size);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        texture
+    }
+
+    /// The viewport alone at `size`, as RGBA8 rows top to bottom.
+    pub fn screenshot(&self, gpu: &GpuContext, source: &Source, size: [u32; 2]) -> anyhow::Result<Vec<u8>> {
+        let texture = self.draw_to_texture(gpu, source, size, wgpu::TextureUsages::COPY_SRC);
+        read_rgba8(gpu, &texture, self.format)
+    }
+
+    /// Keeps `source` as the frame to show when there is no renderer (after a failed rebuild).
+    pub fn hold(&mut self, gpu: &GpuContext, source: &Source, size: [u32; 2]) {
+        let texture = self.draw_to_texture(gpu, source, size, wgpu::TextureUsages::TEXTURE_BINDING);
+        let view = texture.create_view(&Default::default());
+        self.held = Some((texture, view));
+    }
+
+    /// The held frame, to draw as it is, with its size.
+    pub fn held(&self) -> Option<(Source, [u32; 2])> {
+        self.held.as_ref().map(|(t, view)| (Source { view: view.clone(), kind: SourceKind::Encoded, exposure: 1.0 }, [t.width(), t.height()]))
+    }
+}
+
+/// A texture of an 8-bit RGBA or BGRA format read back as RGBA8.
+pub fn read_rgba8(gpu: &GpuContext, texture: &wgpu::Texture, format: wgpu::TextureFormat) -> anyhow::Result<Vec<u8>> {
+    let mut bytes = penumbra_gpu::read_texture_layer(gpu, texture, 0, 4)?;
+    match format {
+        wgpu::TextureFormat::Rgba8Unorm => {}
+        wgpu::TextureFormat::Bgra8Unorm => bytes.chunks_exact_mut(4).for_each(|p| p.swap(0, 2)),
+        other => anyhow::bail!("cannot read back a {other:?} screenshot"),
+    }
+    Ok(bytes)
+}
+
+/// The window format the blit and egui draw into: 8-bit unorm, not sRGB, so that the blit
+/// stores its own sRGB encoding (the PNG's) and egui blends in gamma space as it expects.
+pub fn surface_format(formats: &[wgpu::TextureFormat]) -> Option<wgpu::TextureFormat> {
+    [wgpu::TextureFormat::Bgra8Unorm, wgpu::TextureFormat::Rgba8Unorm].into_iter().find(|f| formats.contains(f))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_blit_validates_with_naga() {
+        let source = super::source();
+        let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&source)));
+    }
+}

@@ -1,0 +1,57 @@
+//! The per-pass GPU times of the last frames as a live bar chart, with the frame time.
+
+use penumbra_gpu::PassTime;
+
+/// How much of each new frame's time goes into the shown average (an exponential moving
+/// average, so the bars move smoothly yet follow a change within a few frames).
+const SMOOTHING: f64 = 0.2;
+
+#[derive(Default)]
+pub struct TimingChart {
+    /// (label, smoothed milliseconds), in the frame's pass order.
+    passes: Vec<(String, f64)>,
+    /// The viewer's whole frame (render, UI and present), smoothed.
+    pub viewer_frame_ms: f64,
+}
+
+impl TimingChart {
+    /// Takes a new frame's pass times; a pass list that changed (another technique, lights)
+    /// starts over.
+    pub fn record(&mut self, timings: &[PassTime]) {
+        let same = self.passes.len() == timings.len() && self.passes.iter().zip(timings).all(|((label, _), t)| *label == t.label);
+        if !same {
+            self.passes = timings.iter().map(|t| (t.label.clone(), t.milliseconds)).collect();
+            return;
+        }
+        for ((_, ms), t) in self.passes.iter_mut().zip(timings) {
+            *ms += SMOOTHING * (t.milliseconds - *ms);
+        }
+    }
+
+    pub fn record_viewer_frame(&mut self, ms: f64) {
+        self.viewer_frame_ms = if self.viewer_frame_ms == 0.0 { ms } else { self.viewer_frame_ms + SMOOTHING * (ms - self.viewer_frame_ms) };
+    }
+
+    /// The sum of the passes: what `penumbra bench` calls the frame.
+    pub fn frame_ms(&self) -> f64 {
+        self.passes.iter().map(|(_, ms)| ms).sum()
+    }
+
+    pub fn show(&self, ui: &mut egui::Ui) {
+        let fps = if self.viewer_frame_ms > 0.0 { 1000.0 / self.viewer_frame_ms } else { 0.0 };
+        ui.label(format!("frame {:.1} ms (passes) · viewer {:.1} ms, {fps:.1} fps", self.frame_ms(), self.viewer_frame_ms));
+        let longest = self.passes.iter().map(|(_, ms)| *ms).fold(1e-3, f64::max);
+        let row = 16.0;
+        let width = ui.available_width();
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, row * self.passes.len() as f32), egui::Sense::hover());
+        let painter = ui.painter_at(rect);
+        let text = ui.visuals().text_color();
+        let bar = ui.visuals().selection.bg_fill;
+        for (i, (label, ms)) in self.passes.iter().enumerate() {
+            let top = rect.top() + i as f32 * row;
+            let length = (ms / longest) as f32 * width;
+            painter.rect_filled(egui::Rect::from_min_size(egui::pos2(rect.left(), top + 1.0), egui::vec2(length, row - 2.0)), 2.0, bar);
+            painter.text(egui::pos2(rect.left() + 3.0, top + row / 2.0), egui::Align2::LEFT_CENTER, format!("{label}  {ms:.2} ms"), egui::FontId::monospace(11.0), text);
+        }
+    }
+}
