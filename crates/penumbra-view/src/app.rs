@@ -4,6 +4,7 @@
 use crate::camera::{Mode, ViewerCamera};
 use crate::display::{Source, SourceKind, Viewport};
 use crate::lights::LightEdits;
+use crate::split::{self, Split};
 use crate::timings::TimingChart;
 use crate::widgets::{ParamValues, parameter_widgets};
 use crate::window::Window;
@@ -46,6 +47,8 @@ struct Model {
     exposure: f32,
     view: View,
     continuous: bool,
+    /// A second technique right of a divider, on the same frame.
+    split: Option<Split>,
     timings: TimingChart,
     /// The viewport in window pixels, as the last UI pass laid it out.
     viewport_origin: [u32; 2],
@@ -78,6 +81,10 @@ struct Stats {
     rendered: u32,
     viewer_ms: Vec<f64>,
     bare_ms: Vec<f64>,
+    /// Events and the egui pass.
+    ui_ms: Vec<f64>,
+    /// Painting the viewport and the panel, and presenting.
+    present_ms: Vec<f64>,
 }
 
 impl Stats {
@@ -89,9 +96,10 @@ impl Stats {
             v.get(v.len() / 2).copied()
         };
         let (viewer, bare) = (skip(&self.viewer_ms)?, skip(&self.bare_ms)?);
+        let (ui, present) = (skip(&self.ui_ms)?, skip(&self.present_ms)?);
         let [w, h] = model.viewport_size;
         Some(format!(
-            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} %",
+            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} % (medians; events + egui {ui:.1} ms, paint + present {present:.1} ms)",
             self.rendered,
             model.values.desc.name,
             model.scene_arg,
@@ -168,6 +176,7 @@ impl Model {
             exposure,
             view: View::Radiance,
             continuous: true,
+            split: None,
             timings: TimingChart::default(),
             viewport_origin: [PANEL_WIDTH as u32, 0],
             viewport_size: viewport,
@@ -257,6 +266,11 @@ struct Shown {
     replaced: Option<wgpu::TextureView>,
     /// The debug AOV on screen, uploaded each frame it is shown.
     aov: Option<wgpu::TextureView>,
+    /// Split view: the left technique's radiance, kept aside (the texture lives as long as the
+    /// renderer), this frame's left view, and the right technique's own radiance.
+    left: Option<(wgpu::Texture, wgpu::TextureView)>,
+    left_view: Option<wgpu::TextureView>,
+    replaced_right: Option<wgpu::TextureView>,
 }
 
 impl Shown {
@@ -266,17 +280,25 @@ impl Shown {
             visibility: (0..lights).map(|l| layer_view(&renderer.targets.visibility, l as u32)).collect(),
             replaced: None,
             aov: None,
+            left: None,
+            left_view: None,
+            replaced_right: None,
         }
     }
 
-    /// The chosen view of the live frame.
-    fn source(&self, view: View, exposure: f32) -> Option<Source> {
+    /// The chosen view of the live frame; `split_column`, the divider's viewport column when
+    /// the split view is on.
+    fn source(&self, view: View, exposure: f32, split_column: Option<u32>) -> Option<Source> {
+        if let (View::Radiance, Some(left), Some(column)) = (view, &self.left_view, split_column) {
+            let right = self.replaced_right.as_ref().unwrap_or(&self.radiance).clone();
+            return Some(Source { view: left.clone(), kind: SourceKind::Radiance, exposure, split: Some((right, column)) });
+        }
         let (view, kind) = match view {
             View::Radiance => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
             View::Visibility(l) => (self.visibility.get(l)?, SourceKind::Grey),
             View::DebugAov(_) => (self.aov.as_ref()?, SourceKind::Grey),
         };
-        Some(Source { view: view.clone(), kind, exposure })
+        Some(Source { view: view.clone(), kind, exposure, split: None })
     }
 }
 
@@ -300,6 +322,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         }
     };
     let mut technique = renderer.as_ref().and_then(|r| model.build(r));
+    let mut right_technique: Option<BuiltTechnique<'_>> = None;
     let mut shown = renderer.as_ref().map(|r| Shown::new(r, scene.lights.len()));
     let mut dirty = true;
     let mut last = Instant::now();
@@ -313,6 +336,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             return Ok(Next::Quit);
         }
         let mut ui = window.run_ui(|ui| draw_ui(ui, model, seconds));
+        let ui_ms = started.elapsed().as_secs_f64() * 1000.0;
         if !*fitted {
             // Once, make the window's viewport the asked size whatever the panel's real width.
             *fitted = true;
@@ -329,13 +353,23 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             technique = Some(rebuilt);
             dirty = true;
         }
+        match (&mut model.split, &renderer) {
+            (None, _) => right_technique = None,
+            (Some(split), Some(renderer)) if split.rebuild || right_technique.is_none() && split.error.is_none() => {
+                if let Some(built) = split.build(renderer) {
+                    right_technique = Some(built);
+                }
+                dirty = true;
+            }
+            _ => {}
+        }
         dirty |= std::mem::take(&mut model.requests.rerender);
         let mut bare_ms = None;
         if let (Some(renderer), Some(built), Some(shown)) = (&renderer, technique.as_mut(), shown.as_mut())
             && (dirty || model.continuous)
         {
             let start = Instant::now();
-            match render(gpu, renderer, built, model, shown) {
+            match render(gpu, renderer, built, right_technique.as_mut(), model, shown) {
                 Ok(()) => {
                     bare_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
                     stats.rendered += 1;
@@ -348,7 +382,8 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             }
         }
         // The live frame while a technique is built over this renderer, else the held one.
-        let live = technique.as_ref().and(shown.as_ref()).and_then(|s| s.source(model.view, model.exposure));
+        let split_column = model.split.as_ref().map(|s| s.column(size[0]));
+        let live = technique.as_ref().and(shown.as_ref()).and_then(|s| s.source(model.view, model.exposure, split_column));
         let source = live.map(|s| (s, size)).or_else(|| window.display.held());
         let viewport = source.as_ref().map(|(source, _)| Viewport { source: source.clone(), origin: model.viewport_origin, size: model.viewport_size });
         let finished = config.frames.is_some_and(|n| stats.rendered >= n);
@@ -375,12 +410,15 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
                 Err(e) => model.error = Some(format!("error: {e:#}")),
             }
         }
+        let presenting = Instant::now();
         window.present(gpu, viewport.as_ref(), ui)?;
         if let Some(bare) = bare_ms {
             let frame_ms = started.elapsed().as_secs_f64() * 1000.0;
             model.timings.record_viewer_frame(frame_ms);
             stats.viewer_ms.push(frame_ms);
             stats.bare_ms.push(bare);
+            stats.ui_ms.push(ui_ms);
+            stats.present_ms.push(presenting.elapsed().as_secs_f64() * 1000.0);
         }
         if finished {
             return Ok(Next::Quit);
@@ -408,13 +446,31 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
 }
 
 /// Renders one frame and uploads what the viewport needs beyond the frame's own targets.
-fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
+/// `right`, the split view's second technique, renders after the first's radiance is kept.
+fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, right: Option<&mut BuiltTechnique<'_>>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
     let frame = renderer.render(technique)?;
     model.timings.record(&frame.timings);
-    shown.replaced = frame.replaced_radiance().map(|radiance| {
+    let size = [renderer.targets.width, renderer.targets.height];
+    let upload = |radiance: &[glam::Vec3]| {
         let rgba: Vec<f32> = radiance.iter().flat_map(|c| [c.x, c.y, c.z, 1.0]).collect();
-        upload_rgba32f(gpu, "replaced radiance", [renderer.targets.width, renderer.targets.height], &rgba).create_view(&Default::default())
-    });
+        upload_rgba32f(gpu, "replaced radiance", size, &rgba).create_view(&Default::default())
+    };
+    shown.replaced = frame.replaced_radiance().map(upload);
+    shown.left_view = None;
+    shown.replaced_right = None;
+    if let (Some(right), View::Radiance, Some(split)) = (right, model.view, model.split.as_mut()) {
+        shown.left_view = Some(match &shown.replaced {
+            Some(view) => view.clone(),
+            None => split::keep_left(gpu, renderer, &mut shown.left),
+        });
+        match renderer.render(right) {
+            Ok(frame) => shown.replaced_right = frame.replaced_radiance().map(upload),
+            Err(e) => {
+                split.error = Some(format!("error: {e}"));
+                shown.left_view = None;
+            }
+        }
+    }
     shown.aov = None;
     if let View::DebugAov(name) = model.view {
         let images = renderer.debug_aovs(technique, &[name])?;
@@ -481,7 +537,11 @@ fn draw_ui(ui: &mut egui::Ui, model: &mut Model, seconds: f32) {
 fn viewport_input(ui: &egui::Ui, model: &mut Model, response: &egui::Response, seconds: f32) {
     let (shift, scroll) = ui.input(|i| (i.modifiers.shift, i.smooth_scroll_delta.y));
     let delta = response.drag_delta();
-    if response.dragged_by(egui::PointerButton::Middle) || response.dragged_by(egui::PointerButton::Secondary) || (shift && response.dragged_by(egui::PointerButton::Primary)) {
+    if let Some(split) = &mut model.split
+        && split.drag(response)
+    {
+        // The drag moves the divider, not the camera.
+    } else if response.dragged_by(egui::PointerButton::Middle) || response.dragged_by(egui::PointerButton::Secondary) || (shift && response.dragged_by(egui::PointerButton::Primary)) {
         model.camera.pan(delta.x, delta.y, response.rect.height());
     } else if response.dragged_by(egui::PointerButton::Primary) {
         model.camera.drag(delta.x, delta.y);
@@ -585,6 +645,15 @@ fn controls(ui: &mut egui::Ui, model: &mut Model) {
     ui.label(egui::RichText::new("drag: orbit / turn · shift- or right-drag: pan · scroll: zoom · fly: W A S D Q E · drop a .gltf/.glb/.obj/.ply to load it").small());
     ui.checkbox(&mut model.continuous, "render every frame (live timings)");
     egui::CollapsingHeader::new("lights").show(ui, |ui| model.lights.show(ui, &model.ws_bounds));
+    egui::CollapsingHeader::new("split view").show(ui, |ui| {
+        let mut on = model.split.is_some();
+        if ui.checkbox(&mut on, "side by side with (right of the divider):").changed() {
+            model.split = on.then(|| Split::new(model.values.clone()));
+        }
+        if let Some(split) = &mut model.split {
+            split.controls(ui);
+        }
+    });
     ui.separator();
     model.timings.show(ui);
 }

@@ -74,8 +74,8 @@ fn viewport<'r>(gpu: &GpuContext, renderer: &'r Renderer<'_>, model: &mut Model,
         }
     }
     let mut shown = Shown::new(renderer, renderer.scene.lights.len());
-    render(gpu, renderer, technique.as_mut().expect("a technique"), model, &mut shown).unwrap();
-    let source = shown.source(model.view, model.exposure).expect("a source");
+    render(gpu, renderer, technique.as_mut().expect("a technique"), None, model, &mut shown).unwrap();
+    let source = shown.source(model.view, model.exposure, None).expect("a source");
     display.screenshot(gpu, &source, SIZE).unwrap()
 }
 
@@ -134,4 +134,44 @@ fn switching_technique_parameter_and_view_changes_the_viewport() {
     script.click("debug: shadow_map", None);
     let aov = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
     assert!(changed(&visibility, &aov) > 100);
+}
+
+#[test]
+fn the_split_view_shows_each_technique_on_its_side_of_the_divider() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe)");
+    let scene = penumbra_scene::load_named_or_path("plane-sphere").unwrap();
+    let settings = FrameSettings { width: SIZE[0], height: SIZE[1], camera: 0, spp: 1, seed: 0, terminator: Default::default() };
+    let renderer = Renderer::new(&gpu, &scene, &settings).unwrap();
+    let display = Display::new(&gpu, wgpu::TextureFormat::Rgba8Unorm);
+    let mut script = Script::new(&scene, "shadow_map");
+    let mut left = None;
+    let alone = viewport(&gpu, &renderer, &mut script.model, &mut left, &display);
+    let mut none = None;
+    let mut unshadowed_model = Script::new(&scene, "none").model;
+    let unshadowed = viewport(&gpu, &renderer, &mut unshadowed_model, &mut none, &display);
+
+    let mut split = Split::new(ParamValues::new(penumbra::registry::find("none").unwrap(), &[]));
+    split.divider = 0.5;
+    let mut right = split.build(&renderer).expect("none builds");
+    script.model.split = Some(split);
+    let mut shown = Shown::new(&renderer, scene.lights.len());
+    render(&gpu, &renderer, left.as_mut().unwrap(), Some(&mut right), &mut script.model, &mut shown).unwrap();
+    let column = script.model.split.as_ref().unwrap().column(SIZE[0]);
+    let source = shown.source(View::Radiance, 1.0, Some(column)).unwrap();
+    let both = display.screenshot(&gpu, &source, SIZE).unwrap();
+    let pixel = |image: &[u8], x: u32, y: u32| image[4 * (y * SIZE[0] + x) as usize..][..3].to_vec();
+    let (mut left_ok, mut right_ok) = (true, true);
+    for y in 0..SIZE[1] {
+        for x in 0..SIZE[0] {
+            if x + 1 < column {
+                left_ok &= pixel(&both, x, y) == pixel(&alone, x, y);
+            } else if x > column {
+                right_ok &= pixel(&both, x, y) == pixel(&unshadowed, x, y);
+            } else {
+                assert_eq!(pixel(&both, x, y), vec![255, 255, 255], "the divider at {x}");
+            }
+        }
+    }
+    assert!(left_ok && right_ok, "left is the left technique's: {left_ok}, right the right one's: {right_ok}");
+    assert!(changed(&alone, &unshadowed) > 50, "the two techniques differ");
 }

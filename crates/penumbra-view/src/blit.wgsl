@@ -7,17 +7,19 @@ struct Blit {
     // The viewport's top-left corner in the target, in pixels.
     origin: vec2<i32>,
     exposure: f32,
-    // VIEW_* below.
+    // VIEW_* (display.rs's SourceKind, composed in as constants).
     mode: u32,
+    // Split view: viewport columns from `split` on show `right`, the others `source`, with a
+    // divider line at `split` (no split: a column past the viewport).
+    split: i32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
-
-// Written from Rust's DisplayMode (display.rs).
-const VIEW_RADIANCE: u32 = 0u;
-const VIEW_GREY: u32 = 1u;
-const VIEW_ENCODED: u32 = 2u;
 
 @group(0) @binding(0) var<uniform> blit: Blit;
 @group(0) @binding(1) var source: texture_2d<f32>;
+@group(0) @binding(2) var right: texture_2d<f32>;
 
 fn srgb_encode(linear: f32) -> f32 {
     let c = select(clamp(linear, 0.0, 1.0), 0.0, linear != linear);
@@ -31,7 +33,13 @@ fn fs_blit(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     if any(texel < vec2<i32>(0)) || any(texel >= size) {
         return vec4<f32>(0.0, 0.0, 0.0, 1.0);
     }
-    let value = textureLoad(source, texel, 0);
+    if texel.x == blit.split || texel.x == blit.split - 1 {
+        return vec4<f32>(1.0, 1.0, 1.0, 1.0);
+    }
+    var value = textureLoad(source, texel, 0);
+    if texel.x > blit.split && all(texel < vec2<i32>(textureDimensions(right))) {
+        value = textureLoad(right, texel, 0);
+    }
     if blit.mode == VIEW_ENCODED {
         return vec4<f32>(value.rgb, 1.0);
     }

@@ -4,6 +4,7 @@
 
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::wgpu;
+use penumbra_gpu::wgsl::Value;
 use penumbra_gpu::{GpuContext, layout};
 
 /// What the viewport's source texture holds, and how it is drawn (`VIEW_*` in blit.wgsl).
@@ -18,6 +19,18 @@ pub enum SourceKind {
     Encoded = 2,
 }
 
+impl SourceKind {
+    const ALL: [SourceKind; 3] = [SourceKind::Radiance, SourceKind::Grey, SourceKind::Encoded];
+
+    fn wgsl_name(self) -> &'static str {
+        match self {
+            SourceKind::Radiance => "VIEW_RADIANCE",
+            SourceKind::Grey => "VIEW_GREY",
+            SourceKind::Encoded => "VIEW_ENCODED",
+        }
+    }
+}
+
 /// `Blit` in blit.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -25,11 +38,14 @@ struct GpuBlit {
     origin: [i32; 2],
     exposure: f32,
     mode: u32,
+    split: i32,
+    _pad: [u32; 3],
 }
 
 impl GpuBlit {
-    fn to_gpu(origin: [i32; 2], exposure: f32, kind: SourceKind) -> GpuBlit {
-        GpuBlit { origin, exposure, mode: kind as u32 }
+    fn to_gpu(origin: [u32; 2], source: &Source) -> GpuBlit {
+        let split = source.split.as_ref().map_or(i32::MAX, |(_, x)| *x as i32);
+        GpuBlit { origin: [origin[0] as i32, origin[1] as i32], exposure: source.exposure, mode: source.kind as u32, split, _pad: [0; 3] }
     }
 }
 
@@ -46,7 +62,8 @@ pub struct Display {
 
 /// The composed WGSL of the blit (for validation).
 pub fn source() -> String {
-    [penumbra_gpu::FULLSCREEN_WGSL, BLIT_WGSL].join("\n")
+    let kinds: Vec<(&str, Value)> = SourceKind::ALL.iter().map(|&k| (k.wgsl_name(), Value::U32(k as u32))).collect();
+    [penumbra_gpu::FULLSCREEN_WGSL, &penumbra_gpu::wgsl::constants(&kinds), BLIT_WGSL].join("\n")
 }
 
 /// One draw of the viewport: a source texture, what it holds, the exposure.
@@ -55,6 +72,8 @@ pub struct Source {
     pub view: wgpu::TextureView,
     pub kind: SourceKind,
     pub exposure: f32,
+    /// Split view: the other technique's texture, shown from this viewport column on.
+    pub split: Option<(wgpu::TextureView, u32)>,
 }
 
 /// Where the viewport lies in the window, in pixels, and what it shows.
@@ -69,7 +88,8 @@ impl Display {
     pub fn new(gpu: &GpuContext, format: wgpu::TextureFormat) -> Display {
         let device = &gpu.device;
         let stages = wgpu::ShaderStages::FRAGMENT;
-        let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), layout::float_texture(1, stages, wgpu::TextureViewDimension::D2)]);
+        let texture = |binding| layout::float_texture(binding, stages, wgpu::TextureViewDimension::D2);
+        let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), texture(1), texture(2)]);
         let module = penumbra_gpu::shader_module(device, "viewport blit", &source());
         let pipeline = penumbra_gpu::fullscreen_pipeline(
             device,
@@ -81,8 +101,9 @@ impl Display {
     /// Records the blit of `source` into `pass`, its top-left texel at `origin` (pixels) of the
     /// pass's target, drawn over `size` pixels.
     pub fn draw(&self, gpu: &GpuContext, pass: &mut wgpu::RenderPass<'_>, source: &Source, origin: [u32; 2], size: [u32; 2]) {
-        let uniform = penumbra_gpu::uniform_buffer(&gpu.device, "viewport blit", &GpuBlit::to_gpu([origin[0] as i32, origin[1] as i32], source.exposure, source.kind));
-        let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view)]);
+        let uniform = penumbra_gpu::uniform_buffer(&gpu.device, "viewport blit", &GpuBlit::to_gpu(origin, source));
+        let right = source.split.as_ref().map_or(&source.view, |(view, _)| view);
+        let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view), wgpu::BindingResource::TextureView(right)]);
         pass.set_viewport(origin[0] as f32, origin[1] as f32, size[0] as f32, size[1] as f32, 0.0, 1.0);
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &group, &[]);
@@ -118,7 +139,7 @@ impl Display {
 
     /// The held frame, to draw as it is, with its size.
     pub fn held(&self) -> Option<(Source, [u32; 2])> {
-        self.held.as_ref().map(|(t, view)| (Source { view: view.clone(), kind: SourceKind::Encoded, exposure: 1.0 }, [t.width(), t.height()]))
+        self.held.as_ref().map(|(t, view)| (Source { view: view.clone(), kind: SourceKind::Encoded, exposure: 1.0, split: None }, [t.width(), t.height()]))
     }
 }
 
