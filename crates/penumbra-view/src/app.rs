@@ -4,6 +4,7 @@
 use crate::camera::{Mode, ViewerCamera};
 use crate::display::{Source, SourceKind, Viewport};
 use crate::lights::LightEdits;
+use crate::reference_error::{FrameKey, Job};
 use crate::split::{self, Split};
 use crate::timings::TimingChart;
 use crate::widgets::{ParamValues, parameter_widgets};
@@ -28,6 +29,8 @@ pub enum View {
     Visibility(usize),
     /// One of the technique's debug AOVs, its first channel scaled to its range.
     DebugAov(&'static str),
+    /// ΔS against the reference for one light, traced in the background.
+    Error(usize),
 }
 
 /// The viewer's state that outlives renderers: what the user chose.
@@ -49,6 +52,9 @@ struct Model {
     continuous: bool,
     /// A second technique right of a divider, on the same frame.
     split: Option<Split>,
+    /// The reference traced for the error view, and what it found.
+    job: Option<Job>,
+    error_status: Option<String>,
     timings: TimingChart,
     /// The viewport in window pixels, as the last UI pass laid it out.
     viewport_origin: [u32; 2],
@@ -177,6 +183,8 @@ impl Model {
             view: View::Radiance,
             continuous: true,
             split: None,
+            job: None,
+            error_status: None,
             timings: TimingChart::default(),
             viewport_origin: [PANEL_WIDTH as u32, 0],
             viewport_size: viewport,
@@ -192,11 +200,17 @@ impl Model {
         self.camera = ViewerCamera::new(&self.base_camera, self.ws_bounds, None);
         self.scene_arg = scene_arg;
         self.built = None;
-        if let View::Visibility(l) = self.view
+        if let View::Visibility(l) | View::Error(l) = self.view
             && l >= self.light_count
         {
             self.view = View::Radiance;
         }
+    }
+
+    /// What the error view's reference is traced for: the frame on screen.
+    fn frame_key(&self, look: Option<Look>, lights: u64, size: [u32; 2]) -> FrameKey {
+        let values = self.built.as_ref().unwrap_or(&self.values);
+        FrameKey { scene: self.scene_arg.clone(), look, lights, size, technique: format!("{} {:?}", values.desc.name, values.assignments()) }
     }
 
     /// The scene camera the next renderer renders from: the user's look applied to the scene's
@@ -271,6 +285,8 @@ struct Shown {
     left: Option<(wgpu::Texture, wgpu::TextureView)>,
     left_view: Option<wgpu::TextureView>,
     replaced_right: Option<wgpu::TextureView>,
+    /// The error view's heat map, for the light it shows.
+    error: Option<(usize, wgpu::TextureView)>,
 }
 
 impl Shown {
@@ -283,6 +299,7 @@ impl Shown {
             left: None,
             left_view: None,
             replaced_right: None,
+            error: None,
         }
     }
 
@@ -297,6 +314,11 @@ impl Shown {
             View::Radiance => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
             View::Visibility(l) => (self.visibility.get(l)?, SourceKind::Grey),
             View::DebugAov(_) => (self.aov.as_ref()?, SourceKind::Grey),
+            // The live frame until the reference is traced.
+            View::Error(l) => match &self.error {
+                Some((shown, map)) if *shown == l => (map, SourceKind::Encoded),
+                _ => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
+            },
         };
         Some(Source { view: view.clone(), kind, exposure, split: None })
     }
@@ -309,7 +331,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
     let frame_look = model.camera.look();
     let frame_lights = model.lights.version;
     model.light_count = scene.lights.len();
-    if let View::Visibility(l) = model.view
+    if let View::Visibility(l) | View::Error(l) = model.view
         && l >= model.light_count
     {
         model.view = View::Radiance;
@@ -364,6 +386,10 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             _ => {}
         }
         dirty |= std::mem::take(&mut model.requests.rerender);
+        if let (View::Error(light), Some(renderer), Some(built), Some(shown)) = (model.view, &renderer, technique.as_mut(), shown.as_mut()) {
+            let key = model.frame_key(frame_look, frame_lights, size);
+            error_view(gpu, scene, renderer, built, model, shown, key, light, config.settings.seed);
+        }
         let mut bare_ms = None;
         if let (Some(renderer), Some(built), Some(shown)) = (&renderer, technique.as_mut(), shown.as_mut())
             && (dirty || model.continuous)
@@ -614,12 +640,30 @@ fn controls(ui: &mut egui::Ui, model: &mut Model) {
             for aov in current.debug_aovs {
                 ui.selectable_value(&mut view, View::DebugAov(aov.name), view_name(View::DebugAov(aov.name))).on_hover_text(aov.doc);
             }
+            for l in 0..model.light_count {
+                ui.selectable_value(&mut view, View::Error(l), view_name(View::Error(l)))
+                    .on_hover_text("the reference traces this frame's points in the background; blue: falsely shadowed, red: falsely lit");
+            }
         });
         if view != model.view {
             model.view = view;
             model.requests.rerender = true;
         }
     });
+    if let View::Error(_) = model.view {
+        match &model.job {
+            Some(job) if !job.poll_done() => {
+                ui.add(egui::ProgressBar::new(job.progress()).show_percentage().text("tracing the reference"));
+            }
+            _ => {}
+        }
+        if let Some(status) = &model.error_status {
+            ui.label(status);
+        }
+    } else {
+        // Nothing traces while the error view is off.
+        model.job = None;
+    }
     ui.add(egui::Slider::new(&mut model.exposure, 0.01..=100.0).logarithmic(true).text("exposure"));
     ui.separator();
     ui.horizontal(|ui| {
@@ -663,6 +707,39 @@ fn view_name(view: View) -> String {
         View::Radiance => "radiance".into(),
         View::Visibility(l) => format!("S_l, light {l}"),
         View::DebugAov(name) => format!("debug: {name}"),
+        View::Error(l) => format!("ΔS vs reference, light {l}"),
+    }
+}
+
+/// The error view's turn: starts the reference for this frame when none is traced for it
+/// (cancelling a stale one), and shows its heat map once it is done.
+#[allow(clippy::too_many_arguments)]
+fn error_view(gpu: &GpuContext, scene: &Scene, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, model: &mut Model, shown: &mut Shown, key: FrameKey, light: usize, seed: u64) {
+    if model.job.as_ref().is_none_or(|job| job.key != key) {
+        shown.error = None;
+        model.error_status = None;
+        // The technique's S_l with the frame's local term, as `compare` measures it.
+        let started = renderer.render(technique).map_err(anyhow::Error::from).and_then(|frame| Ok(renderer.read_images(frame)?)).and_then(|images| Job::start(key, scene, renderer, images, seed));
+        match started {
+            Ok(job) => model.job = Some(job),
+            Err(e) => {
+                model.job = None;
+                model.error_status = Some(format!("error: {e:#}"));
+                return;
+            }
+        }
+    }
+    let Some(job) = model.job.as_mut() else { return };
+    if !job.poll() || shown.error.as_ref().is_some_and(|(l, _)| *l == light) {
+        return;
+    }
+    match job.error_map(light).expect("polled done") {
+        Ok(map) => {
+            model.error_status = Some(format!("misclassified (|ΔS| > 0.5): {:.3} % of surface pixels over {} light(s)", 100.0 * map.misclassified, map.lights));
+            let rgba: Vec<f32> = map.rgba.iter().map(|&c| c as f32 / 255.0).collect();
+            shown.error = Some((light, upload_rgba32f(gpu, "error map", map.size, &rgba).create_view(&Default::default())));
+        }
+        Err(e) => model.error_status = Some(format!("error: the reference: {e}")),
     }
 }
 

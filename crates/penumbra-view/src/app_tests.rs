@@ -175,3 +175,38 @@ fn the_split_view_shows_each_technique_on_its_side_of_the_divider() {
     assert!(left_ok && right_ok, "left is the left technique's: {left_ok}, right the right one's: {right_ok}");
     assert!(changed(&alone, &unshadowed) > 50, "the two techniques differ");
 }
+
+#[test]
+fn the_error_view_traces_the_reference_in_the_background_and_maps_delta_s() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe)");
+    let scene = penumbra_scene::load_named_or_path("plane-sphere").unwrap();
+    let settings = FrameSettings { width: SIZE[0], height: SIZE[1], camera: 0, spp: 1, seed: 0, terminator: Default::default() };
+    let renderer = Renderer::new(&gpu, &scene, &settings).unwrap();
+    let display = Display::new(&gpu, wgpu::TextureFormat::Rgba8Unorm);
+    let mut misclassified = Vec::new();
+    for technique in ["shadow_volume", "none"] {
+        let mut script = Script::new(&scene, technique);
+        let mut built = None;
+        viewport(&gpu, &renderer, &mut script.model, &mut built, &display);
+        script.model.view = View::Error(0);
+        let mut shown = Shown::new(&renderer, scene.lights.len());
+        let key = script.model.frame_key(None, 0, SIZE);
+        let start = Instant::now();
+        while shown.error.is_none() {
+            assert!(start.elapsed() < Duration::from_secs(120), "the reference did not finish");
+            error_view(&gpu, &scene, &renderer, built.as_mut().unwrap(), &mut script.model, &mut shown, key.clone(), 0, 0);
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let status = script.model.error_status.clone().unwrap();
+        let percent: f64 = status.split(": ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        misclassified.push(percent);
+        let source = shown.source(View::Error(0), 1.0, None).unwrap();
+        assert_eq!(source.kind, SourceKind::Encoded);
+        let map = display.screenshot(&gpu, &source, SIZE).unwrap();
+        // RdBu's red end, (178, 24, 43), at full error.
+        let red = map.chunks_exact(4).filter(|p| p[0] as i32 - p[2] as i32 > 100).count();
+        // Shadow volumes are exact: no falsely lit pixel; without shadows the sphere's shadow is.
+        if technique == "none" { assert!(red > 50, "{technique}: {red} red pixels") } else { assert!(red < 5, "{technique}: {red} red pixels") }
+    }
+    assert!(misclassified[0] < 0.5 && misclassified[1] > 2.0, "misclassified % (shadow_volume, none): {misclassified:?}");
+}

@@ -16,6 +16,7 @@ mod app;
 pub mod camera;
 pub mod display;
 pub mod lights;
+mod reference_error;
 mod split;
 pub mod timings;
 pub mod widgets;
