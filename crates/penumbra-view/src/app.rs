@@ -144,16 +144,7 @@ pub fn run(mut config: ViewConfig) -> anyhow::Result<()> {
         match frames(&mut window, &gpu, &scene, &mut model, &config, &mut stats, &mut fitted)? {
             Next::Quit => break,
             Next::Rebuild => {}
-            Next::Load(path) => match (config.load)(&path) {
-                Ok(loaded) => {
-                    model.message = Some(format!("loaded {}", path.display()));
-                    model.error = None;
-                    scene = loaded;
-                    model.new_scene(&scene, camera_index, path.display().to_string());
-                }
-                // The loader's error, in the panel; the scene stays.
-                Err(e) => model.error = Some(format!("{}: {e:#}", path.display())),
-            },
+            Next::Load(path) => load_dropped(&config.load, &path, &mut scene, &mut model, camera_index),
         }
     }
     if config.frames.is_some()
@@ -162,6 +153,21 @@ pub fn run(mut config: ViewConfig) -> anyhow::Result<()> {
         println!("{summary}");
     }
     Ok(())
+}
+
+/// A file dropped on the window: the scene it holds, loaded as `--scene` loads one, or the
+/// loader's error in the panel with the scene kept.
+fn load_dropped(load: &crate::SceneLoader, path: &Path, scene: &mut Scene, model: &mut Model, camera_index: usize) {
+    match load(path) {
+        Ok(loaded) if loaded.cameras.len() > camera_index => {
+            model.message = Some(format!("loaded {}", path.display()));
+            model.error = None;
+            *scene = loaded;
+            model.new_scene(scene, camera_index, path.display().to_string());
+        }
+        Ok(loaded) => model.error = Some(format!("error: {}: --camera {camera_index}: the scene has {} camera(s)", path.display(), loaded.cameras.len())),
+        Err(e) => model.error = Some(format!("error: {}: {e:#}", path.display())),
+    }
 }
 
 impl Model {

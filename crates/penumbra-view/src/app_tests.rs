@@ -210,3 +210,52 @@ fn the_error_view_traces_the_reference_in_the_background_and_maps_delta_s() {
     }
     assert!(misclassified[0] < 0.5 && misclassified[1] > 2.0, "misclassified % (shadow_volume, none): {misclassified:?}");
 }
+
+/// A file dropped on the window, as winit hands it to egui.
+#[derive(Debug)]
+struct Dropped(PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+#[test]
+fn a_dropped_file_loads_or_shows_the_loader_error_and_keeps_the_scene() {
+    let dir = std::env::temp_dir().join(format!("penumbra-view-drop-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (good, bad) = (dir.join("tri.obj"), dir.join("broken.glb"));
+    std::fs::write(&good, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(&bad, b"glTF not really").unwrap();
+    let mut scene = penumbra_scene::load_named_or_path("plane-sphere").unwrap();
+    let mut script = Script::new(&scene, "none");
+    // The CLI's loader also frames files without a camera and lights them; this one only loads.
+    let load: crate::SceneLoader = Box::new(|path: &Path| {
+        let mut scene = penumbra_scene::load(path)?;
+        scene.cameras.push(penumbra_scene::builtin::auto_camera(&scene));
+        Ok(scene)
+    });
+
+    // Dropping reaches the loop as a load request.
+    let input = egui::RawInput { dropped_files: vec![std::sync::Arc::new(Dropped(bad.clone()))], ..Default::default() };
+    let mut output = script.ctx.run_ui(input, |ui| draw_ui(ui, &mut script.model, 0.0));
+    output.textures_delta.clear();
+    let path = script.model.requests.load.take().expect("a load request");
+    assert_eq!(path, bad);
+
+    let meshes = scene.meshes.len();
+    load_dropped(&load, &path, &mut scene, &mut script.model, 0);
+    let error = script.model.error.clone().expect("the loader's error");
+    let loader = penumbra_scene::load(&bad).unwrap_err().to_string();
+    assert!(error.starts_with("error:") && error.contains(&loader), "{error} lacks {loader}");
+    assert_eq!((scene.meshes.len(), script.model.scene_arg.as_str()), (meshes, "plane-sphere"), "the scene stays");
+
+    load_dropped(&load, &good, &mut scene, &mut script.model, 0);
+    assert!(script.model.error.is_none() && scene.meshes.len() == 1 && script.model.scene_arg == good.display().to_string());
+    std::fs::remove_dir_all(dir).unwrap();
+}
