@@ -353,6 +353,8 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
     let mut right_technique: Option<BuiltTechnique<'_>> = None;
     let mut shown = renderer.as_ref().map(|r| Shown::new(r, scene.lights.len()));
     let mut dirty = true;
+    // What the held frame was encoded from.
+    let mut encoded = None;
     let mut last = Instant::now();
     loop {
         let started = Instant::now();
@@ -397,6 +399,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             error_view(gpu, scene, renderer, built, model, shown, key, light, config.settings.seed);
         }
         let mut bare_ms = None;
+        let mut new_image = false;
         if let (Some(renderer), Some(built), Some(shown)) = (&renderer, technique.as_mut(), shown.as_mut())
             && (dirty || model.continuous)
         {
@@ -405,6 +408,8 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
                 Ok(()) => {
                     bare_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
                     stats.rendered += 1;
+                    // Re-rendering an unchanged frame (live timings) makes the same image.
+                    new_image = dirty;
                     dirty = false;
                 }
                 Err(e) => {
@@ -416,8 +421,17 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         // The live frame while a technique is built over this renderer, else the held one.
         let split_column = model.split.as_ref().map(|s| s.column(size[0]));
         let live = technique.as_ref().and(shown.as_ref()).and_then(|s| s.source(model.view, model.exposure, split_column));
+        // The window shows the held frame, encoded (tone-mapped) once per new image rather
+        // than every window frame; it stays when the renderer goes.
+        let encoding = (model.view, model.exposure.to_bits(), split_column, shown.as_ref().and_then(|s| s.error.as_ref().map(|(l, _)| *l)));
+        if let Some(source) = &live
+            && (new_image || encoded != Some(encoding))
+        {
+            window.display.hold(gpu, source, size);
+            encoded = Some(encoding);
+        }
         let source = live.map(|s| (s, size)).or_else(|| window.display.held());
-        let viewport = source.as_ref().map(|(source, _)| Viewport { source: source.clone(), origin: model.viewport_origin, size: model.viewport_size });
+        let viewport = window.display.held().map(|(source, _)| Viewport { source, origin: model.viewport_origin, size: model.viewport_size });
         let finished = config.frames.is_some_and(|n| stats.rendered >= n);
         if finished && let Some(path) = &config.screenshot {
             let (rgba, shot_size) = if config.screenshot_ui {
@@ -468,10 +482,6 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             None
         };
         if let Some(next) = next {
-            // The frame on screen stays there until the next renderer draws one.
-            if let Some((source, source_size)) = &source {
-                window.display.hold(gpu, source, *source_size);
-            }
             return Ok(next);
         }
     }

@@ -43,6 +43,9 @@ fn fs_blit(@builtin(position) position: vec4<f32>) -> @location(0) vec4<f32> {
     if blit.mode == VIEW_ENCODED {
         return vec4<f32>(value.rgb, 1.0);
     }
+    if blit.mode == VIEW_OVERLAY {
+        return value;
+    }
     if blit.mode == VIEW_GREY {
         // S_l and other [0, 1] buffers as `write_visibility_png` writes them: not encoded.
         let s = select(clamp(value.r, 0.0, 1.0), 0.0, value.r != value.r);

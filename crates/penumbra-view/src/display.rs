@@ -17,16 +17,19 @@ pub enum SourceKind {
     Grey = 1,
     /// Already the target's encoded colours (the held frame).
     Encoded = 2,
+    /// Encoded colours with premultiplied alpha, blended over the target (the cached panel).
+    Overlay = 3,
 }
 
 impl SourceKind {
-    const ALL: [SourceKind; 3] = [SourceKind::Radiance, SourceKind::Grey, SourceKind::Encoded];
+    const ALL: [SourceKind; 4] = [SourceKind::Radiance, SourceKind::Grey, SourceKind::Encoded, SourceKind::Overlay];
 
     fn wgsl_name(self) -> &'static str {
         match self {
             SourceKind::Radiance => "VIEW_RADIANCE",
             SourceKind::Grey => "VIEW_GREY",
             SourceKind::Encoded => "VIEW_ENCODED",
+            SourceKind::Overlay => "VIEW_OVERLAY",
         }
     }
 }
@@ -56,6 +59,8 @@ pub struct Display {
     pub format: wgpu::TextureFormat,
     layout: wgpu::BindGroupLayout,
     pipeline: wgpu::RenderPipeline,
+    /// `Overlay` sources, blended.
+    overlay: wgpu::RenderPipeline,
     /// The last frame shown, encoded, at its own size.
     held: Option<(wgpu::Texture, wgpu::TextureView)>,
 }
@@ -91,23 +96,36 @@ impl Display {
         let texture = |binding| layout::float_texture(binding, stages, wgpu::TextureViewDimension::D2);
         let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), texture(1), texture(2)]);
         let module = penumbra_gpu::shader_module(device, "viewport blit", &source());
-        let pipeline = penumbra_gpu::fullscreen_pipeline(
-            device,
-            &penumbra_gpu::Fullscreen { label: "viewport blit", module: &module, fragment: "fs_blit", groups: &[Some(&layout)], targets: &[Some(format.into())], constants: &[] },
-        );
-        Display { format, layout, pipeline, held: None }
+        let pipeline = |label, blend| {
+            let targets = [Some(wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })];
+            penumbra_gpu::fullscreen_pipeline(device, &penumbra_gpu::Fullscreen { label, module: &module, fragment: "fs_blit", groups: &[Some(&layout)], targets: &targets, constants: &[] })
+        };
+        // egui draws premultiplied alpha.
+        let (overlay, pipeline) = (pipeline("panel overlay", Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING)), pipeline("viewport blit", None));
+        Display { format, layout, pipeline, overlay, held: None }
     }
 
     /// Records the blit of `source` into `pass`, its top-left texel at `origin` (pixels) of the
     /// pass's target, drawn over `size` pixels.
     pub fn draw(&self, gpu: &GpuContext, pass: &mut wgpu::RenderPass<'_>, source: &Source, origin: [u32; 2], size: [u32; 2]) {
+        self.draw_clipped(gpu, pass, source, origin, size, None);
+    }
+
+    /// [`Display::draw`] limited to `clip` (x, y, width, height in pixels).
+    pub fn draw_clipped(&self, gpu: &GpuContext, pass: &mut wgpu::RenderPass<'_>, source: &Source, origin: [u32; 2], size: [u32; 2], clip: Option<[u32; 4]>) {
         let uniform = penumbra_gpu::uniform_buffer(&gpu.device, "viewport blit", &GpuBlit::to_gpu(origin, source));
         let right = source.split.as_ref().map_or(&source.view, |(view, _)| view);
         let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view), wgpu::BindingResource::TextureView(right)]);
         pass.set_viewport(origin[0] as f32, origin[1] as f32, size[0] as f32, size[1] as f32, 0.0, 1.0);
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(if source.kind == SourceKind::Overlay { &self.overlay } else { &self.pipeline });
         pass.set_bind_group(0, &group, &[]);
+        if let Some([x, y, w, h]) = clip {
+            pass.set_scissor_rect(x, y, w, h);
+        }
         pass.draw(0..3, 0..1);
+        if clip.is_some() {
+            pass.set_scissor_rect(origin[0], origin[1], size[0], size[1]);
+        }
     }
 
     /// `source` drawn alone into a texture of `size` of the target format, as RGBA8 rows top
@@ -130,11 +148,25 @@ impl Display {
         read_rgba8(gpu, &texture, self.format)
     }
 
-    /// Keeps `source` as the frame to show when there is no renderer (after a failed rebuild).
+    /// Encodes `source` into the held frame, which the window shows: encoded once per new
+    /// image rather than every window frame, and kept when the renderer goes (a failed
+    /// rebuild leaves it on screen).
     pub fn hold(&mut self, gpu: &GpuContext, source: &Source, size: [u32; 2]) {
-        let texture = self.draw_to_texture(gpu, source, size, wgpu::TextureUsages::TEXTURE_BINDING);
-        let view = texture.create_view(&Default::default());
-        self.held = Some((texture, view));
+        let reuse = self.held.as_ref().is_some_and(|(t, _)| [t.width(), t.height()] == size);
+        if !reuse {
+            // Drawn, or copied, into the window.
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
+            let texture = penumbra_gpu::texture_2d(&gpu.device, "held frame", size, 1, self.format, usage);
+            let view = texture.create_view(&Default::default());
+            self.held = Some((texture, view));
+        }
+        let (_, view) = self.held.as_ref().expect("made above");
+        let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("held frame") });
+        {
+            let mut pass = penumbra_gpu::color_pass(&mut encoder, "held frame", view, wgpu::Color::BLACK, None);
+            self.draw(gpu, &mut pass, source, [0, 0], size);
+        }
+        gpu.queue.submit([encoder.finish()]);
     }
 
     /// The held frame, to draw as it is, with its size.

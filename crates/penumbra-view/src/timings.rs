@@ -6,12 +6,19 @@ use penumbra_gpu::PassTime;
 /// average, so the bars move smoothly yet follow a change within a few frames).
 const SMOOTHING: f64 = 0.2;
 
+/// How often the chart's numbers change: a panel that changes every frame must be drawn every
+/// frame, and egui's pass is a sixth of a 1280×720 frame on llvmpipe.
+const REFRESH: std::time::Duration = std::time::Duration::from_millis(250);
+
 #[derive(Default)]
 pub struct TimingChart {
     /// (label, smoothed milliseconds), in the frame's pass order.
     passes: Vec<(String, f64)>,
     /// The viewer's whole frame (render, UI and present), smoothed.
     pub viewer_frame_ms: f64,
+    /// What the chart shows, refreshed every [`REFRESH`]: passes, frame and viewer frame.
+    shown: (Vec<(String, f64)>, f64, f64),
+    shown_at: Option<std::time::Instant>,
 }
 
 impl TimingChart {
@@ -37,17 +44,23 @@ impl TimingChart {
         self.passes.iter().map(|(_, ms)| ms).sum()
     }
 
-    pub fn show(&self, ui: &mut egui::Ui) {
-        let fps = if self.viewer_frame_ms > 0.0 { 1000.0 / self.viewer_frame_ms } else { 0.0 };
-        ui.label(format!("frame {:.1} ms (passes) · viewer {:.1} ms, {fps:.1} fps", self.frame_ms(), self.viewer_frame_ms));
-        let longest = self.passes.iter().map(|(_, ms)| *ms).fold(1e-3, f64::max);
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        let now = std::time::Instant::now();
+        if self.shown_at.is_none_or(|at| now.duration_since(at) >= REFRESH) || self.shown.0.len() != self.passes.len() {
+            self.shown = (self.passes.clone(), self.frame_ms(), self.viewer_frame_ms);
+            self.shown_at = Some(now);
+        }
+        let (passes, frame_ms, viewer_ms) = (&self.shown.0, self.shown.1, self.shown.2);
+        let fps = if viewer_ms > 0.0 { 1000.0 / viewer_ms } else { 0.0 };
+        ui.label(format!("frame {frame_ms:.1} ms (passes) · viewer {viewer_ms:.1} ms, {fps:.1} fps"));
+        let longest = passes.iter().map(|(_, ms)| *ms).fold(1e-3, f64::max);
         let row = 16.0;
         let width = ui.available_width();
-        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, row * self.passes.len() as f32), egui::Sense::hover());
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(width, row * passes.len() as f32), egui::Sense::hover());
         let painter = ui.painter_at(rect);
         let text = ui.visuals().text_color();
         let bar = ui.visuals().selection.bg_fill;
-        for (i, (label, ms)) in self.passes.iter().enumerate() {
+        for (i, (label, ms)) in passes.iter().enumerate() {
             let top = rect.top() + i as f32 * row;
             let length = (ms / longest) as f32 * width;
             painter.rect_filled(egui::Rect::from_min_size(egui::pos2(rect.left(), top + 1.0), egui::vec2(length, row - 2.0)), 2.0, bar);
