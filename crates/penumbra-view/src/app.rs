@@ -12,7 +12,7 @@ use crate::window::Window;
 use crate::{ViewConfig, shell_word};
 use penumbra::{BuiltTechnique, FrameSettings, REGISTRY, Renderer};
 use penumbra_gpu::wgpu;
-use penumbra_gpu::{GpuContext, layer_view};
+use penumbra_gpu::GpuContext;
 use penumbra_scene::look::Look;
 use penumbra_scene::{Bounds, Camera, Scene};
 use std::path::{Path, PathBuf};
@@ -280,8 +280,9 @@ impl Model {
 /// What the viewport draws from while a renderer lives, as views made once.
 struct Shown {
     radiance: wgpu::TextureView,
-    /// Each light's S_l layer.
-    visibility: Vec<wgpu::TextureView>,
+    /// The shown light's S_l as the frame reads it back (with its local term: 0 where the
+    /// light cannot reach, as `--aov visibility` writes it), uploaded each frame it is shown.
+    visibility: Option<wgpu::TextureView>,
     /// The technique's own radiance (reference, radiosity), uploaded each frame.
     replaced: Option<wgpu::TextureView>,
     /// The debug AOV on screen, uploaded each frame it is shown.
@@ -296,10 +297,10 @@ struct Shown {
 }
 
 impl Shown {
-    fn new(renderer: &Renderer<'_>, lights: usize) -> Shown {
+    fn new(renderer: &Renderer<'_>) -> Shown {
         Shown {
             radiance: renderer.targets.radiance.create_view(&Default::default()),
-            visibility: (0..lights).map(|l| layer_view(&renderer.targets.visibility, l as u32)).collect(),
+            visibility: None,
             replaced: None,
             aov: None,
             left: None,
@@ -318,7 +319,7 @@ impl Shown {
         }
         let (view, kind) = match view {
             View::Radiance => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
-            View::Visibility(l) => (self.visibility.get(l)?, SourceKind::Grey),
+            View::Visibility(_) => (self.visibility.as_ref()?, SourceKind::Grey),
             View::DebugAov(_) => (self.aov.as_ref()?, SourceKind::Grey),
             // The live frame until the reference is traced.
             View::Error(l) => match &self.error {
@@ -351,7 +352,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
     };
     let mut technique = renderer.as_ref().and_then(|r| model.build(r));
     let mut right_technique: Option<BuiltTechnique<'_>> = None;
-    let mut shown = renderer.as_ref().map(|r| Shown::new(r, scene.lights.len()));
+    let mut shown = renderer.as_ref().map(Shown::new);
     let mut dirty = true;
     // What the held frame was encoded from.
     let mut encoded = None;
@@ -433,29 +434,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         let source = live.map(|s| (s, size)).or_else(|| window.display.held());
         let viewport = window.display.held().map(|(source, _)| Viewport { source, origin: model.viewport_origin, size: model.viewport_size });
         let finished = config.frames.is_some_and(|n| stats.rendered >= n);
-        if finished && let Some(path) = &config.screenshot {
-            let (rgba, shot_size) = if config.screenshot_ui {
-                window.screenshot_ui(gpu, viewport.as_ref(), &mut ui)?
-            } else {
-                let (source, _) = source.as_ref().ok_or_else(|| anyhow::anyhow!("nothing rendered to take a screenshot of"))?;
-                (window.display.screenshot(gpu, source, model.viewport_size)?, model.viewport_size)
-            };
-            write_png(path, &rgba, shot_size)?;
-            println!("{}", model.render_command(config, frame_look, path));
-        } else if std::mem::take(&mut model.requests.screenshot)
-            && let Some((source, _)) = &source
-        {
-            let path = next_screenshot_path();
-            match window.display.screenshot(gpu, source, model.viewport_size).and_then(|rgba| write_png(&path, &rgba, model.viewport_size)) {
-                Ok(()) => {
-                    let command = model.render_command(config, frame_look, &path);
-                    println!("{command}");
-                    let caveat = if model.lights.edited() { " (but with the scene's own lights: the command line cannot edit them)" } else { "" };
-                    model.message = Some(format!("wrote {}; the same frame{caveat}: {command}", path.display()));
-                }
-                Err(e) => model.error = Some(format!("error: {e:#}")),
-            }
-        }
+        screenshots(window, gpu, model, config, finished, source.as_ref().map(|(s, _)| s), viewport.as_ref(), &mut ui, frame_look)?;
         let presenting = Instant::now();
         window.present(gpu, viewport.as_ref(), ui)?;
         if let Some(bare) = bare_ms {
@@ -487,6 +466,46 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
     }
 }
 
+/// The scripted run's screenshot (`--screenshot`, after `--frames`), or the screenshot key's
+/// `penumbra-N.png`; each prints the `penumbra render` command of the same frame.
+#[allow(clippy::too_many_arguments)]
+fn screenshots(
+    window: &mut Window,
+    gpu: &GpuContext,
+    model: &mut Model,
+    config: &ViewConfig,
+    finished: bool,
+    source: Option<&Source>,
+    viewport: Option<&Viewport>,
+    ui: &mut crate::window::Ui,
+    frame_look: Option<Look>,
+) -> anyhow::Result<()> {
+    if finished && let Some(path) = &config.screenshot {
+        let (rgba, shot_size) = if config.screenshot_ui {
+            window.screenshot_ui(gpu, viewport, ui)?
+        } else {
+            let source = source.ok_or_else(|| anyhow::anyhow!("nothing rendered to take a screenshot of"))?;
+            (window.display.screenshot(gpu, source, model.viewport_size)?, model.viewport_size)
+        };
+        write_png(path, &rgba, shot_size)?;
+        println!("{}", model.render_command(config, frame_look, path));
+    } else if std::mem::take(&mut model.requests.screenshot)
+        && let Some(source) = source
+    {
+        let path = next_screenshot_path();
+        match window.display.screenshot(gpu, source, model.viewport_size).and_then(|rgba| write_png(&path, &rgba, model.viewport_size)) {
+            Ok(()) => {
+                let command = model.render_command(config, frame_look, &path);
+                println!("{command}");
+                let caveat = if model.lights.edited() { " (but with the scene's own lights: the command line cannot edit them)" } else { "" };
+                model.message = Some(format!("wrote {}; the same frame{caveat}: {command}", path.display()));
+            }
+            Err(e) => model.error = Some(format!("error: {e:#}")),
+        }
+    }
+    Ok(())
+}
+
 /// Renders one frame and uploads what the viewport needs beyond the frame's own targets.
 /// `right`, the split view's second technique, renders after the first's radiance is kept.
 fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, right: Option<&mut BuiltTechnique<'_>>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
@@ -498,6 +517,14 @@ fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechni
         upload_rgba32f(gpu, "replaced radiance", size, &rgba).create_view(&Default::default())
     };
     shown.replaced = frame.replaced_radiance().map(upload);
+    shown.visibility = None;
+    if let View::Visibility(l) = model.view {
+        let images = renderer.read_images(frame)?;
+        if let Some(s) = images.visibility.get(l) {
+            let rgba: Vec<f32> = s.iter().flat_map(|&v| [v, v, v, 1.0]).collect();
+            shown.visibility = Some(upload_rgba32f(gpu, "S_l", size, &rgba).create_view(&Default::default()));
+        }
+    }
     shown.left_view = None;
     shown.replaced_right = None;
     if let (Some(right), View::Radiance, Some(split)) = (right, model.view, model.split.as_mut()) {
@@ -559,174 +586,6 @@ fn next_screenshot_path() -> PathBuf {
     (1..).map(|n| PathBuf::from(format!("penumbra-{n}.png"))).find(|p| !p.exists()).expect("some name is free")
 }
 
-/// The controls panel and the viewport's pointer and keys.
-fn draw_ui(ui: &mut egui::Ui, model: &mut Model, seconds: f32) {
-    egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).show(ui, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| controls(ui, model));
-    });
-    let ppp = ui.ctx().pixels_per_point();
-    let rect = ui.available_rect_before_wrap();
-    model.viewport_origin = [(rect.min.x * ppp).round().max(0.0) as u32, (rect.min.y * ppp).round().max(0.0) as u32];
-    model.viewport_size = [(rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32];
-    let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-    viewport_input(ui, model, &response, seconds);
-    let dropped: Vec<PathBuf> = ui.ctx().input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
-    if let Some(path) = dropped.into_iter().next() {
-        model.requests.load = Some(path);
-    }
-}
-
-fn viewport_input(ui: &egui::Ui, model: &mut Model, response: &egui::Response, seconds: f32) {
-    let (shift, scroll) = ui.input(|i| (i.modifiers.shift, i.smooth_scroll_delta.y));
-    let delta = response.drag_delta();
-    if let Some(split) = &mut model.split
-        && split.drag(response)
-    {
-        // The drag moves the divider, not the camera.
-    } else if response.dragged_by(egui::PointerButton::Middle) || response.dragged_by(egui::PointerButton::Secondary) || (shift && response.dragged_by(egui::PointerButton::Primary)) {
-        model.camera.pan(delta.x, delta.y, response.rect.height());
-    } else if response.dragged_by(egui::PointerButton::Primary) {
-        model.camera.drag(delta.x, delta.y);
-    }
-    if response.hovered() && scroll != 0.0 {
-        model.camera.zoom(scroll / 50.0);
-    }
-    if ui.ctx().egui_wants_keyboard_input() {
-        return;
-    }
-    let (reset, frame, shot, fly) = ui.input(|i| {
-        let axis = |plus: egui::Key, minus: egui::Key| i.key_down(plus) as i32 as f32 - i.key_down(minus) as i32 as f32;
-        (
-            i.key_pressed(egui::Key::R),
-            i.key_pressed(egui::Key::F),
-            i.key_pressed(egui::Key::P) || i.key_pressed(egui::Key::F12),
-            [axis(egui::Key::W, egui::Key::S), axis(egui::Key::D, egui::Key::A), axis(egui::Key::E, egui::Key::Q)],
-        )
-    });
-    if reset {
-        model.camera.reset();
-    }
-    if frame {
-        model.camera.frame_scene();
-    }
-    if shot {
-        model.requests.screenshot = true;
-    }
-    if model.camera.mode == Mode::Fly {
-        model.camera.fly(fly[0], fly[1], fly[2], seconds);
-    }
-}
-
-fn controls(ui: &mut egui::Ui, model: &mut Model) {
-    ui.heading("penumbra view");
-    ui.label(format!("scene: {}", model.scene_arg));
-    ui.separator();
-    let current = model.values.desc;
-    egui::ComboBox::from_label("technique").selected_text(current.name).show_ui(ui, |ui| {
-        for desc in REGISTRY {
-            if ui.selectable_label(desc.name == current.name, desc.name).on_hover_text(desc.description).clicked() && desc.name != current.name {
-                model.values = ParamValues::new(desc, &[]);
-                model.requests.rebuild_technique = true;
-            }
-        }
-    });
-    ui.label(egui::RichText::new(current.description).small());
-    if !current.params.is_empty() {
-        egui::CollapsingHeader::new("parameters").default_open(true).show(ui, |ui| {
-            if parameter_widgets(ui, &mut model.values).0 {
-                model.requests.rebuild_technique = true;
-            }
-        });
-    }
-    if let Some(error) = &model.error {
-        ui.colored_label(egui::Color32::from_rgb(255, 110, 110), error);
-    }
-    if let Some(message) = &model.message {
-        ui.label(egui::RichText::new(message).small());
-    }
-    ui.separator();
-    ui.horizontal(|ui| {
-        ui.label("view");
-        let mut view = model.view;
-        egui::ComboBox::from_id_salt("view").selected_text(view_name(view)).show_ui(ui, |ui| {
-            ui.selectable_value(&mut view, View::Radiance, view_name(View::Radiance));
-            for l in 0..model.light_count {
-                ui.selectable_value(&mut view, View::Visibility(l), view_name(View::Visibility(l)));
-            }
-            for aov in current.debug_aovs {
-                ui.selectable_value(&mut view, View::DebugAov(aov.name), view_name(View::DebugAov(aov.name))).on_hover_text(aov.doc);
-            }
-            for l in 0..model.light_count {
-                ui.selectable_value(&mut view, View::Error(l), view_name(View::Error(l)))
-                    .on_hover_text("the reference traces this frame's points in the background; blue: falsely shadowed, red: falsely lit");
-            }
-        });
-        if view != model.view {
-            model.view = view;
-            model.requests.rerender = true;
-        }
-    });
-    if let View::Error(_) = model.view {
-        match &model.job {
-            Some(job) if !job.poll_done() => {
-                ui.add(egui::ProgressBar::new(job.progress()).show_percentage().text("tracing the reference"));
-            }
-            _ => {}
-        }
-        if let Some(status) = &model.error_status {
-            ui.label(status);
-        }
-    } else {
-        // Nothing traces while the error view is off.
-        model.job = None;
-    }
-    ui.add(egui::Slider::new(&mut model.exposure, 0.01..=100.0).logarithmic(true).text("exposure"));
-    ui.separator();
-    ui.horizontal(|ui| {
-        ui.label("camera");
-        ui.radio_value(&mut model.camera.mode, Mode::Orbit, "orbit");
-        ui.radio_value(&mut model.camera.mode, Mode::Fly, "fly");
-    });
-    let mut fov = model.camera.fov_degrees;
-    if ui.add(egui::Slider::new(&mut fov, 5.0..=150.0).text("fov °")).changed() {
-        model.camera.set_fov(fov);
-    }
-    ui.horizontal(|ui| {
-        if ui.button("reset (R)").clicked() {
-            model.camera.reset();
-        }
-        if ui.button("frame scene (F)").clicked() {
-            model.camera.frame_scene();
-        }
-        if ui.button("screenshot (P)").clicked() {
-            model.requests.screenshot = true;
-        }
-    });
-    ui.label(egui::RichText::new("drag: orbit / turn · shift- or right-drag: pan · scroll: zoom · fly: W A S D Q E · drop a .gltf/.glb/.obj/.ply to load it").small());
-    ui.checkbox(&mut model.continuous, "render every frame (live timings)");
-    egui::CollapsingHeader::new("lights").show(ui, |ui| model.lights.show(ui, &model.ws_bounds));
-    egui::CollapsingHeader::new("split view").show(ui, |ui| {
-        let mut on = model.split.is_some();
-        if ui.checkbox(&mut on, "side by side with (right of the divider):").changed() {
-            model.split = on.then(|| Split::new(model.values.clone()));
-        }
-        if let Some(split) = &mut model.split {
-            split.controls(ui);
-        }
-    });
-    ui.separator();
-    model.timings.show(ui);
-}
-
-fn view_name(view: View) -> String {
-    match view {
-        View::Radiance => "radiance".into(),
-        View::Visibility(l) => format!("S_l, light {l}"),
-        View::DebugAov(name) => format!("debug: {name}"),
-        View::Error(l) => format!("ΔS vs reference, light {l}"),
-    }
-}
-
 /// The error view's turn: starts the reference for this frame when none is traced for it
 /// (cancelling a stale one), and shows its heat map once it is done.
 #[allow(clippy::too_many_arguments)]
@@ -758,6 +617,10 @@ fn error_view(gpu: &GpuContext, scene: &Scene, renderer: &Renderer<'_>, techniqu
         Err(e) => model.error_status = Some(format!("error: the reference: {e}")),
     }
 }
+
+#[path = "panel.rs"]
+mod panel;
+use panel::draw_ui;
 
 #[cfg(test)]
 #[path = "app_tests.rs"]

@@ -73,7 +73,7 @@ fn viewport<'r>(gpu: &GpuContext, renderer: &'r Renderer<'_>, model: &mut Model,
             *technique = Some(built);
         }
     }
-    let mut shown = Shown::new(renderer, renderer.scene.lights.len());
+    let mut shown = Shown::new(renderer);
     render(gpu, renderer, technique.as_mut().expect("a technique"), None, model, &mut shown).unwrap();
     let source = shown.source(model.view, model.exposure, None).expect("a source");
     display.screenshot(gpu, &source, SIZE).unwrap()
@@ -128,6 +128,11 @@ fn switching_technique_parameter_and_view_changes_the_viewport() {
     let visibility = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
     assert!(changed(&soft, &visibility) > 100);
     assert!(visibility.chunks_exact(4).all(|p| p[0] == p[1] && p[1] == p[2]), "S_l is grey");
+    // ... and is the frame's S_l as `--aov visibility` holds it, as `write_visibility_png` greys it.
+    let frame = renderer.render(technique.as_mut().unwrap()).unwrap();
+    let s_l = &renderer.read_images(frame).unwrap().visibility[0];
+    let expected: Vec<u8> = s_l.iter().map(|&s| (s.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+    assert_eq!(visibility.chunks_exact(4).map(|p| p[0]).collect::<Vec<_>>(), expected);
 
     // A debug AOV of the technique.
     script.click("S_l, light 0", None);
@@ -154,7 +159,7 @@ fn the_split_view_shows_each_technique_on_its_side_of_the_divider() {
     split.divider = 0.5;
     let mut right = split.build(&renderer).expect("none builds");
     script.model.split = Some(split);
-    let mut shown = Shown::new(&renderer, scene.lights.len());
+    let mut shown = Shown::new(&renderer);
     render(&gpu, &renderer, left.as_mut().unwrap(), Some(&mut right), &mut script.model, &mut shown).unwrap();
     let column = script.model.split.as_ref().unwrap().column(SIZE[0]);
     let source = shown.source(View::Radiance, 1.0, Some(column)).unwrap();
@@ -189,7 +194,7 @@ fn the_error_view_traces_the_reference_in_the_background_and_maps_delta_s() {
         let mut built = None;
         viewport(&gpu, &renderer, &mut script.model, &mut built, &display);
         script.model.view = View::Error(0);
-        let mut shown = Shown::new(&renderer, scene.lights.len());
+        let mut shown = Shown::new(&renderer);
         let key = script.model.frame_key(None, 0, SIZE);
         let start = Instant::now();
         while shown.error.is_none() {
