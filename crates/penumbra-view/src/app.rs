@@ -91,6 +91,8 @@ struct Stats {
     ui_ms: Vec<f64>,
     /// Painting the viewport and the panel, and presenting.
     present_ms: Vec<f64>,
+    /// Making a renderer and building the technique over it: what a camera move costs.
+    rebuild_ms: Vec<f64>,
 }
 
 impl Stats {
@@ -103,9 +105,11 @@ impl Stats {
         };
         let (viewer, bare) = (skip(&self.viewer_ms)?, skip(&self.bare_ms)?);
         let (ui, present) = (skip(&self.ui_ms)?, skip(&self.present_ms)?);
+        // The first build also compiles the pipelines' shaders; later ones may find them cached.
+        let rebuild = self.rebuild_ms.first().copied().unwrap_or(0.0);
         let [w, h] = model.viewport_size;
         Some(format!(
-            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} % (medians; events + egui {ui:.1} ms, paint + present {present:.1} ms)",
+            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} % (medians; events + egui {ui:.1} ms, paint + present {present:.1} ms); renderer + technique build {rebuild:.0} ms",
             self.rendered,
             model.values.desc.name,
             model.scene_arg,
@@ -338,6 +342,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
     let frame_look = model.camera.look();
     let frame_lights = model.lights.version;
     model.light_count = scene.lights.len();
+    let building = Instant::now();
     if let View::Visibility(l) | View::Error(l) = model.view
         && l >= model.light_count
     {
@@ -351,6 +356,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         }
     };
     let mut technique = renderer.as_ref().and_then(|r| model.build(r));
+    stats.rebuild_ms.push(building.elapsed().as_secs_f64() * 1000.0);
     let mut right_technique: Option<BuiltTechnique<'_>> = None;
     let mut shown = renderer.as_ref().map(Shown::new);
     let mut dirty = true;
