@@ -105,16 +105,20 @@ impl Stats {
         };
         let (viewer, bare) = (skip(&self.viewer_ms)?, skip(&self.bare_ms)?);
         let (ui, present) = (skip(&self.ui_ms)?, skip(&self.present_ms)?);
+        // Each frame's own overhead: on a loaded machine the two medians come from different
+        // frames, and their difference is mostly the noise of the bare frame.
+        let overhead: Vec<f64> = self.viewer_ms.iter().zip(&self.bare_ms).map(|(v, b)| v - b).collect();
+        let overhead = skip(&overhead)?;
         // The first build also compiles the pipelines' shaders; later ones may find them cached.
         let rebuild = self.rebuild_ms.first().copied().unwrap_or(0.0);
         let [w, h] = model.viewport_size;
         Some(format!(
-            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {:.1} % (medians; events + egui {ui:.1} ms, paint + present {present:.1} ms); renderer + technique build {rebuild:.0} ms",
+            "viewer: {} frames of {w}x{h}, {} on {}: viewer frame {viewer:.1} ms ({:.1} fps), bare frame (Renderer::render) {bare:.1} ms, UI overhead {overhead:.1} ms = {:.1} % of the bare frame (medians; events + egui {ui:.1} ms, paint + present {present:.1} ms); renderer + technique build {rebuild:.0} ms",
             self.rendered,
             model.values.desc.name,
             model.scene_arg,
             1000.0 / viewer,
-            100.0 * (viewer / bare - 1.0)
+            100.0 * overhead / bare
         ))
     }
 }

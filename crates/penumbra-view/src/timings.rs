@@ -6,9 +6,11 @@ use penumbra_gpu::PassTime;
 /// average, so the bars move smoothly yet follow a change within a few frames).
 const SMOOTHING: f64 = 0.2;
 
-/// How often the chart's numbers change: a panel that changes every frame must be drawn every
-/// frame, and egui's pass is a sixth of a 1280×720 frame on llvmpipe.
-const REFRESH: std::time::Duration = std::time::Duration::from_millis(250);
+/// How often the chart's numbers change, at most: every [`REFRESH`] and [`REFRESH_FRAMES`]
+/// frames, whichever is later. A panel that changes is drawn again by egui, a pass that costs
+/// 10–25 ms on llvmpipe, so at 4 frames a second a 250 ms refresh alone redrew it every frame.
+const REFRESH: std::time::Duration = std::time::Duration::from_millis(500);
+const REFRESH_FRAMES: u32 = 4;
 
 #[derive(Default)]
 pub struct TimingChart {
@@ -19,6 +21,8 @@ pub struct TimingChart {
     /// What the chart shows, refreshed every [`REFRESH`]: passes, frame and viewer frame.
     shown: (Vec<(String, f64)>, f64, f64),
     shown_at: Option<std::time::Instant>,
+    /// Frames recorded since the shown numbers were taken.
+    frames_since: u32,
 }
 
 impl TimingChart {
@@ -30,6 +34,7 @@ impl TimingChart {
             self.passes = timings.iter().map(|t| (t.label.clone(), t.milliseconds)).collect();
             return;
         }
+        self.frames_since += 1;
         for ((_, ms), t) in self.passes.iter_mut().zip(timings) {
             *ms += SMOOTHING * (t.milliseconds - *ms);
         }
@@ -46,9 +51,11 @@ impl TimingChart {
 
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let now = std::time::Instant::now();
-        if self.shown_at.is_none_or(|at| now.duration_since(at) >= REFRESH) || self.shown.0.len() != self.passes.len() {
+        let due = self.shown_at.is_none_or(|at| now.duration_since(at) >= REFRESH && self.frames_since >= REFRESH_FRAMES);
+        if due || self.shown.0.len() != self.passes.len() {
             self.shown = (self.passes.clone(), self.frame_ms(), self.viewer_frame_ms);
             self.shown_at = Some(now);
+            self.frames_since = 0;
         }
         let (passes, frame_ms, viewer_ms) = (&self.shown.0, self.shown.1, self.shown.2);
         let fps = if viewer_ms > 0.0 { 1000.0 / viewer_ms } else { 0.0 };
