@@ -68,10 +68,10 @@ impl Script {
 /// The technique the model asks for, built over `renderer` if the UI asked, and the viewport's
 /// pixels (RGBA8) of its frame in the model's view: what `frames` does each turn.
 fn viewport<'r>(gpu: &GpuContext, renderer: &'r Renderer<'_>, model: &mut Model, technique: &mut Option<BuiltTechnique<'r>>, display: &Display) -> Vec<u8> {
-    if std::mem::take(&mut model.requests.rebuild_technique) || technique.is_none() {
-        if let Some(built) = model.build(renderer) {
-            *technique = Some(built);
-        }
+    if (std::mem::take(&mut model.requests.rebuild_technique) || technique.is_none())
+        && let Some(built) = model.build(renderer)
+    {
+        *technique = Some(built);
     }
     let mut shown = Shown::new(renderer);
     render(gpu, renderer, technique.as_mut().expect("a technique"), None, model, &mut shown).unwrap();

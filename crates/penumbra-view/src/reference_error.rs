@@ -112,11 +112,11 @@ impl Job {
     fn map(&self, reference: &[Vec<f32>], light: usize) -> ErrorMap {
         let lights = reference.len().min(self.technique.len());
         let (mut wrong, mut measured) = (0usize, 0usize);
-        for l in 0..lights {
+        for (technique, reference) in self.technique.iter().zip(reference).take(lights) {
             for (i, &on_surface) in self.surface.iter().enumerate() {
                 if on_surface {
                     measured += 1;
-                    wrong += ((self.technique[l][i] - reference[l][i]).abs() > MISCLASSIFIED) as usize;
+                    wrong += ((technique[i] - reference[i]).abs() > MISCLASSIFIED) as usize;
                 }
             }
         }

@@ -197,7 +197,7 @@ impl Window {
         }
         if copies {
             if let Some(viewport) = viewport {
-                copy_region(&mut encoder, &viewport.source.view.texture(), target_texture, [0, 0], viewport.origin, viewport.size);
+                copy_region(&mut encoder, viewport.source.view.texture(), target_texture, [0, 0], viewport.origin, viewport.size);
             }
             if let Some(cache) = &self.ui_cache
                 && strip > 0
@@ -231,10 +231,14 @@ impl Window {
         self.update_textures(gpu, &mut ui);
         let frame = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(frame) | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => frame,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => return Ok(self.free(ui)),
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                self.free(ui);
+                return Ok(());
+            }
             wgpu::CurrentSurfaceTexture::Outdated => {
                 self.surface.configure(&gpu.device, &self.config);
-                return Ok(self.free(ui));
+                self.free(ui);
+                return Ok(());
             }
             other @ (wgpu::CurrentSurfaceTexture::Lost | wgpu::CurrentSurfaceTexture::Validation) => anyhow::bail!("the window's surface failed: {other:?}"),
         };
