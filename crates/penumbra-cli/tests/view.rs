@@ -214,3 +214,24 @@ fn view_has_help() {
         assert!(stdout.contains(flag), "view --help lacks {flag}:\n{stdout}");
     }
 }
+
+#[test]
+fn the_printed_command_carries_the_flags_that_change_the_frame() {
+    let x = Xvfb::start();
+    let dir = temp_dir("flags");
+    let shot = dir.join("view.png");
+    let flags = ["--light", "point:-1,3,2:20", "--ambient", "0.05", "--exposure", "2", "--terminator", "raw", "--set", "filter=pcf", "--set", "taps=9"];
+    let mut args = vec!["view", "--scene", "plane-sphere", "--technique", "shadow_map", "--width", "120", "--height", "90", "--frames", "2", "--screenshot", s(&shot)];
+    args.extend_from_slice(&flags);
+    let stdout = ok(&args, Some(&x.display));
+    let mut command = render_command(&stdout);
+    for pair in flags.chunks(2) {
+        assert!(command.windows(2).any(|w| w[0] == pair[0] && w[1] == pair[1]), "{pair:?} missing from {command:?}");
+    }
+    let out = command.iter().position(|w| w == "--out").unwrap() + 1;
+    let rendered = dir.join("render.png");
+    command[out] = s(&rendered).to_string();
+    let command: Vec<&str> = command.iter().map(String::as_str).collect();
+    ok(&command, None);
+    assert_same_image(&shot, &rendered);
+}
