@@ -118,14 +118,25 @@ impl ViewerCamera {
     /// Moves eye and target together in the view plane by `(dx, dy)` points of a viewport
     /// `height` points tall (a drag with the right button or Shift).
     pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
-        let ws_forward = (self.ws_target - self.ws_eye) / self.distance();
-        let ws_right = ws_forward.cross(Vec3::Y).normalize_or_zero();
-        let ws_up = ws_right.cross(ws_forward);
-        let metres_per_point = 2.0 * self.distance() * (0.5 * self.fov_degrees.to_radians()).tan() / height.max(1.0);
-        let ws_shift = metres_per_point * (-dx * ws_right + dy * ws_up);
+        let (ws_right, ws_up) = self.ws_axes();
+        let ws_shift = self.metres_per_point(self.ws_target, height) * (-dx * ws_right + dy * ws_up);
         self.ws_eye += ws_shift;
         self.ws_target += ws_shift;
         self.moved = true;
+    }
+
+    /// The camera's right and up axes, world space.
+    pub fn ws_axes(&self) -> (Vec3, Vec3) {
+        let ws_forward = (self.ws_target - self.ws_eye) / self.distance();
+        let ws_right = ws_forward.cross(Vec3::Y).normalize_or_zero();
+        (ws_right, ws_right.cross(ws_forward))
+    }
+
+    /// Metres one point of a viewport `height` points tall spans at `ws_point`'s depth.
+    pub fn metres_per_point(&self, ws_point: Vec3, height: f32) -> f32 {
+        let ws_forward = (self.ws_target - self.ws_eye) / self.distance();
+        let depth = (ws_point - self.ws_eye).dot(ws_forward).max(1e-3);
+        2.0 * depth * (0.5 * self.fov_degrees.to_radians()).tan() / height.max(1.0)
     }
 
     /// Scroll: nearer (positive) or farther, by a factor per scroll step.

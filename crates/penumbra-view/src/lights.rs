@@ -26,6 +26,8 @@ pub struct LightEdits {
     edits: Vec<Edit>,
     /// Counts changes, so the viewer knows when its renderer's lights are stale.
     pub version: u64,
+    /// The light a Ctrl-drag in the viewport moves.
+    pub dragged: Option<usize>,
 }
 
 fn angles(ws_toward: Vec3) -> (f32, f32) {
@@ -53,7 +55,7 @@ impl LightEdits {
                 Edit { enabled: true, scale: 1.0, ws_position, toward_light }
             })
             .collect();
-        LightEdits { original: lights.to_vec(), initial: edits.clone(), edits, version: 0 }
+        LightEdits { original: lights.to_vec(), initial: edits.clone(), edits, version: 0, dragged: None }
     }
 
     /// Whether any light differs from the scene's.
@@ -94,13 +96,41 @@ impl LightEdits {
             .collect()
     }
 
+    /// A Ctrl-drag of `(dx, dy)` points in the viewport: the chosen light's position moves in the
+    /// view plane by `metres_per_point` at its depth (`ws_right`, `ws_up` the camera's axes), a
+    /// sun's direction turns by a third of a degree per point.
+    pub fn drag(&mut self, dx: f32, dy: f32, ws_right: Vec3, ws_up: Vec3, metres_per_point: impl Fn(Vec3) -> f32) {
+        let Some(edit) = self.dragged.and_then(|i| self.edits.get_mut(i)) else { return };
+        if (dx == 0.0 && dy == 0.0) || !edit.enabled {
+            return;
+        }
+        if let Some(p) = &mut edit.ws_position {
+            *p += metres_per_point(*p) * (dx * ws_right - dy * ws_up);
+        } else if let Some((azimuth, elevation)) = &mut edit.toward_light {
+            *azimuth = (*azimuth + dx / 3.0 + 180.0).rem_euclid(360.0) - 180.0;
+            *elevation = (*elevation - dy / 3.0).clamp(-89.0, 89.0);
+        } else {
+            return;
+        }
+        self.version += 1;
+    }
+
     /// The panel; drags move positions by a fraction of the scene's size.
     pub fn show(&mut self, ui: &mut egui::Ui, ws_bounds: &Bounds) {
         let before = self.edits.clone();
         let speed = 0.005 * ws_bounds.extent().length().max(1.0) as f64;
         for (i, (light, edit)) in self.original.iter().zip(&mut self.edits).enumerate() {
             ui.push_id(("light", i), |ui| {
-                ui.checkbox(&mut edit.enabled, format!("{i}: {}", light.name));
+                let dragged = &mut self.dragged;
+                ui.horizontal(|ui| {
+                    ui.checkbox(&mut edit.enabled, format!("{i}: {}", light.name));
+                    if !matches!(light.kind, LightKind::Area(_)) {
+                        let mut chosen = *dragged == Some(i);
+                        if ui.checkbox(&mut chosen, "Ctrl-drag").on_hover_text("Ctrl-drag in the viewport moves this light (turns a sun)").changed() {
+                            *dragged = chosen.then_some(i);
+                        }
+                    }
+                });
                 if !edit.enabled || matches!(light.kind, LightKind::Area(_)) {
                     return;
                 }
@@ -145,5 +175,12 @@ mod tests {
         let lights = edits.lights();
         assert!(edits.edited() && lights.len() == 1);
         assert!(matches!(lights[0].kind, LightKind::Point { intensity, .. } if intensity == Vec3::splat(10.0)));
+
+        // A Ctrl-drag moves the chosen point light in the view plane.
+        edits.dragged = Some(1);
+        let version = edits.version;
+        edits.drag(10.0, 0.0, Vec3::X, Vec3::Y, |_| 0.1);
+        assert_eq!(edits.version, version + 1);
+        assert!(matches!(edits.lights()[0].kind, LightKind::Point { ws_position, .. } if ws_position.distance(Vec3::new(2.0, 2.0, 3.0)) < 1e-5));
     }
 }

@@ -24,10 +24,16 @@ pub(super) fn draw_ui(ui: &mut egui::Ui, model: &mut Model, seconds: f32) {
 fn viewport_input(ui: &egui::Ui, model: &mut Model, response: &egui::Response, seconds: f32) {
     let (shift, scroll) = ui.input(|i| (i.modifiers.shift, i.smooth_scroll_delta.y));
     let delta = response.drag_delta();
+    let ctrl = ui.input(|i| i.modifiers.ctrl);
     if let Some(split) = &mut model.split
         && split.drag(response)
     {
         // The drag moves the divider, not the camera.
+    } else if ctrl && model.lights.dragged.is_some() && response.dragged_by(egui::PointerButton::Primary) {
+        let (ws_right, ws_up) = model.camera.ws_axes();
+        let height = response.rect.height();
+        let camera = &model.camera;
+        model.lights.drag(delta.x, delta.y, ws_right, ws_up, |p| camera.metres_per_point(p, height));
     } else if response.dragged_by(egui::PointerButton::Middle) || response.dragged_by(egui::PointerButton::Secondary) || (shift && response.dragged_by(egui::PointerButton::Primary)) {
         model.camera.pan(delta.x, delta.y, response.rect.height());
     } else if response.dragged_by(egui::PointerButton::Primary) {
