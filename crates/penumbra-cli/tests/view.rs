@@ -93,10 +93,10 @@ fn render_command(stdout: &str) -> Vec<String> {
     line.split_whitespace().skip(1).map(str::to_string).collect()
 }
 
-/// The screenshot and `penumbra render` of the same view may differ by one 8-bit level where
-/// the GPU's pow() and the CPU's powf() round to either side of a level; no more, and rarely.
-const MAX_LEVEL_DIFFERENCE: u8 = 1;
-const MAX_DIFFERING_FRACTION: f64 = 0.002;
+/// The screenshot is `penumbra render`'s PNG to the bit: the viewer encodes levels by the CPU
+/// encoding's own thresholds (penumbra-view's display.rs), not by the GPU's pow().
+const MAX_LEVEL_DIFFERENCE: u8 = 0;
+const MAX_DIFFERING_FRACTION: f64 = 0.0;
 
 fn assert_same_image(a: &Path, b: &Path) {
     let (a_img, b_img) = (rgb(a), rgb(b));
@@ -116,7 +116,13 @@ fn assert_same_image(a: &Path, b: &Path) {
 fn the_viewport_screenshot_is_the_render_of_the_same_view() {
     let x = Xvfb::start();
     let dir = temp_dir("screenshot");
-    for (scene, technique, sets) in [("plane-sphere", "shadow_map", vec![]), ("columns", "shadow_volume", vec![]), ("area-light", "shadow_map", vec!["--set", "filter=pcss"])] {
+    for (scene, technique, sets) in [
+        ("plane-sphere", "shadow_map", vec![]),
+        ("columns", "shadow_volume", vec![]),
+        ("area-light", "shadow_map", vec!["--set", "filter=pcss"]),
+        // A technique whose radiance is its own, computed on the CPU and uploaded.
+        ("cornell", "reference", vec!["--set", "light_samples=16"]),
+    ] {
         let shot = dir.join(format!("{scene}-{technique}-view.png"));
         let mut args = vec!["view", "--scene", scene, "--technique", technique, "--width", "160", "--height", "120", "--frames", "3", "--screenshot", s(&shot)];
         args.extend_from_slice(&sets);

@@ -1,7 +1,10 @@
 // The viewport: a frame's buffer drawn 1:1 into the window (or a screenshot), tone-mapped as
 // `penumbra render` writes its PNG (penumbra_metrics::linear_to_srgb8): linear radiance ×
-// exposure, NaN as 0, clamped to [0, 1], sRGB-encoded. The target is a *unorm* (not sRGB)
-// format, so the encoded value is stored as it is, rounded to 8 bits like the PNG's.
+// exposure, NaN as 0, clamped to [0, 1], sRGB-encoded to 8 bits. The 8-bit level is found
+// among the CPU encoding's own level thresholds (display.rs, `srgb8_thresholds`) rather than
+// by the GPU's pow(), which rounds differently at a level's edge, so the result is the PNG's
+// to the bit on any device. The target is a *unorm* (not sRGB) format that stores level/255
+// as the level itself.
 
 struct Blit {
     // The viewport's top-left corner in the target, in pixels.
@@ -20,10 +23,25 @@ struct Blit {
 @group(0) @binding(0) var<uniform> blit: Blit;
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var right: texture_2d<f32>;
+// thresholds[b]: the least linear value the CPU encodes as level b (b in 1..=255), 4 a row.
+@group(0) @binding(3) var<uniform> thresholds: array<vec4<f32>, 64>;
+
+fn threshold(level: u32) -> f32 {
+    return thresholds[level / 4u][level % 4u];
+}
 
 fn srgb_encode(linear: f32) -> f32 {
-    let c = select(clamp(linear, 0.0, 1.0), 0.0, linear != linear);
-    return select(1.055 * pow(c, 1.0 / 2.4) - 0.055, 12.92 * c, c <= 0.0031308);
+    // NaN, negative and tiny values are level 0; the search keeps threshold(level) <= linear.
+    if !(linear >= threshold(1u)) {
+        return 0.0;
+    }
+    var level = 1u;
+    for (var step = 128u; step > 0u; step = step / 2u) {
+        if level + step <= 255u && threshold(level + step) <= linear {
+            level = level + step;
+        }
+    }
+    return f32(level) / 255.0;
 }
 
 @fragment

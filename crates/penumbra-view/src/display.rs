@@ -61,6 +61,8 @@ pub struct Display {
     pipeline: wgpu::RenderPipeline,
     /// `Overlay` sources, blended.
     overlay: wgpu::RenderPipeline,
+    /// [`srgb8_thresholds`], binding 3.
+    thresholds: wgpu::Buffer,
     /// The last frame shown, encoded, at its own size.
     held: Option<(wgpu::Texture, wgpu::TextureView)>,
 }
@@ -94,7 +96,8 @@ impl Display {
         let device = &gpu.device;
         let stages = wgpu::ShaderStages::FRAGMENT;
         let texture = |binding| layout::float_texture(binding, stages, wgpu::TextureViewDimension::D2);
-        let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), texture(1), texture(2)]);
+        let layout = layout::bind_group_layout(device, "viewport blit", &[layout::uniform(0, stages), texture(1), texture(2), layout::uniform(3, stages)]);
+        let thresholds = penumbra_gpu::uniform_buffer(device, "sRGB level thresholds", &srgb8_thresholds());
         let module = penumbra_gpu::shader_module(device, "viewport blit", &source());
         let pipeline = |label, blend| {
             let targets = [Some(wgpu::ColorTargetState { format, blend, write_mask: wgpu::ColorWrites::ALL })];
@@ -102,7 +105,7 @@ impl Display {
         };
         // egui draws premultiplied alpha.
         let (overlay, pipeline) = (pipeline("panel overlay", Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING)), pipeline("viewport blit", None));
-        Display { format, layout, pipeline, overlay, held: None }
+        Display { format, layout, pipeline, overlay, thresholds, held: None }
     }
 
     /// Records the blit of `source` into `pass`, its top-left texel at `origin` (pixels) of the
@@ -115,7 +118,7 @@ impl Display {
     pub fn draw_clipped(&self, gpu: &GpuContext, pass: &mut wgpu::RenderPass<'_>, source: &Source, origin: [u32; 2], size: [u32; 2], clip: Option<[u32; 4]>) {
         let uniform = penumbra_gpu::uniform_buffer(&gpu.device, "viewport blit", &GpuBlit::to_gpu(origin, source));
         let right = source.split.as_ref().map_or(&source.view, |(view, _)| view);
-        let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view), wgpu::BindingResource::TextureView(right)]);
+        let group = layout::bind_group(&gpu.device, "viewport blit", &self.layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&source.view), wgpu::BindingResource::TextureView(right), self.thresholds.as_entire_binding()]);
         pass.set_viewport(origin[0] as f32, origin[1] as f32, size[0] as f32, size[1] as f32, 0.0, 1.0);
         pass.set_pipeline(if source.kind == SourceKind::Overlay { &self.overlay } else { &self.pipeline });
         pass.set_bind_group(0, &group, &[]);
@@ -175,6 +178,28 @@ impl Display {
     }
 }
 
+/// For each 8-bit level b in 1..=255 the least f32 that `penumbra_metrics::linear_to_srgb8`
+/// encodes as b or more (entry 0 is 0): the encoding is monotonic, so a value's level is the
+/// number of thresholds at or below it, and blit.wgsl finds it by binary search, exactly the
+/// CPU's levels whatever the GPU's pow() would round to.
+pub fn srgb8_thresholds() -> [[f32; 4]; 64] {
+    let mut thresholds = [0.0f32; 256];
+    for (level, threshold) in thresholds.iter_mut().enumerate().skip(1) {
+        // Non-negative floats order like their bits: bisect on the bits of [0, 1].
+        let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if (penumbra_metrics::linear_to_srgb8(f32::from_bits(mid)) as usize) < level { lo = mid + 1 } else { hi = mid }
+        }
+        *threshold = f32::from_bits(lo);
+    }
+    let mut rows = [[0.0; 4]; 64];
+    for (i, t) in thresholds.iter().enumerate() {
+        rows[i / 4][i % 4] = *t;
+    }
+    rows
+}
+
 /// A texture of an 8-bit RGBA or BGRA format read back as RGBA8.
 pub fn read_rgba8(gpu: &GpuContext, texture: &wgpu::Texture, format: wgpu::TextureFormat) -> anyhow::Result<Vec<u8>> {
     let mut bytes = penumbra_gpu::read_texture_layer(gpu, texture, 0, 4)?;
@@ -194,6 +219,36 @@ pub fn surface_format(formats: &[wgpu::TextureFormat]) -> Option<wgpu::TextureFo
 
 #[cfg(test)]
 mod tests {
+    /// The level a value gets from the thresholds, as blit.wgsl searches them.
+    fn level(thresholds: &[[f32; 4]; 64], linear: f32) -> u8 {
+        let t = |l: usize| thresholds[l / 4][l % 4];
+        if !(linear >= t(1)) {
+            return 0;
+        }
+        let mut level = 1;
+        let mut step = 128;
+        while step > 0 {
+            if level + step <= 255 && t(level + step) <= linear {
+                level += step;
+            }
+            step /= 2;
+        }
+        level as u8
+    }
+
+    #[test]
+    fn the_threshold_search_is_the_cpu_encoding() {
+        let thresholds = super::srgb8_thresholds();
+        let flat: Vec<f32> = thresholds.iter().flatten().copied().collect();
+        // Every threshold and its neighbours, and a sweep of values across the range.
+        let mut values: Vec<f32> = flat.iter().flat_map(|&t| [f32::from_bits(t.to_bits().saturating_sub(1)), t, f32::from_bits(t.to_bits() + 1)]).collect();
+        values.extend((0..=200_000).map(|i| i as f32 / 100_000.0 - 0.5));
+        values.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 1e-40, 1.0, 1.0000001]);
+        for v in values {
+            assert_eq!(level(&thresholds, v), penumbra_metrics::linear_to_srgb8(v), "{v:e}");
+        }
+    }
+
     #[test]
     fn the_blit_validates_with_naga() {
         let source = super::source();
