@@ -3,10 +3,10 @@
 //! runs a shadow map or shadow volumes for every point light it puts on an area light).
 //!
 //! The set shares the frame's G-buffer, camera depth-stencil and vertex buffers (the G-buffer
-//! pass is not repeated); it has its own lights, light uniforms, frame uniform (with its light
-//! count) and S_l layers, fewer than its lights ([`FrameTargets::sharing_gbuffer`]). The sets
-//! hold their lights in storage buffers ([`LightBinding`]). The sets live in the renderer's arena, as long as the renderer, so that a technique built over one
-//! can borrow it like it borrows the frame.
+//! pass is not repeated); it has its own lights (in storage buffers, [`LightBinding`]), frame
+//! uniform (with its light count) and S_l layers, fewer than its lights
+//! ([`FrameTargets::sharing_gbuffer`]). The sets live in the renderer's arena, as long as the
+//! renderer, so that a technique built over one can borrow it like it borrows the frame.
 
 use super::{FrameBindings, FrameTargets, GpuFrame, LightBinding};
 use crate::Error;

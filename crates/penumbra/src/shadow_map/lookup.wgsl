@@ -418,8 +418,9 @@ fn esm(l: Lookup) -> f32 {
 // PCF (Reeves 87) over a k × k grid of taps one texel apart around the receiver: tap (i, j)
 // reads texel first + (i, j), so the kernel is a k × k block of texels, read here in 2 × 2
 // gathers (one textureGather instead of four loads; llvmpipe at 1080p, PCF 16 lookup on
-// sphere-box-1m's sun 290 → 175 ms, on sphere-box-point-1m's cube 325 → 185 ms). Odd k leaves the last row and column of gathers half used. The
-// kernel stays inside its face (the face is widened by its reach, `Filter::reach_texels`).
+// sphere-box-1m's sun 290 → 175 ms, on sphere-box-point-1m's cube 325 → 185 ms). Odd k leaves
+// the last row and column of gathers half used. The kernel stays inside its face (the face is
+// widened by its reach, `Filter::reach_texels`).
 fn pcf_gathered(l: Lookup) -> f32 {
     let size = shadow.face_texels;
     let k = u32(round(sqrt(f32(TAPS))));
