@@ -123,7 +123,7 @@ impl Builder {
     }
 
     fn material(&mut self, name: &str, base_color: Vec3) -> usize {
-        let material = Material { name: name.to_string(), base_color, emission: Vec3::ZERO, double_sided: false };
+        let material = Material { name: name.to_string(), base_color, emission: Vec3::ZERO, double_sided: false, ..Default::default() };
         self.scene.materials.push(material);
         self.scene.materials.len() - 1
     }
@@ -139,7 +139,7 @@ impl Builder {
     /// A single-sided area light: its emitter mesh (black, emitting `radiance`) and the light.
     fn area_light(&mut self, name: &str, shape: AreaShape, radiance: Vec3) {
         let emitter =
-            Material { name: name.to_string(), base_color: Vec3::ZERO, emission: radiance, double_sided: false };
+            Material { name: name.to_string(), base_color: Vec3::ZERO, emission: radiance, double_sided: false, ..Default::default() };
         self.scene.materials.push(emitter);
         let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
         let geometry = Geometry { ws_positions, ws_normals, triangles };

@@ -203,6 +203,7 @@ fn material(m: gltf::Material) -> Material {
         base_color: Vec3::new(r, g, b),
         emission: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
         double_sided: m.double_sided(),
+        ..Default::default()
     }
 }
 
@@ -448,6 +449,7 @@ impl Loader<'_> {
                 base_color: Vec3::ONE,
                 emission: Vec3::ZERO,
                 double_sided: false,
+                ..Default::default()
             });
             self.scene.materials.len() - 1
         })

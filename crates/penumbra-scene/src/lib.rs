@@ -15,9 +15,11 @@ pub mod radiometry;
 pub mod shapes;
 pub mod subdivide;
 pub mod terminator;
+pub mod texture;
 pub mod validate;
 
 pub use model::*;
+pub use texture::{AlphaMode, Filter, Image, Sampler, TextureRef, Wrap};
 
 use std::path::{Path, PathBuf};
 

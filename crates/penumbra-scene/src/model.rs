@@ -11,6 +11,8 @@
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
+use crate::texture::{AlphaMode, Image, TextureRef};
+
 /// An indexed triangle mesh in world space.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
@@ -29,6 +31,18 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Texture coordinate set `set` (0: `uvs`, 1: `lightmap_uvs`) at barycentric (b1, b2) of
+    /// triangle `triangle`, (0, 0) where the mesh has no such set (validation drops the
+    /// textures of materials whose meshes lack their set, so a scene that has been validated
+    /// never asks for one).
+    pub fn texcoord(&self, set: u32, triangle: usize, b1: f32, b2: f32) -> Vec2 {
+        let uvs = if set == 0 { self.uvs.as_ref() } else { self.lightmap_uvs.as_ref() };
+        match uvs {
+            Some(uvs) => crate::texture::interpolate(self.triangles[triangle].map(|i| uvs[i as usize]), b1, b2),
+            None => Vec2::ZERO,
+        }
+    }
+
     /// The area-weighted centroid of the triangles (the first vertex when they have no area).
     pub fn area_weighted_centroid(&self) -> Vec3 {
         let (mut weighted, mut total) = (Vec3::ZERO, 0.0);
@@ -42,12 +56,21 @@ impl Mesh {
     }
 }
 
-/// A Lambertian, optionally emissive material.
+/// A Lambertian, optionally emissive material, opaque, cut out or translucent.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub name: String,
-    /// Diffuse reflectance ρ in 0..=1 per channel (glTF `baseColorFactor` rgb).
+    /// Diffuse reflectance ρ in 0..=1 per channel (glTF `baseColorFactor` rgb), multiplied by
+    /// the texture's where it has one.
     pub base_color: Vec3,
+    /// glTF `baseColorFactor` alpha, multiplied by the texture's alpha.
+    pub alpha: f32,
+    /// glTF `baseColorTexture`: its rgb multiplies `base_color`, its alpha `alpha`.
+    pub base_color_texture: Option<TextureRef>,
+    /// glTF `alphaMode`: how alpha turns into coverage and transmittance.
+    pub alpha_mode: AlphaMode,
+    /// glTF `alphaCutoff` (0.5 by default): a `Mask` surface is there where alpha ≥ it.
+    pub alpha_cutoff: f32,
     /// Emitted radiance [W/(m²·sr)]: glTF `emissiveFactor` × `KHR_materials_emissive_strength`.
     pub emission: Vec3,
     /// glTF `doubleSided`: back faces are rendered (with flipped normals) and an emissive
@@ -55,9 +78,49 @@ pub struct Material {
     pub double_sided: bool,
 }
 
+/// glTF's default material (§3.9.6): white, opaque, single-sided, not emissive.
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: String::new(),
+            base_color: Vec3::ONE,
+            alpha: 1.0,
+            base_color_texture: None,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            emission: Vec3::ZERO,
+            double_sided: false,
+        }
+    }
+}
+
 impl Material {
+    /// An opaque Lambertian material of reflectance `base_color`.
+    pub fn diffuse(name: &str, base_color: Vec3) -> Material {
+        Material { name: name.to_string(), base_color, ..Material::default() }
+    }
+
     pub fn is_emissive(&self) -> bool {
         self.emission.max_element() > 0.0
+    }
+
+    /// The transmittance when it is the same everywhere on the surface (always for `Opaque`,
+    /// and for the other modes without a texture or with one of uniform alpha); `None` when
+    /// it varies with the texture coordinates.
+    pub fn uniform_transmittance(&self, images: &[Image]) -> Option<f32> {
+        if self.alpha_mode == AlphaMode::Opaque {
+            return Some(0.0);
+        }
+        let texture_alpha = match &self.base_color_texture {
+            None => 1.0,
+            Some(t) => images[t.image].uniform_alpha? as f32 / 255.0,
+        };
+        Some(crate::texture::transmittance(self.alpha_mode, self.alpha * texture_alpha, self.alpha_cutoff))
+    }
+
+    /// Whether the surface blocks all light everywhere: a shadow ray that meets it stops.
+    pub fn is_opaque(&self, images: &[Image]) -> bool {
+        self.uniform_transmittance(images) == Some(0.0)
     }
 }
 
@@ -213,6 +276,8 @@ pub struct Scene {
     pub cameras: Vec<Camera>,
     /// Constant ambient radiance added to every surface as ρ · ambient (0 unless asked for).
     pub ambient: Vec3,
+    /// The decoded images materials' textures refer to ([`TextureRef::image`]).
+    pub images: Vec<Image>,
 }
 
 impl Scene {
@@ -228,6 +293,38 @@ impl Scene {
 
     pub fn triangle_count(&self) -> usize {
         self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
+    /// Alpha (factor × texture) at barycentric (b1, b2) of triangle `triangle` of mesh `mesh`.
+    pub fn alpha_at(&self, mesh: usize, triangle: usize, b1: f32, b2: f32) -> f32 {
+        let mesh = &self.meshes[mesh];
+        let material = &self.materials[mesh.material];
+        match &material.base_color_texture {
+            None => material.alpha,
+            Some(texture) => material.alpha * texture.sample_alpha(&self.images, mesh.texcoord(texture.tex_coord, triangle, b1, b2)),
+        }
+    }
+
+    /// The factor a shadow ray crossing triangle `triangle` of mesh `mesh` at barycentric
+    /// (b1, b2) multiplies S_l by: 0 for an opaque surface and a cut-out's solid part, 1 for
+    /// a cut-out's hole, 1 − alpha for a translucent surface.
+    pub fn transmittance_at(&self, mesh: usize, triangle: usize, b1: f32, b2: f32) -> f32 {
+        let material = &self.materials[self.meshes[mesh].material];
+        match material.uniform_transmittance(&self.images) {
+            Some(t) => t,
+            None => crate::texture::transmittance(material.alpha_mode, self.alpha_at(mesh, triangle, b1, b2), material.alpha_cutoff),
+        }
+    }
+
+    /// The diffuse reflectance ρ (factor × texture, linear RGB) at barycentric (b1, b2) of a
+    /// triangle, read as every CPU lookup is (level 0, the magnification filter).
+    pub fn base_color_at(&self, mesh: usize, triangle: usize, b1: f32, b2: f32) -> Vec3 {
+        let mesh = &self.meshes[mesh];
+        let material = &self.materials[mesh.material];
+        match &material.base_color_texture {
+            None => material.base_color,
+            Some(texture) => material.base_color * texture.sample(&self.images, mesh.texcoord(texture.tex_coord, triangle, b1, b2)).truncate(),
+        }
     }
 
     /// Checks and repairs the scene; see [`crate::validate::validate`].

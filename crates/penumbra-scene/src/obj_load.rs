@@ -137,6 +137,7 @@ fn grey(name: &str) -> Material {
         base_color: Vec3::splat(DEFAULT_BASE_COLOR),
         emission: Vec3::ZERO,
         double_sided: false,
+        ..Default::default()
     }
 }
 

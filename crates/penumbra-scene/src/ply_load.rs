@@ -38,7 +38,7 @@ pub fn load(path: &Path) -> Result<Scene> {
         shapes::flat_shade(&mut mesh);
     }
     let material =
-        Material { name: "default".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: false };
+        Material { name: "default".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: false, ..Default::default() };
     Ok(Scene { name, meshes: vec![mesh], materials: vec![material], ..Default::default() })
 }
 

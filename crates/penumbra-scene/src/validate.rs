@@ -25,12 +25,13 @@ pub fn validate(mut scene: Scene) -> Result<Scene> {
         return Err(invalid("the scene has no meshes with triangles: there is nothing to render".to_string()));
     }
     for (i, material) in scene.materials.iter().enumerate() {
-        validate_material(&label("material", i, &material.name), material)?;
+        validate_material(&label("material", i, &material.name), material, scene.images.len())?;
     }
     let material_count = scene.materials.len();
     for (i, mesh) in scene.meshes.iter_mut().enumerate() {
         validate_mesh(&label("mesh", i, &mesh.name), mesh, material_count)?;
     }
+    drop_textures_without_coordinates(&mut scene);
     for (i, light) in scene.lights.iter_mut().enumerate() {
         validate_light(&label("light", i, &light.name), light, &scene.meshes)?;
     }
@@ -70,13 +71,61 @@ fn unit_direction(what: &str, quantity: &str, value: Vec3) -> Result<Vec3> {
     }
 }
 
-fn validate_material(what: &str, material: &Material) -> Result<()> {
+fn validate_material(what: &str, material: &Material, image_count: usize) -> Result<()> {
     check_color(what, "base color", material.base_color)?;
     check_color(what, "emission", material.emission)?;
     if material.base_color.max_element() > 1.0 {
         log::warn!("{what} has base color {} above 1: it reflects more light than it receives.", material.base_color);
     }
+    if !(0.0..=1.0).contains(&material.alpha) {
+        return Err(invalid(format!("{what} has alpha {}; it must be in [0, 1].", material.alpha)));
+    }
+    if !(material.alpha_cutoff.is_finite() && material.alpha_cutoff >= 0.0) {
+        return Err(invalid(format!("{what} has alpha cutoff {}; it must be finite and non-negative.", material.alpha_cutoff)));
+    }
+    if let Some(texture) = &material.base_color_texture {
+        if texture.image >= image_count {
+            return Err(invalid(format!("{what}: its base color texture names image {} but the scene has {image_count}.", texture.image)));
+        }
+        if texture.tex_coord > 1 {
+            return Err(invalid(format!("{what}: its base color texture reads TEXCOORD_{}; penumbra reads sets 0 and 1.", texture.tex_coord)));
+        }
+        if !texture.transform.is_finite() {
+            return Err(invalid(format!("{what}: its texture transform is not finite.")));
+        }
+    }
     Ok(())
+}
+
+/// A mesh whose material's texture reads a coordinate set the mesh lacks gets a copy of the
+/// material without the texture (the factors alone), with a warning: a lookup at (0, 0) for
+/// every point would be a wrong image, not a missing one.
+fn drop_textures_without_coordinates(scene: &mut Scene) {
+    let mut untextured: Vec<Option<usize>> = vec![None; scene.materials.len()];
+    for (i, mesh) in scene.meshes.iter_mut().enumerate() {
+        let material = &scene.materials[mesh.material];
+        let Some(texture) = &material.base_color_texture else { continue };
+        let has = if texture.tex_coord == 0 { mesh.uvs.is_some() } else { mesh.lightmap_uvs.is_some() };
+        if has {
+            continue;
+        }
+        log::warn!(
+            "{} has no TEXCOORD_{} for the texture of material '{}'; it uses the material's factors alone.",
+            label("mesh", i, &mesh.name),
+            texture.tex_coord,
+            material.name
+        );
+        let copy = match untextured[mesh.material] {
+            Some(copy) => copy,
+            None => {
+                let plain = Material { name: format!("{} (untextured)", material.name), base_color_texture: None, ..material.clone() };
+                scene.materials.push(plain);
+                untextured[mesh.material] = Some(scene.materials.len() - 1);
+                scene.materials.len() - 1
+            }
+        };
+        mesh.material = copy;
+    }
 }
 
 fn validate_mesh(what: &str, mesh: &mut Mesh, material_count: usize) -> Result<()> {
@@ -331,7 +380,7 @@ mod tests {
             material: 0,
         };
         let material =
-            Material { name: "m".into(), base_color: Vec3::splat(0.5), emission: Vec3::ZERO, double_sided: false };
+            Material { name: "m".into(), base_color: Vec3::splat(0.5), emission: Vec3::ZERO, double_sided: false, ..Default::default() };
         Scene { name: "t".into(), meshes: vec![mesh], materials: vec![material], ..Default::default() }
     }
 

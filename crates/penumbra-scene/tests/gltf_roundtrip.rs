@@ -133,7 +133,7 @@ fn ambient_and_every_light_kind_round_trip() {
     // AOV channel lightN means scene.lights[N].
     let shape = AreaShape::Disk { center: Vec3::new(0.0, 3.0, 0.0), normal: -Vec3::Y, radius: 0.3 };
     let (ws_positions, ws_normals, triangles) = penumbra_scene::shapes::area_light_mesh(&shape);
-    scene.materials.push(Material { name: "disk emitter".into(), base_color: Vec3::ZERO, emission: Vec3::splat(7.0), double_sided: false });
+    scene.materials.push(Material { name: "disk emitter".into(), base_color: Vec3::ZERO, emission: Vec3::splat(7.0), double_sided: false, ..Default::default() });
     let material = scene.materials.len() - 1;
     // With light-map coordinates, which must come back as TEXCOORD_1.
     let lightmap_uvs = Some(ws_positions.iter().map(|p| glam::Vec2::new(0.5 + p.x, 0.5 + p.z)).collect());

@@ -19,7 +19,7 @@ fn glowing_box() -> Scene {
     mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     mesh.ws_normals.iter_mut().for_each(|n| *n = -*n);
     let mut scene = Scene { name: "glowing box".into(), ..Default::default() };
-    scene.materials.push(Material { name: "wall".into(), base_color: Vec3::splat(ALBEDO), emission: Vec3::splat(EMISSION), double_sided: false });
+    scene.materials.push(Material { name: "wall".into(), base_color: Vec3::splat(ALBEDO), emission: Vec3::splat(EMISSION), double_sided: false, ..Default::default() });
     scene.meshes.push(mesh);
     scene.lights.push(Light { name: "walls".into(), kind: LightKind::Area(AreaLight { shape: AreaShape::Mesh, radiance: Vec3::splat(EMISSION), two_sided: false, mesh: 0 }) });
     let projection = Projection::Perspective { yfov: 1.2, aspect: None, znear: 0.01, zfar: Some(10.0) };

@@ -20,7 +20,7 @@ fn glowing_box(albedo: f32) -> Scene {
     mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     mesh.ws_normals.iter_mut().for_each(|n| *n = -*n);
     let mut scene = Scene { name: "glowing box".into(), ..Default::default() };
-    scene.materials.push(Material { name: "wall".into(), base_color: Vec3::splat(albedo), emission: Vec3::ONE, double_sided: false });
+    scene.materials.push(Material { name: "wall".into(), base_color: Vec3::splat(albedo), emission: Vec3::ONE, double_sided: false, ..Default::default() });
     scene.meshes.push(mesh);
     scene.lights.push(Light { name: "walls".into(), kind: LightKind::Area(AreaLight { shape: AreaShape::Mesh, radiance: Vec3::ONE, two_sided: false, mesh: 0 }) });
     let projection = Projection::Perspective { yfov: 1.2, aspect: None, znear: 0.01, zfar: Some(10.0) };
@@ -203,7 +203,7 @@ fn non_manifold_meshes_work() {
         mesh.triangles.extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
     }
     let mut scene = Scene { name: "book".into(), ..Default::default() };
-    scene.materials.push(Material { name: "paper".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: true });
+    scene.materials.push(Material { name: "paper".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: true, ..Default::default() });
     scene.meshes.push(mesh);
     scene.lights.push(Light { name: "lamp".into(), kind: LightKind::Point { ws_position: Vec3::new(0.2, 3.0, 0.5), intensity: Vec3::splat(10.0) } });
     let projection = Projection::Perspective { yfov: 1.0, aspect: None, znear: 0.01, zfar: Some(100.0) };

@@ -44,12 +44,13 @@ fn scene_with(lights: Vec<Light>, extra_meshes: Vec<Mesh>) -> Scene {
         name: "closed-form".into(),
         meshes,
         materials: vec![
-            Material { name: "ground".into(), base_color: ALBEDO, emission: Vec3::ZERO, double_sided: false },
-            Material { name: "emitter".into(), base_color: Vec3::ZERO, emission: Vec3::splat(5.0), double_sided: false },
+            Material { name: "ground".into(), base_color: ALBEDO, emission: Vec3::ZERO, double_sided: false, ..Default::default() },
+            Material { name: "emitter".into(), base_color: Vec3::ZERO, emission: Vec3::splat(5.0), double_sided: false, ..Default::default() },
         ],
         lights,
         cameras: vec![camera],
         ambient: Vec3::ZERO,
+        images: Vec::new(),
     }
 }
 

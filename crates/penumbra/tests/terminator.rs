@@ -16,7 +16,7 @@ use penumbra_trace::{ReferenceScene, ReferenceSettings, ShadingPoint};
 /// terminator runs across the middle of the view, and nothing but the sphere can shadow it.
 fn lone_sphere(segments: u32) -> Scene {
     let mut scene = Scene { name: format!("sphere {segments}"), ..Default::default() };
-    scene.materials.push(Material { name: "grey".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: false });
+    scene.materials.push(Material { name: "grey".into(), base_color: Vec3::splat(0.8), emission: Vec3::ZERO, double_sided: false, ..Default::default() });
     let sphere: Geometry = shapes::uv_sphere(Vec3::ZERO, 1.0, segments, segments / 2);
     scene.meshes.push(sphere.into_mesh("sphere", 0));
     let travel = Vec3::new(-1.0, -0.3, 0.2).normalize();

@@ -17,6 +17,7 @@ pub fn scene(meshes: Vec<Geometry>, lights: Vec<LightKind>) -> Scene {
         base_color: Vec3::splat(0.5),
         emission: Vec3::ZERO,
         double_sided: false,
+        ..Default::default()
     });
     for (i, g) in meshes.into_iter().enumerate() {
         scene.meshes.push(g.into_mesh(&format!("mesh {i}"), 0));
@@ -46,6 +47,7 @@ pub fn add_emitter_mesh(
         base_color: Vec3::ZERO,
         emission: radiance,
         double_sided: two_sided,
+        ..Default::default()
     });
     scene.meshes.push(geometry.into_mesh("emitter", scene.materials.len() - 1));
     let area = AreaLight { shape, radiance, two_sided, mesh: scene.meshes.len() - 1 };

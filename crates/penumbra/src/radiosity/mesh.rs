@@ -297,7 +297,7 @@ mod tests {
 
     fn cube() -> Scene {
         let mut scene = Scene { name: "cube".into(), ..Default::default() };
-        scene.materials.push(Material { name: "white".into(), base_color: Vec3::splat(0.5), emission: Vec3::ZERO, double_sided: false });
+        scene.materials.push(Material { name: "white".into(), base_color: Vec3::splat(0.5), emission: Vec3::ZERO, double_sided: false, ..Default::default() });
         scene.meshes.push(shapes::cuboid(Vec3::ZERO, Vec3::ONE, Quat::IDENTITY).into_mesh("cube", 0));
         scene
     }

@@ -116,7 +116,7 @@ fn plane_sphere_disk() -> Scene {
 /// `scene` with a one-sided area light of `shape` added: its emitter mesh (black, emitting
 /// `radiance`) and the light, as the built-in scenes make them; validated.
 fn with_area_light(mut scene: Scene, name: &str, shape: penumbra_scene::AreaShape, radiance: Vec3) -> Scene {
-    scene.materials.push(Material { name: name.into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false });
+    scene.materials.push(Material { name: name.into(), base_color: Vec3::ZERO, emission: radiance, double_sided: false, ..Default::default() });
     let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&shape);
     scene.meshes.push(Geometry { ws_positions, ws_normals, triangles }.into_mesh(name, scene.materials.len() - 1));
     let area = penumbra_scene::AreaLight { shape, radiance, two_sided: false, mesh: scene.meshes.len() - 1 };
@@ -182,7 +182,7 @@ fn mesh_on_plane_flat() -> Scene {
 }
 
 fn material(scene: &mut Scene, name: &str, base_color: Vec3) -> usize {
-    scene.materials.push(Material { name: name.into(), base_color, emission: Vec3::ZERO, double_sided: false });
+    scene.materials.push(Material { name: name.into(), base_color, emission: Vec3::ZERO, double_sided: false, ..Default::default() });
     scene.materials.len() - 1
 }
 
@@ -275,7 +275,7 @@ impl SceneBuilder {
     }
 
     pub fn mesh(&mut self, name: &str, geometry: Geometry, albedo: Vec3) -> &mut Self {
-        self.0.materials.push(Material { name: name.to_string(), base_color: albedo, emission: Vec3::ZERO, double_sided: false });
+        self.0.materials.push(Material { name: name.to_string(), base_color: albedo, emission: Vec3::ZERO, double_sided: false, ..Default::default() });
         self.0.meshes.push(geometry.into_mesh(name, self.0.materials.len() - 1));
         self
     }
