@@ -35,6 +35,11 @@ pub fn float_texture(binding: u32, visibility: wgpu::ShaderStages, dimension: wg
     texture(binding, visibility, wgpu::TextureSampleType::Float { filterable: false }, dimension)
 }
 
+/// A 2D float texture read through a filtering sampler (a material's colour texture).
+pub fn filterable_texture(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    texture(binding, visibility, wgpu::TextureSampleType::Float { filterable: true }, wgpu::TextureViewDimension::D2)
+}
+
 /// A 2D unsigned-integer texture (ids, a stencil aspect).
 pub fn uint_texture(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     texture(binding, visibility, wgpu::TextureSampleType::Uint, wgpu::TextureViewDimension::D2)
@@ -48,6 +53,11 @@ pub fn depth_texture(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::Bind
 /// A non-filtering sampler: nearest texels, as `textureGather` reads them.
 pub fn non_filtering_sampler(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     entry(binding, visibility, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering))
+}
+
+/// A filtering sampler: bilinear or trilinear, as a material's sampler asks.
+pub fn filtering_sampler(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    entry(binding, visibility, wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering))
 }
 
 pub fn comparison_sampler(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {

@@ -122,6 +122,31 @@ impl Material {
     pub fn is_opaque(&self, images: &[Image]) -> bool {
         self.uniform_transmittance(images) == Some(0.0)
     }
+
+    /// What the surface is to a ray, camera or shadow: every pass that draws or traces the
+    /// scene sorts its materials by this.
+    pub fn coverage(&self, images: &[Image]) -> Coverage {
+        match self.uniform_transmittance(images) {
+            Some(t) if t == 0.0 => Coverage::Opaque,
+            Some(t) if t == 1.0 => Coverage::Invisible,
+            _ if self.alpha_mode == AlphaMode::Mask => Coverage::Cutout,
+            _ => Coverage::Translucent,
+        }
+    }
+}
+
+/// A material's [`Material::coverage`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Coverage {
+    /// Blocks everywhere (`Opaque`, and a `Mask` or `Blend` whose alpha is 1 everywhere).
+    Opaque,
+    /// A `Mask` whose texture has holes: there or not, texel by texel.
+    Cutout,
+    /// A `Blend` surface that lets 1 − alpha through somewhere (uniform or textured alpha).
+    Translucent,
+    /// Lets everything through everywhere (a `Mask` below its cutoff, a `Blend` of alpha 0):
+    /// nothing draws or casts it.
+    Invisible,
 }
 
 /// The analytic shape of an area light. Every area light also has a mesh (its visible,

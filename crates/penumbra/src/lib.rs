@@ -80,6 +80,9 @@ pub mod shaders {
     /// An area light's fixed points and their irradiance kernel (`point_kernel`), for passes
     /// that weigh point visibilities (multi_point, layered_attenuation).
     pub const EMITTER_POINTS: &str = include_str!("common/emitter_points.wgsl");
+    /// A material's factors and the draw's texture (group 3), with the cut-out test, for
+    /// passes that draw the scene's surfaces with their materials.
+    pub const MATERIAL: &str = include_str!("common/material.wgsl");
 
     /// The Rust constants the shared WGSL reads: the `LIGHT_*` kinds, π, the sides of the
     /// polygon that stands in for a disk light, and `surface_on_plane`'s tolerance.

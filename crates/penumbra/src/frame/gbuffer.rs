@@ -13,7 +13,7 @@ use penumbra_gpu::{GpuContext, PassTimestamps};
 /// shadow offset from its triangle (`@builtin(primitive_index)`), otherwise `fs_gbuffer`
 /// writes 0.
 pub fn source(terminator: Terminator) -> String {
-    let base = [crate::shaders::FRAME_UNIFORM, include_str!("gbuffer.wgsl")].join("\n");
+    let base = [crate::shaders::FRAME_UNIFORM, crate::shaders::MATERIAL, include_str!("gbuffer.wgsl")].join("\n");
     match terminator {
         Terminator::Raw => base,
         Terminator::Offset => {
@@ -36,17 +36,13 @@ fn supported(gpu: &GpuContext, terminator: Terminator) -> Terminator {
 }
 
 pub struct GbufferPass {
-    /// Back faces culled: single-sided materials (glTF's default).
-    culled: wgpu::RenderPipeline,
-    /// Both faces drawn: double-sided materials.
-    unculled: wgpu::RenderPipeline,
-    /// With the terminator offset, the same without it (`fs_gbuffer`) for flat meshes, whose
-    /// offset is 0: culled, unculled. Its storage reads cost llvmpipe more than the rest of
-    /// the pass (sphere-box-100k at 1080p: gbuffer 150 ms raw, 390 ms offset on every mesh).
-    flat: Option<[wgpu::RenderPipeline; 2]>,
-    /// The draws with `flat` (`GpuScene::terminator_draws`), made once.
-    terminator_draws: Vec<crate::gpu_scene::MeshDraw>,
-    /// The frame uniform, the materials, and the vertex and index buffers as words.
+    /// One per kind of draw the scene has (sidedness, offset or not, textured, cut out).
+    pipelines: Vec<wgpu::RenderPipeline>,
+    /// The draws, made once: each an index range, its pipeline and the material whose texture
+    /// it binds (any of its materials when it samples none).
+    draws: Vec<GbufferDraw>,
+    /// The frame uniform, the materials, and (with the offset) the vertex and index buffers as
+    /// words.
     group: wgpu::BindGroup,
     /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
     pub terminator: Terminator,
@@ -55,16 +51,31 @@ pub struct GbufferPass {
     writes_emission: bool,
 }
 
+/// One draw call of the G-buffer pass.
+struct GbufferDraw {
+    indices: std::ops::Range<u32>,
+    pipeline: usize,
+    material: u32,
+}
+
+/// What tells one G-buffer pipeline from another.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct PipelineKey {
+    double_sided: bool,
+    /// Writes the terminator offset (`fs_gbuffer_offset`): a smooth mesh under `Offset`. Flat
+    /// meshes' offset is 0, and its storage reads cost llvmpipe more than the rest of the pass
+    /// (sphere-box-100k at 1080p: gbuffer 150 ms raw, 390 ms offset on every mesh).
+    offset: bool,
+    textured: bool,
+    cutout: bool,
+}
+
 impl GbufferPass {
     /// `frame_uniform`: the frame's uniform buffer (group 0, binding 0 of every pass).
     pub fn new(gpu: &GpuContext, scene: &GpuScene, frame_uniform: &wgpu::Buffer, depth_format: wgpu::TextureFormat, terminator: Terminator) -> GbufferPass {
         let device = &gpu.device;
         let terminator = supported(gpu, terminator);
         let module = penumbra_gpu::shader_module(device, "gbuffer", &source(terminator));
-        let fragment_entry = match terminator {
-            Terminator::Offset => "fs_gbuffer_offset",
-            Terminator::Raw => "fs_gbuffer",
-        };
         // Not the frame's group 0: that one samples the G-buffer this pass writes.
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let mut entries = vec![layout::uniform(0, ALL_STAGES), layout::storage(1, fragment)];
@@ -75,25 +86,31 @@ impl GbufferPass {
         }
         let group_layout = layout::bind_group_layout(device, "gbuffer group 0", &entries);
         let group = layout::bind_group(device, "gbuffer group 0", &group_layout, &resources);
-        let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout)]);
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32];
+        // Group 3 is the draw's material texture (common/material.wgsl).
+        let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout), None, None, Some(&scene.textures.layout)]);
         let writes_emission = scene.has_emission;
         let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), writes_emission.then(|| GBUFFER_FORMAT.into())];
-        let pipeline = |cull_mode, fragment_entry| {
+        let pipeline = |key: PipelineKey| {
+            let constants = [("TEXTURED", key.textured as u32 as f64), ("CUTOUT", key.cutout as u32 as f64)];
+            let options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("gbuffer"),
                 layout: Some(&pipeline_layout),
                 vertex: wgpu::VertexState {
                     module: &module,
                     entry_point: Some("vs_gbuffer"),
-                    compilation_options: Default::default(),
+                    compilation_options: options(),
                     buffers: &[Some(wgpu::VertexBufferLayout {
                         array_stride: std::mem::size_of::<GpuVertex>() as u64,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &attributes,
+                        attributes: &VERTEX_ATTRIBUTES,
                     })],
                 },
-                primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: if key.double_sided { None } else { Some(wgpu::Face::Back) },
+                    ..Default::default()
+                },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: depth_format,
                     depth_write_enabled: Some(true),
@@ -103,15 +120,38 @@ impl GbufferPass {
                     bias: Default::default(),
                 }),
                 multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some(fragment_entry), compilation_options: Default::default(), targets: &targets }),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(if key.offset { "fs_gbuffer_offset" } else { "fs_gbuffer" }),
+                    compilation_options: options(),
+                    targets: &targets,
+                }),
                 multiview_mask: None,
                 cache: None,
             })
         };
-        let back = Some(wgpu::Face::Back);
-        let flat = (terminator == Terminator::Offset).then(|| [pipeline(back, "fs_gbuffer"), pipeline(None, "fs_gbuffer")]);
-        let terminator_draws = if flat.is_some() { scene.terminator_draws() } else { Vec::new() };
-        GbufferPass { culled: pipeline(back, fragment_entry), unculled: pipeline(None, fragment_entry), flat, terminator_draws, group, terminator, writes_emission }
+        let mut keys: Vec<PipelineKey> = Vec::new();
+        let mut draws: Vec<GbufferDraw> = Vec::new();
+        for mesh in scene.surface_meshes() {
+            let key = PipelineKey {
+                double_sided: mesh.double_sided,
+                offset: terminator == Terminator::Offset && !mesh.flat,
+                textured: mesh.textured,
+                cutout: mesh.coverage == penumbra_scene::Coverage::Cutout,
+            };
+            let index = keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+                keys.push(key);
+                keys.len() - 1
+            });
+            match draws.last_mut() {
+                Some(last) if last.pipeline == index && last.indices.end == mesh.indices.start && (!key.textured || last.material == mesh.material) => {
+                    last.indices.end = mesh.indices.end;
+                }
+                _ => draws.push(GbufferDraw { indices: mesh.indices.clone(), pipeline: index, material: mesh.material }),
+            }
+        }
+        let pipelines = keys.into_iter().map(pipeline).collect();
+        GbufferPass { pipelines, draws, group, terminator, writes_emission }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
@@ -134,21 +174,16 @@ impl GbufferPass {
         pass.set_bind_group(0, &self.group, &[]);
         pass.set_vertex_buffer(0, scene.vertices.slice(..));
         pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        match &self.flat {
-            None => scene.draw_culled_and_unculled(&mut pass, &self.culled, &self.unculled),
-            Some([flat_culled, flat_unculled]) => {
-                for draw in &self.terminator_draws {
-                    let pipeline = match (draw.flat, draw.double_sided) {
-                        (false, false) => &self.culled,
-                        (false, true) => &self.unculled,
-                        (true, false) => flat_culled,
-                        (true, true) => flat_unculled,
-                    };
-                    let first_triangle = draw.indices.start / 3;
-                    pass.set_pipeline(pipeline);
-                    pass.draw_indexed(draw.indices.clone(), 0, first_triangle..first_triangle + 1);
-                }
-            }
+        for draw in &self.draws {
+            // Each draw's one instance is its first triangle's index, so that the offset's
+            // `@builtin(primitive_index)` + `@builtin(instance_index)` names the triangle.
+            let first_triangle = draw.indices.start / 3;
+            pass.set_pipeline(&self.pipelines[draw.pipeline]);
+            pass.set_bind_group(3, &scene.textures.groups[draw.material as usize], &[]);
+            pass.draw_indexed(draw.indices.clone(), 0, first_triangle..first_triangle + 1);
         }
     }
 }
+
+/// The attributes of [`GpuVertex`], at locations 0 to 4.
+pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Uint32, 3 => Uint32, 4 => Float32x2];

@@ -3,14 +3,10 @@
 // `fs_gbuffer` leaves the shadow offset 0 (`--terminator raw`); gbuffer_terminator.wgsl's
 // `fs_gbuffer_offset` computes it.
 
-// `penumbra::gpu_scene::GpuMaterial`.
-struct Material {
-    base_color: vec3<f32>,
-    // 1 when both faces are drawn.
-    double_sided: u32,
-    // Emitted radiance.
-    emission: vec3<f32>,
-};
+// The material's colour texture multiplies its base colour (group 3, common/material.wgsl).
+override TEXTURED: bool = false;
+// A cut-out: fragments where it has a hole are discarded.
+override CUTOUT: bool = false;
 
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
 
@@ -19,6 +15,7 @@ struct VertexIn {
     @location(1) ws_normal: vec3<f32>,
     @location(2) material: u32,
     @location(3) mesh: u32,
+    @location(4) uv: vec2<f32>,
 };
 
 struct VertexOut {
@@ -30,6 +27,7 @@ struct VertexOut {
     // The draw's first triangle in the index buffer (passed as first_instance), so that
     // first_triangle + primitive_index names the triangle.
     @location(4) @interpolate(flat) first_triangle: u32,
+    @location(5) uv: vec2<f32>,
 };
 
 @vertex
@@ -41,6 +39,7 @@ fn vs_gbuffer(v: VertexIn, @builtin(instance_index) first_triangle: u32) -> Vert
     out.material = v.material;
     out.mesh = v.mesh;
     out.first_triangle = first_triangle;
+    out.uv = v.uv;
     return out;
 }
 
@@ -56,13 +55,21 @@ struct GbufferOut {
 // The G-buffer of a fragment, with no shadow offset.
 fn gbuffer_out(in: VertexOut, front_facing: bool) -> GbufferOut {
     let material = materials[in.material];
+    var base_color = material.base_color;
+    if TEXTURED {
+        // Mip-filtered from the raster's derivatives, before any discard.
+        base_color *= textureSample(material_texture, material_sampler, in.uv).rgb;
+    }
+    if CUTOUT && !cutout_covers(material, in.uv) {
+        discard;
+    }
     // Back faces reach here only for double-sided materials (glTF): they shade and emit with
     // the normal flipped toward the viewer.
     let ws_normal = normalize(in.ws_normal) * select(-1.0, 1.0, front_facing);
     var out: GbufferOut;
     out.ws_position = vec4<f32>(in.ws_position, 1.0);
     out.ws_normal = vec4<f32>(ws_normal, 0.0);
-    out.albedo = vec4<f32>(material.base_color, f32(in.mesh));
+    out.albedo = vec4<f32>(base_color, f32(in.mesh));
     out.emission = vec4<f32>(material.emission, 1.0);
     return out;
 }

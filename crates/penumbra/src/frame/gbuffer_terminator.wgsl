@@ -1,7 +1,8 @@
 // G-buffer pass, `--terminator offset`: the shadow offset of each fragment, the WGSL twin of
 // penumbra_scene::terminator::shadow_offset (Hanika 2021) along the shading normal. Composed
 // after gbuffer.wgsl, in a module that starts with `enable primitive_index;`. VERTEX_WORDS is
-// generated (the size of GpuVertex in 32-bit words: position xyz, normal xyz, material, mesh).
+// generated (the size of GpuVertex in 32-bit words: position xyz, normal xyz, material, mesh,
+// uv).
 
 // The scene's vertex and index buffers, read as words.
 @group(0) @binding(2) var<storage, read> vertex_words: array<f32>;

@@ -385,7 +385,7 @@ mod tests {
             .iter()
             .map(|mesh| {
                 let end = start + 3 * mesh.triangles.len() as u32;
-                let draw = MeshDraw { indices: start..end, double_sided: false, flat: false };
+                let draw = MeshDraw { indices: start..end, double_sided: false, flat: false, coverage: penumbra_scene::Coverage::Opaque, textured: false, material: 0 };
                 start = end;
                 draw
             })

@@ -1,10 +1,13 @@
-//! The scene uploaded once: one vertex and index buffer for all meshes, materials, lights and
-//! the emitter triangles of mesh lights.
+//! The scene uploaded once: one vertex and index buffer for all meshes, materials with their
+//! textures (textures.rs), lights and the emitter triangles of mesh lights.
+
+mod textures;
 
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::GpuContext;
 use penumbra_gpu::wgpu;
-use penumbra_scene::{AreaShape, Light, LightKind, Scene};
+use penumbra_scene::{AreaShape, Coverage, Light, LightKind, Scene};
+pub use textures::{MaterialTextures, mip_chain};
 
 /// One vertex of the G-buffer pass (and of every pass that draws the scene's vertex buffer).
 #[repr(C)]
@@ -15,8 +18,12 @@ pub struct GpuVertex {
     pub material: u32,
     /// The index of the vertex's mesh in `scene.meshes` (the G-buffer stores it per pixel).
     pub mesh: u32,
+    /// The coordinates the material's texture reads (its set, after its `KHR_texture_transform`:
+    /// the transform is affine, so applying it per vertex is the same map), 0 without one.
+    pub uv: [f32; 2],
 }
 
+/// `Material` in common/material.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 pub struct GpuMaterial {
@@ -24,7 +31,24 @@ pub struct GpuMaterial {
     /// 1 when both faces are drawn (glTF's doubleSided).
     pub double_sided: u32,
     pub emission: [f32; 3],
-    pub _pad: u32,
+    /// baseColorFactor's alpha: the texture's alpha is multiplied by it.
+    pub alpha: f32,
+    /// A cut-out is there where alpha ≥ this.
+    pub alpha_cutoff: f32,
+    pub _pad: [u32; 3],
+}
+
+impl GpuMaterial {
+    fn to_gpu(m: &penumbra_scene::Material) -> GpuMaterial {
+        GpuMaterial {
+            base_color: m.base_color.to_array(),
+            double_sided: m.double_sided as u32,
+            emission: m.emission.to_array(),
+            alpha: m.alpha,
+            alpha_cutoff: m.alpha_cutoff,
+            _pad: [0; 3],
+        }
+    }
 }
 
 /// The kind of a light, shared with WGSL as the generated `LIGHT_*` constants
@@ -154,20 +178,26 @@ pub struct MeshDraw {
     /// Every triangle's three vertex normals are the same bits (a flat-shaded mesh: a plane,
     /// a box), so its terminator offset is 0 everywhere and the G-buffer need not compute it.
     pub flat: bool,
+    /// What its material is to rays ([`penumbra_scene::Material::coverage`]).
+    pub coverage: Coverage,
+    /// Its material has a base colour texture: the draw binds it (group 3) and samples it.
+    pub textured: bool,
+    /// Its material's index.
+    pub material: u32,
 }
 
 pub struct GpuScene {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
-    /// Index ranges drawn with back-face culling (single-sided materials) and without.
-    pub single_sided: std::ops::Range<u32>,
-    pub double_sided: std::ops::Range<u32>,
-    /// Where each of `scene.meshes` lies in the index buffer, for per-mesh draws.
+    /// Where each of `scene.meshes` lies in the index buffer, for per-mesh draws. Meshes are
+    /// laid out by coverage, then sidedness, then material, so that draws alike are adjacent.
     pub mesh_indices: Vec<MeshDraw>,
     /// Where each of `scene.meshes` starts in the vertex buffer: index buffers of the
     /// techniques' own (receivers, casters) add it to the mesh's vertex numbers.
     pub mesh_first_vertex: Vec<u32>,
     pub materials: wgpu::Buffer,
+    /// Each material's texture and sampler (group 3 of the passes that sample them).
+    pub textures: MaterialTextures,
     pub lights: wgpu::Buffer,
     pub emitter_vertices: wgpu::Buffer,
     pub gpu_lights: Vec<GpuLight>,
@@ -178,55 +208,60 @@ pub struct GpuScene {
 
 impl GpuScene {
     pub fn upload(gpu: &GpuContext, scene: &Scene) -> GpuScene {
+        let coverage: Vec<Coverage> = scene.materials.iter().map(|m| m.coverage(&scene.images)).collect();
         let mut vertices = Vec::new();
-        let (mut single, mut double) = (Vec::new(), Vec::new());
-        // (double-sided, flat, start within its group, end) per mesh, made absolute below.
-        let mut ranges = Vec::new();
         let mut mesh_first_vertex = Vec::with_capacity(scene.meshes.len());
         for (mesh_index, mesh) in scene.meshes.iter().enumerate() {
-            let base = vertices.len() as u32;
-            mesh_first_vertex.push(base);
-            vertices.extend(mesh.ws_positions.iter().zip(&mesh.ws_normals).map(|(p, n)| GpuVertex {
+            mesh_first_vertex.push(vertices.len() as u32);
+            let texture = scene.materials[mesh.material].base_color_texture.as_ref();
+            let uvs = texture.and_then(|t| if t.tex_coord == 0 { mesh.uvs.as_ref() } else { mesh.lightmap_uvs.as_ref() });
+            vertices.extend(mesh.ws_positions.iter().zip(&mesh.ws_normals).enumerate().map(|(v, (p, n))| GpuVertex {
                 ws_position: p.to_array(),
                 ws_normal: n.to_array(),
                 material: mesh.material as u32,
                 mesh: mesh_index as u32,
+                uv: match (texture, uvs) {
+                    (Some(t), Some(uvs)) => t.transform.transform_point2(uvs[v]).to_array(),
+                    _ => [0.0; 2],
+                },
             }));
-            let double_sided = scene.materials[mesh.material].double_sided;
-            let out = if double_sided { &mut double } else { &mut single };
-            let start = out.len() as u32;
-            out.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| base + i)));
-            let bits = |i: u32| mesh.ws_normals[i as usize].to_array().map(f32::to_bits);
-            let flat = mesh.triangles.iter().all(|t| bits(t[0]) == bits(t[1]) && bits(t[1]) == bits(t[2]));
-            ranges.push((double_sided, flat, start, out.len() as u32));
         }
-        let single_len = single.len() as u32;
-        let double_len = double.len() as u32;
-        single.extend(double);
-        let mesh_indices = ranges
-            .into_iter()
-            .map(|(double_sided, flat, start, end)| {
-                let offset = if double_sided { single_len } else { 0 };
-                MeshDraw { indices: start + offset..end + offset, double_sided, flat }
-            })
-            .collect();
-
-        let materials: Vec<GpuMaterial> = scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterial { base_color: m.base_color.to_array(), double_sided: m.double_sided as u32, emission: m.emission.to_array(), _pad: 0 })
-            .collect();
+        let mut order: Vec<usize> = (0..scene.meshes.len()).collect();
+        let key = |m: usize| {
+            let material = &scene.materials[scene.meshes[m].material];
+            (coverage[scene.meshes[m].material] as u8, material.double_sided, material.base_color_texture.is_some(), scene.meshes[m].material)
+        };
+        order.sort_by_key(|&m| key(m));
+        let mut indices = Vec::new();
+        let mut mesh_indices = vec![None; scene.meshes.len()];
+        for m in order {
+            let mesh = &scene.meshes[m];
+            let base = mesh_first_vertex[m];
+            let start = indices.len() as u32;
+            indices.extend(mesh.triangles.iter().flat_map(|t| t.map(|i| base + i)));
+            let bits = |i: u32| mesh.ws_normals[i as usize].to_array().map(f32::to_bits);
+            let material = &scene.materials[mesh.material];
+            mesh_indices[m] = Some(MeshDraw {
+                indices: start..indices.len() as u32,
+                double_sided: material.double_sided,
+                flat: mesh.triangles.iter().all(|t| bits(t[0]) == bits(t[1]) && bits(t[1]) == bits(t[2])),
+                coverage: coverage[mesh.material],
+                textured: material.base_color_texture.is_some(),
+                material: mesh.material as u32,
+            });
+        }
+        let mesh_indices = mesh_indices.into_iter().map(|d| d.expect("every mesh laid out")).collect();
+        let materials: Vec<GpuMaterial> = scene.materials.iter().map(GpuMaterial::to_gpu).collect();
 
         let (lights, emitter_vertices, gpu_lights) = upload_lights(gpu, scene);
         GpuScene {
             // Also storage: the G-buffer's terminator offset reads each fragment's triangle.
             vertices: buffer(gpu, "vertices", &vertices, wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE),
-            indices: buffer(gpu, "indices", &single, wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE),
-            single_sided: 0..single_len,
-            double_sided: single_len..single_len + double_len,
+            indices: buffer(gpu, "indices", &indices, wgpu::BufferUsages::INDEX | wgpu::BufferUsages::STORAGE),
             mesh_indices,
             mesh_first_vertex,
             materials: buffer(gpu, "materials", &materials, wgpu::BufferUsages::STORAGE),
+            textures: MaterialTextures::upload(gpu, scene),
             lights,
             emitter_vertices,
             gpu_lights,
@@ -241,11 +276,10 @@ impl GpuScene {
         GpuScene {
             vertices: self.vertices.clone(),
             indices: self.indices.clone(),
-            single_sided: self.single_sided.clone(),
-            double_sided: self.double_sided.clone(),
             mesh_indices: self.mesh_indices.clone(),
             mesh_first_vertex: self.mesh_first_vertex.clone(),
             materials: self.materials.clone(),
+            textures: self.textures.clone(),
             lights,
             emitter_vertices,
             gpu_lights,
@@ -276,34 +310,12 @@ fn buffer<T: Pod>(gpu: &GpuContext, label: &str, data: &[T], usage: wgpu::Buffer
 }
 
 impl GpuScene {
-    /// Draws every mesh of the bound vertex and index buffers as the G-buffer does: single-sided
-    /// meshes with `culled` (back faces culled), double-sided ones with `unculled`. Each draw's
-    /// one instance is its first triangle's index, so that a shader adding
-    /// `@builtin(primitive_index)` to `@builtin(instance_index)` names the triangle.
-    pub fn draw_culled_and_unculled(&self, pass: &mut wgpu::RenderPass<'_>, culled: &wgpu::RenderPipeline, unculled: &wgpu::RenderPipeline) {
-        for (pipeline, range) in [(culled, &self.single_sided), (unculled, &self.double_sided)] {
-            if !range.is_empty() {
-                let first_triangle = range.start / 3;
-                pass.set_pipeline(pipeline);
-                pass.draw_indexed(range.clone(), 0, first_triangle..first_triangle + 1);
-            }
-        }
-    }
-
-    /// The G-buffer's draws with the terminator offset: per run of consecutive meshes alike in
-    /// sidedness and flatness, its index range, whether it is double-sided and whether it is
-    /// flat (each draw's instance is again its first triangle).
-    pub fn terminator_draws(&self) -> Vec<MeshDraw> {
-        let mut draws: Vec<MeshDraw> = Vec::new();
-        for mesh in &self.mesh_indices {
-            match draws.last_mut() {
-                Some(last) if last.double_sided == mesh.double_sided && last.flat == mesh.flat && last.indices.end == mesh.indices.start => {
-                    last.indices.end = mesh.indices.end;
-                }
-                _ => draws.push(mesh.clone()),
-            }
-        }
-        draws.retain(|d| !d.indices.is_empty());
+    /// The meshes the camera sees as surfaces (opaque and cut-out ones, not translucent or
+    /// invisible ones), in index-buffer order, empty ones left out.
+    pub fn surface_meshes(&self) -> Vec<&MeshDraw> {
+        let mut draws: Vec<&MeshDraw> =
+            self.mesh_indices.iter().filter(|d| matches!(d.coverage, Coverage::Opaque | Coverage::Cutout) && !d.indices.is_empty()).collect();
+        draws.sort_by_key(|d| d.indices.start);
         draws
     }
 }
