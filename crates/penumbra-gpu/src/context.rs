@@ -8,7 +8,8 @@ const WANTED_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
     .union(wgpu::Features::DEPTH_CLIP_CONTROL)
     .union(wgpu::Features::FLOAT32_FILTERABLE)
     .union(wgpu::Features::DEPTH32FLOAT_STENCIL8)
-    .union(wgpu::Features::PRIMITIVE_INDEX);
+    .union(wgpu::Features::PRIMITIVE_INDEX)
+    .union(wgpu::Features::FLOAT32_BLENDABLE);
 
 /// The adapter, device and queue, plus what the frame needs to know about them.
 pub struct GpuContext {

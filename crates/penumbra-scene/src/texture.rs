@@ -104,8 +104,8 @@ impl Default for Sampler {
     }
 }
 
-/// `i` wrapped into `0..n` by `wrap`.
-fn wrap_index(i: i64, n: u32, wrap: Wrap) -> u32 {
+/// `i` wrapped into `0..n` by `wrap`: which texel a lookup reads at texel column or row `i`.
+pub fn wrap_index(i: i64, n: u32, wrap: Wrap) -> u32 {
     let n = n as i64;
     (match wrap {
         Wrap::Repeat => i.rem_euclid(n),

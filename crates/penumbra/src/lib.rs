@@ -4,6 +4,7 @@
 //! so every technique can be compared with the CPU reference and with each other. See
 //! docs/ARCHITECTURE.md for the frame and how to add a technique.
 
+pub mod alpha_casters;
 pub mod area_subdivision;
 pub mod frame;
 pub mod gpu_scene;

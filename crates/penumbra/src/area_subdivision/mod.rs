@@ -6,23 +6,35 @@
 //! does and the shadow's edge is the true edge at any zoom. Area lights are taken as a point
 //! at their centre, as in shadow_volume: hard shadows.
 //!
+//! Materials ([`Casters`]): a cut-out casts the polygons of its solid texels
+//! (`crate::alpha_casters`, the polygons shadow_volume casts), so its shadow is as exact as an
+//! opaque one's; a translucent caster's shadow polygons are drawn with its transmittance and
+//! multiplied into S_l (blending), so overlapping translucent shadows multiply, the reference's
+//! answer for uniform alpha. A translucent texture whose alpha varies casts its mean
+//! transmittance, with a warning. Cut-out receivers need nothing: the G-buffer holds only their
+//! solid texels, and the polygons are drawn where it does.
+//!
 //! Cost: the subdivision is O(receivers × candidates): each receiver's candidates are the
 //! triangles whose bounds overlap the region between it and the light (a BVH query), so a
 //! small receiver far from everything costs a query; the frame is one pass per light drawing
 //! the shadowed triangles.
 
+mod export;
 mod subdivide;
 
+pub use export::shadow_scene;
 pub use subdivide::{Coverage, Receiver, Setup, Source, subdivide};
 
-use crate::frame::{SurfacePass, surface_pipeline};
+use crate::alpha_casters::{self, Abilities, Cast};
+use crate::frame::{SurfacePass, surface_pipeline, surface_pipeline_blended};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::{Error, cancel};
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
-use penumbra_trace::{PrimRef, ReferenceScene};
+use penumbra_trace::offset::RayOffset;
+use penumbra_trace::{Bvh, PrimRef};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -30,7 +42,7 @@ use std::time::Instant;
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "area_subdivision",
     description: "Exact object-space shadows as polygons (Atherton, Weiler & Greenberg 78): every triangle split into lit and shadowed polygons per light, once; area lights as a point at their centre",
-    params: &[],
+    params: &[crate::alpha_casters::CUTOUT_TRIANGLES],
     rules: &[],
     debug_aovs: &[DebugAov {
         name: "shadow_polygons",
@@ -38,10 +50,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     }],
     frame_inputs: &[],
     check_scene: crate::technique::any_scene,
-    applies: crate::technique::always_applies,
+    applies: |_, _, scene| crate::alpha_casters::has_cutouts(scene),
     baseline: false,
     shaders: || vec![("area_subdivision/polygons", source())],
-    construct: |_, setup| Ok(Box::new(AreaSubdivision::new(setup)?)),
+    construct: |params, setup| Ok(Box::new(AreaSubdivision::new(setup, params.int("cutout_triangles") as usize)?)),
 };
 
 
@@ -67,6 +79,15 @@ struct GpuPolygonVertex {
     receiver: u32,
 }
 
+/// A translucent shadow polygon's vertex: the same, and its caster's transmittance.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuTranslucentVertex {
+    ws_position: [f32; 3],
+    receiver: u32,
+    transmittance: f32,
+}
+
 /// What the subdivision of one light found, for logs, reports and the benchmark.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -78,6 +99,8 @@ pub struct Stats {
     pub polygons: usize,
     /// Triangles drawn per frame.
     pub shadow_triangles: usize,
+    /// Translucent shadow triangles drawn per frame (multiplied into S_l).
+    pub translucent_triangles: usize,
     /// Receivers whose polygons failed to build (drawn lit, named in a warning).
     pub failed: usize,
 }
@@ -102,15 +125,68 @@ pub fn closed_windings(scene: &penumbra_scene::Scene) -> Vec<i8> {
         .collect()
 }
 
+/// What casts shadows: every triangle whose material blocks light, cut-outs as the polygons of
+/// their solid texels (each a PrimRef of the triangle it lies on), in a BVH of their own; each
+/// mesh's transmittance and closed winding (`Setup`); and which meshes receive.
+pub struct Casters {
+    pub bvh: Bvh,
+    /// The reference's ray offsets, from the bounds of the whole scene as its BVH has them.
+    pub offset: RayOffset,
+    pub transmittance: Vec<f32>,
+    pub closed: Vec<i8>,
+    /// Per mesh: the G-buffer shows it (opaque and cut-out materials).
+    pub receives: Vec<bool>,
+    /// Wall-clock milliseconds the cut-outs' polygons took, when the scene has cut-outs.
+    pub cutout_ms: Option<f64>,
+}
+
+impl Casters {
+    /// `blending`: translucent shadows can be multiplied into S_l (else they cast opaque, with
+    /// a warning); `budget`: `cutout_triangles`.
+    pub fn new(scene: &penumbra_scene::Scene, blending: bool, budget: usize) -> Result<Casters, Error> {
+        let mut casts = alpha_casters::mesh_casts(scene, "area_subdivision", Abilities { textured_translucency: false, blending });
+        let start = Instant::now();
+        let solids = alpha_casters::cut_out(scene, "area_subdivision", &mut casts, budget);
+        let cutout_ms = solids.iter().any(Option::is_some).then(|| start.elapsed().as_secs_f64() * 1e3);
+        let (mut triangles, mut refs) = (Vec::new(), Vec::new());
+        let mut ws_max_abs = 0.0f32;
+        for (m, mesh) in scene.meshes.iter().enumerate() {
+            let finite = |v: &[Vec3; 3]| v.iter().all(|p| p.is_finite());
+            let corners = |positions: &[Vec3], t: &[u32; 3]| t.map(|i| positions[i as usize]);
+            mesh.triangles.iter().map(|t| corners(&mesh.ws_positions, t)).filter(finite).flatten().for_each(|p| ws_max_abs = ws_max_abs.max(p.abs().max_element()));
+            if casts[m] == Cast::Nothing {
+                continue;
+            }
+            let (positions, tris, sources): (&[Vec3], &[[u32; 3]], Option<&[u32]>) = match &solids[m] {
+                Some(solid) => (&solid.ws_positions, &solid.triangles, Some(&solid.source_triangles)),
+                None => (&mesh.ws_positions, &mesh.triangles, None),
+            };
+            for (k, t) in tris.iter().enumerate() {
+                let v = corners(positions, t);
+                if finite(&v) {
+                    triangles.push(v);
+                    refs.push(PrimRef { mesh: m as u32, triangle: sources.map_or(k as u32, |s| s[k]) });
+                }
+            }
+        }
+        let transmittance: Vec<f32> = casts.iter().map(|c| if let Cast::Translucent(t) = c { *t } else { 0.0 }).collect();
+        // A cut-out's polygons are an open sheet, and every face of a translucent mesh counts.
+        let closed = closed_windings(scene).into_iter().zip(&casts).map(|(w, c)| if *c == Cast::Opaque { w } else { 0 }).collect();
+        let receives = scene.meshes.iter().map(|m| matches!(scene.materials[m.material].coverage(&scene.images), penumbra_scene::Coverage::Opaque | penumbra_scene::Coverage::Cutout)).collect();
+        Ok(Casters { bvh: Bvh::from_triangles(triangles, refs)?, offset: RayOffset::new(ws_max_abs), transmittance, closed, receives, cutout_ms })
+    }
+}
+
 /// Every receiver of the scene under one light, in parallel, with a progress bar and Ctrl-C.
-/// A receiver whose booleans fail is lit, counted and named. `closed`: [`closed_windings`].
-pub fn subdivide_light(reference: &ReferenceScene<'_>, light: usize, closed: &[i8]) -> Result<(Vec<Receiver>, Stats), Error> {
-    let scene = reference.scene;
+/// A receiver whose booleans fail is lit, counted and named.
+pub fn subdivide_light(scene: &penumbra_scene::Scene, casters: &Casters, light: usize) -> Result<(Vec<Receiver>, Stats), Error> {
     let l = &scene.lights[light];
     let point = l.ws_hard_shadow_point(scene);
     let source = if point.w == 0.0 { Source::Directional(point.truncate().as_dvec3().normalize()) } else { Source::Point(point.truncate().as_dvec3()) };
-    let setup = Setup { bvh: &reference.bvh, offset: reference.offset(), source, skip_mesh: l.emitter_mesh().map(|m| m as u32), closed };
+    let skip_mesh = l.emitter_mesh().map(|m| m as u32);
+    let setup = Setup { bvh: &casters.bvh, offset: &casters.offset, source, skip_mesh, closed: &casters.closed, transmittance: &casters.transmittance };
     let receivers: Vec<(PrimRef, [Vec3; 3])> = (scene.meshes.iter().enumerate())
+        .filter(|(m, _)| casters.receives[*m])
         .flat_map(|(m, mesh)| {
             mesh.triangles.iter().enumerate().map(move |(t, tri)| (PrimRef { mesh: m as u32, triangle: t as u32 }, tri.map(|i| mesh.ws_positions[i as usize])))
         })
@@ -134,7 +210,7 @@ pub fn subdivide_light(reference: &ReferenceScene<'_>, light: usize, closed: &[i
             }
             Some(out.unwrap_or_else(|_| {
                 failures.lock().expect("no panics while held").push(prim);
-                Receiver { prim, triangle: tri.map(|v| v.as_dvec3()), ws_normal: DVec3::ZERO, coverage: Coverage::Lit }
+                Receiver { prim, triangle: tri.map(|v| v.as_dvec3()), ws_normal: DVec3::ZERO, coverage: Coverage::Lit, translucent: Vec::new() }
             }))
         })
         .collect();
@@ -151,6 +227,7 @@ pub fn subdivide_light(reference: &ReferenceScene<'_>, light: usize, closed: &[i
     }
     let mut stats = Stats { receivers: results.len(), failed: failed.len(), ..Default::default() };
     for r in &results {
+        stats.translucent_triangles += r.translucent.len();
         match &r.coverage {
             Coverage::Lit => stats.lit += 1,
             Coverage::Shadowed => {
@@ -174,24 +251,30 @@ struct LightPolygons {
     shadow_vertices: u32,
     outline: wgpu::Buffer,
     outline_vertices: u32,
+    translucent: wgpu::Buffer,
+    translucent_vertices: u32,
 }
 
 fn upload(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, receivers: &[Receiver], area_light: bool) -> LightPolygons {
     let mut gpu_receivers = Vec::new();
-    let mut shadow = Vec::new();
-    let mut outline = Vec::new();
+    let (mut shadow, mut outline, mut translucent) = (Vec::new(), Vec::new(), Vec::new());
     let vertex = |p: DVec3, receiver: u32| GpuPolygonVertex { ws_position: p.as_vec3().to_array(), receiver };
     for r in receivers {
         let (triangles, edges): (&[[DVec3; 3]], &[[DVec3; 2]]) = match &r.coverage {
-            Coverage::Lit => continue,
+            Coverage::Lit => (&[], &[]),
             Coverage::Shadowed => (std::slice::from_ref(&r.triangle), &[]),
             Coverage::Split { shadowed, outline, .. } => (shadowed, outline),
         };
+        if triangles.is_empty() && r.translucent.is_empty() {
+            continue;
+        }
         let id = gpu_receivers.len() as u32;
         let n = r.ws_normal;
         gpu_receivers.push(GpuReceiver { plane: [n.x as f32, n.y as f32, n.z as f32, -n.dot(r.triangle[0]) as f32], mesh: r.prim.mesh, area_light: area_light as u32, _pad: [0; 2] });
         shadow.extend(triangles.iter().flatten().map(|&p| vertex(p, id)));
         outline.extend(edges.iter().flatten().map(|&p| vertex(p, id)));
+        let translucent_vertex = |p: &DVec3, transmittance: f32| GpuTranslucentVertex { ws_position: p.as_vec3().to_array(), receiver: id, transmittance };
+        translucent.extend(r.translucent.iter().flat_map(|(t, f)| t.iter().map(move |p| translucent_vertex(p, *f))));
     }
     let usage = wgpu::BufferUsages::VERTEX;
     let receivers_buffer = penumbra_gpu::buffer_init(device, "area_subdivision: receivers", &gpu_receivers, wgpu::BufferUsages::STORAGE);
@@ -201,6 +284,26 @@ fn upload(device: &wgpu::Device, layout: &wgpu::BindGroupLayout, receivers: &[Re
         shadow: penumbra_gpu::buffer_init(device, "area_subdivision: shadow polygons", &shadow, usage),
         outline_vertices: outline.len() as u32,
         outline: penumbra_gpu::buffer_init(device, "area_subdivision: outlines", &outline, usage),
+        translucent_vertices: translucent.len() as u32,
+        translucent: penumbra_gpu::buffer_init(device, "area_subdivision: translucent shadow polygons", &translucent, usage),
+    }
+}
+
+/// What one pass draws of a light's polygons.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Layer {
+    Shadow,
+    Outline,
+    Translucent,
+}
+
+impl LightPolygons {
+    fn layer(&self, layer: Layer) -> (&wgpu::Buffer, u32) {
+        match layer {
+            Layer::Shadow => (&self.shadow, self.shadow_vertices),
+            Layer::Outline => (&self.outline, self.outline_vertices),
+            Layer::Translucent => (&self.translucent, self.translucent_vertices),
+        }
     }
 }
 
@@ -210,16 +313,20 @@ struct AreaSubdivision {
     shadow: wgpu::RenderPipeline,
     mark_triangles: wgpu::RenderPipeline,
     mark_lines: wgpu::RenderPipeline,
+    /// Translucent shadow polygons multiplied into S_l; only where a light has some.
+    translucent: Option<wgpu::RenderPipeline>,
     setup_ms: Vec<(String, f64)>,
 }
 
 impl AreaSubdivision {
-    fn new(setup: &FrameResources<'_>) -> Result<AreaSubdivision, Error> {
+    fn new(setup: &FrameResources<'_>, cutout_budget: usize) -> Result<AreaSubdivision, Error> {
         let device = &setup.gpu.device;
         let start = Instant::now();
-        let reference = ReferenceScene::new(setup.scene)?;
+        let casters = Casters::new(setup.scene, alpha_casters::can_multiply(setup.gpu), cutout_budget)?;
         let mut setup_ms = vec![("area_subdivision/bvh_build".to_string(), start.elapsed().as_secs_f64() * 1e3)];
-        let closed = closed_windings(setup.scene);
+        if let Some(ms) = casters.cutout_ms {
+            setup_ms.push(("area_subdivision/cutouts".to_string(), ms));
+        }
         let layout = layout::bind_group_layout(device, "area_subdivision group 2", &[layout::storage(0, SCREEN)]);
         let mut lights = Vec::new();
         for (l, light) in setup.scene.lights.iter().enumerate() {
@@ -227,17 +334,18 @@ impl AreaSubdivision {
                 log::warn!("area_subdivision: area light '{}' is taken as a point at its centre (hard shadows)", light.name);
             }
             let start = Instant::now();
-            let (receivers, stats) = subdivide_light(&reference, l, &closed)?;
+            let (receivers, stats) = subdivide_light(setup.scene, &casters, l)?;
             let ms = start.elapsed().as_secs_f64() * 1e3;
             log::info!(
-                "area_subdivision: light {l}: {} receivers ({} lit, {} shadowed, {} split into {} polygons, {} failed), {} shadow triangles, {ms:.0} ms",
+                "area_subdivision: light {l}: {} receivers ({} lit, {} shadowed, {} split into {} polygons, {} failed), {} shadow triangles, {} translucent, {ms:.0} ms",
                 stats.receivers,
                 stats.lit,
                 stats.shadowed,
                 stats.split,
                 stats.polygons,
                 stats.failed,
-                stats.shadow_triangles
+                stats.shadow_triangles,
+                stats.translucent_triangles
             );
             setup_ms.push((format!("area_subdivision/subdivide/light{l}"), ms));
             lights.push(upload(device, &layout, &receivers, light.emitter_mesh().is_some()));
@@ -249,42 +357,67 @@ impl AreaSubdivision {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &attributes,
         })];
+        let format = crate::frame::VISIBILITY_FORMAT;
         let pipeline = |label: &str, fragment: &str, topology: wgpu::PrimitiveTopology| {
-            let format = crate::frame::VISIBILITY_FORMAT;
             surface_pipeline(setup, &SurfacePass { label, module: &module, vertex: "vs_polygon", fragment, buffers: &buffers, topology, format, technique_layout: &layout })
         };
+        let translucent_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32, 2 => Float32];
+        let translucent_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuTranslucentVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &translucent_attributes,
+        })];
+        let translucent = lights.iter().any(|l| l.translucent_vertices > 0).then(|| {
+            let (label, topology) = ("area_subdivision translucent", wgpu::PrimitiveTopology::TriangleList);
+            let pass = SurfacePass { label, module: &module, vertex: "vs_translucent", fragment: "fs_translucent", buffers: &translucent_buffers, topology, format, technique_layout: &layout };
+            surface_pipeline_blended(setup, &pass, Some(alpha_casters::MULTIPLY))
+        });
         use wgpu::PrimitiveTopology::{LineList, TriangleList};
         Ok(AreaSubdivision {
             lights,
             shadow: pipeline("area_subdivision shadow", "fs_shadow", TriangleList),
             mark_triangles: pipeline("area_subdivision mark", "fs_mark", TriangleList),
             mark_lines: pipeline("area_subdivision outline", "fs_mark", LineList),
+            translucent,
             setup_ms,
         })
     }
 
-    /// One pass into `target` cleared to `clear`, drawing `buffer`'s `count` vertices.
-    fn draw(&self, encoder: &mut wgpu::CommandEncoder, frame: &FrameResources<'_>, target: &wgpu::TextureView, clear: wgpu::Color, pipeline: &wgpu::RenderPipeline, light: &LightPolygons, lines: bool, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
+    /// One pass into `target` cleared to `clear`, drawing each of `layers` of `light` with its pipeline.
+    fn draw(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameResources<'_>,
+        target: &wgpu::TextureView,
+        clear: wgpu::Color,
+        light: &LightPolygons,
+        layers: &[(&wgpu::RenderPipeline, Layer)],
+        stamps: Option<penumbra_gpu::PassTimestamps<'_>>,
+    ) {
         let mut pass = penumbra_gpu::color_pass(encoder, "area_subdivision", target, clear, stamps);
-        let (buffer, count) = if lines { (&light.outline, light.outline_vertices) } else { (&light.shadow, light.shadow_vertices) };
-        if count == 0 {
-            return;
-        }
-        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &frame.bindings.frame_group, &[]);
         pass.set_bind_group(2, &light.group, &[]);
-        pass.set_vertex_buffer(0, buffer.slice(..));
-        pass.draw(0..count, 0..1);
+        for &(pipeline, layer) in layers {
+            let (buffer, count) = light.layer(layer);
+            if count > 0 {
+                pass.set_pipeline(pipeline);
+                pass.set_vertex_buffer(0, buffer.slice(..));
+                pass.draw(0..count, 0..1);
+            }
+        }
     }
 }
 
 impl Technique for AreaSubdivision {
+    /// S_l cleared to 1, the opaque shadow polygons at 0, then the translucent ones multiplied in.
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         let frame = ctx.frame;
         let target = &frame.targets.visibility_layers[light_index];
         let light = &self.lights[light_index];
+        let mut layers = vec![(&self.shadow, Layer::Shadow)];
+        layers.extend(self.translucent.as_ref().map(|t| (t, Layer::Translucent)));
         ctx.profiler.gpu_pass(frame.gpu, &format!("area_subdivision/polygons/light{light_index}"), |encoder, stamps| {
-            self.draw(encoder, &frame, target, wgpu::Color::WHITE, &self.shadow, light, false, stamps);
+            self.draw(encoder, &frame, target, wgpu::Color::WHITE, light, &layers, stamps);
         })?;
         Ok(())
     }
@@ -304,109 +437,13 @@ impl Technique for AreaSubdivision {
         let view = texture.create_view(&Default::default());
         let mut channels = Vec::new();
         for (l, light) in self.lights.iter().enumerate() {
-            for (channel, pipeline, lines) in [("outline", &self.mark_lines, true), ("shadowed", &self.mark_triangles, false)] {
+            for (channel, pipeline, layer) in [("outline", &self.mark_lines, Layer::Outline), ("shadowed", &self.mark_triangles, Layer::Shadow)] {
                 let mut encoder = gpu.device.create_command_encoder(&Default::default());
-                self.draw(&mut encoder, &frame, &view, wgpu::Color::BLACK, pipeline, light, lines, None);
+                self.draw(&mut encoder, &frame, &view, wgpu::Color::BLACK, light, &[(pipeline, layer)], None);
                 gpu.queue.submit([encoder.finish()]);
                 channels.push((format!("light{l}.{channel}"), penumbra_gpu::read_f32_layer(gpu, &texture, 0, 1)?));
             }
         }
         Ok(vec![DebugImage { name: "shadow_polygons", channels, size: None }])
     }
-}
-
-
-/// The scene with every mesh split by light `light`'s shadow (`penumbra scene export
-/// --shadows`): each mesh becomes `<name> lit` and `<name> shadowed` (empty parts left out; the
-/// shadowed part in a copy of its material at a quarter of the albedo, so any glTF viewer shows
-/// the exact shadow geometry), normals interpolated from the triangle each part lies on. An
-/// area light's emitter mesh stays whole, so the light keeps its mesh. CPU only.
-pub fn shadow_scene(scene: &penumbra_scene::Scene, light: usize) -> Result<penumbra_scene::Scene, Error> {
-    use penumbra_scene::{LightKind, Material, Mesh};
-    if light >= scene.lights.len() {
-        return Err(Error::Invalid(format!("light {light} of a scene with {} lights", scene.lights.len())));
-    }
-    let reference = ReferenceScene::new(scene)?;
-    let (receivers, stats) = subdivide_light(&reference, light, &closed_windings(scene))?;
-    log::info!("area_subdivision: {} receivers split into {} polygons ({} failed)", stats.split, stats.polygons, stats.failed);
-    // Per mesh, its lit and shadowed triangles (world positions with their normals).
-    let mut parts: Vec<[Vec<[(DVec3, DVec3); 3]>; 2]> = vec![[Vec::new(), Vec::new()]; scene.meshes.len()];
-    let mesh_extent: Vec<f32> = (scene.meshes.iter())
-        .map(|m| {
-            let (lo, hi) = m.ws_positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-            (hi - lo).length_squared()
-        })
-        .collect();
-    for r in &receivers {
-        let mesh = &scene.meshes[r.prim.mesh as usize];
-        let corners = mesh.triangles[r.prim.triangle as usize];
-        let normals = corners.map(|i| mesh.ws_normals[i as usize].as_dvec3());
-        let [a, b, c] = r.triangle;
-        let cross = (b - a).cross(c - a);
-        let normal_at = |p: DVec3| {
-            // Barycentrics of p in (a, b, c) from sub-triangle areas.
-            let area = cross.length_squared();
-            if area == 0.0 {
-                return normals[0];
-            }
-            let wb = (p - a).cross(c - a).dot(cross) / area;
-            let wc = (b - a).cross(p - a).dot(cross) / area;
-            (normals[0] * (1.0 - wb - wc) + normals[1] * wb + normals[2] * wc).normalize_or_zero()
-        };
-        let with_normals = |t: &[DVec3; 3]| t.map(|p| (p, normal_at(p)));
-        let (lit, shadowed): (Vec<[DVec3; 3]>, Vec<[DVec3; 3]>) = match &r.coverage {
-            Coverage::Lit => (vec![r.triangle], Vec::new()),
-            Coverage::Shadowed => (Vec::new(), vec![r.triangle]),
-            Coverage::Split { lit, shadowed, .. } => (lit.clone(), shadowed.clone()),
-        };
-        // Keep the receiver's winding, so the parts face where it faced.
-        let wind = |t: [DVec3; 3]| if (t[1] - t[0]).cross(t[2] - t[0]).dot(cross) < 0.0 { [t[0], t[2], t[1]] } else { t };
-        // The triangulation's slivers (collinear points it keeps) have next to no area: drop
-        // them as validation would (its threshold against the whole mesh's size).
-        let min_double_area = penumbra_scene::validate::DEGENERATE_AREA_FRACTION * mesh_extent[r.prim.mesh as usize];
-        let has_area = |t: &[DVec3; 3]| {
-            let [p, q, r] = t.map(|v| v.as_vec3());
-            (q - p).cross(r - p).length() > min_double_area
-        };
-        let (lit, shadowed): (Vec<_>, Vec<_>) = (lit.into_iter().filter(has_area).collect(), shadowed.into_iter().filter(has_area).collect());
-        let slot = &mut parts[r.prim.mesh as usize];
-        slot[0].extend(lit.into_iter().map(wind).map(|t| with_normals(&t)));
-        slot[1].extend(shadowed.into_iter().map(wind).map(|t| with_normals(&t)));
-    }
-    let emitters: Vec<usize> = scene.lights.iter().filter_map(|l| l.emitter_mesh()).collect();
-    let mut out = penumbra_scene::Scene { meshes: Vec::new(), materials: scene.materials.clone(), ..scene.clone() };
-    let mut shadowed_material = vec![None; scene.materials.len()];
-    let mut new_index = vec![0; scene.meshes.len()];
-    for (m, mesh) in scene.meshes.iter().enumerate() {
-        if emitters.contains(&m) {
-            new_index[m] = out.meshes.len();
-            out.meshes.push(mesh.clone());
-            continue;
-        }
-        for (part, triangles) in parts[m].iter().enumerate() {
-            if triangles.is_empty() {
-                continue;
-            }
-            let material = if part == 0 {
-                mesh.material
-            } else {
-                *shadowed_material[mesh.material].get_or_insert_with(|| {
-                    let base = &scene.materials[mesh.material];
-                    out.materials.push(Material { name: format!("{} (shadowed)", base.name), base_color: base.base_color * 0.25, ..base.clone() });
-                    out.materials.len() - 1
-                })
-            };
-            let ws_positions = triangles.iter().flatten().map(|(p, _)| p.as_vec3()).collect();
-            let ws_normals = triangles.iter().flatten().map(|(_, n)| n.as_vec3()).collect();
-            let indices = (0..triangles.len() as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
-            let name = format!("{} {}", mesh.name, if part == 0 { "lit" } else { "shadowed" });
-            out.meshes.push(Mesh { name, ws_positions, ws_normals, uvs: None, lightmap_uvs: None, triangles: indices, material });
-        }
-    }
-    for l in &mut out.lights {
-        if let LightKind::Area(area) = &mut l.kind {
-            area.mesh = new_index[area.mesh];
-        }
-    }
-    Ok(penumbra_scene::validate::validate(out)?)
 }

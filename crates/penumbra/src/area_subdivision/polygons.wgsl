@@ -27,10 +27,22 @@ fn vs_polygon(@location(0) ws_position: vec3<f32>, @location(1) receiver: u32) -
     return PolygonVertex(camera_clip(vec4<f32>(ws_position, 1.0)), receiver);
 }
 
-fn on_receiver(v: PolygonVertex) -> bool {
-    let pixel = vec2<u32>(v.clip.xy);
+// A translucent shadow polygon's vertex: its caster lets `transmittance` through.
+struct TranslucentVertex {
+    @builtin(position) @invariant clip: vec4<f32>,
+    @location(0) @interpolate(flat) receiver: u32,
+    @location(1) @interpolate(flat) transmittance: f32,
+};
+
+@vertex
+fn vs_translucent(@location(0) ws_position: vec3<f32>, @location(1) receiver: u32, @location(2) transmittance: f32) -> TranslucentVertex {
+    return TranslucentVertex(camera_clip(vec4<f32>(ws_position, 1.0)), receiver, transmittance);
+}
+
+fn on_receiver(clip: vec4<f32>, receiver: u32) -> bool {
+    let pixel = vec2<u32>(clip.xy);
     let surface = load_surface(pixel);
-    let r = receivers[v.receiver];
+    let r = receivers[receiver];
     if !surface_on_plane(surface, pixel, r.mesh, r.plane) {
         return false;
     }
@@ -47,16 +59,26 @@ fn on_receiver(v: PolygonVertex) -> bool {
 // S_l = 0 on the shadowed polygons (the pass clears S_l to 1).
 @fragment
 fn fs_shadow(v: PolygonVertex) -> @location(0) vec4<f32> {
-    if !on_receiver(v) {
+    if !on_receiver(v.clip, v.receiver) {
         discard;
     }
     return vec4<f32>(0.0);
 }
 
+// The factor a translucent shadow polygon multiplies S_l by (the pipeline's blend): one
+// polygon per caster triangle between the receiver and the light, so overlapping ones multiply.
+@fragment
+fn fs_translucent(v: TranslucentVertex) -> @location(0) vec4<f32> {
+    if !on_receiver(v.clip, v.receiver) {
+        discard;
+    }
+    return vec4<f32>(v.transmittance);
+}
+
 // 1 where a polygon or outline is drawn (the debug AOV's channels are cleared to 0).
 @fragment
 fn fs_mark(v: PolygonVertex) -> @location(0) vec4<f32> {
-    if !on_receiver(v) {
+    if !on_receiver(v.clip, v.receiver) {
         discard;
     }
     return vec4<f32>(1.0);

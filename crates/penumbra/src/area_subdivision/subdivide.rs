@@ -18,6 +18,10 @@
 //! 4. T minus the union of the shadow polygons is lit, T intersected with it is shadowed:
 //!    i_overlay's boolean operations (non-zero fill, so overlapping shadows union), and
 //!    i_triangle triangulates both for rendering.
+//! 5. A translucent candidate's shadow polygon is kept apart, with its transmittance: drawn
+//!    over T it multiplies S_l, so where several overlap their factors multiply, as the
+//!    reference's shadow ray multiplies the surfaces it crosses (a closed translucent mesh is
+//!    a candidate with every face, both of which a ray through it crosses).
 
 use glam::{DVec2, DVec3, Vec3};
 use i_overlay::core::fill_rule::FillRule;
@@ -54,7 +58,11 @@ pub struct Receiver {
     pub triangle: [DVec3; 3],
     /// Unit normal of T's plane on the light's side (the side the coverage is for).
     pub ws_normal: DVec3,
+    /// What the opaque casters leave lit.
     pub coverage: Coverage,
+    /// The translucent casters' shadows on T (empty where T is wholly shadowed): world-space
+    /// triangles, each with the fraction of light it lets through.
+    pub translucent: Vec<([DVec3; 3], f32)>,
 }
 
 /// What one receiver needs to know about the scene and the light.
@@ -66,8 +74,11 @@ pub struct Setup<'a> {
     pub skip_mesh: Option<u32>,
     /// Per mesh: +1 for a closed manifold wound outward, −1 wound inward, 0 for any other.
     /// A segment that a closed mesh blocks leaves it through a face turned toward the light,
-    /// so of a closed mesh only those faces are candidates: half the polygons to union.
+    /// so of a closed mesh only those faces are candidates: half the polygons to union. (0 for
+    /// a translucent mesh, whose every face a ray crosses counts.)
     pub closed: &'a [i8],
+    /// Per mesh: 0 for an opaque caster, else the fraction of light its surfaces let through.
+    pub transmittance: &'a [f32],
 }
 
 fn to_d(v: Vec3) -> DVec3 {
@@ -112,7 +123,7 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     let [a, b, c] = t;
     let cross = (b - a).cross(c - a);
     let mut n = cross.normalize_or_zero();
-    let receiver = |coverage, n| Receiver { prim, triangle: t, ws_normal: n, coverage };
+    let receiver = |coverage, n| Receiver { prim, triangle: t, ws_normal: n, coverage, translucent: Vec::new() };
     if n == DVec3::ZERO {
         return receiver(Coverage::Lit, n);
     }
@@ -198,6 +209,7 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     };
     let mut covered = false;
     let mut shadows: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut translucent: Vec<([DVec3; 3], f32)> = Vec::new();
     setup.bvh.for_each_where(keep, |other, verts| {
         use std::ops::ControlFlow::{Break, Continue};
         if other == prim || Some(other.mesh) == setup.skip_mesh {
@@ -240,6 +252,12 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
             return Continue(());
         }
         let ordered: Vec<[f64; 2]> = if area > 0.0 { projected.iter().map(|p| p.to_array()).collect() } else { projected.iter().rev().map(|p| p.to_array()).collect() };
+        let transmittance = setup.transmittance.get(other.mesh as usize).copied().unwrap_or(0.0);
+        if transmittance > 0.0 {
+            // Convex (a clipped triangle's projection): a fan.
+            translucent.extend((1..ordered.len() - 1).map(|k| ([ordered[0], ordered[k], ordered[k + 1]].map(from_2d), transmittance)));
+            return Continue(());
+        }
         if covers(&ordered) {
             covered = true;
             return Break(());
@@ -250,8 +268,9 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     if covered {
         return receiver(Coverage::Shadowed, n);
     }
+    let with_translucent = |r: Receiver| Receiver { translucent, ..r };
     if shadows.is_empty() {
-        return receiver(Coverage::Lit, n);
+        return with_translucent(receiver(Coverage::Lit, n));
     }
     let mut subject: Vec<[f64; 2]> = [a, b, c].iter().map(|&p| to_2d(p).to_array()).collect();
     if signed_area(&subject.iter().map(|p| DVec2::from_array(*p)).collect::<Vec<_>>()) < 0.0 {
@@ -269,7 +288,7 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
     let shadowed = subject.overlay(&lit, OverlayRule::Difference, FillRule::NonZero);
     let shadowed: Vec<_> = shadowed.into_iter().filter(|shape| shape_area(shape) > SLIVER * area_t).collect();
     if shadowed.is_empty() {
-        return receiver(Coverage::Lit, n);
+        return with_translucent(receiver(Coverage::Lit, n));
     }
     let triangles = |shapes: &Vec<Vec<Vec<[f64; 2]>>>| -> Vec<[DVec3; 3]> {
         let mut out = Vec::new();
@@ -287,7 +306,7 @@ pub fn subdivide(setup: &Setup<'_>, prim: PrimRef, tri: [Vec3; 3]) -> Receiver {
         .flat_map(|contour| (0..contour.len()).map(move |i| [from_2d(contour[i]), from_2d(contour[(i + 1) % contour.len()])]))
         .collect();
     let polygons = lit.len() + shadowed.len();
-    receiver(Coverage::Split { lit: triangles(&lit), shadowed: triangles(&shadowed), outline, polygons }, n)
+    with_translucent(receiver(Coverage::Split { lit: triangles(&lit), shadowed: triangles(&shadowed), outline, polygons }, n))
 }
 
 #[cfg(test)]
@@ -315,7 +334,7 @@ mod tests {
         let [o0, o1] = square(1.0, 0.5);
         let scene = bvh(vec![r0, r1, o0, o1]);
         let offset = RayOffset::new(2.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Directional(DVec3::Z), skip_mesh: None, closed: &[] };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Directional(DVec3::Z), skip_mesh: None, closed: &[], transmittance: &[] };
         let mut shadowed = 0.0;
         let mut lit = 0.0;
         for (i, tri) in [r0, r1].into_iter().enumerate() {
@@ -331,6 +350,28 @@ mod tests {
     }
 
     #[test]
+    fn a_translucent_occluder_leaves_its_polygons_with_its_transmittance_and_the_receiver_lit() {
+        let [r0, r1] = square(0.0, 0.0);
+        let [o0, o1] = square(1.0, 0.5);
+        let [p0, p1] = square(2.0, 0.25);
+        let scene = bvh(vec![r0, r1, o0, o1, p0, p1]);
+        let offset = RayOffset::new(3.0);
+        // Meshes 2, 3 let 0.5 through, meshes 4, 5 0.25.
+        let transmittance = [0.0, 0.0, 0.5, 0.5, 0.25, 0.25];
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Directional(DVec3::Z), skip_mesh: None, closed: &[], transmittance: &transmittance };
+        let mut by_factor = std::collections::BTreeMap::new();
+        for (i, tri) in [r0, r1].into_iter().enumerate() {
+            let r = subdivide(&setup, PrimRef { mesh: i as u32, triangle: 0 }, tri);
+            assert_eq!(r.coverage, Coverage::Lit, "receiver {i}: no opaque shadow");
+            for (t, factor) in &r.translucent {
+                *by_factor.entry((factor * 100.0) as u32).or_insert(0.0) += area(std::slice::from_ref(t));
+            }
+        }
+        // Each sheet's footprint on the unit square: 0.5 and 0.75 of it.
+        assert!((by_factor[&50] - 0.5).abs() < 1e-6 && (by_factor[&25] - 0.75).abs() < 1e-6, "{by_factor:?}");
+    }
+
+    #[test]
     fn a_point_light_magnifies_the_shadow_by_similar_triangles() {
         // Occluder square of side 0.2 at height 1 under a light at height 2: shadow side 0.4.
         let p = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
@@ -338,7 +379,7 @@ mod tests {
         let occluder = [[p(-0.1, -0.1, 1.0), p(0.1, -0.1, 1.0), p(0.1, 0.1, 1.0)], [p(-0.1, -0.1, 1.0), p(0.1, 0.1, 1.0), p(-0.1, 0.1, 1.0)]];
         let scene = bvh(vec![receiver, occluder[0], occluder[1]]);
         let offset = RayOffset::new(5.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(0.0, 0.0, 2.0)), skip_mesh: None, closed: &[] };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(0.0, 0.0, 2.0)), skip_mesh: None, closed: &[], transmittance: &[] };
         let Coverage::Split { shadowed, .. } = subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage else { panic!() };
         assert!((area(&shadowed) - 0.16).abs() < 1e-6, "{}", area(&shadowed));
         // Skipping the occluder's meshes (an emitter's own) lights everything.
@@ -359,10 +400,10 @@ mod tests {
         let light = Source::Point(DVec3::new(2.0, 0.25, 1.0));
         let offset = RayOffset::new(2.0);
         let quiet = bvh(vec![receiver, coplanar, touching]);
-        let setup = Setup { bvh: &quiet, offset: &offset, source: light, skip_mesh: None, closed: &[] };
+        let setup = Setup { bvh: &quiet, offset: &offset, source: light, skip_mesh: None, closed: &[], transmittance: &[] };
         assert_eq!(subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage, Coverage::Lit);
         let walled = bvh(vec![receiver, wall]);
-        let setup = Setup { bvh: &walled, offset: &offset, source: light, skip_mesh: None, closed: &[] };
+        let setup = Setup { bvh: &walled, offset: &offset, source: light, skip_mesh: None, closed: &[], transmittance: &[] };
         let Coverage::Split { shadowed, lit, .. } = subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage else { panic!() };
         // Everything beyond the wall (x < 0.5) from the light at x = 2 is in its shadow where the
         // wall is tall enough; the part x > 0.5, between the wall and the light, is lit.
@@ -380,7 +421,7 @@ mod tests {
         let receiver = [p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0), p(0.0, 1.0, 0.0)];
         let scene = bvh(vec![receiver]);
         let offset = RayOffset::new(2.0);
-        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(3.0, 3.0, 0.0)), skip_mesh: None, closed: &[] };
+        let setup = Setup { bvh: &scene, offset: &offset, source: Source::Point(DVec3::new(3.0, 3.0, 0.0)), skip_mesh: None, closed: &[], transmittance: &[] };
         assert_eq!(subdivide(&setup, PrimRef { mesh: 0, triangle: 0 }, receiver).coverage, Coverage::Lit);
     }
 }

@@ -18,9 +18,19 @@ struct Material {
 @group(3) @binding(0) var material_texture: texture_2d<f32>;
 @group(3) @binding(1) var material_sampler: sampler;
 
-// Whether a cut-out is there at `uv`: its alpha read at level 0 through the material's sampler
-// (its magnification filter), the rule of the CPU lookup (penumbra_scene::texture) that every
-// shadow ray follows, so the camera and the lights see the same holes.
+// A surface's alpha at `uv`: the texture's read at level 0 through the material's sampler (its
+// magnification filter), the rule of the CPU lookup (penumbra_scene::texture) that every shadow
+// ray follows, times the factor.
+fn material_alpha(material: Material, uv: vec2<f32>) -> f32 {
+    return material.alpha * textureSampleLevel(material_texture, material_sampler, uv, 0.0).a;
+}
+
+// Whether a cut-out is there at `uv`, so the camera and the lights see the same holes.
 fn cutout_covers(material: Material, uv: vec2<f32>) -> bool {
-    return material.alpha * textureSampleLevel(material_texture, material_sampler, uv, 0.0).a >= material.alpha_cutoff;
+    return material_alpha(material, uv) >= material.alpha_cutoff;
+}
+
+// The fraction of light a translucent surface lets through at `uv`: 1 − alpha.
+fn translucent_transmittance(material: Material, uv: vec2<f32>) -> f32 {
+    return clamp(1.0 - material_alpha(material, uv), 0.0, 1.0);
 }

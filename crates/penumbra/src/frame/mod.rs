@@ -18,6 +18,7 @@ mod targets;
 
 pub use camera::{View, image_size};
 pub use images::{CpuGbuffer, FrameImages};
+pub use gbuffer::VERTEX_ATTRIBUTES;
 pub use light_set::LightSet;
 pub use penumbra_scene::terminator::Terminator;
 pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets, LightBinding};
@@ -89,14 +90,26 @@ pub fn visibility_pipeline(
     technique_layout: Option<&wgpu::BindGroupLayout>,
     constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
+    visibility_pipeline_blended(setup, label, source, fragment, technique_layout, constants, None)
+}
+
+/// [`visibility_pipeline`] blending its output into S_l by `blend` (a translucent shadow's
+/// factor multiplied in).
+pub fn visibility_pipeline_blended(
+    setup: &FrameResources<'_>,
+    label: &str,
+    source: &str,
+    fragment: &str,
+    technique_layout: Option<&wgpu::BindGroupLayout>,
+    constants: &[(&str, f64)],
+    blend: Option<wgpu::BlendState>,
+) -> wgpu::RenderPipeline {
     let module = penumbra_gpu::shader_module(&setup.gpu.device, label, &setup.bindings.light_source(source));
     let groups = [Some(&setup.bindings.frame_layout), Some(&setup.bindings.light_layout), technique_layout];
     let groups = if technique_layout.is_some() { &groups[..] } else { &groups[..2] };
     let constants: Vec<(&str, f64)> = constants.iter().copied().chain([light_kinds(setup.scene)]).collect();
-    penumbra_gpu::fullscreen_pipeline(
-        &setup.gpu.device,
-        &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups, targets: &[Some(VISIBILITY_FORMAT.into())], constants: &constants },
-    )
+    let targets = [Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend, write_mask: wgpu::ColorWrites::ALL })];
+    penumbra_gpu::fullscreen_pipeline(&setup.gpu.device, &penumbra_gpu::Fullscreen { label, module: &module, fragment, groups, targets: &targets, constants: &constants })
 }
 
 /// A pass that draws a technique's own triangles (or lines) onto the frame's surfaces: its
@@ -116,9 +129,15 @@ pub struct SurfacePass<'a> {
 }
 
 pub fn surface_pipeline(setup: &FrameResources<'_>, pass: &SurfacePass<'_>) -> wgpu::RenderPipeline {
+    surface_pipeline_blended(setup, pass, None)
+}
+
+/// [`surface_pipeline`] blending its output into the target by `blend` (area_subdivision's
+/// translucent shadow polygons multiplied into S_l).
+pub fn surface_pipeline_blended(setup: &FrameResources<'_>, pass: &SurfacePass<'_>, blend: Option<wgpu::BlendState>) -> wgpu::RenderPipeline {
     let device = &setup.gpu.device;
     let layout = pipeline_layout(device, pass.label, &[Some(&setup.bindings.frame_layout), None, Some(pass.technique_layout)]);
-    let targets = [Some(wgpu::ColorTargetState { format: pass.format, blend: None, write_mask: wgpu::ColorWrites::ALL })];
+    let targets = [Some(wgpu::ColorTargetState { format: pass.format, blend, write_mask: wgpu::ColorWrites::ALL })];
     // Its module is a screen-space one, so it takes the scene's LIGHT_KINDS like every other.
     let constants = [light_kinds(setup.scene)];
     let options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };

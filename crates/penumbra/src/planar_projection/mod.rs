@@ -18,6 +18,14 @@
 //! comparison with the reference counts those pixels as false-lit. (A mesh's own planar faces
 //! do receive the shadow of the rest of it.) Area lights are treated as a point light at their
 //! centre: hard shadows.
+//!
+//! Materials: a projected cut-out is alpha-tested per fragment (its texture at the occluder
+//! point that lands on the pixel, the CPU lookup's level-0 rule), so its shadow has its holes;
+//! a translucent occluder multiplies S_l by its transmittance (1 − alpha, its texture read per
+//! fragment when it has one) and leaves the stencil for the next, so overlapping translucent
+//! shadows multiply and an opaque one still writes 0 (needs FLOAT32_BLENDABLE; without it a
+//! warning and an opaque shadow). A pane behind a receiver, as seen from the light, casts
+//! nothing on it: that is an anti-shadow, discarded like any other.
 
 mod pipelines;
 pub mod plan;
@@ -25,12 +33,13 @@ pub mod receivers;
 pub mod shadow_matrix;
 
 use crate::Error;
+use crate::alpha_casters::{self, Abilities, Cast};
 use crate::frame::technique_pipeline_layout;
 use crate::params::{ParamDesc, ParamKind, Params};
 use crate::technique::{FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
 use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
-use pipelines::Pipelines;
+use pipelines::{PipelineSetup, Pipelines};
 use plan::ReceiverDraw;
 use receivers::{ReceiverSettings, Selection};
 use std::ops::Range;
@@ -69,7 +78,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
 };
 
 fn source() -> String {
-    crate::shaders::screen_space_source(include_str!("planar_projection.wgsl"))
+    crate::shaders::screen_space_source(&[crate::shaders::MATERIAL, include_str!("planar_projection.wgsl")].join("\n"))
 }
 
 struct PlanarProjection<'a> {
@@ -107,14 +116,27 @@ impl<'a> PlanarProjection<'a> {
         };
         let found = receivers::find_receivers(scene, &Selection::parse(params.text("receivers")), &settings).map_err(Error::Invalid)?;
         let (indices, ranges) = receiver_indices(scene, &setup.gpu_scene.mesh_first_vertex, &found);
-        let plan = plan::plan(scene, setup.gpu_scene, setup.view, &found, &ranges);
+        let abilities = Abilities { textured_translucency: true, blending: alpha_casters::can_multiply(setup.gpu) };
+        let casts = alpha_casters::mesh_casts(scene, "planar_projection", abilities);
+        let plan = plan::plan(scene, setup.gpu_scene, setup.view, &found, &ranges, &casts);
         log::info!("planar_projection: {} receivers, {} (light, receiver) projections", found.len(), plan.projections.len());
 
-        let layout = layout::bind_group_layout(device, "planar_projection group 2", &[layout::storage(0, ALL_STAGES)]);
+        // The projections, the scene's materials (a cut-out's cutoff) and each mesh's
+        // transmittance (a uniformly translucent one's).
+        let entries = [layout::storage(0, ALL_STAGES), layout::storage(1, ALL_STAGES), layout::storage(2, ALL_STAGES)];
+        let layout = layout::bind_group_layout(device, "planar_projection group 2", &entries);
         let projections = penumbra_gpu::buffer_init(device, "planar_projection projections", &plan.projections, wgpu::BufferUsages::STORAGE);
-        let group = layout::bind_group(device, "planar_projection group 2", &layout, &[projections.as_entire_binding()]);
+        let transmittances: Vec<f32> = casts.iter().map(|c| if let Cast::Translucent(t) = c { *t } else { 0.0 }).collect();
+        let transmittances = penumbra_gpu::buffer_init(device, "planar_projection transmittances", &transmittances, wgpu::BufferUsages::STORAGE);
+        let resources = [projections.as_entire_binding(), setup.gpu_scene.materials.as_entire_binding(), transmittances.as_entire_binding()];
+        let group = layout::bind_group(device, "planar_projection group 2", &layout, &resources);
         let pipeline_layout = technique_pipeline_layout(setup, "planar_projection", &layout);
-        let pipelines = Pipelines::new(device, &setup.bindings.light_source(&source()), &pipeline_layout, setup.camera_depth_stencil()?.format);
+        let b = setup.bindings;
+        let groups = [Some(&b.frame_layout), Some(&b.light_layout), Some(&layout), Some(&setup.gpu_scene.textures.layout)];
+        let textured_layout = layout::pipeline_layout(device, "planar_projection textured", &groups);
+        let source = setup.bindings.light_source(&source());
+        let depth_format = setup.camera_depth_stencil()?.format;
+        let pipelines = Pipelines::new(device, &PipelineSetup { source: &source, layout: &pipeline_layout, textured_layout: &textured_layout, depth_format, casts: &casts });
         Ok(PlanarProjection {
             gpu_scene: setup.gpu_scene,
             pipelines,
@@ -133,11 +155,22 @@ impl<'a> PlanarProjection<'a> {
             pass.draw_indexed(draw.receiver_indices.clone(), 0, 0..1);
         }
         pass.set_index_buffer(self.gpu_scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.set_pipeline(&self.pipelines.project);
+        let (mut pipeline_now, mut material_now): (Option<&wgpu::RenderPipeline>, Option<u32>) = (None, None);
         for draw in batch {
             pass.set_stencil_reference(draw.stencil);
             for occluder in &draw.occluders {
-                pass.draw_indexed(occluder.clone(), 0, draw.projection..draw.projection + 1);
+                let Some(pipeline) = self.pipelines.project(occluder.cast) else { continue };
+                if pipeline_now.is_none_or(|p| !std::ptr::eq(p, pipeline)) {
+                    pass.set_pipeline(pipeline);
+                    pipeline_now = Some(pipeline);
+                }
+                // Every projection's layout has the material's texture (a cut-out's, a
+                // translucent one's; any other ignores it).
+                if material_now != Some(occluder.material) {
+                    pass.set_bind_group(3, &self.gpu_scene.textures.groups[occluder.material as usize], &[]);
+                    material_now = Some(occluder.material);
+                }
+                pass.draw_indexed(occluder.indices.clone(), 0, draw.projection..draw.projection + 1);
             }
         }
     }

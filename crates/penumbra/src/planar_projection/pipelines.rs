@@ -1,7 +1,9 @@
 //! The render pipelines of `planar_projection`: receiver marking, the stencil reset between
-//! batches and the projected occluders, all against the frame's camera depth-stencil.
+//! batches and the projected occluders (one pipeline per kind of caster the scene has), all
+//! against the frame's camera depth-stencil.
 
-use crate::frame::VISIBILITY_FORMAT;
+use crate::alpha_casters::{Cast, MULTIPLY};
+use crate::frame::{VERTEX_ATTRIBUTES, VISIBILITY_FORMAT};
 use crate::gpu_scene::GpuVertex;
 use penumbra_gpu::wgpu;
 
@@ -15,10 +17,37 @@ pub struct Pipelines {
     pub mark: [wgpu::RenderPipeline; 2],
     /// Stencil = 0 everywhere, before the next batch of receiver ids.
     pub stencil_reset: wgpu::RenderPipeline,
-    /// Occluders through the shadow matrix: S_l = 0 where the stencil holds the receiver's id,
-    /// and the stencil then zeroed so every pixel is written once however many projected
-    /// triangles overlap it (the front and back of every closed occluder do).
-    pub project: wgpu::RenderPipeline,
+    /// Occluders through the shadow matrix, by [`Kind`]. Opaque ones (and a cut-out's solid
+    /// texels, alpha-tested): S_l = 0 where the stencil holds the receiver's id, and the stencil
+    /// then zeroed so every pixel is written once however many projected triangles overlap it
+    /// (the front and back of every closed occluder do). Translucent ones multiply S_l by their
+    /// transmittance and keep the stencil, so each of their surfaces between the receiver and
+    /// the light multiplies once, as the reference's shadow ray does (an opaque one still
+    /// zeroes it, before or after). Only the kinds the scene has are built.
+    project: [Option<wgpu::RenderPipeline>; 4],
+}
+
+/// The projection pipeline a caster takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Opaque,
+    Cutout,
+    Translucent,
+    TexturedTranslucent,
+}
+
+impl Kind {
+    const ALL: [Kind; 4] = [Kind::Opaque, Kind::Cutout, Kind::Translucent, Kind::TexturedTranslucent];
+
+    fn of(cast: Cast) -> Option<Kind> {
+        match cast {
+            Cast::Nothing => None,
+            Cast::Opaque => Some(Kind::Opaque),
+            Cast::Cutout => Some(Kind::Cutout),
+            Cast::Translucent(_) => Some(Kind::Translucent),
+            Cast::TexturedTranslucent => Some(Kind::TexturedTranslucent),
+        }
+    }
 }
 
 struct Stencil {
@@ -49,16 +78,49 @@ struct Stage<'a> {
     color_writes: wgpu::ColorWrites,
     cull_mode: Option<wgpu::Face>,
     depth_stencil: wgpu::DepthStencilState,
+    /// The fragment's overrides (CUTOUT, TRANSLUCENT, TEXTURED) and the output's blend.
+    constants: &'a [(&'a str, f64)],
+    blend: Option<wgpu::BlendState>,
+}
+
+/// What the pipelines are built with: `layout` groups 0 (frame), 1 (light) and 2 (the
+/// projections), `textured_layout` those and 3 (the material's texture), which every projection
+/// has, since its shader names the texture whichever kind its overrides fold to;
+/// `depth_format` the camera depth-stencil's; `casts` what the occluders cast.
+pub struct PipelineSetup<'a> {
+    pub source: &'a str,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub textured_layout: &'a wgpu::PipelineLayout,
+    pub depth_format: wgpu::TextureFormat,
+    pub casts: &'a [Cast],
 }
 
 impl Pipelines {
-    /// `layout`: groups 0 (frame), 1 (light) and 2 (the projections); `depth_format` the
-    /// camera depth-stencil's.
-    pub fn new(device: &wgpu::Device, source: &str, layout: &wgpu::PipelineLayout, depth_format: wgpu::TextureFormat) -> Pipelines {
-        let module = penumbra_gpu::shader_module(device, "planar_projection", source);
+    pub fn new(device: &wgpu::Device, setup: &PipelineSetup<'_>) -> Pipelines {
+        let (layout, depth_format) = (setup.layout, setup.depth_format);
+        let module = penumbra_gpu::shader_module(device, "planar_projection", setup.source);
         let no_bias = wgpu::DepthBiasState::default();
         use wgpu::{ColorWrites as W, CompareFunction as C, StencilOperation as S};
-        let build = |label: &str, vs, fs, color_writes, cull_mode, depth_stencil| pipeline(device, &module, layout, label, Stage { vs, fs, color_writes, cull_mode, depth_stencil });
+        let build = |label: &str, vs, fs, color_writes, cull_mode, depth_stencil| {
+            pipeline(device, &module, layout, label, Stage { vs, fs, color_writes, cull_mode, depth_stencil, constants: &[], blend: None })
+        };
+        let project = |kind: Kind| {
+            let translucent = matches!(kind, Kind::Translucent | Kind::TexturedTranslucent);
+            let flag = |on: bool| on as u32 as f64;
+            let constants = [("CUTOUT", flag(kind == Kind::Cutout)), ("TRANSLUCENT", flag(translucent)), ("TEXTURED", flag(kind == Kind::TexturedTranslucent))];
+            let stencil = stencil_op(C::Equal, if translucent { S::Keep } else { S::Zero });
+            let stage = Stage {
+                vs: "vs_project",
+                fs: "fs_project",
+                color_writes: W::ALL,
+                cull_mode: None,
+                depth_stencil: depth_stencil(depth_format, C::GreaterEqual, stencil, SHADOW_DEPTH_BIAS),
+                constants: &constants,
+                blend: translucent.then_some(MULTIPLY),
+            };
+            pipeline(device, &module, setup.textured_layout, "planar_projection project", stage)
+        };
+        let present = |kind: Kind| setup.casts.iter().any(|&c| Kind::of(c) == Some(kind));
         let culled = Some(wgpu::Face::Back);
         let mark_state = || depth_stencil(depth_format, C::Equal, stencil_op(C::Always, S::Replace), no_bias);
         // The marking and the stencil reset share the S_l pass but write no colour.
@@ -76,36 +138,33 @@ impl Pipelines {
                 None,
                 depth_stencil(depth_format, C::Always, stencil_op(C::Always, S::Zero), no_bias),
             ),
-            project: build(
-                "planar_projection project",
-                "vs_project",
-                "fs_project",
-                W::ALL,
-                None,
-                depth_stencil(depth_format, C::GreaterEqual, stencil_op(C::Equal, S::Zero), SHADOW_DEPTH_BIAS),
-            ),
+            project: Kind::ALL.map(|kind| present(kind).then(|| project(kind))),
         }
+    }
+
+    /// The projection pipeline of an occluder casting `cast`.
+    pub fn project(&self, cast: Cast) -> Option<&wgpu::RenderPipeline> {
+        self.project[Kind::of(cast)? as usize].as_ref()
     }
 }
 
 fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, layout: &wgpu::PipelineLayout, label: &str, stage: Stage) -> wgpu::RenderPipeline {
-    // Positions only (location 0 of GpuVertex); the full-screen passes take no vertex buffer.
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3];
-    let vertex_buffer = wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<GpuVertex>() as u64,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &attributes,
-    };
+    // The marks read positions only (location 0 of GpuVertex), the projections every
+    // attribute; the full-screen passes take no vertex buffer.
+    let positions = wgpu::vertex_attr_array![0 => Float32x3];
+    let attributes: &[wgpu::VertexAttribute] = if stage.vs == "vs_project" { &VERTEX_ATTRIBUTES } else { &positions };
+    let vertex_buffer = wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<GpuVertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes };
     let buffers = if stage.vs == "vs_fullscreen" { vec![] } else { vec![Some(vertex_buffer)] };
-    let targets = [Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend: None, write_mask: stage.color_writes })];
+    let targets = [Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend: stage.blend, write_mask: stage.color_writes })];
+    let options = || wgpu::PipelineCompilationOptions { constants: stage.constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(label),
         layout: Some(layout),
-        vertex: wgpu::VertexState { module, entry_point: Some(stage.vs), compilation_options: Default::default(), buffers: &buffers },
+        vertex: wgpu::VertexState { module, entry_point: Some(stage.vs), compilation_options: options(), buffers: &buffers },
         primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode: stage.cull_mode, ..Default::default() },
         depth_stencil: Some(stage.depth_stencil),
         multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState { module, entry_point: Some(stage.fs), compilation_options: Default::default(), targets: &targets }),
+        fragment: Some(wgpu::FragmentState { module, entry_point: Some(stage.fs), compilation_options: options(), targets: &targets }),
         multiview_mask: None,
         cache: None,
     })

@@ -3,6 +3,7 @@
 
 use super::receivers::Receiver;
 use super::shadow_matrix::{plane_facing_light, shadow_matrix};
+use crate::alpha_casters::Cast;
 use crate::frame::View;
 use crate::gpu_scene::GpuScene;
 use bytemuck::{Pod, Zeroable};
@@ -55,8 +56,19 @@ pub struct ReceiverDraw {
     pub double_sided: bool,
     /// Index of its `GpuPlanarProjection` (passed as first_instance).
     pub projection: u32,
-    /// Index ranges in `GpuScene::indices` of the meshes that can cast onto it.
-    pub occluders: Vec<Range<u32>>,
+    /// The meshes that can cast onto it.
+    pub occluders: Vec<Occluder>,
+}
+
+/// One mesh projected onto a receiver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Occluder {
+    /// Its range in `GpuScene::indices`.
+    pub indices: Range<u32>,
+    /// Which projection pipeline draws it (never `Cast::Nothing`).
+    pub cast: Cast,
+    /// Its material, whose texture a cut-out or a textured translucent caster binds.
+    pub material: u32,
 }
 
 /// Every light's receiver draws in stencil batches, and the projections they index.
@@ -71,9 +83,10 @@ fn corners(b: &Bounds) -> [Vec4; 8] {
     })
 }
 
-/// Builds the plan. `receiver_ranges[r]` is receiver r's range in the receiver index buffer.
-/// Cost: lights × receivers × meshes bounding-box tests.
-pub fn plan(scene: &Scene, gpu_scene: &GpuScene, view: &View, receivers: &[Receiver], receiver_ranges: &[Range<u32>]) -> Plan {
+/// Builds the plan. `receiver_ranges[r]` is receiver r's range in the receiver index buffer;
+/// `casts[m]` what mesh m casts (meshes that cast nothing are no occluders). Cost: lights ×
+/// receivers × meshes bounding-box tests.
+pub fn plan(scene: &Scene, gpu_scene: &GpuScene, view: &View, receivers: &[Receiver], receiver_ranges: &[Range<u32>], casts: &[Cast]) -> Plan {
     let mesh_bounds: Vec<Bounds> = scene
         .meshes
         .iter()
@@ -104,8 +117,8 @@ pub fn plan(scene: &Scene, gpu_scene: &GpuScene, view: &View, receivers: &[Recei
             let Some(shadow) = shadow_matrix(plane, ws_light) else { continue };
             let epsilon = (PLANE_EPSILON_RELATIVE * ws_max_abs).max(2.0 * receiver.flatness);
             let light_distance = plane.dot(ws_light);
-            let occluders: Vec<Range<u32>> = (0..scene.meshes.len())
-                .filter(|&m| Some(m) != emitter && !gpu_scene.mesh_indices[m].indices.is_empty())
+            let occluders: Vec<Occluder> = (0..scene.meshes.len())
+                .filter(|&m| Some(m) != emitter && casts[m] != Cast::Nothing && !gpu_scene.mesh_indices[m].indices.is_empty())
                 .filter(|&m| {
                     let d = corners(&mesh_bounds[m]).map(|c| plane.dot(c));
                     // Some of the mesh must be in front of the plane and, for a positional
@@ -114,7 +127,7 @@ pub fn plan(scene: &Scene, gpu_scene: &GpuScene, view: &View, receivers: &[Recei
                     let below_light = ws_light.w == 0.0 || d.iter().any(|&d| d * ws_light.w < light_distance);
                     in_front && below_light
                 })
-                .map(|m| gpu_scene.mesh_indices[m].indices.clone())
+                .map(|m| Occluder { indices: gpu_scene.mesh_indices[m].indices.clone(), cast: casts[m], material: scene.meshes[m].material as u32 })
                 .collect();
             if occluders.is_empty() {
                 continue;

@@ -1,6 +1,13 @@
 // Technique `planar_projection` (Blinn 88): occluders flattened onto each planar receiver by
 // its shadow matrix, kept to the receiver's visible pixels by the stencil of the frame's camera
-// depth-stencil. Needs common/frame.wgsl and common/lights.wgsl.
+// depth-stencil. Needs common/frame.wgsl, common/lights.wgsl and common/material.wgsl.
+
+// The projection pipeline's caster (pipelines.rs's Kind): a cut-out, alpha-tested; a
+// translucent caster, whose factor the blend multiplies in; with TEXTURED, its transmittance
+// read from its texture.
+override CUTOUT: bool = false;
+override TRANSLUCENT: bool = false;
+override TEXTURED: bool = false;
 
 @group(1) @binding(0) var<uniform> light: Light;
 
@@ -18,6 +25,10 @@ struct Projection {
 };
 
 @group(2) @binding(0) var<storage, read> projections: array<Projection>;
+// The scene's materials (`GpuScene::materials`) and each mesh's uniform transmittance (0
+// unless it is translucent without a texture).
+@group(2) @binding(1) var<storage, read> materials: array<Material>;
+@group(2) @binding(2) var<storage, read> transmittances: array<f32>;
 
 // The receivers redrawn for the stencil marking: invariant and through the frame's camera
 // transform, so that the equal-depth test reproduces the G-buffer pass's depth exactly.
@@ -34,11 +45,16 @@ struct ProjectedOut {
     @location(0) plane_distance: f32,
     @location(1) shadow_w: f32,
     @location(2) @interpolate(flat) projection: u32,
+    // The occluder's texture coordinates, likewise exact at the occluder point.
+    @location(3) uv: vec2<f32>,
+    @location(4) @interpolate(flat) material: u32,
+    @location(5) @interpolate(flat) mesh: u32,
 };
 
 // first_instance selects the (light, receiver) pair.
 @vertex
-fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) projection: u32) -> ProjectedOut {
+fn vs_project(@location(0) ws_position: vec3<f32>, @location(2) material: u32, @location(3) mesh: u32, @location(4) uv: vec2<f32>,
+              @builtin(instance_index) projection: u32) -> ProjectedOut {
     let p = projections[projection];
     let x = vec4<f32>(ws_position, 1.0);
     var out: ProjectedOut;
@@ -46,6 +62,9 @@ fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) proj
     out.plane_distance = dot(p.ws_plane, x);
     out.shadow_w = dot(p.ws_plane, p.ws_light) - out.plane_distance * p.ws_light.w;
     out.projection = projection;
+    out.uv = uv;
+    out.material = material;
+    out.mesh = mesh;
     return out;
 }
 
@@ -53,10 +72,21 @@ fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) proj
 // light (w ≤ 0, the light between them and the plane) cast nothing. The clipper already drops
 // the w < 0 part of a projected triangle where it would land in front of the camera; the test
 // keeps the rule from depending on where it lands.
+// What reaches the pixel's receiver past the occluder point: 0 for an opaque one (a cut-out's
+// holes discarded, as the reference's rays pass them), its transmittance for a translucent one.
 @fragment
 fn fs_project(in: ProjectedOut) -> @location(0) f32 {
     if in.plane_distance <= projections[in.projection].plane_epsilon || in.shadow_w <= 0.0 {
         discard;
+    }
+    if CUTOUT && !cutout_covers(materials[in.material], in.uv) {
+        discard;
+    }
+    if TRANSLUCENT && TEXTURED {
+        return translucent_transmittance(materials[in.material], in.uv);
+    }
+    if TRANSLUCENT {
+        return transmittances[in.mesh];
     }
     return 0.0;
 }

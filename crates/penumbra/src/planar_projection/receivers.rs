@@ -10,7 +10,7 @@
 //! Cost: O(triangles) per mesh with hash maps.
 
 use glam::{Vec3, Vec4};
-use penumbra_scene::{Mesh, Scene};
+use penumbra_scene::{Coverage, Mesh, Scene};
 use std::collections::{HashMap, VecDeque};
 
 /// Corners may lie this far off a group's plane, as a fraction of the mesh's bounding-box
@@ -58,8 +58,9 @@ pub struct Receiver {
     pub flatness: f32,
 }
 
-/// Every receiver of the selected meshes (in scene order, or in the order named). A named mesh
-/// that does not exist or has no planar surface is an error naming the meshes that do.
+/// Every receiver of the selected meshes (in scene order, or in the order named) whose material
+/// the G-buffer shows (opaque or cut out). A named mesh that does not exist, is translucent or
+/// has no planar surface is an error (the last naming the meshes that have one).
 pub fn find_receivers(scene: &Scene, selection: &Selection, settings: &ReceiverSettings) -> Result<Vec<Receiver>, String> {
     let named: Vec<usize> = match selection {
         Selection::Auto => (0..scene.meshes.len()).collect(),
@@ -83,6 +84,15 @@ pub fn find_receivers(scene: &Scene, selection: &Selection, settings: &ReceiverS
     }
     let mut receivers = Vec::new();
     for mesh in meshes {
+        // A translucent or invisible mesh is no pixel's surface (the G-buffer's is the first
+        // opaque one): it receives nothing.
+        let material = scene.materials.get(scene.meshes[mesh].material);
+        if material.is_some_and(|m| !matches!(m.coverage(&scene.images), Coverage::Opaque | Coverage::Cutout)) {
+            if *selection != Selection::Auto {
+                return Err(format!("receivers: mesh '{}' is translucent or invisible, so no pixel shows it to receive a shadow", scene.meshes[mesh].name));
+            }
+            continue;
+        }
         let found = planar_groups(&scene.meshes[mesh], mesh, settings);
         if found.is_empty() && *selection != Selection::Auto {
             let planar: Vec<&str> = (0..scene.meshes.len())

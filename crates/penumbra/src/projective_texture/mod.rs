@@ -16,6 +16,15 @@
 //! Ids do not interpolate, so the filter weighs each texel's occlusion test, like PCF.
 //! Receivers behind the light (q ≤ 0, back-projection) and outside the texture are lit.
 //!
+//! Materials: cut-outs are alpha-tested in the id pass (the CPU lookup's level-0 rule), so the
+//! id texture holds what lies behind their holes. Translucent meshes are not in it: a second
+//! pass multiplies the transmittance of each translucent surface nearer the light than the
+//! texel's opaque one into a transmittance texture beside the ids (1 − alpha, the texture read
+//! per fragment where it has one; needs FLOAT32_BLENDABLE, else a warning and opaque ids). A
+//! receiver takes a texel's product only where it is that texel's nearest opaque surface itself,
+//! so a receiver in front of a pane (nearer the light) is not darkened by it; a receiver the
+//! light grazes, whose texels hold what lies behind it, is left unattenuated there.
+//!
 //! Limitations: no self-shadowing (a mesh's own concavities stay lit), silhouette texels of a
 //! nearer object shadow the receiver pixels next to them (about a texel wide), and a point
 //! light sees only [`light_frustum::MAX_HALF_ANGLE`] around the mean direction to the scene
@@ -27,13 +36,14 @@ pub mod light_frustum;
 mod pipelines;
 
 use crate::Error;
+use crate::alpha_casters::{self, Abilities, Cast};
 use crate::params::{ParamDesc, ParamKind, Params, code, words};
 use crate::technique::{FrameContext, Technique, TechniqueDesc, FrameResources};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use penumbra_gpu::wgpu;
 use penumbra_scene::{Bounds, Light, Scene};
-use pipelines::{ID_DEPTH_FORMAT, ID_FORMAT, Layouts, Pipelines};
+use pipelines::{ID_DEPTH_FORMAT, ID_FORMAT, Layouts, Pipelines, TRANSMITTANCE_FORMAT};
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "projective_texture",
@@ -59,7 +69,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: false,
-    shaders: || vec![("projective_texture/lookup", source()), ("projective_texture/ids", IDS_SOURCE.to_string())],
+    shaders: || vec![("projective_texture/lookup", source()), ("projective_texture/ids", ids_source())],
     construct: |params, setup| Ok(Box::new(ProjectiveTexture::new(params, setup)?)),
 };
 
@@ -77,7 +87,9 @@ fn source() -> String {
     crate::shaders::screen_space_source(&[crate::shaders::choice_constants::<TextureFilter>("FILTER").as_str(), include_str!("projective_texture.wgsl")].join("\n"))
 }
 
-const IDS_SOURCE: &str = include_str!("ids.wgsl");
+fn ids_source() -> String {
+    [crate::shaders::MATERIAL, include_str!("ids.wgsl")].join("\n")
+}
 
 /// One light's projection, `LightProjection` in projective_texture.wgsl (the id pass reads its
 /// first matrix only).
@@ -134,9 +146,14 @@ struct LightView {
 struct ProjectiveTexture<'a> {
     gpu_scene: &'a crate::gpu_scene::GpuScene,
     pipelines: Pipelines,
+    /// What each mesh casts.
+    casts: Vec<Cast>,
     /// The light's ids and their depth buffer, `size`² texels.
     light_ids: wgpu::TextureView,
     light_depth: wgpu::TextureView,
+    /// The translucent surfaces' product, `size`² texels where the scene has some (else one
+    /// texel the lookup never reads).
+    transmittance: wgpu::TextureView,
     /// Per scene light.
     lights: Vec<LightView>,
 }
@@ -149,12 +166,19 @@ impl<'a> ProjectiveTexture<'a> {
         if size > max {
             return Err(Error::Invalid(format!("projective_texture: size={size} exceeds this device's {max}-texel textures")));
         }
+        let abilities = Abilities { textured_translucency: true, blending: alpha_casters::can_multiply(setup.gpu) };
+        let casts = alpha_casters::mesh_casts(scene, "projective_texture", abilities);
+        let translucent = casts.iter().any(|c| c.is_translucent());
         let filter: TextureFilter = params.choice("filter");
-        let constants = [("FILTER", code(filter) as f64), ("BLUR", params.int("blur") as f64)];
+        let constants = [("FILTER", code(filter) as f64), ("BLUR", params.int("blur") as f64), ("TRANSLUCENT", translucent as u32 as f64)];
         let layouts = Layouts::new(device);
-        let pipelines = Pipelines::new(setup, &source(), IDS_SOURCE, &layouts, &constants);
+        let pipelines = Pipelines::new(setup, &source(), &ids_source(), &layouts, &constants, &casts);
         let light_ids = penumbra_gpu::render_target(device, "projective_texture light ids", [size, size], ID_FORMAT);
         let light_depth = penumbra_gpu::render_target(device, "projective_texture light depth", [size, size], ID_DEPTH_FORMAT);
+        let transmittance_size = if translucent { [size, size] } else { [1, 1] };
+        let transmittance = penumbra_gpu::render_target(device, "projective_texture transmittance", transmittance_size, TRANSMITTANCE_FORMAT);
+        let per_mesh: Vec<f32> = casts.iter().map(|c| if let Cast::Translucent(t) = c { *t } else { 0.0 }).collect();
+        let per_mesh = penumbra_gpu::buffer_init(device, "projective_texture transmittances", &per_mesh, wgpu::BufferUsages::STORAGE);
         let lights = scene
             .lights
             .iter()
@@ -163,40 +187,44 @@ impl<'a> ProjectiveTexture<'a> {
                 let clip_from_world = light_clip_from_world(scene, light)
                     .ok_or_else(|| Error::Invalid(format!("projective_texture: light {l} has no geometry in front of it")))?;
                 let buffer = penumbra_gpu::uniform_buffer(device, "projective_texture light", &GpuLightProjection::to_gpu(clip_from_world, size));
-                let lookup = [buffer.as_entire_binding(), wgpu::BindingResource::TextureView(&light_ids)];
+                let lookup = [buffer.as_entire_binding(), wgpu::BindingResource::TextureView(&light_ids), wgpu::BindingResource::TextureView(&transmittance)];
+                let render = [buffer.as_entire_binding(), setup.gpu_scene.materials.as_entire_binding(), per_mesh.as_entire_binding()];
                 Ok(LightView {
-                    render_group: penumbra_gpu::layout::bind_group(device, "projective_texture id view", &layouts.ids, &[buffer.as_entire_binding()]),
+                    render_group: penumbra_gpu::layout::bind_group(device, "projective_texture id view", &layouts.ids, &render),
                     lookup_group: penumbra_gpu::layout::bind_group(device, "projective_texture lookup", &layouts.lookup, &lookup),
                     emitter: light.emitter_mesh(),
                 })
             })
             .collect::<Result<_, Error>>()?;
-        Ok(ProjectiveTexture { gpu_scene: setup.gpu_scene, pipelines, light_ids, light_depth, lights })
+        Ok(ProjectiveTexture { gpu_scene: setup.gpu_scene, pipelines, casts, light_ids, light_depth, transmittance, lights })
     }
 
-    /// Draws every mesh but `skip`, both faces, into the light's id texture with its id.
-    fn draw_ids(&self, encoder: &mut wgpu::CommandEncoder, group: &wgpu::BindGroup, skip: Option<usize>, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
+    /// Draws every mesh but `skip` that blocks light (`translucent` false) or lets some through,
+    /// both faces, into the light's id texture with its id or into the transmittance texture.
+    fn draw_casters(&self, encoder: &mut wgpu::CommandEncoder, group: &wgpu::BindGroup, skip: Option<usize>, translucent: bool, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
+        let (target, clear) = if translucent { (&self.transmittance, wgpu::Color::WHITE) } else { (&self.light_ids, wgpu::Color::TRANSPARENT) };
+        // reversed-Z: the id pass clears to the far plane, and keeps its depth where a
+        // transmittance pass follows, which only tests it.
+        let store = if self.casts.iter().any(|c| c.is_translucent()) { wgpu::StoreOp::Store } else { wgpu::StoreOp::Discard };
+        let depth_ops = (!translucent).then_some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store });
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("projective_texture ids"),
-            color_attachments: &[Some(penumbra_gpu::color_attachment(&self.light_ids, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)))],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.light_depth,
-                // reversed-Z: clear to the far plane
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
-                stencil_ops: None,
-            }),
+            label: Some(if translucent { "projective_texture transmittance" } else { "projective_texture ids" }),
+            color_attachments: &[Some(penumbra_gpu::color_attachment(target, wgpu::LoadOp::Clear(clear)))],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment { view: &self.light_depth, depth_ops, stencil_ops: None }),
             timestamp_writes: stamps.as_ref().map(|t| t.render()),
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipelines.ids);
         pass.set_bind_group(2, group, &[]);
         pass.set_vertex_buffer(0, self.gpu_scene.vertices.slice(..));
         pass.set_index_buffer(self.gpu_scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (m, draw) in self.gpu_scene.mesh_indices.iter().enumerate() {
+            let Some(pipeline) = self.pipelines.caster(self.casts[m], translucent) else { continue };
             if Some(m) == skip || draw.indices.is_empty() {
                 continue;
             }
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(3, &self.gpu_scene.textures.groups[draw.material as usize], &[]);
             let id = m as u32 + 1;
             pass.draw_indexed(draw.indices.clone(), 0, id..id + 1);
         }
@@ -208,8 +236,13 @@ impl Technique for ProjectiveTexture<'_> {
         let target = &ctx.frame.targets.visibility_layers[light_index];
         let view = &self.lights[light_index];
         ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("projective_texture/texture/light{light_index}"), |encoder, stamps| {
-            self.draw_ids(encoder, &view.render_group, view.emitter, stamps)
+            self.draw_casters(encoder, &view.render_group, view.emitter, false, stamps)
         })?;
+        if self.casts.iter().any(|c| c.is_translucent()) {
+            ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("projective_texture/transmittance/light{light_index}"), |encoder, stamps| {
+                self.draw_casters(encoder, &view.render_group, view.emitter, true, stamps)
+            })?;
+        }
         let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[light_index]), Some(&view.lookup_group)];
         ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("projective_texture/project/light{light_index}"), |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, "projective_texture project", target, &self.pipelines.lookup, &groups, stamps)

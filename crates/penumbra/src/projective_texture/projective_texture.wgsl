@@ -7,6 +7,8 @@
 override FILTER: u32 = FILTER_BILINEAR;
 // Box blur radius in texels: (2·BLUR + 1)² filtered taps, for a soft edge.
 override BLUR: i32 = 0;
+// The scene has translucent casters: their transmittance texture is read.
+override TRANSLUCENT: bool = false;
 
 @group(1) @binding(0) var<uniform> light: Light;
 
@@ -23,6 +25,9 @@ struct LightProjection {
 // Per texel: the id (mesh index + 1) of the mesh nearest the light, 0 where it sees nothing,
 // and its reversed-Z depth from the light (bitcast).
 @group(2) @binding(1) var light_ids: texture_2d<u32>;
+// Per texel: the product of the transmittances of the translucent surfaces nearer the light
+// than its nearest opaque one (TRANSLUCENT only).
+@group(2) @binding(2) var light_transmittance: texture_2d<f32>;
 
 // The receiver as the lookup tests it: its own id, and its depth from the light.
 struct Receiver {
@@ -36,29 +41,37 @@ struct Receiver {
 // texel and reads its neighbours, the ground behind it, as occluders: stripes and streaks.
 const IN_FRONT_RELATIVE: f32 = 1e-4;
 
-// 1 where the texel holds an occluder other than the receiver itself (no self-shadowing) that
-// lies between the receiver and the light.
-fn occludes(texel: vec2<i32>, receiver: Receiver) -> f32 {
+// The light a texel lets reach the receiver: 0 where it holds an occluder other than the
+// receiver itself (no self-shadowing) that lies between the receiver and the light; where the
+// receiver is the texel's nearest opaque surface, the translucent surfaces' product in front
+// of it; else 1.
+fn texel_light(texel: vec2<i32>, receiver: Receiver) -> f32 {
     let size = i32(projection.texels);
     if any(texel < vec2<i32>(0)) || any(texel >= vec2<i32>(size)) {
-        return 0.0;
+        return 1.0;
     }
     let stored = textureLoad(light_ids, texel, 0).rg;
     let in_front = bitcast<f32>(stored.y) > receiver.depth * (1.0 + IN_FRONT_RELATIVE);
-    return select(0.0, 1.0, stored.x != 0u && stored.x != receiver.id && in_front);
+    if stored.x != 0u && stored.x != receiver.id && in_front {
+        return 0.0;
+    }
+    if TRANSLUCENT && stored.x == receiver.id {
+        return textureLoad(light_transmittance, texel, 0).r;
+    }
+    return 1.0;
 }
 
-// Ids cannot be interpolated, so the filter weighs the occlusion test of each texel instead
-// (as PCF does with depth comparisons).
-fn filtered_occlusion(st: vec2<f32>, receiver: Receiver) -> f32 {
+// Ids cannot be interpolated, so the filter weighs the test of each texel instead (as PCF does
+// with depth comparisons).
+fn filtered_light(st: vec2<f32>, receiver: Receiver) -> f32 {
     if FILTER == FILTER_NEAREST {
-        return occludes(vec2<i32>(floor(st)), receiver);
+        return texel_light(vec2<i32>(floor(st)), receiver);
     }
     let corner = st - 0.5;
     let base = vec2<i32>(floor(corner));
     let f = fract(corner);
-    let top = mix(occludes(base, receiver), occludes(base + vec2<i32>(1, 0), receiver), f.x);
-    let bottom = mix(occludes(base + vec2<i32>(0, 1), receiver), occludes(base + vec2<i32>(1, 1), receiver), f.x);
+    let top = mix(texel_light(base, receiver), texel_light(base + vec2<i32>(1, 0), receiver), f.x);
+    let bottom = mix(texel_light(base + vec2<i32>(0, 1), receiver), texel_light(base + vec2<i32>(1, 1), receiver), f.x);
     return mix(top, bottom, f.y);
 }
 
@@ -82,12 +95,12 @@ fn fs_project(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let clip = projection.clip_from_world * vec4<f32>(point.surface.ws_position, 1.0);
     let receiver = Receiver(load_mesh(pixel) + 1u, clip.z / clip.w);
     let st = uv * projection.texels;
-    var occlusion = 0.0;
+    var lit = 0.0;
     for (var dy = -BLUR; dy <= BLUR; dy++) {
         for (var dx = -BLUR; dx <= BLUR; dx++) {
-            occlusion += filtered_occlusion(st + vec2<f32>(f32(dx), f32(dy)), receiver);
+            lit += filtered_light(st + vec2<f32>(f32(dx), f32(dy)), receiver);
         }
     }
     let taps = f32((2 * BLUR + 1) * (2 * BLUR + 1));
-    return 1.0 - occlusion / taps;
+    return lit / taps;
 }

@@ -1,7 +1,8 @@
 //! Debug AOVs, rendered on request after a frame (so benchmarks never pay for them):
-//! - `stencil`: the signed stencil count per light (channels light0, light1, ...) and a heat
-//!   map of the largest |count| over the lights in R, G, B (black 0, blue 1, green 2, yellow
-//!   3, red 4 or more; magenta where a count is negative, z-pass's failure).
+//! - `stencil`: the signed stencil count of the opaque casters per light (channels light0,
+//!   light1, ...) and a heat map of the largest |count| over the lights in R, G, B (black 0,
+//!   blue 1, green 2, yellow 3, red 4 or more; magenta where a count is negative, z-pass's
+//!   failure).
 //! - `volumes`: the volumes' wireframe over the frame's radiance in R, G, B (yellow where in
 //!   front of the surface, dim blue where hidden; a side quad's diagonal is not drawn), and in
 //!   A the volume fragments per pixel (the fill, summed over lights), which is also logged.
@@ -61,10 +62,11 @@ impl DebugPasses {
         let count_pipeline = debug_pipeline(gpu, "shadow_volume stencil count", "fs_stencil_count", &sv.passes.resolve_layout, wgpu::TextureFormat::R32Float);
         let d2 = wgpu::TextureViewDimension::D2;
         let fragment = wgpu::ShaderStages::FRAGMENT;
-        // Bindings 1 and 2 of resolve.wgsl's group 2 (binding 0 is the resolve's stencil).
+        // Bindings 2 and 3 of resolve.wgsl's group 2 (0 and 1 are the resolve's stencil and
+        // volume set).
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("shadow_volume composite"),
-            entries: &[layout::float_texture(1, fragment, d2), layout::float_texture(2, fragment, d2)],
+            entries: &[layout::float_texture(2, fragment, d2), layout::float_texture(3, fragment, d2)],
         });
         let composite_pipeline = debug_pipeline(gpu, "shadow_volume composite", "fs_composite", &composite_layout, wgpu::TextureFormat::Rgba32Float);
         let wire = texture(gpu, "shadow_volume wireframe", w, h, WIRE_FORMAT);
@@ -74,8 +76,8 @@ impl DebugPasses {
             label: Some("shadow_volume composite"),
             layout: &composite_layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::TextureView(&radiance_view) },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&wire_view) },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&radiance_view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::TextureView(&wire_view) },
             ],
         });
         let wire_layout = layout::bind_group_layout(device, "shadow_volume wireframe", &[layout::storage(0, ALL_STAGES), layout::depth_texture(1, fragment)]);
@@ -132,37 +134,24 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
     let (want_stencil, want_volumes) = (names.contains(&"stencil"), names.contains(&"volumes"));
     let mut counts = Vec::new();
     for l in 0..lights {
-        for chunk in 0..sv.chunk_count() {
-            sv.count_chunk(ctx, l, chunk)?;
-            if want_volumes {
-                // The stream holds this chunk only: draw it before the next one overwrites it.
-                let debug = sv.debug.as_ref().expect("built above");
-                let view = debug.wire.create_view(&Default::default());
-                let draws = sv.draws();
-                ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_wire/light{l}"), |encoder, _| {
-                    let load = if l == 0 && chunk == 0 { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
-                    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                        label: Some("shadow_volume wireframe"),
-                        color_attachments: &[Some(penumbra_gpu::color_attachment(&view, load))],
-                        depth_stencil_attachment: None,
-                        timestamp_writes: None,
-                        occlusion_query_set: None,
-                        multiview_mask: None,
-                    });
-                    pass.set_bind_group(0, &ctx.frame.bindings.frame_group, &[]);
-                    pass.set_bind_group(2, &debug.wire_group, &[]);
-                    draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
-                })?;
+        for set in 0..sv.sets.len() {
+            for chunk in 0..sv.chunk_count(set) {
+                sv.count_chunk(ctx, l, set, chunk)?;
+                if want_volumes {
+                    // The stream holds this chunk only: draw it before the next one overwrites it.
+                    draw_wire(sv, ctx, l, l == 0 && set == 0 && chunk == 0)?;
+                }
             }
-        }
-        let debug = sv.debug.as_ref().expect("built above");
-        if want_stencil {
-            let view = debug.count.create_view(&Default::default());
-            let group = sv.passes.resolve_group();
-            ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_stencil/light{l}"), |encoder, _| {
-                fullscreen(encoder, &view, &debug.count_pipeline, group)
-            })?;
-            counts.push(read_f32_layer(gpu, &debug.count, 0, 1)?);
+            // The count shown is the opaque set's: read it before a translucent set clears it.
+            if set == 0 && want_stencil {
+                let debug = sv.debug.as_ref().expect("built above");
+                let view = debug.count.create_view(&Default::default());
+                let group = sv.passes.resolve_group();
+                ctx.profiler.gpu_pass(gpu, &format!("shadow_volume/debug_stencil/light{l}"), |encoder, _| {
+                    fullscreen(encoder, &view, &debug.count_pipeline, group)
+                })?;
+                counts.push(read_f32_layer(gpu, &debug.count, 0, 1)?);
+            }
         }
     }
     let debug = sv.debug.as_ref().expect("built above");
@@ -206,6 +195,29 @@ pub fn render(sv: &mut ShadowVolume<'_>, ctx: &mut FrameContext<'_>, names: &[&s
         images.push(DebugImage { name: "volumes", channels, size: None });
     }
     Ok(images)
+}
+
+/// The stream's volume triangles (one chunk of one set) added to the wireframe, cleared first
+/// when `first`.
+fn draw_wire(sv: &ShadowVolume<'_>, ctx: &mut FrameContext<'_>, l: usize, first: bool) -> Result<(), Error> {
+    let debug = sv.debug.as_ref().expect("built by render");
+    let view = debug.wire.create_view(&Default::default());
+    let draws = sv.draws();
+    ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("shadow_volume/debug_wire/light{l}"), |encoder, _| {
+        let load = if first { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow_volume wireframe"),
+            color_attachments: &[Some(penumbra_gpu::color_attachment(&view, load))],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &ctx.frame.bindings.frame_group, &[]);
+        pass.set_bind_group(2, &debug.wire_group, &[]);
+        draws.record(&mut pass, &debug.wire_pipeline, &debug.wire_pipeline);
+    })?;
+    Ok(())
 }
 
 fn clear(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {

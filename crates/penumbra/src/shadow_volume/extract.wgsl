@@ -1,22 +1,24 @@
 // Shadow volumes, GPU silhouette extraction: silhouette.rs's `extract` as dispatches.
-// cs_weights: each face's weight w_f (every face, once per light); then per chunk (a range of
-// faces and a range of edges whose worst case fits the stream, gpu_extract.rs): cs_caps, the
-// caps of the chunk's faces; cs_edges, each of its edges' multiplicity and sides; cs_finish,
-// the two indirect draws. Triangles are appended with atomics, z-pass ones from the start of
-// `stream` upwards and z-fail ones from its end downwards; their order differs from the
-// CPU's, but the wrapping stencil sum does not depend on it, nor on the chunks.
+// cs_weights: each face's weight w_f (every face of a volume set, once per light); then per
+// chunk (a range of faces and a range of edges whose worst case fits the stream,
+// gpu_extract.rs): cs_caps, the caps of the chunk's faces; cs_edges, each of its edges'
+// multiplicity and sides; cs_finish, the two indirect draws. Triangles are appended with
+// atomics, z-pass ones from the start of `stream` upwards and z-fail ones from its end
+// downwards; their order differs from the CPU's, but the wrapping stencil sum does not depend
+// on it, nor on the chunks.
 
-// `GpuVolumeChunk` in gpu_extract.rs: one light, one chunk.
+// `GpuVolumeChunk` in gpu_extract.rs: one light, one chunk of one volume set.
 struct VolumeLight {
     // (L, 1) for a point light, (−direction, 0) for a directional one.
     ws_light: vec4<f32>,
     // The stream's capacity in vertices.
     capacity: u32,
-    // Every face (cs_weights).
-    faces: u32,
+    // The faces cs_weights weighs, [first_weight_face, first_weight_face + weight_faces): the
+    // volume set's, on its first chunk.
+    weight_faces: u32,
     // silhouette::Extrusion's far_epsilon (0: to infinity).
     far_epsilon: f32,
-    _pad: u32,
+    first_weight_face: u32,
     // The chunk: faces [first_face, first_face + chunk_faces), edges likewise.
     first_face: u32,
     chunk_faces: u32,
@@ -97,10 +99,11 @@ fn allocate(zfail: bool, n: u32) -> u32 {
 @compute @workgroup_size(WORKGROUP)
 fn cs_weights(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>,
               @builtin(local_invocation_index) local: u32) {
-    let f = thread_index(group, groups, local);
-    if f >= light.faces {
+    let i = thread_index(group, groups, local);
+    if i >= light.weight_faces {
         return;
     }
+    let f = light.first_weight_face + i;
     let vertices = face_vertices[f];
     let welded = face_welded[f];
     let flags = caster_flags[vertices.w];

@@ -7,7 +7,9 @@
 //! 240 MB), the faces and edges are cut into chunks that each fit ([`chunks`]), and a light's
 //! volumes are extracted and drawn a chunk at a time into the same stencil. The tables are
 //! bound whole, each at most 16 bytes a face or edge, so one binding of lavapipe's 128 MiB
-//! holds 8M faces (a face's own and welded indices are two tables for that).
+//! holds 8M faces (a face's own and welded indices are two tables for that). The casters of one
+//! volume set (casters.rs) are consecutive in the tables, so a set is a range of faces and of
+//! edges, extracted and counted apart, chunks planned per set.
 
 use super::adjacency::{CasterMesh, REVERSED};
 use super::silhouette::{CasterFlags, Extrusion, worst_case_edge_vertices};
@@ -35,17 +37,18 @@ pub fn source() -> String {
     [shared.as_str(), include_str!("extract.wgsl")].join("\n")
 }
 
-/// `VolumeLight` in extract.wgsl: one light, one chunk.
+/// `VolumeLight` in extract.wgsl: one light, one chunk of one volume set.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct GpuVolumeChunk {
     ws_light: [f32; 4],
     /// The stream's capacity in vertices.
     capacity: u32,
-    faces: u32,
+    /// The faces whose weights cs_weights finds: the set's on its first chunk, none after.
+    weight_faces: u32,
     /// silhouette::Extrusion's far_epsilon (0: to infinity).
     far_epsilon: f32,
-    _pad: u32,
+    first_weight_face: u32,
     first_face: u32,
     chunk_faces: u32,
     first_edge: u32,
@@ -93,6 +96,23 @@ pub fn chunks(faces: u32, edge_vertices: &[u32], capacity: u32) -> Option<Vec<Ch
     Some(chunks)
 }
 
+impl GpuVolumeChunk {
+    /// `weights`: the faces whose weights this chunk finds.
+    fn to_gpu(extrusion: &Extrusion, capacity: u32, weights: Range<u32>, chunk: &Chunk) -> GpuVolumeChunk {
+        GpuVolumeChunk {
+            ws_light: extrusion.ws_light.to_array(),
+            capacity,
+            weight_faces: weights.len() as u32,
+            far_epsilon: extrusion.far_epsilon,
+            first_weight_face: weights.start,
+            first_face: chunk.faces.start,
+            chunk_faces: chunk.faces.len() as u32,
+            first_edge: chunk.edges.start,
+            chunk_edges: chunk.edges.len() as u32,
+        }
+    }
+}
+
 fn storage(gpu: &GpuContext, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
     // wgpu forbids empty bindings.
     let padded = [0u8; 16];
@@ -100,11 +120,16 @@ fn storage(gpu: &GpuContext, label: &str, contents: &[u8], usage: wgpu::BufferUs
     gpu.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage: wgpu::BufferUsages::STORAGE | usage })
 }
 
-pub struct GpuExtract {
-    faces: u32,
+/// One volume set's faces (whose weights its first chunk finds) and chunks.
+struct SetChunks {
+    faces: Range<u32>,
     chunks: Vec<Chunk>,
-    /// Per light, per chunk: its uniform and the light's caster flags.
-    light_groups: Vec<Vec<wgpu::BindGroup>>,
+}
+
+pub struct GpuExtract {
+    sets: Vec<SetChunks>,
+    /// Per light, per set, per chunk: its uniform and the light's caster flags.
+    light_groups: Vec<Vec<Vec<wgpu::BindGroup>>>,
     group: wgpu::BindGroup,
     /// The two DrawIndirectArgs (z-pass, z-fail), then the two append counters.
     pub draws: wgpu::Buffer,
@@ -123,22 +148,42 @@ struct Tables {
     adjacency: Vec<u32>,
     /// Each edge's worst case in stream vertices (silhouette::worst_case_vertices).
     edge_vertices: Vec<u32>,
+    /// Where each caster's faces and edges begin, and one past the last caster's.
+    face_starts: Vec<u32>,
+    edge_starts: Vec<u32>,
 }
 
 impl Tables {
-    fn new(casters: &[(&CasterMesh, &[Vec3])]) -> Tables {
-        let mut t = Tables { positions: Vec::new(), face_vertices: Vec::new(), face_welded: Vec::new(), edges: Vec::new(), adjacency: Vec::new(), edge_vertices: Vec::new() };
-        for (index, (mesh, ws_positions)) in casters.iter().enumerate() {
+    fn new(casters: &[(&CasterMesh, &[Vec3], bool)]) -> Tables {
+        let mut t = Tables {
+            positions: Vec::new(),
+            face_vertices: Vec::new(),
+            face_welded: Vec::new(),
+            edges: Vec::new(),
+            adjacency: Vec::new(),
+            edge_vertices: Vec::new(),
+            face_starts: Vec::new(),
+            edge_starts: Vec::new(),
+        };
+        for (index, (mesh, ws_positions, two_sided)) in casters.iter().enumerate() {
             let (vertex_base, face_base, entry_base) = (t.positions.len() as u32, t.face_vertices.len() as u32, t.adjacency.len() as u32);
+            t.face_starts.push(face_base);
+            t.edge_starts.push(t.edges.len() as u32);
             t.positions.extend(ws_positions.iter().map(|p| p.extend(1.0).to_array()));
             t.face_vertices.extend(mesh.triangles.iter().map(|tri| [tri[0] + vertex_base, tri[1] + vertex_base, tri[2] + vertex_base, index as u32]));
             t.face_welded.extend(mesh.welded.iter().map(|w| [w[0] + vertex_base, w[1] + vertex_base, w[2] + vertex_base, 0]));
             t.edges.extend(mesh.edges.iter().map(|e| [e.v[0] + vertex_base, e.v[1] + vertex_base, e.first + entry_base, e.count]));
-            let closed = mesh.is_closed_manifold();
-            t.edge_vertices.extend(mesh.edges.iter().map(|e| worst_case_edge_vertices(closed, e.count)));
+            t.edge_vertices.extend(mesh.edges.iter().map(|e| worst_case_edge_vertices(*two_sided, e.count)));
             t.adjacency.extend(mesh.adjacency.iter().map(|a| ((a & !REVERSED) + face_base) | (a & REVERSED)));
         }
+        t.face_starts.push(t.face_vertices.len() as u32);
+        t.edge_starts.push(t.edges.len() as u32);
         t
+    }
+
+    /// The faces and edges of the casters `casters`.
+    fn set_ranges(&self, casters: &Range<usize>) -> (Range<u32>, Range<u32>) {
+        (self.face_starts[casters.start]..self.face_starts[casters.end], self.edge_starts[casters.start]..self.edge_starts[casters.end])
     }
 }
 
@@ -153,31 +198,44 @@ pub fn stream_buffer(gpu: &GpuContext, capacity: u32) -> wgpu::Buffer {
     })
 }
 
-/// The stream's capacity and the chunks: the whole worst case when it fits in `max_vertices`,
-/// else chunks of at most that.
-fn plan(tables: &Tables, max_vertices: u64) -> Result<(u32, Vec<Chunk>), Error> {
-    let total = 6 * tables.face_vertices.len() as u64 + tables.edge_vertices.iter().map(|&v| v as u64).sum::<u64>();
+/// The stream's capacity and each set's chunks: the largest set's worst case when it fits in
+/// `max_vertices`, else chunks of at most that.
+fn plan(tables: &Tables, sets: &[Range<usize>], max_vertices: u64) -> Result<(u32, Vec<SetChunks>), Error> {
+    let ranges: Vec<(Range<u32>, Range<u32>)> = sets.iter().map(|s| tables.set_ranges(s)).collect();
+    let worst = |(faces, edges): &(Range<u32>, Range<u32>)| 6 * faces.len() as u64 + tables.edge_vertices[edges.start as usize..edges.end as usize].iter().map(|&v| v as u64).sum::<u64>();
+    let total = ranges.iter().map(worst).max().unwrap_or(0);
     let capacity = total.clamp(6, max_vertices.min(u32::MAX as u64)) as u32;
-    let chunks = chunks(tables.face_vertices.len() as u32, &tables.edge_vertices, capacity)
-        .ok_or_else(|| Error::Invalid("shadow_volume: one edge's volume is larger than this device's storage buffers; use extract=cpu".into()))?;
-    Ok((capacity, chunks))
+    let planned = ranges
+        .into_iter()
+        .map(|(faces, edges)| {
+            let set_chunks = chunks(faces.len() as u32, &tables.edge_vertices[edges.start as usize..edges.end as usize], capacity)
+                .ok_or_else(|| Error::Invalid("shadow_volume: one edge's volume is larger than this device's storage buffers; use extract=cpu".into()))?;
+            let (f0, e0) = (faces.start, edges.start);
+            let offset = |c: Chunk| Chunk { faces: c.faces.start + f0..c.faces.end + f0, edges: c.edges.start + e0..c.edges.end + e0 };
+            Ok(SetChunks { faces, chunks: set_chunks.into_iter().map(offset).collect() })
+        })
+        .collect::<Result<_, Error>>()?;
+    Ok((capacity, planned))
 }
 
 impl GpuExtract {
     /// Uploads every caster (vertices, faces, edges, adjacency; indices made global) and one
-    /// uniform per light and chunk, and makes the stream they are extracted into (returned
-    /// beside), of at most `stream_bytes`. `lights[l]` is (its extrusion, flags per caster).
+    /// uniform per light, set and chunk, and makes the stream they are extracted into (returned
+    /// beside), of at most `stream_bytes`. `casters` are (geometry, positions, cast two-sided);
+    /// `lights[l]` is (its extrusion, flags per caster); `sets` the casters of each volume set.
     pub fn new(
         gpu: &GpuContext,
-        casters: &[(&CasterMesh, &[Vec3])],
+        casters: &[(&CasterMesh, &[Vec3], bool)],
         lights: &[(Extrusion, Vec<CasterFlags>)],
+        sets: &[Range<usize>],
         stream_bytes: u64,
     ) -> Result<(GpuExtract, wgpu::Buffer), Error> {
         let limit = gpu.device.limits().max_storage_buffer_binding_size.min(gpu.device.limits().max_buffer_size);
         let tables = Tables::new(casters);
-        let (capacity, chunks) = plan(&tables, stream_bytes / 16)?;
-        if chunks.len() > 1 {
-            log::info!("shadow_volume: volumes extracted in {} chunks of at most {} bytes", chunks.len(), 16 * capacity as u64);
+        let (capacity, planned) = plan(&tables, sets, stream_bytes / 16)?;
+        let chunk_total: usize = planned.iter().map(|s| s.chunks.len()).sum();
+        if chunk_total > planned.len() {
+            log::info!("shadow_volume: volumes extracted in {chunk_total} chunks of at most {} bytes", 16 * capacity as u64);
         }
         let Tables { positions, face_vertices, face_welded, edges, adjacency, .. } = tables;
         let faces = face_vertices.len();
@@ -220,31 +278,19 @@ impl GpuExtract {
             .map(|(extrusion, flags)| {
                 let bits: Vec<u32> = flags.iter().map(|f| f.to_gpu()).collect();
                 let flags = storage(gpu, "shadow_volume caster flags", bytemuck::cast_slice(&bits), wgpu::BufferUsages::empty());
-                chunks
-                    .iter()
-                    .map(|chunk| {
-                        let uniform = GpuVolumeChunk {
-                            ws_light: extrusion.ws_light.to_array(),
-                            capacity,
-                            faces: faces as u32,
-                            far_epsilon: extrusion.far_epsilon,
-                            _pad: 0,
-                            first_face: chunk.faces.start,
-                            chunk_faces: chunk.faces.len() as u32,
-                            first_edge: chunk.edges.start,
-                            chunk_edges: chunk.edges.len() as u32,
-                        };
-                        let uniform = penumbra_gpu::uniform_buffer(device, "shadow_volume light chunk", &uniform);
-                        device.create_bind_group(&wgpu::BindGroupDescriptor {
-                            label: Some("shadow_volume extract light"),
-                            layout: &light_layout,
-                            entries: &[
-                                wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
-                                wgpu::BindGroupEntry { binding: 1, resource: flags.as_entire_binding() },
-                            ],
-                        })
+                let group = |set: &SetChunks, k: usize, chunk: &Chunk| {
+                    let uniform = GpuVolumeChunk::to_gpu(extrusion, capacity, if k == 0 { set.faces.clone() } else { 0..0 }, chunk);
+                    let uniform = penumbra_gpu::uniform_buffer(device, "shadow_volume light chunk", &uniform);
+                    device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("shadow_volume extract light"),
+                        layout: &light_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry { binding: 0, resource: uniform.as_entire_binding() },
+                            wgpu::BindGroupEntry { binding: 1, resource: flags.as_entire_binding() },
+                        ],
                     })
-                    .collect()
+                };
+                planned.iter().map(|set| set.chunks.iter().enumerate().map(|(k, chunk)| group(set, k, chunk)).collect()).collect()
             })
             .collect();
         let none = wgpu::BufferUsages::empty();
@@ -283,8 +329,7 @@ impl GpuExtract {
             })
         };
         let extract = GpuExtract {
-            faces: faces as u32,
-            chunks,
+            sets: planned,
             light_groups,
             group,
             draws,
@@ -293,9 +338,9 @@ impl GpuExtract {
         Ok((extract, stream))
     }
 
-    /// How many chunks each light's volumes are extracted in.
-    pub fn chunk_count(&self) -> usize {
-        self.chunks.len()
+    /// How many chunks volume set `set` of each light is extracted in.
+    pub fn chunk_count(&self, set: usize) -> usize {
+        self.sets[set].chunks.len()
     }
 
     /// Workgroups for `n` threads: 1D while it fits, else 2D (extract.wgsl's thread_index).
@@ -305,17 +350,18 @@ impl GpuExtract {
         if total <= max { (total, 1) } else { (max, total.div_ceil(max)) }
     }
 
-    /// Chunk `chunk` of light `light`'s volume into the stream and the indirect draws; the
-    /// first chunk also finds every face's weight.
-    pub fn record(&self, gpu: &GpuContext, encoder: &mut wgpu::CommandEncoder, light: usize, chunk: usize, stamps: Option<PassTimestamps<'_>>) {
+    /// Chunk `chunk` of volume set `set` of light `light`'s volume into the stream and the
+    /// indirect draws; a set's first chunk also finds the weight of each of its faces.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(&self, gpu: &GpuContext, encoder: &mut wgpu::CommandEncoder, light: usize, set: usize, chunk: usize, stamps: Option<PassTimestamps<'_>>) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shadow_volume extract"),
             timestamp_writes: stamps.as_ref().map(|t| t.compute()),
         });
-        pass.set_bind_group(1, &self.light_groups[light][chunk], &[]);
+        pass.set_bind_group(1, &self.light_groups[light][set][chunk], &[]);
         pass.set_bind_group(2, &self.group, &[]);
-        let range = &self.chunks[chunk];
-        let weights = if chunk == 0 { self.faces } else { 0 };
+        let range = &self.sets[set].chunks[chunk];
+        let weights = if chunk == 0 { self.sets[set].faces.len() as u32 } else { 0 };
         let dispatches = [(&self.pipelines[0], weights), (&self.pipelines[1], range.faces.len() as u32), (&self.pipelines[2], range.edges.len() as u32)];
         for (pipeline, n) in dispatches {
             let (x, y) = Self::groups(gpu, n);

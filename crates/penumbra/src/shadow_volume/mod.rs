@@ -14,6 +14,15 @@
 //!   clamp depth (`far=clamp`, `unclipped_depth`). An orthographic camera sees no point at
 //!   infinity, so there volumes end beyond the scene, depth clamped ([`silhouette::Extrusion`]).
 //! - Casters that are not closed 2-manifolds use edge multiplicities ([`silhouette`]).
+//! - Materials ([`casters`]): a cut-out casts the polygons of its solid texels
+//!   (`crate::alpha_casters`: exact under nearest filtering, the cutoff's contour to 1/64 texel
+//!   under linear), an opaque caster like any other; translucent casters of one transmittance t
+//!   are counted in a stencil pass of their own after the opaque resolve, which multiplies S_l
+//!   by t^count (one extraction, volume fill and full-screen pass per distinct transmittance; an
+//!   8-bit stencil cannot count several sets at once, since an increment carries across any
+//!   split of its bits). A translucent texture whose alpha varies cannot be followed by volumes:
+//!   it casts its mean transmittance, with a warning; without FLOAT32_BLENDABLE translucent
+//!   casters cast opaque, with a warning.
 //! - Area lights are treated as a point at their centre (hard shadows; their own emitter
 //!   casts nothing); `penumbra compare` shows the error against the soft reference.
 //!
@@ -21,6 +30,7 @@
 //! the screen area the volumes cover; one full-screen resolve. Debug AOVs: `stencil`, `volumes`.
 
 pub(crate) mod adjacency;
+mod casters;
 mod debug;
 mod gpu_extract;
 mod near_clip;
@@ -28,16 +38,15 @@ mod passes;
 mod silhouette;
 
 use crate::Error;
-use crate::frame::View;
 use crate::params::{ParamDesc, ParamKind, Params, words};
 use crate::technique::{DebugImage, FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
-use adjacency::CasterMesh;
+use casters::{Caster, VolumeLight, VolumeSet};
 use glam::{Vec3, Vec4};
 use gpu_extract::GpuExtract;
 use passes::{Passes, VolumeDraws};
 use penumbra_gpu::wgpu;
 use penumbra_scene::{Projection, Scene};
-use silhouette::{CasterFlags, Extrusion, VolumeStream};
+use silhouette::VolumeStream;
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "shadow_volume",
@@ -74,6 +83,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
                   plane at infinity) or clamp (the volume pass also clamps depth, needs DEPTH_CLIP_CONTROL; \
                   orthographic cameras always clamp)",
         },
+        crate::alpha_casters::CUTOUT_TRIANGLES,
     ],
     rules: &[],
     debug_aovs: debug::AOVS,
@@ -94,9 +104,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
 };
 
 /// `far` keeps z-fail's dark caps: it changes nothing when every caster counts z-pass.
-/// `stream_kib` sizes the GPU extraction's stream.
-fn applies(key: &str, params: &Params, _: &Scene) -> bool {
+/// `stream_kib` sizes the GPU extraction's stream. `cutout_triangles` needs a cut-out.
+fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
     match key {
+        "cutout_triangles" => crate::alpha_casters::has_cutouts(scene),
         "far" => params.choice::<Mode>("mode") != Mode::Zpass,
         "stream_kib" => params.choice::<Extract>("extract") == Extract::Gpu,
         _ => true,
@@ -157,78 +168,14 @@ fn volume_far(setup: &FrameResources<'_>, far: Far) -> Result<Far, Error> {
     Ok(far)
 }
 
-/// One light: how its volumes are extruded and what each caster does for it.
-struct VolumeLight {
-    extrusion: Extrusion,
-    flags: Vec<CasterFlags>,
-}
-
-/// Every mesh of the scene as a caster. Meshes that are not closed (a ground plane, the usual
-/// case) are cast two-sided with edge multiplicities, which keeps their shadows exact, so they
-/// are named once, at info level.
-fn casters(scene: &Scene) -> Vec<CasterMesh> {
-    let casters: Vec<CasterMesh> = scene.meshes.iter().map(|mesh| CasterMesh::new(&mesh.ws_positions, &mesh.triangles)).collect();
-    let open: Vec<String> = casters
-        .iter()
-        .zip(&scene.meshes)
-        .filter(|(c, _)| !c.is_closed_manifold())
-        .map(|(c, m)| format!("'{}' ({} open, {} non-manifold edges)", m.name, c.open_edges, c.non_manifold_edges))
-        .collect();
-    if !open.is_empty() {
-        log::info!("shadow_volume: not closed 2-manifolds, cast two-sided with edge multiplicities: {}", open.join(", "));
-    }
-    casters
-}
-
-/// Per light, its extrusion and what each caster does. `mode=auto` decides here, once: a
-/// renderer's camera does not move.
-fn volume_lights(scene: &Scene, casters: &[CasterMesh], view: &View, mode: Mode) -> Vec<VolumeLight> {
-    let near = near_clip::ws_near_rectangle(view.clip_from_world);
-    let bounds = scene.bounds();
-    scene
-        .lights
-        .iter()
-        .map(|light| {
-            let (ws_light, own_mesh) = (light.ws_hard_shadow_point(scene), light.emitter_mesh());
-            if own_mesh.is_some() {
-                log::warn!("shadow_volume: area light '{}' is taken as a point at its centre (hard shadows)", light.name);
-            }
-            let flags: Vec<CasterFlags> = casters
-                .iter()
-                .enumerate()
-                .map(|(i, c)| CasterFlags {
-                    zfail: match mode {
-                        Mode::Zpass => false,
-                        Mode::Zfail => true,
-                        Mode::Auto => near_clip::may_cut_near_plane(&near, ws_light, c.ws_center, c.ws_half_extent),
-                    },
-                    two_sided: !c.is_closed_manifold(),
-                    casts: own_mesh != Some(i),
-                })
-                .collect();
-            let zfail: Vec<&str> = flags.iter().zip(&scene.meshes).filter(|(f, _)| f.zfail).map(|(_, m)| m.name.as_str()).collect();
-            if mode == Mode::Auto {
-                log::info!("shadow_volume: light '{}': z-fail for [{}], z-pass for the other casters", light.name, zfail.join(", "));
-            }
-            let extrusion = if view.perspective {
-                Extrusion { ws_light, far_epsilon: 0.0 }
-            } else {
-                let vertices = scene.meshes.iter().flat_map(|m| m.ws_positions.iter().copied());
-                Extrusion::finite(ws_light, vertices, bounds.min, bounds.max)
-            };
-            VolumeLight { extrusion, flags }
-        })
-        .collect()
-}
-
 enum Extraction {
     Cpu { stream: VolumeStream, facings: Vec<i32>, ranges: (u32, u32) },
     Gpu(GpuExtract),
 }
 
 struct ShadowVolume<'a> {
-    scene: &'a Scene,
-    casters: Vec<CasterMesh>,
+    casters: Vec<Caster<'a>>,
+    sets: Vec<VolumeSet>,
     lights: Vec<VolumeLight>,
     extraction: Extraction,
     /// The volume triangles of the current light, three vec4 vertices each (w = 0 at infinity).
@@ -236,30 +183,34 @@ struct ShadowVolume<'a> {
     far: Far,
     passes: Passes,
     debug: Option<debug::DebugPasses>,
+    /// The cut-outs' polygons, built once (`Technique::setup_timings`).
+    setup_ms: Vec<(String, f64)>,
 }
 
 impl<'a> ShadowVolume<'a> {
     fn new(params: &Params, setup: &FrameResources<'a>) -> Result<ShadowVolume<'a>, Error> {
         let mode: Mode = params.choice("mode");
         let far = volume_far(setup, params.choice("far"))?;
-        let scene = setup.scene;
-        let casters = casters(scene);
-        let lights = volume_lights(scene, &casters, setup.view, mode);
-        let gpu = setup.gpu;
+        let (scene, gpu) = (setup.scene, setup.gpu);
+        let (casters, sets, cutout_ms) = casters::casters(scene, "shadow_volume", crate::alpha_casters::can_multiply(gpu), params.int("cutout_triangles") as usize);
+        let setup_ms = cutout_ms.map(|ms| ("shadow_volume/cutouts".to_string(), ms)).into_iter().collect();
+        let lights = casters::volume_lights(scene, &casters, setup.view, mode);
         gpu.scoped(|| {
             let (extraction, stream) = if params.choice::<Extract>("extract") == Extract::Gpu {
-                let meshes: Vec<(&CasterMesh, &[Vec3])> = casters.iter().zip(&scene.meshes).map(|(c, m)| (c, m.ws_positions.as_slice())).collect();
-                let per_light: Vec<(Extrusion, Vec<CasterFlags>)> = lights.iter().map(|l| (l.extrusion, l.flags.clone())).collect();
+                let meshes: Vec<(&adjacency::CasterMesh, &[Vec3], bool)> = casters.iter().map(|c| (&c.geometry, &*c.ws_positions, c.two_sided())).collect();
+                let per_light: Vec<_> = lights.iter().map(|l| (l.extrusion, l.flags.clone())).collect();
                 let limits = gpu.device.limits();
                 let mut stream_bytes = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
                 if params.int("stream_kib") > 0 {
                     stream_bytes = stream_bytes.min(params.int("stream_kib") as u64 * 1024);
                 }
-                let (extract, stream) = GpuExtract::new(gpu, &meshes, &per_light, stream_bytes)?;
+                let set_casters: Vec<std::ops::Range<usize>> = sets.iter().map(|s| s.casters.clone()).collect();
+                let (extract, stream) = GpuExtract::new(gpu, &meshes, &per_light, &set_casters, stream_bytes)?;
                 (Extraction::Gpu(extract), stream)
             } else {
-                // What the CPU found, at most the worst case, in one buffer.
-                let capacity = casters.iter().map(silhouette::worst_case_vertices).sum::<usize>().max(3);
+                // What the CPU found for the largest set, at most its worst case, in one buffer.
+                let worst = |set: &VolumeSet| casters[set.casters.clone()].iter().map(|c| silhouette::worst_case_vertices(&c.geometry, c.two_sided())).sum::<usize>();
+                let capacity = sets.iter().map(worst).max().unwrap_or(0).max(3);
                 let bytes = 16 * capacity as u64;
                 let limit = gpu.device.limits().max_buffer_size;
                 if bytes > limit {
@@ -268,39 +219,50 @@ impl<'a> ShadowVolume<'a> {
                 let cpu = Extraction::Cpu { stream: VolumeStream::default(), facings: Vec::new(), ranges: (0, 0) };
                 (cpu, gpu_extract::stream_buffer(gpu, capacity as u32))
             };
-            let passes = Passes::new(setup, setup.camera_depth_stencil()?, far)?;
-            Ok(ShadowVolume { scene, casters, lights, extraction, stream, far, passes, debug: None })
+            let transmittances: Vec<f32> = sets.iter().map(|s| s.transmittance).collect();
+            let passes = Passes::new(setup, setup.camera_depth_stencil()?, far, &transmittances)?;
+            Ok(ShadowVolume { casters, sets, lights, extraction, stream, far, passes, debug: None, setup_ms })
         })?
     }
 
-    /// How many chunks a light's volumes are extracted and counted in (gpu_extract.rs).
-    fn chunk_count(&self) -> usize {
+    /// How many chunks volume set `set` of a light is extracted and counted in (gpu_extract.rs).
+    fn chunk_count(&self, set: usize) -> usize {
         match &self.extraction {
-            Extraction::Gpu(extract) => extract.chunk_count(),
+            Extraction::Gpu(extract) => extract.chunk_count(set),
             Extraction::Cpu { .. } => 1,
         }
     }
 
-    /// A pass's name, with the chunk when there are several.
-    fn pass_label(&self, pass: &str, l: usize, chunk: usize) -> String {
-        if self.chunk_count() > 1 { format!("shadow_volume/{pass}/light{l}/chunk{chunk}") } else { format!("shadow_volume/{pass}/light{l}") }
+    /// A pass's name, with the translucent set and the chunk when there are several; the
+    /// opaque set's passes keep the names they had before sets.
+    fn pass_label(&self, pass: &str, l: usize, set: usize, chunk: usize) -> String {
+        let mut label = format!("shadow_volume/{pass}/light{l}");
+        if set > 0 {
+            label += &format!("/translucent{set}");
+        }
+        if self.chunk_count(set) > 1 {
+            label += &format!("/chunk{chunk}");
+        }
+        label
     }
 
-    /// Builds chunk `chunk` of light `l`'s volume: a compute pass, or a timed CPU section and
-    /// an upload (one chunk).
-    fn extract(&mut self, ctx: &mut FrameContext<'_>, l: usize, chunk: usize) -> Result<(), Error> {
+    /// Builds chunk `chunk` of light `l`'s volumes of set `set`: a compute pass, or a timed
+    /// CPU section and an upload (one chunk).
+    fn extract(&mut self, ctx: &mut FrameContext<'_>, l: usize, set: usize, chunk: usize) -> Result<(), Error> {
         let gpu = ctx.frame.gpu;
-        let label = self.pass_label("extract", l, chunk);
+        let label = self.pass_label("extract", l, set, chunk);
+        let cpu_label = self.pass_label("extract_cpu", l, set, chunk);
         match &mut self.extraction {
             Extraction::Gpu(extract) => {
-                ctx.profiler.gpu_pass(gpu, &label, |encoder, stamps| extract.record(gpu, encoder, l, chunk, stamps))?;
+                ctx.profiler.gpu_pass(gpu, &label, |encoder, stamps| extract.record(gpu, encoder, l, set, chunk, stamps))?;
             }
             Extraction::Cpu { stream, facings, ranges } => {
-                let (casters, scene, light, buffer) = (&self.casters, self.scene, &self.lights[l], &self.stream);
-                *ranges = ctx.profiler.cpu_section(gpu, &format!("shadow_volume/extract_cpu/light{l}"), || {
+                let range = self.sets[set].casters.clone();
+                let (casters, light, buffer) = (&self.casters[range.clone()], &self.lights[l], &self.stream);
+                *ranges = ctx.profiler.cpu_section(gpu, &cpu_label, || {
                     stream.clear();
-                    for ((caster, mesh), flags) in casters.iter().zip(&scene.meshes).zip(&light.flags) {
-                        silhouette::extract(caster, &mesh.ws_positions, light.extrusion, *flags, facings, stream);
+                    for (caster, flags) in casters.iter().zip(&light.flags[range]) {
+                        silhouette::extract(&caster.geometry, &caster.ws_positions, light.extrusion, *flags, facings, stream);
                     }
                     let (zpass, zfail) = (bytemuck::cast_slice::<Vec4, u8>(&stream.zpass), bytemuck::cast_slice::<Vec4, u8>(&stream.zfail));
                     if !zpass.is_empty() {
@@ -329,11 +291,11 @@ impl<'a> ShadowVolume<'a> {
         }
     }
 
-    /// Extraction and the stencil count of chunk `chunk` of light `l`: the first chunk clears
-    /// the stencil, the others add to it.
-    fn count_chunk(&mut self, ctx: &mut FrameContext<'_>, l: usize, chunk: usize) -> Result<(), Error> {
-        self.extract(ctx, l, chunk)?;
-        let label = self.pass_label("volumes", l, chunk);
+    /// Extraction and the stencil count of chunk `chunk` of set `set` of light `l`: the first
+    /// chunk clears the stencil, the others add to it.
+    fn count_chunk(&mut self, ctx: &mut FrameContext<'_>, l: usize, set: usize, chunk: usize) -> Result<(), Error> {
+        self.extract(ctx, l, set, chunk)?;
+        let label = self.pass_label("volumes", l, set, chunk);
         let draws = self.draws();
         let (passes, stream) = (&self.passes, &self.stream);
         let (depth_stencil, frame_group) = (ctx.frame.camera_depth_stencil()?, &ctx.frame.bindings.frame_group);
@@ -344,31 +306,38 @@ impl<'a> ShadowVolume<'a> {
         Ok(())
     }
 
-    /// Light `l`'s stencil count, every chunk.
-    fn count(&mut self, ctx: &mut FrameContext<'_>, l: usize) -> Result<(), Error> {
-        (0..self.chunk_count()).try_for_each(|chunk| self.count_chunk(ctx, l, chunk))
+    /// Light `l`'s stencil count of set `set`, every chunk.
+    fn count(&mut self, ctx: &mut FrameContext<'_>, l: usize, set: usize) -> Result<(), Error> {
+        (0..self.chunk_count(set)).try_for_each(|chunk| self.count_chunk(ctx, l, set, chunk))
     }
 }
 
 impl Technique for ShadowVolume<'_> {
-    /// Each chunk after the first: its extraction and volume passes (and its wireframe in the
-    /// debug AOVs).
+    /// Each chunk after the first of every set: its extraction and volume passes (and its
+    /// wireframe in the debug AOVs); each translucent set's multiplying pass.
     fn extra_timed_passes(&self) -> u32 {
-        (3 * (self.chunk_count() - 1) * self.lights.len()) as u32
+        let chunks: usize = (0..self.sets.len()).map(|set| self.chunk_count(set)).sum();
+        ((3 * (chunks - 1) + self.sets.len() - 1) * self.lights.len()) as u32
     }
 
+    /// The opaque set's count resolved into S_l, then each translucent set's count multiplied in.
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
-        self.count(ctx, light_index)?;
-        let output = &ctx.frame.targets.visibility_layers[light_index];
-        let (frame_group, light_group) = (&ctx.frame.bindings.frame_group, &ctx.frame.bindings.light_groups[light_index]);
-        let passes = &self.passes;
-        ctx.profiler.gpu_pass(ctx.frame.gpu, &format!("shadow_volume/resolve/light{light_index}"), |encoder, stamps| {
-            passes.record_resolve(encoder, output, frame_group, light_group, stamps)
-        })?;
+        for set in 0..self.sets.len() {
+            self.count(ctx, light_index, set)?;
+            let output = &ctx.frame.targets.visibility_layers[light_index];
+            let (frame_group, light_group) = (&ctx.frame.bindings.frame_group, &ctx.frame.bindings.light_groups[light_index]);
+            let passes = &self.passes;
+            let label = if set == 0 { format!("shadow_volume/resolve/light{light_index}") } else { self.pass_label("transmit", light_index, set, 0) };
+            ctx.profiler.gpu_pass(ctx.frame.gpu, &label, |encoder, stamps| passes.record_resolve(encoder, output, frame_group, light_group, set, stamps))?;
+        }
         Ok(())
     }
 
     fn render_debug_aovs(&mut self, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
         debug::render(self, ctx, names)
+    }
+
+    fn setup_timings(&self) -> Vec<(String, f64)> {
+        self.setup_ms.clone()
     }
 }

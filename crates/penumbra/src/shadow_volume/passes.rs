@@ -3,7 +3,8 @@
 
 use super::Far;
 use crate::Error;
-use crate::frame::{CameraDepthStencil, Terminator, visibility_pipeline};
+use crate::frame::{CameraDepthStencil, Terminator, visibility_pipeline, visibility_pipeline_blended};
+use bytemuck::{Pod, Zeroable};
 use crate::technique::FrameResources;
 use penumbra_gpu::PassTimestamps;
 use penumbra_gpu::layout::{self, SCREEN};
@@ -59,6 +60,24 @@ pub struct Passes {
     /// Group 2 of the resolve (and the `stencil` debug AOV): the stencil aspect.
     pub resolve_layout: wgpu::BindGroupLayout,
     resolve_group: wgpu::BindGroup,
+    /// A translucent set's count multiplied into S_l (`fs_transmit`), and per translucent set
+    /// its group 2 (the stencil and its transmittance); none without translucent sets.
+    transmit: Option<wgpu::RenderPipeline>,
+    transmit_groups: Vec<wgpu::BindGroup>,
+}
+
+/// `VolumeSet` in resolve.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuVolumeSet {
+    transmittance: f32,
+    _pad: [f32; 3],
+}
+
+impl GpuVolumeSet {
+    fn to_gpu(transmittance: f32) -> GpuVolumeSet {
+        GpuVolumeSet { transmittance, _pad: [0.0; 3] }
+    }
 }
 
 /// Two-sided stencil (one pass, both faces): z-pass counts faces in front of the surface
@@ -100,7 +119,8 @@ fn volume_bias_relative(format: wgpu::TextureFormat) -> f64 {
 }
 
 impl Passes {
-    pub fn new(setup: &FrameResources<'_>, depth_stencil: &CameraDepthStencil, far: Far) -> Result<Passes, Error> {
+    /// `transmittances`: of each volume set, the opaque one's (0) first.
+    pub fn new(setup: &FrameResources<'_>, depth_stencil: &CameraDepthStencil, far: Far, transmittances: &[f32]) -> Result<Passes, Error> {
         let device = &setup.gpu.device;
         let offset = setup.settings.terminator == Terminator::Offset;
         let source = if offset { volume_offset_source() } else { volume_source() };
@@ -151,14 +171,28 @@ impl Passes {
             })
         };
         let resolve_layout = layout::bind_group_layout(device, "shadow_volume stencil", &[layout::uint_texture(0, SCREEN)]);
-        let stencil = wgpu::BindingResource::TextureView(&depth_stencil.stencil_view);
-        let resolve_group = layout::bind_group(device, "shadow_volume stencil", &resolve_layout, &[stencil]);
+        let stencil = || wgpu::BindingResource::TextureView(&depth_stencil.stencil_view);
+        let resolve_group = layout::bind_group(device, "shadow_volume stencil", &resolve_layout, &[stencil()]);
+        let transmit_layout = layout::bind_group_layout(device, "shadow_volume volume set", &[layout::uint_texture(0, SCREEN), layout::uniform(1, SCREEN)]);
+        let transmit_groups: Vec<wgpu::BindGroup> = transmittances[1..]
+            .iter()
+            .map(|&t| {
+                let uniform = penumbra_gpu::uniform_buffer(device, "shadow_volume volume set", &GpuVolumeSet::to_gpu(t));
+                layout::bind_group(device, "shadow_volume volume set", &transmit_layout, &[stencil(), uniform.as_entire_binding()])
+            })
+            .collect();
+        let transmit = (!transmit_groups.is_empty()).then(|| {
+            let blend = Some(crate::alpha_casters::MULTIPLY);
+            visibility_pipeline_blended(setup, "shadow_volume transmit", &resolve_source(), "fs_transmit", Some(&transmit_layout), &[], blend)
+        });
         Ok(Passes {
             zpass: volume(false),
             zfail: volume(true),
             resolve: visibility_pipeline(setup, "shadow_volume resolve", &resolve_source(), "fs_resolve", Some(&resolve_layout), &[]),
             resolve_layout,
             resolve_group,
+            transmit,
+            transmit_groups,
         })
     }
 
@@ -188,17 +222,36 @@ impl Passes {
         draws.record(&mut pass, &self.zpass, &self.zfail);
     }
 
-    /// S_l from the stencil: groups 0 frame, 1 light, 2 the stencil.
+    /// S_l from the stencil: groups 0 frame, 1 light, 2 the stencil. Set 0 (opaque) writes it;
+    /// a translucent set multiplies it by its transmittance to the power of its count.
+    #[allow(clippy::too_many_arguments)]
     pub fn record_resolve(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         output: &wgpu::TextureView,
         frame_group: &wgpu::BindGroup,
         light_group: &wgpu::BindGroup,
+        set: usize,
         stamps: Option<PassTimestamps<'_>>,
     ) {
-        let groups = [Some(frame_group), Some(light_group), Some(&self.resolve_group)];
-        penumbra_gpu::draw_fullscreen(encoder, "shadow_volume resolve", output, &self.resolve, &groups, stamps);
+        let (Some(transmit), Some(set_group)) = (&self.transmit, set.checked_sub(1).and_then(|k| self.transmit_groups.get(k))) else {
+            let groups = [Some(frame_group), Some(light_group), Some(&self.resolve_group)];
+            penumbra_gpu::draw_fullscreen(encoder, "shadow_volume resolve", output, &self.resolve, &groups, stamps);
+            return;
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow_volume transmit"),
+            color_attachments: &[Some(penumbra_gpu::color_attachment(output, wgpu::LoadOp::Load))],
+            depth_stencil_attachment: None,
+            timestamp_writes: stamps.as_ref().map(|t| t.render()),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(transmit);
+        for (i, group) in [frame_group, light_group, set_group].into_iter().enumerate() {
+            pass.set_bind_group(i as u32, group, &[]);
+        }
+        pass.draw(0..3, 0..1);
     }
 
     pub fn resolve_group(&self) -> &wgpu::BindGroup {

@@ -129,16 +129,15 @@ impl VolumeStream {
 }
 
 /// The most vertices `mesh`'s volume can have for any light: caps at both ends of every
-/// face, and |m| ≤ (1 if closed, else the face count) sides of six vertices per edge.
-pub fn worst_case_vertices(mesh: &CasterMesh) -> usize {
-    let closed = mesh.is_closed_manifold();
-    6 * mesh.triangles.len() + mesh.edges.iter().map(|e| worst_case_edge_vertices(closed, e.count) as usize).sum::<usize>()
+/// face, and |m| ≤ (the face count if cast two-sided, else 1) sides of six vertices per edge.
+pub fn worst_case_vertices(mesh: &CasterMesh, two_sided: bool) -> usize {
+    6 * mesh.triangles.len() + mesh.edges.iter().map(|e| worst_case_edge_vertices(two_sided, e.count) as usize).sum::<usize>()
 }
 
-/// The most vertices one edge's sides can have: |m| ≤ 1 on a closed mesh, else ≤ its face
-/// count, six vertices a side.
-pub fn worst_case_edge_vertices(closed: bool, faces: u32) -> u32 {
-    6 * if closed { 1 } else { faces }
+/// The most vertices one edge's sides can have: |m| ≤ 1 on a closed mesh cast one-sided, else
+/// ≤ its face count, six vertices a side.
+pub fn worst_case_edge_vertices(two_sided: bool, faces: u32) -> u32 {
+    6 * if two_sided { faces } else { 1 }
 }
 
 /// w_f: how face `f` enters the multiplicities and the caps.
