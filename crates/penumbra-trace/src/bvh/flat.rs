@@ -10,7 +10,8 @@
 //!   leaf order; a leaf is one contiguous run of packs, tested with 4-wide vector arithmetic
 //!   whose lanes are the CPU's lanes: 144 bytes per pack, 36 per triangle when packs are full.
 //! - pack meshes: the scene mesh of each lane (u32::MAX in unused lanes), for rays that must
-//!   ignore one mesh (an area light's own emitter): 16 bytes per pack.
+//!   ignore one mesh (an area light's own emitter): 16 bytes per pack; and each lane's
+//!   triangle within its mesh, for the surface a ray crosses (its texture coordinates).
 
 use super::{Bvh, LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_START_MASK, NO_PRIM, NO_ROOT};
 
@@ -30,6 +31,9 @@ pub struct FlatBvh {
     pub packs: Vec<[[f32; 4]; 9]>,
     /// `pack_meshes[p][lane]`: the lane's scene mesh, u32::MAX where the lane is unused.
     pub pack_meshes: Vec<[u32; 4]>,
+    /// `pack_triangles[p][lane]`: the lane's triangle in its mesh (`Mesh::triangles`), u32::MAX
+    /// where the lane is unused.
+    pub pack_triangles: Vec<[u32; 4]>,
     /// The root's child reference ([`FlatBvh::NO_ROOT`] without triangles).
     pub root: u32,
     /// The most entries an any-hit walk that continues with one hit child and pushes the
@@ -59,12 +63,11 @@ impl Bvh {
     pub fn flatten(&self) -> FlatBvh {
         let nodes = self.nodes.iter().map(|n| FlatNode { bounds: n.bounds.map(|r| r.to_array()), children: n.children }).collect();
         let packs = self.packs.iter().map(|p| p.rows().map(|r| r.to_array())).collect();
-        let pack_meshes = self
-            .prim_refs
-            .chunks(4)
-            .map(|c| [0, 1, 2, 3].map(|lane| c.get(lane).filter(|p| **p != NO_PRIM).map_or(u32::MAX, |p| p.mesh)))
-            .collect();
-        FlatBvh { nodes, packs, pack_meshes, root: self.root, stack_entries: self.stack_entries(), triangles: self.triangle_count }
+        let lanes = |of: fn(&super::PrimRef) -> u32| -> Vec<[u32; 4]> {
+            self.prim_refs.chunks(4).map(|c| [0, 1, 2, 3].map(|lane| c.get(lane).filter(|p| **p != NO_PRIM).map_or(u32::MAX, of))).collect()
+        };
+        let (pack_meshes, pack_triangles) = (lanes(|p| p.mesh), lanes(|p| p.triangle));
+        FlatBvh { nodes, packs, pack_meshes, pack_triangles, root: self.root, stack_entries: self.stack_entries(), triangles: self.triangle_count }
     }
 
     /// See [`FlatBvh::stack_entries`].
@@ -109,6 +112,9 @@ mod tests {
         let bvh = Bvh::from_triangles(triangles, refs).unwrap();
         let flat = bvh.flatten();
         let lanes = flat.pack_meshes.iter().flatten().filter(|&&m| m != u32::MAX).count();
+        let mut triangles: Vec<u32> = flat.pack_triangles.iter().flatten().copied().filter(|&t| t != u32::MAX).collect();
+        triangles.sort_unstable();
+        assert_eq!(triangles, (0..120).collect::<Vec<u32>>(), "every triangle is in one lane");
         assert_eq!((lanes, flat.triangles, flat.packs.len(), flat.nodes.len()), (120, 120, bvh.packs.len(), bvh.nodes.len()));
         let depth = bvh.stats().max_depth as u32;
         assert!(flat.stack_entries <= 3 * depth, "{} entries for {depth} levels", flat.stack_entries);

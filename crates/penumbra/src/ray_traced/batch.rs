@@ -56,7 +56,8 @@ impl<'g> RayBatch<'g> {
     /// With a stack of `stack_size` entries; a walk that needs more makes
     /// [`RayBatch::occluded`] fail (the defined behaviour on overflow, for tests).
     pub fn with_stack(gpu: &'g GpuContext, flat: &FlatBvh, stack_size: u32) -> Result<Self, Error> {
-        let bvh = GpuBvh::new(gpu, flat)?;
+        // Every surface blocks: batches answer the opaque question (`occluded`).
+        let bvh = GpuBvh::new(gpu, flat, &[0; 4])?;
         let device = &gpu.device;
         let rays_layout = layout::bind_group_layout(device, "ray_traced rays", &[layout::storage(0, SCREEN), layout::storage_read_write(1, SCREEN)]);
         let module = penumbra_gpu::shader_module(device, "ray_traced/rays", &source(stack_size));

@@ -5,7 +5,7 @@
 //! (nine rows of four floats, 144 bytes, the CPU's own packs, so a GPU lane computes what the
 //! CPU's SIMD lane does; uploaded as three tables of one vertex's three rows each, so each
 //! fits one storage binding up to 11M triangles on lavapipe), each pack's lane meshes (16
-//! bytes). Wide nodes halve the depth of a
+//! bytes), and the table of surfaces that let light through (surfaces.rs). Wide nodes halve the depth of a
 //! binary tree and test four boxes with one vector's arithmetic per axis. The nodes' child
 //! boxes are quantised to 8 bits per plane, rounded outward (quantize.rs): 64 bytes a node
 //! with its child references instead of 112, three loads for the slab test instead of six;
@@ -60,14 +60,15 @@ fn check_fits(what: &str, bytes: u64, limit: u64, triangles: usize) -> Result<()
 }
 
 impl GpuBvh {
-    /// Uploads `flat`; fails with the sizes when an array exceeds what one storage binding of
-    /// this device may hold.
-    pub fn new(gpu: &GpuContext, flat: &FlatBvh) -> Result<GpuBvh, Error> {
+    /// Uploads `flat` and the surface table `surface_words` (surfaces.rs); fails with the sizes
+    /// when an array exceeds what one storage binding of this device may hold.
+    pub fn new(gpu: &GpuContext, flat: &FlatBvh, surface_words: &[u32]) -> Result<GpuBvh, Error> {
         let limits = gpu.device.limits();
         let limit = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
         check_fits("node", 64 * flat.nodes.len() as u64, limit, flat.triangles)?;
         // Each of a pack's three vertices is a table of its own (traverse.wgsl's pack_row).
         check_fits("triangle-pack", 48 * flat.packs.len() as u64, limit, flat.triangles)?;
+        check_fits("surface", 4 * surface_words.len() as u64, limit, flat.triangles)?;
         let device = &gpu.device;
         let storage = wgpu::BufferUsages::STORAGE;
         let nodes: Vec<QuantizedNode> = flat.nodes.iter().map(quantize).collect();
@@ -78,12 +79,15 @@ impl GpuBvh {
         let meshes = penumbra_gpu::buffer_init(device, "ray_traced: pack meshes", &flat.pack_meshes, storage);
         let info = GpuBvhInfo { root: flat.root, overflowed: 0, _pad: [0; 2] };
         let info = penumbra_gpu::buffer_init(device, "ray_traced: BVH info", &[info], storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST);
-        let entries: Vec<_> =
-            (0..3).map(|b| layout::storage(b, SCREEN)).chain([layout::storage_read_write(3, SCREEN), layout::storage(4, SCREEN), layout::storage(5, SCREEN)]).collect();
+        let surfaces = penumbra_gpu::buffer_init(device, "ray_traced: surfaces", surface_words, storage);
+        let entries: Vec<_> = (0..3)
+            .map(|b| layout::storage(b, SCREEN))
+            .chain([layout::storage_read_write(3, SCREEN), layout::storage(4, SCREEN), layout::storage(5, SCREEN), layout::storage(6, SCREEN)])
+            .collect();
         let layout = layout::bind_group_layout(device, "ray_traced group 2: BVH", &entries);
-        let buffers = [&nodes, &packs[0], &meshes, &info, &packs[1], &packs[2]];
+        let buffers = [&nodes, &packs[0], &meshes, &info, &packs[1], &packs[2], &surfaces];
         let group = layout::bind_group(device, "ray_traced group 2: BVH", &layout, &buffers.map(|b| b.as_entire_binding()));
-        let bytes = 64 * flat.nodes.len() + (144 + 16) * flat.packs.len();
+        let bytes = 64 * flat.nodes.len() + (144 + 16) * flat.packs.len() + 4 * surface_words.len();
         Ok(GpuBvh { layout, group, info, stack_entries: flat.stack_entries, bytes, triangles: flat.triangles })
     }
 
@@ -104,6 +108,11 @@ pub fn traverse_source(stack_size: u32) -> String {
         ("STACK_SIZE", Value::U32(stack_size.max(1))),
         ("ROBUST_FAR", Value::F32(FlatBvh::ROBUST_FAR)),
         ("F32_MAX", Value::F32(f32::MAX)),
+        ("OPAQUE_SURFACE", Value::U32(super::surfaces::OPAQUE_SURFACE)),
+        ("SURFACE_UNIFORM", Value::U32(super::surfaces::SURFACE_UNIFORM)),
+        ("SURFACE_MASK", Value::U32(super::surfaces::SURFACE_MASK)),
+        ("SURFACE_BLEND", Value::U32(super::surfaces::SURFACE_BLEND)),
+        ("MATERIAL_WORDS", Value::U32(super::surfaces::MATERIAL_WORDS)),
     ]);
     [shared.as_str(), include_str!("traverse.wgsl")].join("\n")
 }

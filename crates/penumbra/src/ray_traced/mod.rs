@@ -23,6 +23,7 @@
 mod batch;
 mod gpu_bvh;
 mod quantize;
+mod surfaces;
 
 pub use batch::{RayBatch, UploadedRays};
 pub use gpu_bvh::GpuBvh;
@@ -230,7 +231,8 @@ impl RayTraced {
         let flat = reference.bvh.flatten();
         let build_ms = build_start.elapsed().as_secs_f64() * 1e3;
         let upload_start = Instant::now();
-        let bvh = GpuBvh::new(gpu, &flat)?;
+        let surfaces = surfaces::SurfaceTable::new(setup.scene, &flat);
+        let bvh = GpuBvh::new(gpu, &flat, &surfaces.words)?;
         log::info!(
             "ray_traced: BVH of {} triangles, {} nodes, {:.1} bytes per triangle, stack {}",
             flat.triangles,
@@ -260,15 +262,15 @@ impl RayTraced {
             &[layout::uniform(0, SCREEN), storage_out(1), layout::storage(2, SCREEN), layout::storage(3, SCREEN)],
         );
         let b = setup.bindings;
-        let constants = [crate::frame::light_kinds(setup.scene)];
-        let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>]| {
+        let light_kinds = crate::frame::light_kinds(setup.scene);
+        let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>], constants: &[(&str, f64)]| {
             let module = penumbra_gpu::shader_module(device, label, &b.light_source(source));
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(label),
                 layout: Some(&layout::pipeline_layout(device, label, groups)),
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
                 cache: None,
             })
         };
@@ -277,6 +279,7 @@ impl RayTraced {
             &trace_source(bvh.stack_entries),
             "cs_trace",
             &[Some(&b.frame_layout), Some(&b.light_layout), Some(&bvh.layout), Some(&trace_layout)],
+            &[light_kinds, ("TRANSLUCENT", surfaces.translucent as u32 as f64)],
         );
 
         let denoising = params.choice::<Denoise>("denoise") == Denoise::Bilateral;
@@ -310,7 +313,7 @@ impl RayTraced {
                 "ray_traced group 3: denoise",
                 &[layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2), storage_out(2)],
             );
-            let filter = pipeline("ray_traced/denoise", &denoise_source(), "cs_bilateral", &[Some(&b.frame_layout), None, None, Some(&denoise_layout)]);
+            let filter = pipeline("ray_traced/denoise", &denoise_source(), "cs_bilateral", &[Some(&b.frame_layout), None, None, Some(&denoise_layout)], &[light_kinds]);
             let radius = params.int("denoise_radius") as i32;
             // The range term's σ = 1/√N: about twice a Bernoulli estimate's largest deviation.
             let range_scale = -0.5 * samples as f32;

@@ -1,7 +1,7 @@
 // Technique ray_traced: S_l at every G-buffer point by shadow rays on the GPU, the estimator
 // of penumbra_trace::lights (see there) ray for ray: the same origins and ends
 // (penumbra_trace::offset), the same emitter samples from the same PCG32 streams (pcg.wgsl),
-// S = Σ V k / Σ k over them. Needs pcg.wgsl and traverse.wgsl; the TRACE_* kinds and
+// S = Σ T k / Σ k over them, T each ray's transmittance (0 or 1 through opaque scenes). Needs pcg.wgsl and traverse.wgsl; the TRACE_* kinds and
 // ONE_BELOW (the largest f32 below 1, as 1 − ε/2) come from Rust.
 
 // One light as the tracer samples it (ray_traced::gpu::GpuTraceLight); what a kind does not
@@ -49,12 +49,16 @@ fn offset_epsilon(p: vec3<f32>) -> f32 {
     return max(OFFSET_RELATIVE * max(max(a.x, a.y), a.z), trace.offset_floor);
 }
 
-// Whether the segment from `origin` to just before `ray_end` (RayOffset::segment) is blocked
-// by anything but mesh `skip_mesh` (NO_MESH: by anything).
-fn blocked(origin: vec3<f32>, ray_end: vec3<f32>, skip_mesh: u32) -> bool {
+// The transmittance of the segment from `origin` to just before `ray_end`
+// (RayOffset::segment) through everything but mesh `skip_mesh` (NO_MESH: through everything);
+// 1 where the segment is empty.
+fn segment_transmittance(origin: vec3<f32>, ray_end: vec3<f32>, skip_mesh: u32) -> f32 {
     let direction = ray_end - origin;
     let t_max = 1.0 - offset_epsilon(ray_end) / sqrt(dot(direction, direction));
-    return t_max > 0.0 && occluded(origin, direction, t_max, skip_mesh);
+    if t_max > 0.0 {
+        return shadow_transmittance(origin, direction, t_max, skip_mesh);
+    }
+    return 1.0;
 }
 
 // glam's normalize_or_zero.
@@ -200,7 +204,7 @@ fn area_visibility(p: vec3<f32>, n: vec3<f32>, origin: vec3<f32>, pixel_index: u
     }
     var rng = pcg_for_key(trace.seed, pixel_index, trace.slot, 0u);
     var counted = 0u;
-    var unoccluded = 0u;
+    var transmitted = 0.0;
     var shadowed = 0.0;
     var unshadowed = 0.0;
     for (var i = 0u; i < trace.samples; i++) {
@@ -215,10 +219,9 @@ fn area_visibility(p: vec3<f32>, n: vec3<f32>, origin: vec3<f32>, pixel_index: u
         let k = cos_receiver * abs(dot(s.normal, to_q)) / (r2 * r2);
         counted++;
         unshadowed += k;
-        if !blocked(origin, s.ray_end, trace.own_mesh) {
-            unoccluded++;
-            shadowed += k;
-        }
+        let t = segment_transmittance(origin, s.ray_end, trace.own_mesh);
+        transmitted += t;
+        shadowed += t * k;
     }
     if counted == 0u {
         return 0.0;
@@ -226,7 +229,7 @@ fn area_visibility(p: vec3<f32>, n: vec3<f32>, origin: vec3<f32>, pixel_index: u
     if unshadowed > 0.0 {
         return min(shadowed / unshadowed, 1.0);
     }
-    return f32(unoccluded) / f32(counted);
+    return transmitted / f32(counted);
 }
 
 @compute @workgroup_size(8, 8)
@@ -245,11 +248,18 @@ fn cs_trace(@builtin(global_invocation_id) id: vec3<u32>) {
         switch trace.kind {
             case TRACE_DIRECTIONAL: {
                 let to_light = -trace.normal;
-                s = select(0.0, 1.0, dot(n, to_light) > 0.0 && !occluded(origin, to_light, trace.infinity, NO_MESH));
+                if dot(n, to_light) > 0.0 {
+                    s = shadow_transmittance(origin, to_light, trace.infinity, NO_MESH);
+                } else {
+                    s = 0.0;
+                }
             }
             case TRACE_POSITIONAL: {
-                let lit = dot(n, trace.center - p) > 0.0 && !blocked(origin, trace.center, NO_MESH);
-                s = select(0.0, 1.0, lit);
+                if dot(n, trace.center - p) > 0.0 {
+                    s = segment_transmittance(origin, trace.center, NO_MESH);
+                } else {
+                    s = 0.0;
+                }
             }
             default: {
                 s = area_visibility(p, n, origin, id.y * frame.width + id.x);

@@ -1,9 +1,15 @@
 // Shadow rays against penumbra-trace's BVH on the GPU: the same 4-wide nodes, the same packs
 // of four triangles, the same robust slab test (Ize 2013) and the same watertight two-sided
 // triangle test (Woop, Benthin & Wald 2013) as the CPU (penumbra_trace::bvh), one invocation
-// per ray. `occluded` is the one entry point: an adapter with hardware ray queries would
-// answer it with a ray query instead. Group 2 is the BVH (ray_traced::gpu_bvh); the constants
-// (LEAF_*, NO_ROOT, STACK_SIZE, ROBUST_FAR, F32_MAX, NO_MESH) come from Rust.
+// per ray. `shadow_transmittance` is the one entry point (`occluded` its opaque answer): an
+// adapter with hardware ray queries would answer it with a ray query and an any-hit shader
+// instead. Group 2 is the BVH (ray_traced::gpu_bvh) and the surfaces rays cross
+// (ray_traced::surfaces); the constants (LEAF_*, NO_ROOT, STACK_SIZE, ROBUST_FAR, F32_MAX,
+// NO_MESH, OPAQUE_SURFACE, SURFACE_*, MATERIAL_WORDS) come from Rust.
+
+// The scene has surfaces that let light through (cut-outs, translucent ones): a hit on them
+// multiplies the ray's transmittance and the walk goes on. Without, the first hit ends it.
+override TRANSLUCENT: bool = false;
 
 struct BvhInfo {
     root: u32,
@@ -24,6 +30,10 @@ struct BvhInfo {
 @group(2) @binding(3) var<storage, read_write> bvh_info: BvhInfo;
 @group(2) @binding(4) var<storage, read> pack_vertex_1: array<vec4<f32>>;
 @group(2) @binding(5) var<storage, read> pack_vertex_2: array<vec4<f32>>;
+// ray_traced::surfaces::SurfaceTable: words 0..4 are where its sections start (per mesh its
+// material or OPAQUE_SURFACE; per material MATERIAL_WORDS words; per pack 24 words of lane
+// texture coordinates; texels' alpha, four bytes a word).
+@group(2) @binding(6) var<storage, read> surface_words: array<u32>;
 
 // `vertex` is a constant at every call (shear_vertex's), so the switch folds away.
 fn pack_row(pack: u32, vertex: u32, axis: u32) -> vec4<f32> {
@@ -122,8 +132,17 @@ fn shear_vertex(ray: TraceRay, p: u32, vertex: u32) -> Sheared {
     return Sheared(x, y, z);
 }
 
-// Mask of the first `lanes` triangles of pack `p` hit in (0, t_max] (packs::intersect_pack).
-fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> u32 {
+// Pack hits: the mask of lanes hit in (0, t_max], and what their barycentrics come from
+// (packs::PackHits).
+struct PackHits {
+    mask: u32,
+    v: vec4<f32>,
+    w: vec4<f32>,
+    det: vec4<f32>,
+};
+
+// The first `lanes` triangles of pack `p` against the ray (packs::intersect_pack).
+fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> PackHits {
     let a = shear_vertex(ray, p, 0u);
     let b = shear_vertex(ray, p, 1u);
     let c = shear_vertex(ray, p, 2u);
@@ -140,16 +159,125 @@ fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> u32 {
     let det_abs = select(det, -det, flip);
     let ok = !(negative & positive) & (det != zero) & (t_signed > zero) & (t_signed <= t_max * det_abs);
     let bits = select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), ok);
-    return (bits.x | bits.y | bits.z | bits.w) & ((1u << lanes) - 1u);
+    return PackHits((bits.x | bits.y | bits.z | bits.w) & ((1u << lanes) - 1u), v, w, det);
+}
+
+fn lane_of(v: vec4<f32>, lane: u32) -> f32 {
+    return select(select(select(v.x, v.y, lane == 1u), v.z, lane == 2u), v.w, lane == 3u);
+}
+
+fn lane_of_u32(v: vec4<u32>, lane: u32) -> u32 {
+    return select(select(select(v.x, v.y, lane == 1u), v.z, lane == 2u), v.w, lane == 3u);
+}
+
+// texture.rs's wrap_index: `i` into 0..n (SURFACE wraps: 0 repeat, 1 clamp, 2 mirrored).
+fn wrap_index(i: i32, n: i32, wrap: u32) -> u32 {
+    if wrap == 1u {
+        return u32(clamp(i, 0, n - 1));
+    }
+    if wrap == 2u {
+        let t = ((i % (2 * n)) + 2 * n) % (2 * n);
+        return u32(select(t, 2 * n - 1 - t, t >= n));
+    }
+    return u32(((i % n) + n) % n);
+}
+
+// The alpha of texel (x, y) of the image whose texels start at word `first`.
+fn texel_alpha(first: u32, width: u32, x: u32, y: u32) -> f32 {
+    let index = y * width + x;
+    let word = surface_words[surface_words[3] + first + index / 4u];
+    return f32((word >> (8u * (index % 4u))) & 0xffu) / 255.0;
+}
+
+// TextureRef::sample_alpha: level 0, the magnification filter, at the untransformed `uv`.
+fn sample_alpha(m: u32, uv: vec2<f32>) -> f32 {
+    let first = surface_words[m + 4u];
+    let size = vec2<u32>(surface_words[m + 5u], surface_words[m + 6u]);
+    let wrap = vec2<u32>(surface_words[m + 7u], surface_words[m + 8u]);
+    let x_axis = bitcast<vec2<f32>>(vec2<u32>(surface_words[m + 10u], surface_words[m + 11u]));
+    let y_axis = bitcast<vec2<f32>>(vec2<u32>(surface_words[m + 12u], surface_words[m + 13u]));
+    let translation = bitcast<vec2<f32>>(vec2<u32>(surface_words[m + 14u], surface_words[m + 15u]));
+    let st = (x_axis * uv.x + y_axis * uv.y) + translation;
+    let n = vec2<i32>(size);
+    var x = st.x * f32(size.x);
+    var y = st.y * f32(size.y);
+    if surface_words[m + 9u] == 0u {
+        return texel_alpha(first, size.x, wrap_index(i32(floor(x)), n.x, wrap.x), wrap_index(i32(floor(y)), n.y, wrap.y));
+    }
+    x = x - 0.5;
+    y = y - 0.5;
+    let x0 = floor(x);
+    let y0 = floor(y);
+    let fx = x - x0;
+    let fy = y - y0;
+    let xs = vec2<u32>(wrap_index(i32(x0), n.x, wrap.x), wrap_index(i32(x0) + 1, n.x, wrap.x));
+    let ys = vec2<u32>(wrap_index(i32(y0), n.y, wrap.y), wrap_index(i32(y0) + 1, n.y, wrap.y));
+    var sum = 0.0;
+    sum = sum + (1.0 - fx) * (1.0 - fy) * texel_alpha(first, size.x, xs.x, ys.x);
+    sum = sum + fx * (1.0 - fy) * texel_alpha(first, size.x, xs.y, ys.x);
+    sum = sum + (1.0 - fx) * fy * texel_alpha(first, size.x, xs.x, ys.y);
+    sum = sum + fx * fy * texel_alpha(first, size.x, xs.y, ys.y);
+    return sum;
+}
+
+// Scene::transmittance_at for lane `lane` of pack `p` at its hit (hits.v, hits.w over hits.det).
+fn lane_transmittance(p: u32, lane: u32, hits: PackHits) -> f32 {
+    let material = surface_words[surface_words[0] + lane_of_u32(pack_meshes[p], lane)];
+    if material == OPAQUE_SURFACE {
+        return 0.0;
+    }
+    let m = surface_words[1] + MATERIAL_WORDS * material;
+    let kind = surface_words[m];
+    let value = bitcast<f32>(surface_words[m + 1u]);
+    if kind == SURFACE_UNIFORM {
+        return value;
+    }
+    let inv_det = 1.0 / lane_of(hits.det, lane);
+    let b1 = lane_of(hits.v, lane) * inv_det;
+    let b2 = lane_of(hits.w, lane) * inv_det;
+    let row = surface_words[2] + 24u * p + lane;
+    let uv0 = bitcast<vec2<f32>>(vec2<u32>(surface_words[row], surface_words[row + 4u]));
+    let uv1 = bitcast<vec2<f32>>(vec2<u32>(surface_words[row + 8u], surface_words[row + 12u]));
+    let uv2 = bitcast<vec2<f32>>(vec2<u32>(surface_words[row + 16u], surface_words[row + 20u]));
+    let uv = uv0 * (1.0 - b1 - b2) + uv1 * b1 + uv2 * b2;
+    let alpha = value * sample_alpha(m, uv);
+    if kind == SURFACE_MASK {
+        return select(1.0, 0.0, alpha >= bitcast<f32>(surface_words[m + 2u]));
+    }
+    return clamp(1.0 - alpha, 0.0, 1.0);
+}
+
+// The product of the transmittances of the lanes of `mask` in lane order.
+fn pack_transmittance(p: u32, mask: u32, hits: PackHits) -> f32 {
+    var product = 1.0;
+    var rest = mask;
+    while rest != 0u {
+        let lane = firstTrailingBit(rest);
+        rest &= rest - 1u;
+        product *= lane_transmittance(p, lane, hits);
+        if product == 0.0 {
+            return 0.0;
+        }
+    }
+    return product;
 }
 
 // Whether any triangle not of mesh `skip_mesh` (NO_MESH: none skipped) lies on
-// origin + t · direction for t in (0, t_max]: the shadow-ray query, any hit, early exit.
+// origin + t · direction for t in (0, t_max], every surface blocking: the opaque shadow ray,
+// as `penumbra bench rays` and the robustness tests trace it (TRANSLUCENT unset).
 fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32) -> bool {
+    return shadow_transmittance(origin, direction, t_max, skip_mesh) == 0.0;
+}
+
+// The product of the transmittances of the triangles not of mesh `skip_mesh` on
+// origin + t · direction for t in (0, t_max], in the CPU's walk order (nearest child first,
+// the others pushed in lane order; a leaf's packs and lanes in order): 0 at the first opaque
+// hit, and every hit is opaque unless TRANSLUCENT.
+fn shadow_transmittance(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32) -> f32 {
     let root = bvh_info.root;
     // `t_max > 0` is false for NaN too.
     if root == NO_ROOT || !(t_max > 0.0) {
-        return false;
+        return 1.0;
     }
     let ray = trace_ray(origin, direction);
     let o = ray.origin;
@@ -157,18 +285,26 @@ fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32)
     var stack: array<u32, STACK_SIZE>;
     var sp = 0u;
     var current = root;
+    var transmitted = 1.0;
     loop {
         if (current & LEAF_BIT) != 0u {
             let first = current & LEAF_START_MASK;
             let count = ((current & ~LEAF_BIT) >> LEAF_COUNT_SHIFT) + 1u;
             for (var k = 0u; 4u * k < count; k++) {
-                var mask = pack_hits(ray, first + k, min(count - 4u * k, 4u), t_max);
+                let hits = pack_hits(ray, first + k, min(count - 4u * k, 4u), t_max);
+                var mask = hits.mask;
                 if skip_mesh != NO_MESH && mask != 0u {
                     let own = pack_meshes[first + k] == vec4<u32>(skip_mesh);
                     mask &= ~(select(0u, 1u, own.x) | select(0u, 2u, own.y) | select(0u, 4u, own.z) | select(0u, 8u, own.w));
                 }
                 if mask != 0u {
-                    return true;
+                    if !TRANSLUCENT {
+                        return 0.0;
+                    }
+                    transmitted *= pack_transmittance(first + k, mask, hits);
+                    if transmitted == 0.0 {
+                        return 0.0;
+                    }
                 }
             }
         } else {
@@ -216,7 +352,7 @@ fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32)
                     // Cannot happen with the stack sized from the BVH (FlatBvh::stack_entries);
                     // a smaller one is flagged, and the flag turns into an error.
                     atomicStore(&bvh_info.overflowed, 1u);
-                    return true;
+                    return 0.0;
                 }
                 if others.x {
                     stack[sp] = children.x;
@@ -239,10 +375,10 @@ fn occluded(origin: vec3<f32>, direction: vec3<f32>, t_max: f32, skip_mesh: u32)
             }
         }
         if sp == 0u {
-            return false;
+            return transmitted;
         }
         sp--;
         current = stack[sp];
     }
-    return false;
+    return transmitted;
 }
