@@ -53,6 +53,8 @@ pub struct PassProfiler {
     /// Milliseconds measured on the host: per pass in wall-clock mode, for CPU sections in
     /// both modes, and times measured elsewhere ([`PassProfiler::add_measured`]).
     wall_ms: Vec<Option<(f64, TimingSource)>>,
+    /// Put before every label recorded from here on ([`PassProfiler::set_prefix`]).
+    prefix: String,
 }
 
 impl PassProfiler {
@@ -65,7 +67,13 @@ impl PassProfiler {
                 count: 2 * capacity,
             })
         });
-        PassProfiler { queries, capacity, labels: Vec::new(), wall_ms: Vec::new() }
+        PassProfiler { queries, capacity, labels: Vec::new(), wall_ms: Vec::new(), prefix: String::new() }
+    }
+
+    /// Labels recorded from now on start with `prefix` (the frame's translucent layers run the
+    /// technique's passes again, under `translucent1/` and so on); "" for none.
+    pub fn set_prefix(&mut self, prefix: &str) {
+        self.prefix = prefix.to_string();
     }
 
     pub fn source(&self) -> TimingSource {
@@ -85,7 +93,7 @@ impl PassProfiler {
         if index >= self.capacity {
             return Err(GpuError::Validation(format!("profiler capacity {} exceeded at pass '{label}'", self.capacity)));
         }
-        self.labels.push(label.to_string());
+        self.labels.push(format!("{}{label}", self.prefix));
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
         let start = Instant::now();
         let stamps = self.queries.as_ref().map(|query_set| PassTimestamps { query_set, begin: 2 * index });
@@ -111,7 +119,7 @@ impl PassProfiler {
         ctx.wait_idle()?;
         let start = Instant::now();
         let out = work()?;
-        self.labels.push(label.to_string());
+        self.labels.push(format!("{}{label}", self.prefix));
         self.wall_ms.push(Some((start.elapsed().as_secs_f64() * 1e3, TimingSource::WallClock)));
         Ok(out)
     }
@@ -122,7 +130,7 @@ impl PassProfiler {
         if self.labels.len() as u32 >= self.capacity {
             return Err(GpuError::Validation(format!("profiler capacity {} exceeded at '{label}'", self.capacity)));
         }
-        self.labels.push(label.to_string());
+        self.labels.push(format!("{}{label}", self.prefix));
         self.wall_ms.push(Some((milliseconds, source)));
         Ok(())
     }

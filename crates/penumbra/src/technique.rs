@@ -220,6 +220,21 @@ pub trait Technique {
         Ok(())
     }
 
+    /// Work shared by all lights for one translucent layer of this frame (frame/translucent.rs):
+    /// the frame's G-buffer and camera depth-stencil now hold the layer's surfaces, and
+    /// `visibility` follows for every light. Its S_l lights the layer; what the technique
+    /// computed for the opaque frame has been read already. Defaults to `begin_frame`.
+    fn begin_translucent_layer(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        self.begin_frame(ctx)
+    }
+
+    /// Whether the frame's outputs come from surfaces this technique finds itself (the
+    /// reference's traced primary rays), which render translucent surfaces themselves: the
+    /// frame then peels no translucent layers.
+    fn traces_own_surfaces(&self) -> bool {
+        false
+    }
+
     /// Fills S_l for `light_index`. Every pixel must be written: background pixels hold 1,
     /// and surfaces that face away from the light (N·L ≤ 0, or no part of an area light above
     /// the tangent plane) hold 0.

@@ -132,3 +132,68 @@ fn translucent_and_invisible_surfaces_are_no_pixel_s_first_surface() {
         assert!(seen.iter().all(|p| p.y.abs() < 1e-4), "{name}: a pixel sees the sheet");
     }
 }
+
+/// Two translucent sheets of alphas `alphas` (albedos `albedos`) over the ground, 1 m and
+/// 1.5 m up, overlapping where x ∈ (-0.2, 0.2): the camera looks down through them.
+fn two_sheets(alphas: [f32; 2], albedos: [f32; 2]) -> Scene {
+    let mut scene = Scene { name: "two sheets".into(), ..Default::default() };
+    scene.materials.push(Material::diffuse("ground", Vec3::splat(0.8)));
+    for (a, rho) in alphas.iter().zip(albedos) {
+        scene.materials.push(Material { alpha_mode: AlphaMode::Blend, alpha: *a, double_sided: true, ..Material::diffuse("glass", Vec3::splat(rho)) });
+    }
+    scene.meshes.push(square("ground", 0.0, 3.0, 0));
+    let mut left = square("left sheet", 1.0, 0.6, 1);
+    left.ws_positions.iter_mut().for_each(|p| p.x -= 0.4);
+    let mut right = square("right sheet", 1.5, 0.6, 2);
+    right.ws_positions.iter_mut().for_each(|p| p.x += 0.4);
+    scene.meshes.extend([left, right]);
+    lit_from_above(scene)
+}
+
+#[test]
+fn translucent_layers_are_composited_front_to_back_over_the_opaque_frame() {
+    // Under a sun of irradiance π every lit Lambertian surface has radiance ρ · S.
+    let (alphas, albedos, ground) = ([0.4f32, 0.3], [0.9f32, 0.2], 0.8f32);
+    let scene = two_sheets(alphas, albedos);
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    let renderer = common::renderer(&gpu, &scene, Frame::square(SIZE, 0));
+    // With `none` nothing is shadowed; ray_traced and the reference shadow the ground under
+    // each sheet by 1 − α (and the lower sheet under the upper one).
+    for (technique, shadowed) in [("none", false), ("ray_traced", true)] {
+        let images = common::render_on(&renderer, technique, &[]);
+        let eye = Vec3::new(0.0, 4.0, 0.0);
+        let mut checked = [0; 3];
+        for (p, radiance) in images.ws_position.iter().zip(&images.radiance) {
+            let Some(p) = p else { continue };
+            assert!(p.y.abs() < 1e-4, "{technique}: the first opaque surface is the ground, not {p}");
+            // Where the camera ray to this ground point crosses each sheet's plane.
+            let at = |y: f32| eye + (*p - eye) * ((eye.y - y) / (eye.y - p.y));
+            let over = |q: Vec3, centre_x: f32| (q.x - centre_x).abs() < 0.57 && q.z.abs() < 0.57;
+            let outside = |q: Vec3, centre_x: f32| (q.x - centre_x).abs() > 0.63 || q.z.abs() > 0.63;
+            let (left, right) = (at(1.0), at(1.5));
+            let (in_left, in_right) = (over(left, -0.4), over(right, 0.4));
+            if !(in_left || outside(left, -0.4)) || !(in_right || outside(right, 0.4)) {
+                continue;
+            }
+            // Sun shadows fall straight down: the ground point is under a sheet where its x, z are.
+            let transmitted = |x_centre: f32, a: f32| if shadowed && (p.x - x_centre).abs() < 0.6 && p.z.abs() < 0.6 { 1.0 - a } else { 1.0 };
+            if ((p.x + 0.4).abs() - 0.6).abs() < 0.03 || ((p.x - 0.4).abs() - 0.6).abs() < 0.03 || (p.z.abs() - 0.6).abs() < 0.03 {
+                continue;
+            }
+            let ground_l = ground * transmitted(-0.4, alphas[0]) * transmitted(0.4, alphas[1]);
+            // The lower (left) sheet lies under the upper (right) one where they overlap.
+            let left_l = albedos[0] * if shadowed && (left.x - 0.4).abs() < 0.6 { 1.0 - alphas[1] } else { 1.0 };
+            let right_l = albedos[1];
+            let mut expected = ground_l;
+            if in_left {
+                expected = alphas[0] * left_l + (1.0 - alphas[0]) * expected;
+            }
+            if in_right {
+                expected = alphas[1] * right_l + (1.0 - alphas[1]) * expected;
+            }
+            assert!((radiance.x - expected).abs() < 2e-3, "{technique} at {p} (through left {in_left}, right {in_right}): {} expected {expected}", radiance.x);
+            checked[in_left as usize + in_right as usize] += 1;
+        }
+        assert!(checked.iter().all(|&n| n > 100), "{technique}: pixels through 0, 1 and 2 sheets: {checked:?}");
+    }
+}

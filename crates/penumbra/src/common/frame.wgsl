@@ -36,7 +36,8 @@ struct Light {
 @group(0) @binding(2) var gbuffer_normal: texture_2d<f32>;
 // rgb: albedo ρ; a: the index of the mesh drawn (exact in f32 below 2^24 meshes).
 @group(0) @binding(3) var gbuffer_albedo: texture_2d<f32>;
-// rgb: emitted radiance toward the camera.
+// rgb: emitted radiance toward the camera; a: the surface's opacity (1 but on the translucent
+// layers frame/translucent.rs peels, where it is their alpha).
 @group(0) @binding(4) var gbuffer_emission: texture_2d<f32>;
 // Emissive-mesh light triangles, three world-space vertices each.
 @group(0) @binding(5) var<storage, read> emitter_vertices: array<vec4<f32>>;

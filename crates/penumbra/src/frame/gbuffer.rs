@@ -3,7 +3,7 @@
 //! camera depth load it, [`crate::technique::FrameInput::CameraDepthStencil`]).
 
 use super::{FrameTargets, GBUFFER_FORMAT, Terminator};
-use crate::gpu_scene::{GpuScene, GpuVertex};
+use crate::gpu_scene::{GpuScene, GpuVertex, MeshDraw};
 use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::wgsl::{Value, constants};
@@ -36,14 +36,11 @@ fn supported(gpu: &GpuContext, terminator: Terminator) -> Terminator {
 }
 
 pub struct GbufferPass {
-    /// One per kind of draw the scene has (sidedness, offset or not, textured, cut out).
-    pipelines: Vec<wgpu::RenderPipeline>,
-    /// The draws, made once: each an index range, its pipeline and the material whose texture
-    /// it binds (any of its materials when it samples none).
-    draws: Vec<GbufferDraw>,
+    draws: SurfaceDraws,
     /// The frame uniform, the materials, and (with the offset) the vertex and index buffers as
     /// words.
-    group: wgpu::BindGroup,
+    pub(super) group: wgpu::BindGroup,
+    pub(super) group_layout: wgpu::BindGroupLayout,
     /// The terminator the pass honours (see `supported`), which the renderer's settings carry.
     pub terminator: Terminator,
     /// Whether any material emits. Without, the emission target is not attached: it keeps
@@ -51,23 +48,120 @@ pub struct GbufferPass {
     writes_emission: bool,
 }
 
-/// One draw call of the G-buffer pass.
-struct GbufferDraw {
-    indices: std::ops::Range<u32>,
-    pipeline: usize,
-    material: u32,
-}
-
-/// What tells one G-buffer pipeline from another.
+/// What tells one pipeline drawing the scene's surfaces from the camera from another.
 #[derive(Clone, Copy, PartialEq, Eq)]
-struct PipelineKey {
-    double_sided: bool,
+pub(super) struct PipelineKey {
+    pub double_sided: bool,
     /// Writes the terminator offset (`fs_gbuffer_offset`): a smooth mesh under `Offset`. Flat
     /// meshes' offset is 0, and its storage reads cost llvmpipe more than the rest of the pass
     /// (sphere-box-100k at 1080p: gbuffer 150 ms raw, 390 ms offset on every mesh).
-    offset: bool,
-    textured: bool,
-    cutout: bool,
+    pub offset: bool,
+    pub textured: bool,
+    pub cutout: bool,
+}
+
+/// How a pass that draws the scene's surfaces with the G-buffer's vertex shader builds its
+/// pipelines (the G-buffer, translucent.rs's peeling).
+pub(super) struct SurfacePipelineSpec<'a> {
+    pub label: &'a str,
+    pub module: &'a wgpu::ShaderModule,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub depth_format: wgpu::TextureFormat,
+    pub targets: &'a [Option<wgpu::ColorTargetState>],
+    /// The fragment entry point for a key.
+    pub fragment: fn(PipelineKey) -> &'static str,
+    /// Override constants beside `TEXTURED` and `CUTOUT`.
+    pub constants: &'a [(&'a str, f64)],
+}
+
+impl SurfacePipelineSpec<'_> {
+    pub fn pipeline(&self, device: &wgpu::Device, key: PipelineKey) -> wgpu::RenderPipeline {
+        let constants: Vec<(&str, f64)> =
+            [("TEXTURED", key.textured as u32 as f64), ("CUTOUT", key.cutout as u32 as f64)].into_iter().chain(self.constants.iter().copied()).collect();
+        let options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(self.label),
+            layout: Some(self.layout),
+            vertex: wgpu::VertexState {
+                module: self.module,
+                entry_point: Some("vs_gbuffer"),
+                compilation_options: options(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<GpuVertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &VERTEX_ATTRIBUTES,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: if key.double_sided { None } else { Some(wgpu::Face::Back) },
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: self.depth_format,
+                depth_write_enabled: Some(true),
+                // reversed-Z: nearer is larger
+                depth_compare: Some(wgpu::CompareFunction::Greater),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState { module: self.module, entry_point: Some((self.fragment)(key)), compilation_options: options(), targets: self.targets }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+}
+
+/// One draw call over the scene's index buffer.
+struct SurfaceDraw {
+    indices: std::ops::Range<u32>,
+    pipeline: usize,
+    /// The material whose texture it binds (any of its materials when it samples none).
+    material: u32,
+}
+
+/// The draw calls of a pass over some of the scene's meshes: adjacent meshes with the same
+/// pipeline merged into one draw (unless they bind different textures), made once.
+pub(super) struct SurfaceDraws {
+    pipelines: Vec<wgpu::RenderPipeline>,
+    draws: Vec<SurfaceDraw>,
+}
+
+impl SurfaceDraws {
+    /// `meshes` in index-buffer order, each drawn with the pipeline of `key(mesh)`.
+    pub fn new(device: &wgpu::Device, meshes: &[&MeshDraw], key: impl Fn(&MeshDraw) -> PipelineKey, spec: &SurfacePipelineSpec<'_>) -> SurfaceDraws {
+        let mut keys: Vec<PipelineKey> = Vec::new();
+        let mut draws: Vec<SurfaceDraw> = Vec::new();
+        for mesh in meshes {
+            let key = key(mesh);
+            let index = keys.iter().position(|k| *k == key).unwrap_or_else(|| {
+                keys.push(key);
+                keys.len() - 1
+            });
+            match draws.last_mut() {
+                Some(last) if last.pipeline == index && last.indices.end == mesh.indices.start && (!key.textured || last.material == mesh.material) => {
+                    last.indices.end = mesh.indices.end;
+                }
+                _ => draws.push(SurfaceDraw { indices: mesh.indices.clone(), pipeline: index, material: mesh.material }),
+            }
+        }
+        SurfaceDraws { pipelines: keys.into_iter().map(|key| spec.pipeline(device, key)).collect(), draws }
+    }
+
+    /// Draws them; the pass has its other groups bound.
+    pub fn record(&self, pass: &mut wgpu::RenderPass<'_>, scene: &GpuScene) {
+        pass.set_vertex_buffer(0, scene.vertices.slice(..));
+        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
+        for draw in &self.draws {
+            // Each draw's one instance is its first triangle's index, so that the offset's
+            // `@builtin(primitive_index)` + `@builtin(instance_index)` names the triangle.
+            let first_triangle = draw.indices.start / 3;
+            pass.set_pipeline(&self.pipelines[draw.pipeline]);
+            pass.set_bind_group(3, &scene.textures.groups[draw.material as usize], &[]);
+            pass.draw_indexed(draw.indices.clone(), 0, first_triangle..first_triangle + 1);
+        }
+    }
 }
 
 impl GbufferPass {
@@ -90,68 +184,23 @@ impl GbufferPass {
         let pipeline_layout = layout::pipeline_layout(device, "gbuffer", &[Some(&group_layout), None, None, Some(&scene.textures.layout)]);
         let writes_emission = scene.has_emission;
         let targets = [Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), Some(GBUFFER_FORMAT.into()), writes_emission.then(|| GBUFFER_FORMAT.into())];
-        let pipeline = |key: PipelineKey| {
-            let constants = [("TEXTURED", key.textured as u32 as f64), ("CUTOUT", key.cutout as u32 as f64)];
-            let options = || wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() };
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("gbuffer"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_gbuffer"),
-                    compilation_options: options(),
-                    buffers: &[Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &VERTEX_ATTRIBUTES,
-                    })],
-                },
-                primitive: wgpu::PrimitiveState {
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: if key.double_sided { None } else { Some(wgpu::Face::Back) },
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: depth_format,
-                    depth_write_enabled: Some(true),
-                    // reversed-Z: nearer is larger
-                    depth_compare: Some(wgpu::CompareFunction::Greater),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(if key.offset { "fs_gbuffer_offset" } else { "fs_gbuffer" }),
-                    compilation_options: options(),
-                    targets: &targets,
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        let spec = SurfacePipelineSpec {
+            label: "gbuffer",
+            module: &module,
+            layout: &pipeline_layout,
+            depth_format,
+            targets: &targets,
+            fragment: |key| if key.offset { "fs_gbuffer_offset" } else { "fs_gbuffer" },
+            constants: &[],
         };
-        let mut keys: Vec<PipelineKey> = Vec::new();
-        let mut draws: Vec<GbufferDraw> = Vec::new();
-        for mesh in scene.surface_meshes() {
-            let key = PipelineKey {
-                double_sided: mesh.double_sided,
-                offset: terminator == Terminator::Offset && !mesh.flat,
-                textured: mesh.textured,
-                cutout: mesh.coverage == penumbra_scene::Coverage::Cutout,
-            };
-            let index = keys.iter().position(|k| *k == key).unwrap_or_else(|| {
-                keys.push(key);
-                keys.len() - 1
-            });
-            match draws.last_mut() {
-                Some(last) if last.pipeline == index && last.indices.end == mesh.indices.start && (!key.textured || last.material == mesh.material) => {
-                    last.indices.end = mesh.indices.end;
-                }
-                _ => draws.push(GbufferDraw { indices: mesh.indices.clone(), pipeline: index, material: mesh.material }),
-            }
-        }
-        let pipelines = keys.into_iter().map(pipeline).collect();
-        GbufferPass { pipelines, draws, group, terminator, writes_emission }
+        let key = |mesh: &MeshDraw| PipelineKey {
+            double_sided: mesh.double_sided,
+            offset: terminator == Terminator::Offset && !mesh.flat,
+            textured: mesh.textured,
+            cutout: mesh.coverage == penumbra_scene::Coverage::Cutout,
+        };
+        let draws = SurfaceDraws::new(device, &scene.surface_meshes(), key, &spec);
+        GbufferPass { draws, group, group_layout, terminator, writes_emission }
     }
 
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, scene: &GpuScene, targets: &FrameTargets, stamps: Option<PassTimestamps<'_>>) {
@@ -172,16 +221,7 @@ impl GbufferPass {
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.group, &[]);
-        pass.set_vertex_buffer(0, scene.vertices.slice(..));
-        pass.set_index_buffer(scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-        for draw in &self.draws {
-            // Each draw's one instance is its first triangle's index, so that the offset's
-            // `@builtin(primitive_index)` + `@builtin(instance_index)` names the triangle.
-            let first_triangle = draw.indices.start / 3;
-            pass.set_pipeline(&self.pipelines[draw.pipeline]);
-            pass.set_bind_group(3, &scene.textures.groups[draw.material as usize], &[]);
-            pass.draw_indexed(draw.indices.clone(), 0, first_triangle..first_triangle + 1);
-        }
+        self.draws.record(&mut pass, scene);
     }
 }
 

@@ -56,9 +56,12 @@ struct GbufferOut {
 fn gbuffer_out(in: VertexOut, front_facing: bool) -> GbufferOut {
     let material = materials[in.material];
     var base_color = material.base_color;
+    var alpha = material.alpha;
     if TEXTURED {
         // Mip-filtered from the raster's derivatives, before any discard.
-        base_color *= textureSample(material_texture, material_sampler, in.uv).rgb;
+        let texel = textureSample(material_texture, material_sampler, in.uv);
+        base_color *= texel.rgb;
+        alpha *= texel.a;
     }
     if CUTOUT && !cutout_covers(material, in.uv) {
         discard;
@@ -70,11 +73,40 @@ fn gbuffer_out(in: VertexOut, front_facing: bool) -> GbufferOut {
     out.ws_position = vec4<f32>(in.ws_position, 1.0);
     out.ws_normal = vec4<f32>(ws_normal, 0.0);
     out.albedo = vec4<f32>(base_color, f32(in.mesh));
-    out.emission = vec4<f32>(material.emission, 1.0);
+    // Opaque surfaces and cut-outs cover their pixel: opacity 1. A translucent layer's
+    // (fs_peel) is its alpha.
+    out.emission = vec4<f32>(material.emission, select(1.0, alpha, PEEL));
     return out;
 }
 
 @fragment
 fn fs_gbuffer(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GbufferOut {
     return gbuffer_out(in, front_facing);
+}
+
+// Depth peeling of translucent surfaces (frame/translucent.rs, Everitt 2001): layer k keeps
+// the nearest fragment in front of the opaque surface and behind layer k − 1, both read from
+// copies of their depth (reversed-Z: nearer is larger). The same surface is drawn at the same
+// depth in every pass (`camera_clip` is @invariant), so `>=` drops the previous layer itself.
+override PEEL: bool = false;
+
+struct Peel {
+    // 1 for the first layer, which has no previous one.
+    first: u32,
+};
+
+@group(1) @binding(0) var opaque_depth: texture_depth_2d;
+@group(1) @binding(1) var previous_depth: texture_depth_2d;
+@group(1) @binding(2) var<uniform> peel: Peel;
+
+@fragment
+fn fs_peel(in: VertexOut, @builtin(front_facing) front_facing: bool) -> GbufferOut {
+    // The whole G-buffer first: its texture reads need the derivatives of uniform control flow.
+    let out = gbuffer_out(in, front_facing);
+    let pixel = vec2<i32>(in.clip_position.xy);
+    let depth = in.clip_position.z;
+    if depth <= textureLoad(opaque_depth, pixel, 0) || (peel.first == 0u && depth >= textureLoad(previous_depth, pixel, 0)) {
+        discard;
+    }
+    return out;
 }

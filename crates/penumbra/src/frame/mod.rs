@@ -15,6 +15,7 @@ pub mod images;
 mod light_set;
 mod shade;
 mod targets;
+pub mod translucent;
 
 pub use camera::{View, image_size};
 pub use images::{CpuGbuffer, FrameImages};
@@ -170,6 +171,8 @@ pub struct Renderer<'a> {
     pub bindings: FrameBindings,
     gbuffer: gbuffer::GbufferPass,
     shade: shade::ShadePass,
+    /// Translucent surfaces over the shaded frame; None when the scene has none.
+    translucent: Option<translucent::TranslucentPass>,
     /// Light sets techniques made over this frame ([`FrameResources::with_lights`]), kept for
     /// as long as the renderer so that the techniques built over them can borrow them.
     light_sets: typed_arena::Arena<LightSet>,
@@ -188,9 +191,10 @@ impl<'a> Renderer<'a> {
             let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform, LightBinding::Uniform);
             let gbuffer = gbuffer::GbufferPass::new(gpu, &gpu_scene, &frame_uniform, targets.depth_stencil.format, settings.terminator);
             let shade = shade::ShadePass::new(gpu, scene, &gpu_scene, &bindings, &targets);
+            let translucent = translucent::TranslucentPass::new(gpu, &gpu_scene, &gbuffer, &targets, &bindings);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
-            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, light_sets: typed_arena::Arena::new() }
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: typed_arena::Arena::new() }
         })
         .map_err(Error::from)
     }
@@ -219,7 +223,9 @@ impl<'a> Renderer<'a> {
     pub fn render(&self, technique: &mut BuiltTechnique<'_>) -> Result<RenderedFrame, Error> {
         let gpu = self.gpu;
         let lights = self.scene.lights.len();
-        let mut profiler = PassProfiler::new(gpu, 4 + 8 * lights as u32 + 8 + technique.technique.extra_timed_passes());
+        let per_frame = 8 * lights as u32 + technique.technique.extra_timed_passes();
+        let layers = if self.translucent.is_some() { translucent::MAX_LAYERS * (3 + per_frame) + 1 } else { 0 };
+        let mut profiler = PassProfiler::new(gpu, 4 + per_frame + 8 + layers);
         let cpu_gbuffer = OnceCell::new();
         let result: Result<Option<ReplacedOutputs>, Error> = gpu.scoped(|| {
             profiler.gpu_pass(gpu, "gbuffer", |encoder, stamps| self.gbuffer.record(encoder, &self.gpu_scene, &self.targets, stamps))?;
@@ -235,10 +241,60 @@ impl<'a> Renderer<'a> {
                 technique.technique.visibility(&mut ctx, light_index)?;
             }
             profiler.gpu_pass(gpu, "shade", |encoder, stamps| self.shade.record(encoder, &self.bindings, stamps))?;
-            Ok(technique.technique.replaced_outputs())
+            let mut replaced = technique.technique.replaced_outputs();
+            if let Some(pass) = &self.translucent
+                && !technique.technique.traces_own_surfaces()
+            {
+                let layers = self.render_translucent(pass, technique, &mut profiler)?;
+                // A radiance of the technique's own (the reference's, radiosity's) goes under
+                // the layers here, on the CPU.
+                if let Some(replaced) = replaced.as_mut()
+                    && layers > 0
+                {
+                    for (radiance, [r, g, b, t]) in replaced.radiance.iter_mut().zip(pass.read_accumulated(gpu, layers)?) {
+                        *radiance = glam::Vec3::new(r, g, b) + t * *radiance;
+                    }
+                }
+            }
+            Ok(replaced)
         })?;
         let replaced = result?;
         Ok(RenderedFrame { timings: profiler.finish(gpu)?, replaced })
+    }
+
+    /// Peels, shadows, shades and composites the translucent layers over the shaded opaque
+    /// frame (translucent.rs), then puts the opaque frame's buffers back; returns how many
+    /// layers held a surface.
+    fn render_translucent(&self, pass: &translucent::TranslucentPass, technique: &mut BuiltTechnique<'_>, profiler: &mut PassProfiler) -> Result<u32, Error> {
+        let gpu = self.gpu;
+        let mut layers = 0;
+        while layers < translucent::MAX_LAYERS {
+            let layer = layers;
+            profiler.gpu_pass(gpu, &format!("translucent/peel{layer}"), |encoder, stamps| {
+                if layer == 0 {
+                    pass.save(encoder, &self.targets);
+                }
+                pass.record_peel(encoder, &self.gpu_scene, &self.gbuffer, &self.targets, layer, stamps);
+            })?;
+            if pass.peeled_samples(gpu)? == 0 {
+                break;
+            }
+            profiler.set_prefix(&format!("translucent{layer}/"));
+            let cpu_gbuffer = OnceCell::new();
+            let mut ctx = self.context(technique.desc, profiler, &cpu_gbuffer);
+            technique.technique.begin_translucent_layer(&mut ctx)?;
+            for light_index in 0..self.scene.lights.len() {
+                technique.technique.visibility(&mut ctx, light_index)?;
+            }
+            profiler.set_prefix("");
+            profiler.gpu_pass(gpu, &format!("translucent/shade{layer}"), |encoder, stamps| self.shade.record(encoder, &self.bindings, stamps))?;
+            profiler.gpu_pass(gpu, &format!("translucent/composite{layer}"), |encoder, stamps| {
+                pass.record_composite(encoder, &self.bindings, &self.targets, layer, stamps);
+            })?;
+            layers += 1;
+        }
+        profiler.gpu_pass(gpu, "translucent/finish", |encoder, stamps| pass.record_finish(encoder, &self.bindings, &self.targets, layers, stamps))?;
+        Ok(layers)
     }
 
     /// Renders `technique`'s debug AOVs (names from its row's `debug_aovs`) for the frame it
@@ -301,5 +357,6 @@ pub fn shaders() -> Vec<(&'static str, String)> {
         ("frame/gbuffer_offset", gbuffer::source(Terminator::Offset)),
         ("frame/shade", shade::source()),
         ("frame/facing", facing::source()),
+        ("frame/translucent", translucent::source()),
     ]
 }

@@ -35,7 +35,8 @@ impl CameraDepthStencil {
 
     fn new(gpu: &GpuContext, size: [u32; 2]) -> CameraDepthStencil {
         let format = Self::format(&gpu.device);
-        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+        // Copied: translucent.rs keeps the opaque frame's aside while it peels layers into it.
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
         let texture = texture_2d(&gpu.device, "camera depth-stencil", size, 1, format, usage);
         let aspect = |aspect| texture.create_view(&wgpu::TextureViewDescriptor { aspect, ..Default::default() });
         CameraDepthStencil {

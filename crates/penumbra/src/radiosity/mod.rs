@@ -364,6 +364,12 @@ impl Technique for Radiosity {
         Ok(())
     }
 
+    /// A translucent layer is lit by the frame's shade pass with the layer's S_l (direct light
+    /// only): the solution's radiance is the opaque frame's.
+    fn begin_translucent_layer(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        Ok(())
+    }
+
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         let frame = ctx.frame;
         let target = &frame.targets.visibility_layers[light_index];

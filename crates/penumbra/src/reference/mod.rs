@@ -180,6 +180,28 @@ pub(crate) fn progress_bar(total: usize, what: &str) -> (indicatif::ProgressBar,
     (bar, move |p: Progress| feed.set_position(p.done as u64))
 }
 
+/// The G-buffer's surface points, shadows decided at each one's shadow point.
+fn gbuffer_points(gbuffer: &crate::frame::CpuGbuffer) -> Vec<Option<ShadingPoint>> {
+    (0..gbuffer.ws_position.len())
+        .map(|i| {
+            let (n, h) = (gbuffer.ws_normal[i], gbuffer.shadow_offset[i]);
+            gbuffer.ws_position[i].map(|p| ShadingPoint { ws_position: p, ws_normal: n, ws_shadow_point: p + h * n })
+        })
+        .collect()
+}
+
+impl Reference<'_> {
+    /// Every light at `points`, with a progress bar, timed as `reference/trace`.
+    fn trace_points(&self, ctx: &mut FrameContext<'_>, points: &[Option<ShadingPoint>]) -> Result<penumbra_trace::LightBuffers, Error> {
+        let (bar, progress) = progress_bar(points.len(), "reference (G-buffer points)");
+        let lit = ctx.profiler.cpu_section(ctx.frame.gpu, "reference/trace", || {
+            penumbra_trace::gbuffer_lighting(&self.tracer, points, &self.settings, &progress, cancel::flag()).map_err(Error::from)
+        })?;
+        bar.finish_and_clear();
+        Ok(lit)
+    }
+}
+
 /// emission + Σ_l ρ/π E_l + ρ·ambient at one G-buffer pixel.
 fn gbuffer_radiance(scene: &Scene, albedo: Vec3, emission: Vec3, irradiance: impl Iterator<Item = Vec3>) -> Vec3 {
     let reflected: Vec3 = irradiance.sum();
@@ -192,18 +214,8 @@ impl Technique for Reference<'_> {
         let frame = match self.points {
             Points::Gbuffer => {
                 let gbuffer = ctx.cpu_gbuffer()?.clone();
-                let points: Vec<Option<ShadingPoint>> = (0..gbuffer.ws_position.len())
-                    .map(|i| {
-                        let (n, h) = (gbuffer.ws_normal[i], gbuffer.shadow_offset[i]);
-                        gbuffer.ws_position[i].map(|p| ShadingPoint { ws_position: p, ws_normal: n, ws_shadow_point: p + h * n })
-                    })
-                    .collect();
-                let (bar, progress) = progress_bar(points.len(), "reference (G-buffer points)");
-                let lit = ctx.profiler.cpu_section(gpu, "reference/trace", || {
-                    penumbra_trace::gbuffer_lighting(&self.tracer, &points, &self.settings, &progress, cancel::flag())
-                        .map_err(Error::from)
-                })?;
-                bar.finish_and_clear();
+                let points = gbuffer_points(&gbuffer);
+                let lit = self.trace_points(ctx, &points)?;
                 let mut radiance: Vec<Vec3> = (0..points.len())
                     .map(|i| match points[i] {
                         None => Vec3::ZERO,
@@ -242,6 +254,19 @@ impl Technique for Reference<'_> {
         };
         self.frame = Some(frame);
         Ok(())
+    }
+
+    /// A translucent layer: S_l at its points, which the frame's shade pass lights (direct
+    /// light only, also with `bounces`); the opaque frame's radiance and `visible_area` stay.
+    fn begin_translucent_layer(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        let points = gbuffer_points(ctx.cpu_gbuffer()?);
+        let lit = self.trace_points(ctx, &points)?;
+        self.frame = Some((lit.visibility, ReplacedOutputs { radiance: Vec::new(), surfaces: None }));
+        Ok(())
+    }
+
+    fn traces_own_surfaces(&self) -> bool {
+        self.points == Points::Traced
     }
 
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
