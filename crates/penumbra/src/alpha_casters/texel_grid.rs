@@ -146,24 +146,16 @@ fn for_each_cell_row(tri: &[DVec2; 3], offset: f64, mut visit: impl FnMut(i64, i
     }
 }
 
-/// The x extent of the triangle between y0 and y1, `None` where it misses the strip.
+/// The x extent of the triangle between y0 and y1, `None` where it misses the strip: the
+/// extremes of its corners inside the strip and of its edges' crossings of the strip's lines
+/// (the corners of the convex piece of it the strip holds).
 fn strip_x_range(tri: &[DVec2; 3], y0: f64, y1: f64) -> Option<(f64, f64)> {
-    let keep = |poly: Vec<DVec2>, f: &dyn Fn(DVec2) -> f64| -> Vec<DVec2> {
-        let mut out = Vec::with_capacity(poly.len() + 1);
-        for k in 0..poly.len() {
-            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-            let (fa, fb) = (f(a), f(b));
-            if fa >= 0.0 {
-                out.push(a);
-            }
-            if (fa >= 0.0) != (fb >= 0.0) {
-                out.push(a + (b - a) * (fa / (fa - fb)));
-            }
-        }
-        out
-    };
-    let clipped = keep(keep(tri.to_vec(), &|p| p.y - y0), &|p| y1 - p.y);
-    let (lo, hi) = clipped.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.x), hi.max(p.x)));
+    let mut xs: Vec<f64> = tri.iter().filter(|p| (y0..=y1).contains(&p.y)).map(|p| p.x).collect();
+    for k in 0..3 {
+        let (a, b) = (tri[k], tri[(k + 1) % 3]);
+        xs.extend([y0, y1].into_iter().filter(|&y| (a.y - y) * (b.y - y) < 0.0).map(|y| a.x + (b.x - a.x) * ((y - a.y) / (b.y - a.y))));
+    }
+    let (lo, hi) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
     (lo <= hi).then_some((lo, hi))
 }
 

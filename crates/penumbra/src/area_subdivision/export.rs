@@ -9,8 +9,8 @@ use glam::{DVec3, Vec3};
 /// --shadows`): each mesh becomes `<name> lit` and `<name> shadowed` (empty parts left out; the
 /// shadowed part in a copy of its material at a quarter of the albedo, so any glTF viewer shows
 /// the exact shadow geometry), normals interpolated from the triangle each part lies on. An
-/// area light's emitter mesh stays whole, so the light keeps its mesh, as do translucent and
-/// invisible meshes, which receive nothing; translucent shadows are left out (with a warning).
+/// area light's emitter mesh stays whole, so the light keeps its mesh, as do invisible meshes,
+/// which receive nothing; translucent shadows are left out (with a warning).
 /// CPU only.
 pub fn shadow_scene(scene: &penumbra_scene::Scene, light: usize) -> Result<penumbra_scene::Scene, Error> {
     use penumbra_scene::{LightKind, Material, Mesh};

@@ -134,7 +134,8 @@ pub struct Casters {
     pub offset: RayOffset,
     pub transmittance: Vec<f32>,
     pub closed: Vec<i8>,
-    /// Per mesh: the G-buffer shows it (opaque and cut-out materials).
+    /// Per mesh: some G-buffer shows it (every material but an invisible one: a translucent
+    /// surface is the G-buffer of the frame's translucent layers, frame/translucent.rs).
     pub receives: Vec<bool>,
     /// Wall-clock milliseconds the cut-outs' polygons took, when the scene has cut-outs.
     pub cutout_ms: Option<f64>,
@@ -172,7 +173,7 @@ impl Casters {
         let transmittance: Vec<f32> = casts.iter().map(|c| if let Cast::Translucent(t) = c { *t } else { 0.0 }).collect();
         // A cut-out's polygons are an open sheet, and every face of a translucent mesh counts.
         let closed = closed_windings(scene).into_iter().zip(&casts).map(|(w, c)| if *c == Cast::Opaque { w } else { 0 }).collect();
-        let receives = scene.meshes.iter().map(|m| matches!(scene.materials[m.material].coverage(&scene.images), penumbra_scene::Coverage::Opaque | penumbra_scene::Coverage::Cutout)).collect();
+        let receives = scene.meshes.iter().map(|m| scene.materials[m.material].coverage(&scene.images) != penumbra_scene::Coverage::Invisible).collect();
         Ok(Casters { bvh: Bvh::from_triangles(triangles, refs)?, offset: RayOffset::new(ws_max_abs), transmittance, closed, receives, cutout_ms })
     }
 }

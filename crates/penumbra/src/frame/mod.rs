@@ -82,21 +82,9 @@ pub fn light_kinds(scene: &Scene) -> (&'static str, f64) {
 /// A full-screen pass that writes one light's S_l: groups 0 (frame), 1 (light) and, when
 /// given, 2 (the technique's), the fragment entry point `fragment` of `source` (composed by
 /// `shaders::screen_space_source`) with the WGSL `override` constants that pick the technique's
-/// variant, and the scene's `LIGHT_KINDS`.
+/// variant, and the scene's `LIGHT_KINDS`; with `blend`, its output is blended into S_l (a
+/// translucent shadow's factor multiplied in) instead of replacing it.
 pub fn visibility_pipeline(
-    setup: &FrameResources<'_>,
-    label: &str,
-    source: &str,
-    fragment: &str,
-    technique_layout: Option<&wgpu::BindGroupLayout>,
-    constants: &[(&str, f64)],
-) -> wgpu::RenderPipeline {
-    visibility_pipeline_blended(setup, label, source, fragment, technique_layout, constants, None)
-}
-
-/// [`visibility_pipeline`] blending its output into S_l by `blend` (a translucent shadow's
-/// factor multiplied in).
-pub fn visibility_pipeline_blended(
     setup: &FrameResources<'_>,
     label: &str,
     source: &str,

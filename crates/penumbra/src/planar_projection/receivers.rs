@@ -58,8 +58,8 @@ pub struct Receiver {
     pub flatness: f32,
 }
 
-/// Every receiver of the selected meshes (in scene order, or in the order named) whose material
-/// the G-buffer shows (opaque or cut out). A named mesh that does not exist, is translucent or
+/// Every receiver of the selected meshes (in scene order, or in the order named) that some
+/// G-buffer shows (all but invisible ones). A named mesh that does not exist, is invisible or
 /// has no planar surface is an error (the last naming the meshes that have one).
 pub fn find_receivers(scene: &Scene, selection: &Selection, settings: &ReceiverSettings) -> Result<Vec<Receiver>, String> {
     let named: Vec<usize> = match selection {
@@ -84,12 +84,12 @@ pub fn find_receivers(scene: &Scene, selection: &Selection, settings: &ReceiverS
     }
     let mut receivers = Vec::new();
     for mesh in meshes {
-        // A translucent or invisible mesh is no pixel's surface (the G-buffer's is the first
-        // opaque one): it receives nothing.
+        // An invisible mesh is no pixel's surface, in the frame or its translucent layers: it
+        // receives nothing.
         let material = scene.materials.get(scene.meshes[mesh].material);
-        if material.is_some_and(|m| !matches!(m.coverage(&scene.images), Coverage::Opaque | Coverage::Cutout)) {
+        if material.is_some_and(|m| m.coverage(&scene.images) == Coverage::Invisible) {
             if *selection != Selection::Auto {
-                return Err(format!("receivers: mesh '{}' is translucent or invisible, so no pixel shows it to receive a shadow", scene.meshes[mesh].name));
+                return Err(format!("receivers: mesh '{}' is invisible (its material lets all light through), so no pixel shows it", scene.meshes[mesh].name));
             }
             continue;
         }

@@ -23,7 +23,9 @@
 //! per fragment where it has one; needs FLOAT32_BLENDABLE, else a warning and opaque ids). A
 //! receiver takes a texel's product only where it is that texel's nearest opaque surface itself,
 //! so a receiver in front of a pane (nearer the light) is not darkened by it; a receiver the
-//! light grazes, whose texels hold what lies behind it, is left unattenuated there.
+//! light grazes, whose texels hold what lies behind it, is left unattenuated there, and so is a
+//! translucent layer the frame peels (frame/translucent.rs), which is no texel's opaque surface:
+//! it takes the opaque occluders' shadows, not the other translucent surfaces'.
 //!
 //! Limitations: no self-shadowing (a mesh's own concavities stay lit), silhouette texels of a
 //! nearer object shadow the receiver pixels next to them (about a texel wide), and a point

@@ -87,7 +87,7 @@ impl Pipelines {
                 has(|c| matches!(c, Cast::Translucent(_))).then(|| build(transmittance(false))),
                 has(|c| c == Cast::TexturedTranslucent).then(|| build(transmittance(true))),
             ],
-            lookup: visibility_pipeline(setup, "projective_texture lookup", lookup_source, "fs_project", Some(&layouts.lookup), lookup_constants),
+            lookup: visibility_pipeline(setup, "projective_texture lookup", lookup_source, "fs_project", Some(&layouts.lookup), lookup_constants, None),
         }
     }
 

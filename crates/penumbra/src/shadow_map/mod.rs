@@ -199,7 +199,7 @@ impl ShadowMap {
         // Only the lights' layouts are compiled (lookup.wgsl's layout_of).
         let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
-        let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
+        let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants, None);
         // The closed meshes, whose caster passes may draw only what faces the light.
         let closed_boxes = if params.flag("cull_casters") { casters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
         let lights = setup

@@ -3,7 +3,7 @@
 
 use super::Far;
 use crate::Error;
-use crate::frame::{CameraDepthStencil, Terminator, visibility_pipeline, visibility_pipeline_blended};
+use crate::frame::{CameraDepthStencil, Terminator, visibility_pipeline};
 use bytemuck::{Pod, Zeroable};
 use crate::technique::FrameResources;
 use penumbra_gpu::PassTimestamps;
@@ -183,12 +183,12 @@ impl Passes {
             .collect();
         let transmit = (!transmit_groups.is_empty()).then(|| {
             let blend = Some(crate::alpha_casters::MULTIPLY);
-            visibility_pipeline_blended(setup, "shadow_volume transmit", &resolve_source(), "fs_transmit", Some(&transmit_layout), &[], blend)
+            visibility_pipeline(setup, "shadow_volume transmit", &resolve_source(), "fs_transmit", Some(&transmit_layout), &[], blend)
         });
         Ok(Passes {
             zpass: volume(false),
             zfail: volume(true),
-            resolve: visibility_pipeline(setup, "shadow_volume resolve", &resolve_source(), "fs_resolve", Some(&resolve_layout), &[]),
+            resolve: visibility_pipeline(setup, "shadow_volume resolve", &resolve_source(), "fs_resolve", Some(&resolve_layout), &[], None),
             resolve_layout,
             resolve_group,
             transmit,
