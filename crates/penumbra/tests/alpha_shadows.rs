@@ -52,7 +52,8 @@ impl Quad {
         let n = self.u.cross(self.v).normalize();
         let to_light = -sun();
         let s = n.dot(self.center - p) / n.dot(to_light);
-        if !(s > 1e-3) {
+        // Behind p, at p, or parallel to the ray (NaN).
+        if s.is_nan() || s <= 1e-3 {
             return None;
         }
         let d = p + to_light * s - self.center;

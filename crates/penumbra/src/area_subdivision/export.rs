@@ -5,6 +5,9 @@ use super::{Casters, Coverage, subdivide_light};
 use crate::{Error, alpha_casters};
 use glam::{DVec3, Vec3};
 
+/// A triangle's corners: world positions with their normals.
+type Corners = [(DVec3, DVec3); 3];
+
 /// The scene with every mesh split by light `light`'s shadow (`penumbra scene export
 /// --shadows`): each mesh becomes `<name> lit` and `<name> shadowed` (empty parts left out; the
 /// shadowed part in a copy of its material at a quarter of the albedo, so any glTF viewer shows
@@ -26,8 +29,8 @@ pub fn shadow_scene(scene: &penumbra_scene::Scene, light: usize) -> Result<penum
             stats.translucent_triangles
         );
     }
-    // Per mesh, its lit and shadowed triangles (world positions with their normals).
-    let mut parts: Vec<[Vec<[(DVec3, DVec3); 3]>; 2]> = vec![[Vec::new(), Vec::new()]; scene.meshes.len()];
+    // Per mesh, its lit and shadowed triangles.
+    let mut parts: Vec<[Vec<Corners>; 2]> = vec![[Vec::new(), Vec::new()]; scene.meshes.len()];
     let mesh_extent: Vec<f32> = (scene.meshes.iter())
         .map(|m| {
             let (lo, hi) = m.ws_positions.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));

@@ -385,6 +385,7 @@ impl AreaSubdivision {
     }
 
     /// One pass into `target` cleared to `clear`, drawing each of `layers` of `light` with its pipeline.
+    #[allow(clippy::too_many_arguments)]
     fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,

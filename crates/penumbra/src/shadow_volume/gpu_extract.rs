@@ -352,7 +352,6 @@ impl GpuExtract {
 
     /// Chunk `chunk` of volume set `set` of light `light`'s volume into the stream and the
     /// indirect draws; a set's first chunk also finds the weight of each of its faces.
-    #[allow(clippy::too_many_arguments)]
     pub fn record(&self, gpu: &GpuContext, encoder: &mut wgpu::CommandEncoder, light: usize, set: usize, chunk: usize, stamps: Option<PassTimestamps<'_>>) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("shadow_volume extract"),

@@ -224,7 +224,6 @@ impl Passes {
 
     /// S_l from the stencil: groups 0 frame, 1 light, 2 the stencil. Set 0 (opaque) writes it;
     /// a translucent set multiplies it by its transmittance to the power of its count.
-    #[allow(clippy::too_many_arguments)]
     pub fn record_resolve(
         &self,
         encoder: &mut wgpu::CommandEncoder,
