@@ -159,14 +159,12 @@ impl<'a> PlanarProjection<'a> {
         for draw in batch {
             pass.set_stencil_reference(draw.stencil);
             for occluder in &draw.occluders {
-                let Some(pipeline) = self.pipelines.project(occluder.cast) else { continue };
+                let Some((pipeline, textured)) = self.pipelines.project(occluder.cast) else { continue };
                 if pipeline_now.is_none_or(|p| !std::ptr::eq(p, pipeline)) {
                     pass.set_pipeline(pipeline);
-                    pipeline_now = Some(pipeline);
+                    (pipeline_now, material_now) = (Some(pipeline), None);
                 }
-                // Every projection's layout has the material's texture (a cut-out's, a
-                // translucent one's; any other ignores it).
-                if material_now != Some(occluder.material) {
+                if textured && material_now != Some(occluder.material) {
                     pass.set_bind_group(3, &self.gpu_scene.textures.groups[occluder.material as usize], &[]);
                     material_now = Some(occluder.material);
                 }

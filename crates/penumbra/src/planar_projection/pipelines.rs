@@ -48,6 +48,12 @@ impl Kind {
             Cast::TexturedTranslucent => Some(Kind::TexturedTranslucent),
         }
     }
+
+    /// Its shadow depends on its material (texture coordinates, texture, transmittance): the
+    /// `_material` entry points and group 3. Opaque occluders keep the plain ones.
+    fn reads_material(self) -> bool {
+        self != Kind::Opaque
+    }
 }
 
 struct Stencil {
@@ -84,9 +90,9 @@ struct Stage<'a> {
 }
 
 /// What the pipelines are built with: `layout` groups 0 (frame), 1 (light) and 2 (the
-/// projections), `textured_layout` those and 3 (the material's texture), which every projection
-/// has, since its shader names the texture whichever kind its overrides fold to;
-/// `depth_format` the camera depth-stencil's; `casts` what the occluders cast.
+/// projections), `textured_layout` those and 3 (the material's texture) for the occluders whose
+/// material decides their shadow; `depth_format` the camera depth-stencil's; `casts` what the
+/// occluders cast.
 pub struct PipelineSetup<'a> {
     pub source: &'a str,
     pub layout: &'a wgpu::PipelineLayout,
@@ -109,16 +115,17 @@ impl Pipelines {
             let flag = |on: bool| on as u32 as f64;
             let constants = [("CUTOUT", flag(kind == Kind::Cutout)), ("TRANSLUCENT", flag(translucent)), ("TEXTURED", flag(kind == Kind::TexturedTranslucent))];
             let stencil = stencil_op(C::Equal, if translucent { S::Keep } else { S::Zero });
+            let material = kind.reads_material();
             let stage = Stage {
-                vs: "vs_project",
-                fs: "fs_project",
+                vs: if material { "vs_project_material" } else { "vs_project" },
+                fs: if material { "fs_project_material" } else { "fs_project" },
                 color_writes: W::ALL,
                 cull_mode: None,
                 depth_stencil: depth_stencil(depth_format, C::GreaterEqual, stencil, SHADOW_DEPTH_BIAS),
                 constants: &constants,
                 blend: translucent.then_some(MULTIPLY),
             };
-            pipeline(device, &module, setup.textured_layout, "planar_projection project", stage)
+            pipeline(device, &module, if material { setup.textured_layout } else { layout }, "planar_projection project", stage)
         };
         let present = |kind: Kind| setup.casts.iter().any(|&c| Kind::of(c) == Some(kind));
         let culled = Some(wgpu::Face::Back);
@@ -142,17 +149,19 @@ impl Pipelines {
         }
     }
 
-    /// The projection pipeline of an occluder casting `cast`.
-    pub fn project(&self, cast: Cast) -> Option<&wgpu::RenderPipeline> {
-        self.project[Kind::of(cast)? as usize].as_ref()
+    /// The projection pipeline of an occluder casting `cast`, and whether its draw binds its
+    /// material's texture.
+    pub fn project(&self, cast: Cast) -> Option<(&wgpu::RenderPipeline, bool)> {
+        let kind = Kind::of(cast)?;
+        Some((self.project[kind as usize].as_ref()?, kind.reads_material()))
     }
 }
 
 fn pipeline(device: &wgpu::Device, module: &wgpu::ShaderModule, layout: &wgpu::PipelineLayout, label: &str, stage: Stage) -> wgpu::RenderPipeline {
-    // The marks read positions only (location 0 of GpuVertex), the projections every
-    // attribute; the full-screen passes take no vertex buffer.
+    // Positions only (location 0 of GpuVertex), but where a material decides the shadow; the
+    // full-screen passes take no vertex buffer.
     let positions = wgpu::vertex_attr_array![0 => Float32x3];
-    let attributes: &[wgpu::VertexAttribute] = if stage.vs == "vs_project" { &VERTEX_ATTRIBUTES } else { &positions };
+    let attributes: &[wgpu::VertexAttribute] = if stage.vs == "vs_project_material" { &VERTEX_ATTRIBUTES } else { &positions };
     let vertex_buffer = wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<GpuVertex>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes };
     let buffers = if stage.vs == "vs_fullscreen" { vec![] } else { vec![Some(vertex_buffer)] };
     let targets = [Some(wgpu::ColorTargetState { format: VISIBILITY_FORMAT, blend: stage.blend, write_mask: stage.color_writes })];

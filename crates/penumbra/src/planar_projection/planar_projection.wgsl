@@ -45,38 +45,62 @@ struct ProjectedOut {
     @location(0) plane_distance: f32,
     @location(1) shadow_w: f32,
     @location(2) @interpolate(flat) projection: u32,
-    // The occluder's texture coordinates, likewise exact at the occluder point.
+};
+
+// An occluder with a material that decides its shadow: its texture coordinates (likewise exact
+// at the occluder point), material and mesh beside.
+struct ProjectedMaterialOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) plane_distance: f32,
+    @location(1) shadow_w: f32,
+    @location(2) @interpolate(flat) projection: u32,
     @location(3) uv: vec2<f32>,
     @location(4) @interpolate(flat) material: u32,
     @location(5) @interpolate(flat) mesh: u32,
 };
 
-// first_instance selects the (light, receiver) pair.
-@vertex
-fn vs_project(@location(0) ws_position: vec3<f32>, @location(2) material: u32, @location(3) mesh: u32, @location(4) uv: vec2<f32>,
-              @builtin(instance_index) projection: u32) -> ProjectedOut {
+fn project(ws_position: vec3<f32>, projection: u32) -> ProjectedOut {
     let p = projections[projection];
     let x = vec4<f32>(ws_position, 1.0);
-    var out: ProjectedOut;
-    out.clip_position = p.clip_from_world * x;
-    out.plane_distance = dot(p.ws_plane, x);
-    out.shadow_w = dot(p.ws_plane, p.ws_light) - out.plane_distance * p.ws_light.w;
-    out.projection = projection;
-    out.uv = uv;
-    out.material = material;
-    out.mesh = mesh;
-    return out;
+    let plane_distance = dot(p.ws_plane, x);
+    return ProjectedOut(p.clip_from_world * x, plane_distance, dot(p.ws_plane, p.ws_light) - plane_distance * p.ws_light.w, projection);
+}
+
+// first_instance selects the (light, receiver) pair.
+@vertex
+fn vs_project(@location(0) ws_position: vec3<f32>, @builtin(instance_index) projection: u32) -> ProjectedOut {
+    return project(ws_position, projection);
+}
+
+@vertex
+fn vs_project_material(@location(0) ws_position: vec3<f32>, @location(2) material: u32, @location(3) mesh: u32, @location(4) uv: vec2<f32>,
+                       @builtin(instance_index) projection: u32) -> ProjectedMaterialOut {
+    let p = project(ws_position, projection);
+    return ProjectedMaterialOut(p.clip_position, p.plane_distance, p.shadow_w, p.projection, uv, material, mesh);
 }
 
 // Anti-shadows: occluder points on the far side of the plane (distance ≤ ε) or beyond the
 // light (w ≤ 0, the light between them and the plane) cast nothing. The clipper already drops
 // the w < 0 part of a projected triangle where it would land in front of the camera; the test
 // keeps the rule from depending on where it lands.
-// What reaches the pixel's receiver past the occluder point: 0 for an opaque one (a cut-out's
-// holes discarded, as the reference's rays pass them), its transmittance for a translucent one.
+fn anti_shadow(plane_distance: f32, shadow_w: f32, projection: u32) -> bool {
+    return plane_distance <= projections[projection].plane_epsilon || shadow_w <= 0.0;
+}
+
 @fragment
 fn fs_project(in: ProjectedOut) -> @location(0) f32 {
-    if in.plane_distance <= projections[in.projection].plane_epsilon || in.shadow_w <= 0.0 {
+    if anti_shadow(in.plane_distance, in.shadow_w, in.projection) {
+        discard;
+    }
+    return 0.0;
+}
+
+// What reaches the pixel's receiver past the occluder point: 0 for a cut-out's solid texels
+// (its holes discarded, as the reference's rays pass them), its transmittance for a translucent
+// occluder.
+@fragment
+fn fs_project_material(in: ProjectedMaterialOut) -> @location(0) f32 {
+    if anti_shadow(in.plane_distance, in.shadow_w, in.projection) {
         discard;
     }
     if CUTOUT && !cutout_covers(materials[in.material], in.uv) {

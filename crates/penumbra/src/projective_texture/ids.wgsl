@@ -5,8 +5,6 @@
 // translucent meshes nearer the light than that depth, each fragment's transmittance
 // multiplied into the texel by the blend. Needs common/material.wgsl.
 
-// The id pass draws a cut-out: alpha-tested.
-override CUTOUT: bool = false;
 // The transmittance pass draws a translucent mesh with a texture: 1 − alpha read from it.
 override TEXTURED: bool = false;
 
@@ -23,27 +21,48 @@ struct LightClip {
 struct IdOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) @interpolate(flat) id: u32,
+};
+
+// A mesh whose material decides what it casts: its texture coordinates and material beside.
+struct MaterialOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) @interpolate(flat) id: u32,
     @location(1) @interpolate(flat) material: u32,
     @location(2) uv: vec2<f32>,
 };
 
 @vertex
-fn vs_ids(@location(0) ws_position: vec3<f32>, @location(2) material: u32, @location(4) uv: vec2<f32>, @builtin(instance_index) id: u32) -> IdOut {
-    return IdOut(light_view.clip_from_world * vec4<f32>(ws_position, 1.0), id, material, uv);
+fn vs_ids(@location(0) ws_position: vec3<f32>, @builtin(instance_index) id: u32) -> IdOut {
+    return IdOut(light_view.clip_from_world * vec4<f32>(ws_position, 1.0), id);
+}
+
+@vertex
+fn vs_ids_material(@location(0) ws_position: vec3<f32>, @location(2) material: u32, @location(4) uv: vec2<f32>, @builtin(instance_index) id: u32) -> MaterialOut {
+    return MaterialOut(light_view.clip_from_world * vec4<f32>(ws_position, 1.0), id, material, uv);
 }
 
 // (id, bitcast reversed-Z depth: larger is nearer the light).
+fn texel_id(id: u32, clip_position: vec4<f32>) -> vec2<u32> {
+    return vec2<u32>(id, bitcast<u32>(clip_position.z));
+}
+
 @fragment
 fn fs_ids(in: IdOut) -> @location(0) vec2<u32> {
-    if CUTOUT && !cutout_covers(materials[in.material], in.uv) {
+    return texel_id(in.id, in.clip_position);
+}
+
+// A cut-out's texel, where it is solid.
+@fragment
+fn fs_ids_cutout(in: MaterialOut) -> @location(0) vec2<u32> {
+    if !cutout_covers(materials[in.material], in.uv) {
         discard;
     }
-    return vec2<u32>(in.id, bitcast<u32>(in.clip_position.z));
+    return texel_id(in.id, in.clip_position);
 }
 
 // The fraction of light this translucent surface lets through (the ids are mesh index + 1).
 @fragment
-fn fs_transmittance(in: IdOut) -> @location(0) f32 {
+fn fs_transmittance(in: MaterialOut) -> @location(0) f32 {
     if TEXTURED {
         return translucent_transmittance(materials[in.material], in.uv);
     }

@@ -221,12 +221,14 @@ impl<'a> ProjectiveTexture<'a> {
         pass.set_vertex_buffer(0, self.gpu_scene.vertices.slice(..));
         pass.set_index_buffer(self.gpu_scene.indices.slice(..), wgpu::IndexFormat::Uint32);
         for (m, draw) in self.gpu_scene.mesh_indices.iter().enumerate() {
-            let Some(pipeline) = self.pipelines.caster(self.casts[m], translucent) else { continue };
+            let Some((pipeline, textured)) = self.pipelines.caster(self.casts[m], translucent) else { continue };
             if Some(m) == skip || draw.indices.is_empty() {
                 continue;
             }
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(3, &self.gpu_scene.textures.groups[draw.material as usize], &[]);
+            if textured {
+                pass.set_bind_group(3, &self.gpu_scene.textures.groups[draw.material as usize], &[]);
+            }
             let id = m as u32 + 1;
             pass.draw_indexed(draw.indices.clone(), 0, id..id + 1);
         }

@@ -47,12 +47,13 @@ pub struct Pipelines {
     pub lookup: wgpu::RenderPipeline,
 }
 
-/// What a caster pipeline draws: its entry point, overrides, target and depth test. Every one
-/// binds the mesh's material texture (group 3): its shader names it whichever kind its
-/// overrides fold to.
+/// What a caster pipeline draws: its entry point, overrides, target and depth test. A mesh
+/// whose material decides what it casts (`material`) has its texture coordinates and binds its
+/// material's texture (group 3); an opaque one reads positions only.
 struct CasterPass<'a> {
     label: &'a str,
     fragment: &'a str,
+    material: bool,
     constants: &'a [(&'a str, f64)],
     target: wgpu::ColorTargetState,
     depth_write: bool,
@@ -66,17 +67,19 @@ impl Pipelines {
         let module = penumbra_gpu::shader_module(device, "projective_texture ids", ids_source);
         let textures = &setup.gpu_scene.textures.layout;
         let has = |wanted: fn(Cast) -> bool| casts.iter().any(|&c| wanted(c));
-        let build = |pass: CasterPass| caster_pipeline(device, &module, &layouts.ids, textures, pass);
+        let build = |pass: CasterPass| caster_pipeline(device, &module, &layouts.ids, pass.material.then_some(textures), pass);
         let ids = |cutout: bool| CasterPass {
             label: "projective_texture ids",
-            fragment: "fs_ids",
-            constants: if cutout { &[("CUTOUT", 1.0)] } else { &[] },
+            fragment: if cutout { "fs_ids_cutout" } else { "fs_ids" },
+            material: cutout,
+            constants: &[],
             target: ID_FORMAT.into(),
             depth_write: true,
         };
         let transmittance = |textured: bool| CasterPass {
             label: "projective_texture transmittance",
             fragment: "fs_transmittance",
+            material: true,
             constants: if textured { &[("TEXTURED", 1.0)] } else { &[] },
             target: wgpu::ColorTargetState { format: TRANSMITTANCE_FORMAT, blend: Some(MULTIPLY), write_mask: wgpu::ColorWrites::ALL },
             depth_write: false,
@@ -92,8 +95,8 @@ impl Pipelines {
     }
 
     /// The pipeline that draws a mesh casting `cast` in the id pass (`translucent` false) or the
-    /// transmittance pass.
-    pub fn caster(&self, cast: Cast, translucent: bool) -> Option<&wgpu::RenderPipeline> {
+    /// transmittance pass, and whether it binds the mesh's material texture.
+    pub fn caster(&self, cast: Cast, translucent: bool) -> Option<(&wgpu::RenderPipeline, bool)> {
         let pipeline = match (cast, translucent) {
             (Cast::Opaque, false) => &self.ids[0],
             (Cast::Cutout, false) => &self.ids[1],
@@ -101,7 +104,7 @@ impl Pipelines {
             (Cast::TexturedTranslucent, true) => &self.transmittance[1],
             _ => return None,
         };
-        pipeline.as_ref()
+        Some((pipeline.as_ref()?, cast != Cast::Opaque))
     }
 }
 
@@ -109,22 +112,23 @@ fn caster_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     ids_layout: &wgpu::BindGroupLayout,
-    textures: &wgpu::BindGroupLayout,
+    textures: Option<&wgpu::BindGroupLayout>,
     pass: CasterPass,
 ) -> wgpu::RenderPipeline {
-    let pipeline_layout = layout::pipeline_layout(device, pass.label, &[None, None, Some(ids_layout), Some(textures)]);
+    let pipeline_layout = layout::pipeline_layout(device, pass.label, &[None, None, Some(ids_layout), textures]);
+    let positions = wgpu::vertex_attr_array![0 => Float32x3];
     let options = || wgpu::PipelineCompilationOptions { constants: pass.constants, ..Default::default() };
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(pass.label),
         layout: Some(&pipeline_layout),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_ids"),
+            entry_point: Some(if pass.material { "vs_ids_material" } else { "vs_ids" }),
             compilation_options: options(),
             buffers: &[Some(wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<GpuVertex>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &VERTEX_ATTRIBUTES,
+                attributes: if pass.material { &VERTEX_ATTRIBUTES } else { &positions },
             })],
         },
         primitive: wgpu::PrimitiveState { front_face: wgpu::FrontFace::Ccw, cull_mode: None, ..Default::default() },
