@@ -126,13 +126,15 @@ fn texel_triangles(scene: &Scene, mesh: &Mesh, size: DVec2) -> Option<Vec<[DVec2
     Some(mesh.triangles.iter().map(|t| t.map(texel)).collect())
 }
 
-/// An upper bound of the texels (or cells) `triangle_solid` visits for these triangles.
+/// About the texels (or cells) `triangle_solid` visits for these triangles: each row's slice of
+/// a triangle and a cell or two at either end, so its area and twice its height.
 fn footprint_texels(triangles: &[[DVec2; 3]]) -> u64 {
-    let bound = |t: &[DVec2; 3]| {
-        let extent = t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2]);
-        ((extent.x + 2.0) * (extent.y + 2.0)).min(u64::MAX as f64 / 2.0) as u64
+    let visited = |t: &[DVec2; 3]| {
+        let height = t[0].y.max(t[1].y).max(t[2].y) - t[0].y.min(t[1].y).min(t[2].y);
+        let area = 0.5 * (t[1] - t[0]).perp_dot(t[2] - t[0]).abs();
+        (area + 2.0 * (height + 2.0)).min(u64::MAX as f64 / 2.0) as u64
     };
-    triangles.iter().map(bound).fold(0u64, u64::saturating_add)
+    triangles.iter().map(visited).fold(0u64, u64::saturating_add)
 }
 
 /// The solid part of cut-out mesh `mesh_index` of `scene`, within `budget` pieces and

@@ -324,9 +324,10 @@ impl AreaSubdivision {
         let device = &setup.gpu.device;
         let start = Instant::now();
         let casters = Casters::new(setup.scene, alpha_casters::can_multiply(setup.gpu), cutout_budget)?;
-        let mut setup_ms = vec![("area_subdivision/bvh_build".to_string(), start.elapsed().as_secs_f64() * 1e3)];
-        if let Some(ms) = casters.cutout_ms {
-            setup_ms.push(("area_subdivision/cutouts".to_string(), ms));
+        let cutout_ms = casters.cutout_ms.unwrap_or(0.0);
+        let mut setup_ms = vec![("area_subdivision/bvh_build".to_string(), start.elapsed().as_secs_f64() * 1e3 - cutout_ms)];
+        if casters.cutout_ms.is_some() {
+            setup_ms.push(("area_subdivision/cutouts".to_string(), cutout_ms));
         }
         let layout = layout::bind_group_layout(device, "area_subdivision group 2", &[layout::storage(0, SCREEN)]);
         let mut lights = Vec::new();
