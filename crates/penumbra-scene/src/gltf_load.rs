@@ -2,14 +2,18 @@
 //!
 //! The default scene (else the first) is flattened to world space: positions by each node's
 //! world matrix, normals by its inverse transpose, and the winding reversed under mirroring
-//! transforms so front faces stay front. Images are never loaded (penumbra ignores textures).
-//! Each primitive becomes a [`Mesh`]; emissive ones also become area lights, analytic when the
+//! transforms so front faces stay front. Each primitive becomes a [`Mesh`]; emissive ones also become area lights, analytic when the
 //! node's `extras.penumbra_area_light` says so (see [`crate::gltf_export`]), else mesh lights
 //! (as Mitsuba and pbrt treat emissive glTF surfaces). `KHR_lights_punctual` candela and lux
-//! are read as W/sr and W/m². Malformed files are errors, never panics.
+//! are read as W/sr and W/m². Materials keep `baseColorFactor` (its alpha too), `alphaMode`,
+//! `alphaCutoff`, `doubleSided` and their `baseColorTexture` (PNG or JPEG by `uri`, `data:` URI
+//! or `bufferView`, its sampler, `texCoord` 0 or 1 and `KHR_texture_transform`; see
+//! [`textures`]); the other texture slots are ignored with one warning. Malformed files are
+//! errors, never panics.
 
 mod accessor;
 mod container;
+mod textures;
 
 use std::path::Path;
 
@@ -20,18 +24,15 @@ use serde_json::Value;
 
 use crate::gltf_export::{AREA_LIGHT_EXTRAS, LIGHT_ORDER_EXTRAS, SCENE_EXTRAS};
 use crate::model::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
+use crate::texture::AlphaMode;
 use crate::{LoadOptions, Result, SceneError, shapes};
 
-/// Required extensions a file may declare: penumbra implements the first three and ignores
-/// the texture and shading ones without misreading geometry or light.
-const ACCEPTED_REQUIRED_EXTENSIONS: &[&str] = &[
-    "KHR_lights_punctual",
-    "KHR_materials_emissive_strength",
-    "KHR_mesh_quantization",
-    "KHR_texture_transform",
-    "KHR_texture_basisu",
-    "EXT_texture_webp",
-];
+/// Required extensions a file may declare: penumbra implements these (and ignores the
+/// `KHR_materials_*` shading ones without misreading geometry or light). A file that requires
+/// an image format extension (`KHR_texture_basisu`, `EXT_texture_webp`) has textures penumbra
+/// cannot decode and no fallback: it is refused.
+const ACCEPTED_REQUIRED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization", "KHR_texture_transform"];
 
 /// Loads a `.gltf` or `.glb` file into an (unvalidated) scene.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
@@ -66,11 +67,12 @@ fn parse(bytes: &[u8], binary: bool, source: &Source, fallback_name: &str) -> Re
     {
         return Err(format!("the file requires the glTF extension {ext}, which penumbra does not support."));
     }
-    container::check_image_uris(&document, source)?;
+    container::check_images(&document, source)?;
     let buffers = container::read_buffers(&document, source, blob)?;
     Loader {
         document: &document,
         buffers: &buffers,
+        source,
         scene: Scene::default(),
         default_material: None,
         light_order: Vec::new(),
@@ -196,15 +198,27 @@ fn node_label(node: &gltf::Node) -> String {
     }
 }
 
-fn material(m: gltf::Material) -> Material {
-    let [r, g, b, _] = m.pbr_metallic_roughness().base_color_factor();
-    Material {
-        name: m.name().map_or_else(|| format!("material {}", m.index().unwrap_or_default()), str::to_string),
+fn material(m: gltf::Material, textures: &mut textures::Textures) -> Result<Material, String> {
+    let [r, g, b, a] = m.pbr_metallic_roughness().base_color_factor();
+    let index = m.index().unwrap_or_default();
+    let what = match m.name() {
+        Some(name) => format!("material {index} ('{name}')"),
+        None => format!("material {index}"),
+    };
+    Ok(Material {
+        name: m.name().map_or_else(|| format!("material {index}"), str::to_string),
         base_color: Vec3::new(r, g, b),
+        alpha: a,
+        base_color_texture: textures.base_color(&m, &what)?,
+        alpha_mode: match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask,
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        },
+        alpha_cutoff: m.alpha_cutoff().unwrap_or(Material::default().alpha_cutoff),
         emission: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
         double_sided: m.double_sided(),
-        ..Default::default()
-    }
+    })
 }
 
 /// One primitive's vertex data in the node's local space.
@@ -219,6 +233,7 @@ struct LocalPrimitive {
 struct Loader<'a> {
     document: &'a gltf::Document,
     buffers: &'a [Vec<u8>],
+    source: &'a Source<'a>,
     scene: Scene,
     /// Index of the glTF default material in `scene.materials`, once a primitive needs it.
     default_material: Option<usize>,
@@ -229,10 +244,10 @@ struct Loader<'a> {
 impl Loader<'_> {
     fn run(mut self, fallback_name: &str) -> Result<Scene, String> {
         let document = self.document;
-        self.scene.materials = document.materials().map(material).collect();
-        if document.textures().next().is_some() || document.images().next().is_some() {
-            log::warn!("the glTF file has textures; penumbra ignores them and uses the material factors.");
-        }
+        let mut textures = textures::Textures::new(document, self.buffers, self.source);
+        self.scene.materials = document.materials().map(|m| material(m, &mut textures)).collect::<Result<_, _>>()?;
+        self.scene.images = textures.into_images();
+        textures::warn_ignored_slots(document);
         if document.skins().next().is_some() || document.animations().next().is_some() {
             log::warn!("the glTF file has skins or animations; penumbra loads the static node hierarchy only.");
         }

@@ -5,6 +5,7 @@
 pub mod builtin;
 pub mod gltf_export;
 pub mod gltf_load;
+pub mod image_file;
 pub mod light_spec;
 pub mod look;
 pub mod model;

@@ -24,6 +24,13 @@ pub fn validate(mut scene: Scene) -> Result<Scene> {
         // An empty scene would render a black image that looks like a result.
         return Err(invalid("the scene has no meshes with triangles: there is nothing to render".to_string()));
     }
+    for (i, image) in scene.images.iter().enumerate() {
+        let texels = 4 * u64::from(image.width) * u64::from(image.height);
+        if texels == 0 || image.rgba8.len() as u64 != texels {
+            let what = label("image", i, &image.name);
+            return Err(invalid(format!("{what} is {} × {} but holds {} bytes of texels.", image.width, image.height, image.rgba8.len())));
+        }
+    }
     for (i, material) in scene.materials.iter().enumerate() {
         validate_material(&label("material", i, &material.name), material, scene.images.len())?;
     }

@@ -1,8 +1,10 @@
-//! The bytes behind a glTF document: the GLB container's chunks, and each buffer read from the
+//! The bytes behind a glTF document: the GLB container's chunks, each buffer read from the
 //! binary chunk, a base64 `data:` URI or a file beside the scene, every declared length checked
-//! against the bytes actually there before anything is allocated for it.
+//! against the bytes actually there before anything is allocated for it, and each image's
+//! encoded bytes (from a buffer view, a `data:` URI or a file, within the image cap).
 
 use super::Source;
+use crate::image_file::{ImageKind, MAX_IMAGE_BYTES};
 use crate::paths;
 
 fn read_u32(bytes: &[u8], at: usize) -> Option<u32> {
@@ -74,25 +76,89 @@ fn uri_path(uri: &str, source: &Source, what: &str) -> Result<std::path::PathBuf
     }
 }
 
-/// Images are never read (penumbra ignores textures), but a file that names one outside its
-/// folder is refused like a buffer would be.
-pub(super) fn check_image_uris(document: &gltf::Document, source: &Source) -> Result<(), String> {
-    for image in document.images() {
-        if let gltf::image::Source::Uri { uri, .. } = image.source()
-            && !uri.starts_with("data:")
-        {
-            uri_path(uri, source, &format!("image {}", image.index()))?;
+/// Checks every image object before the gltf crate's accessors see it (they panic on an image
+/// with neither `uri` nor `bufferView`, or a `bufferView` without `mimeType`), and refuses one
+/// whose URI names a file outside the scene's folder, used or not, as a buffer would be.
+pub(super) fn check_images(document: &gltf::Document, source: &Source) -> Result<(), String> {
+    for (i, image) in document.as_json().images.iter().enumerate() {
+        let what = format!("image {i}");
+        match (&image.uri, &image.buffer_view) {
+            (None, None) => return Err(format!("{what} has neither a uri nor a bufferView; glTF requires one of them.")),
+            (Some(_), Some(_)) => return Err(format!("{what} has both a uri and a bufferView; glTF allows only one of them.")),
+            (None, Some(_)) if image.mime_type.is_none() => {
+                return Err(format!("{what} is stored in a bufferView but has no mimeType, which glTF requires there."));
+            }
+            (Some(uri), None) if !uri.starts_with("data:") => {
+                uri_path(uri, source, &what)?;
+            }
+            _ => {}
         }
     }
     Ok(())
 }
 
-/// The first `length` bytes of a base64 `data:` URI, decoding no more of it than that.
-fn data_uri_bytes(uri: &str, length: usize, what: &str) -> Result<Vec<u8>, String> {
+/// An image's encoded bytes and the type its file declares (its `mimeType`, a `data:` URI's
+/// media type, or its file name's extension).
+pub(super) struct ImageBytes {
+    pub bytes: Vec<u8>,
+    pub declared: Option<String>,
+}
+
+/// Reads image `index`'s encoded bytes from its buffer view, `data:` URI or file; `what` names
+/// it in errors. Expects [`check_images`] to have passed.
+pub(super) fn image_bytes(document: &gltf::Document, index: usize, buffers: &[Vec<u8>], source: &Source, what: &str) -> Result<ImageBytes, String> {
+    let root = document.as_json();
+    let image = &root.images[index];
+    let mime = image.mime_type.as_ref().map(|m| m.0.clone());
+    if let Some(view_index) = &image.buffer_view {
+        let view = &root.buffer_views[view_index.value()];
+        let (buffer_index, offset, length) = (view.buffer.value(), view.byte_offset.map_or(0, |o| o.0 as usize), view.byte_length.0 as usize);
+        let buffer = &buffers[buffer_index];
+        let bytes = offset.checked_add(length).and_then(|end| buffer.get(offset..end)).ok_or_else(|| {
+            format!(
+                "{what}: buffer view {} (offset {offset}, {length} bytes) reaches past the end of buffer {buffer_index} ({} bytes).",
+                view_index.value(),
+                buffer.len()
+            )
+        })?;
+        return Ok(ImageBytes { bytes: bytes.to_vec(), declared: mime });
+    }
+    let uri = image.uri.as_deref().ok_or_else(|| format!("{what} has neither a uri nor a bufferView."))?;
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let media_type = rest.split([';', ',']).next().filter(|t| !t.is_empty()).map(str::to_string);
+        let payload = base64_payload(uri, what)?;
+        // Checked before decoding, as buffers are: every 4 base64 characters are 3 bytes.
+        let decoded_length = payload.len() as u64 / 4 * 3;
+        if decoded_length > MAX_IMAGE_BYTES {
+            return Err(format!(
+                "{what}: its data URI holds about {} MiB, more than penumbra's cap of {} MiB per image.",
+                decoded_length >> 20,
+                MAX_IMAGE_BYTES >> 20
+            ));
+        }
+        let bytes = base64::decode(payload).map_err(|e| format!("{what}: bad base64 data URI: {e}."))?;
+        return Ok(ImageBytes { bytes, declared: mime.or(media_type) });
+    }
+    let file = uri_path(uri, source, what)?;
+    let size = std::fs::metadata(&file).map_err(|e| format!("{what} refers to '{uri}' ({}), which cannot be read: {e}.", file.display()))?.len();
+    crate::image_file::check_file_size(size, what)?;
+    let bytes = std::fs::read(&file).map_err(|e| format!("{what} refers to '{uri}' ({}), which cannot be read: {e}.", file.display()))?;
+    let declared = mime.or_else(|| ImageKind::from_file_name(uri).map(|kind| kind.mime().to_string()));
+    Ok(ImageBytes { bytes, declared })
+}
+
+/// The base64 data of a `data:` URI.
+fn base64_payload<'u>(uri: &'u str, what: &str) -> Result<&'u str, String> {
     let (header, payload) = uri.split_once(',').ok_or_else(|| format!("{what}: a data URI without a ',' before its data."))?;
     if !header.ends_with(";base64") {
         return Err(format!("{what}: only base64 data URIs are supported."));
     }
+    Ok(payload)
+}
+
+/// The first `length` bytes of a base64 `data:` URI, decoding no more of it than that.
+fn data_uri_bytes(uri: &str, length: usize, what: &str) -> Result<Vec<u8>, String> {
+    let payload = base64_payload(uri, what)?;
     // Every 4 base64 characters are 3 bytes: decode just the groups that hold `length` bytes.
     let needed = length.div_ceil(3).saturating_mul(4).min(payload.len());
     let mut bytes = base64::decode(&payload[..needed]).map_err(|e| format!("{what}: bad base64 data URI: {e}."))?;
