@@ -4,8 +4,14 @@
 //! - One node per mesh with an identity transform (meshes are already in world space), one
 //!   primitive each: f32 positions (with min/max), normals, optional uvs (TEXCOORD_0) and
 //!   light-map uvs (TEXCOORD_1), u32 indices.
-//! - Materials as `pbrMetallicRoughness` (metallic 0, roughness 1); emission above 1 uses
+//! - Materials as `pbrMetallicRoughness` (metallic 0, roughness 1) with their alpha in
+//!   `baseColorFactor`, `alphaMode` and (for `MASK`) `alphaCutoff`; emission above 1 uses
 //!   `KHR_materials_emissive_strength` (factor = emission / max, strength = max).
+//! - Images as PNG in the binary buffer (a `bufferView` with `mimeType: image/png`: RGB when
+//!   every alpha is 255, else RGBA), so that they load back byte for byte; one sampler per
+//!   distinct [`Sampler`], one texture per distinct image and sampler; a material's
+//!   `baseColorTexture` with its `texCoord` and, when it is not the identity, its
+//!   `KHR_texture_transform`.
 //! - Point, spot and directional lights as `KHR_lights_punctual` on their own nodes: color =
 //!   power / max, intensity = max; the node's -Z is the light direction.
 //! - Area lights are their emissive meshes, so every viewer sees the emitter; the mesh's node
@@ -19,10 +25,11 @@
 
 use std::path::Path;
 
-use glam::{Quat, Vec3};
+use glam::{Affine2, Quat, Vec3};
 use serde_json::{Value, json};
 
 use crate::model::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
+use crate::texture::{AlphaMode, Filter, Image, Sampler, TextureRef, Wrap};
 use crate::{Result, SceneError};
 
 const ARRAY_BUFFER: u32 = 34962;
@@ -32,6 +39,17 @@ const UNSIGNED_INT: u32 = 5125;
 const TRIANGLES: u32 = 4;
 const LIGHTS_EXTENSION: &str = "KHR_lights_punctual";
 const EMISSIVE_STRENGTH_EXTENSION: &str = "KHR_materials_emissive_strength";
+const TEXTURE_TRANSFORM_EXTENSION: &str = "KHR_texture_transform";
+// Sampler enums (glTF 2.0 §5.26, the OpenGL values).
+const NEAREST: u32 = 9728;
+const LINEAR: u32 = 9729;
+const NEAREST_MIPMAP_NEAREST: u32 = 9984;
+const LINEAR_MIPMAP_NEAREST: u32 = 9985;
+const NEAREST_MIPMAP_LINEAR: u32 = 9986;
+const LINEAR_MIPMAP_LINEAR: u32 = 9987;
+const CLAMP_TO_EDGE: u32 = 33071;
+const MIRRORED_REPEAT: u32 = 33648;
+const REPEAT: u32 = 10497;
 
 /// Name of the node extras key holding an area light's analytic shape.
 pub const AREA_LIGHT_EXTRAS: &str = "penumbra_area_light";
@@ -72,6 +90,10 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
         nodes.push(camera_node(camera, i));
     }
 
+    let images: Vec<Value> = scene.images.iter().map(|image| image_json(image, &mut bin)).collect();
+    let textures = TextureTable::of(&scene.materials);
+    let materials: Vec<Value> = scene.materials.iter().map(|m| material_json(m, &textures)).collect();
+
     let mut extensions_used = Vec::new();
     let mut root = json!({
         "asset": { "version": "2.0", "generator": "penumbra" },
@@ -82,11 +104,17 @@ pub fn export_glb(scene: &Scene) -> Vec<u8> {
             "extras": { SCENE_EXTRAS: { "name": scene.name, "ambient": vec3(scene.ambient) } },
         }],
         "nodes": nodes,
-        "materials": scene.materials.iter().map(material_json).collect::<Vec<_>>(),
+        "materials": materials,
         "meshes": meshes,
+        "images": images,
+        "samplers": textures.samplers.iter().map(sampler_json).collect::<Vec<_>>(),
+        "textures": textures.pairs.iter().map(|&(image, sampler)| json!({ "source": image, "sampler": sampler })).collect::<Vec<_>>(),
     });
     if scene.materials.iter().any(|m| m.emission.max_element() > 1.0) {
         extensions_used.push(EMISSIVE_STRENGTH_EXTENSION);
+    }
+    if scene.materials.iter().filter_map(|m| m.base_color_texture.as_ref()).any(|t| t.transform != Affine2::IDENTITY) {
+        extensions_used.push(TEXTURE_TRANSFORM_EXTENSION);
     }
     if !lights.is_empty() {
         extensions_used.push(LIGHTS_EXTENSION);
@@ -146,6 +174,16 @@ impl BinaryBuffer {
         self.accessors.len() - 1
     }
 
+    /// Appends an image file's bytes as one buffer view, padded to 4 bytes so the views after
+    /// it stay aligned; returns the view's index.
+    fn push_image(&mut self, bytes: &[u8]) -> usize {
+        let offset = self.data.len();
+        self.data.extend_from_slice(bytes);
+        self.views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() }));
+        self.data.resize(self.data.len().div_ceil(4) * 4, 0);
+        self.views.len() - 1
+    }
+
     fn push_floats<const N: usize>(&mut self, items: &[[f32; N]], type_name: &str, with_bounds: bool) -> usize {
         let mut accessor = json!({ "componentType": FLOAT, "count": items.len(), "type": type_name });
         if with_bounds {
@@ -196,13 +234,28 @@ fn mesh_json(mesh: &Mesh, bin: &mut BinaryBuffer) -> Value {
     })
 }
 
-fn material_json(material: &Material) -> Value {
+fn material_json(material: &Material, textures: &TextureTable) -> Value {
     let c = material.base_color;
     let mut value = json!({
         "name": material.name,
-        "pbrMetallicRoughness": { "baseColorFactor": [c.x, c.y, c.z, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0 },
+        "pbrMetallicRoughness": { "baseColorFactor": [c.x, c.y, c.z, material.alpha], "metallicFactor": 0.0, "roughnessFactor": 1.0 },
         "doubleSided": material.double_sided,
     });
+    if let Some(texture) = &material.base_color_texture {
+        let mut info = json!({ "index": textures.index(texture), "texCoord": texture.tex_coord });
+        if let Some(transform) = texture_transform_json(texture.transform, &material.name) {
+            info["extensions"] = json!({ TEXTURE_TRANSFORM_EXTENSION: transform });
+        }
+        value["pbrMetallicRoughness"]["baseColorTexture"] = info;
+    }
+    match material.alpha_mode {
+        AlphaMode::Opaque => {}
+        AlphaMode::Mask => {
+            value["alphaMode"] = json!("MASK");
+            value["alphaCutoff"] = json!(material.alpha_cutoff);
+        }
+        AlphaMode::Blend => value["alphaMode"] = json!("BLEND"),
+    }
     let strength = material.emission.max_element();
     if strength > 1.0 {
         value["emissiveFactor"] = json!(vec3(material.emission / strength));
@@ -211,6 +264,81 @@ fn material_json(material: &Material) -> Value {
         value["emissiveFactor"] = json!(vec3(material.emission));
     }
     value
+}
+
+/// The glTF samplers and textures the materials need: one sampler per distinct [`Sampler`],
+/// one texture per distinct (image, sampler) pair, in the order materials first use them.
+struct TextureTable {
+    samplers: Vec<Sampler>,
+    /// (image, index into `samplers`) per glTF texture.
+    pairs: Vec<(usize, usize)>,
+}
+
+impl TextureTable {
+    fn of(materials: &[Material]) -> TextureTable {
+        let mut table = TextureTable { samplers: Vec::new(), pairs: Vec::new() };
+        for texture in materials.iter().filter_map(|m| m.base_color_texture.as_ref()) {
+            let sampler = match table.samplers.iter().position(|s| *s == texture.sampler) {
+                Some(i) => i,
+                None => {
+                    table.samplers.push(texture.sampler);
+                    table.samplers.len() - 1
+                }
+            };
+            if !table.pairs.contains(&(texture.image, sampler)) {
+                table.pairs.push((texture.image, sampler));
+            }
+        }
+        table
+    }
+
+    /// The glTF texture of `texture`'s image and sampler.
+    fn index(&self, texture: &TextureRef) -> usize {
+        let sampler = self.samplers.iter().position(|s| *s == texture.sampler);
+        let found = self.pairs.iter().position(|&(image, s)| image == texture.image && Some(s) == sampler);
+        found.expect("TextureTable::of saw every material's texture")
+    }
+}
+
+fn sampler_json(sampler: &Sampler) -> Value {
+    let filter = |f: Filter| if f == Filter::Nearest { NEAREST } else { LINEAR };
+    let min_filter = match (sampler.min_filter, sampler.mipmap_filter) {
+        (min, None) => filter(min),
+        (Filter::Nearest, Some(Filter::Nearest)) => NEAREST_MIPMAP_NEAREST,
+        (Filter::Linear, Some(Filter::Nearest)) => LINEAR_MIPMAP_NEAREST,
+        (Filter::Nearest, Some(Filter::Linear)) => NEAREST_MIPMAP_LINEAR,
+        (Filter::Linear, Some(Filter::Linear)) => LINEAR_MIPMAP_LINEAR,
+    };
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => REPEAT,
+        Wrap::ClampToEdge => CLAMP_TO_EDGE,
+        Wrap::MirroredRepeat => MIRRORED_REPEAT,
+    };
+    json!({ "magFilter": filter(sampler.mag_filter), "minFilter": min_filter, "wrapS": wrap(sampler.wrap_s), "wrapT": wrap(sampler.wrap_t) })
+}
+
+/// The image as a PNG in the binary buffer.
+fn image_json(image: &Image, bin: &mut BinaryBuffer) -> Value {
+    let png = crate::image_file::encode_png(image.width, image.height, &image.rgba8, image.uniform_alpha == Some(255))
+        .expect("a validated image's texels encode");
+    json!({ "name": image.name, "bufferView": bin.push_image(&png), "mimeType": "image/png" })
+}
+
+/// `KHR_texture_transform`'s offset, rotation and scale for `transform`; `None` for the
+/// identity. The extension has no shear: a transform with shear is written as the nearest
+/// rotation and scale, with a warning.
+fn texture_transform_json(transform: Affine2, material: &str) -> Option<Value> {
+    if transform == Affine2::IDENTITY {
+        return None;
+    }
+    let (scale, angle, offset) = transform.to_scale_angle_translation();
+    let written = Affine2::from_scale_angle_translation(scale, angle, offset);
+    let tolerance = 1e-5 * transform.matrix2.abs().to_cols_array().iter().fold(1.0f32, |m, &x| m.max(x));
+    if !written.abs_diff_eq(transform, tolerance) {
+        log::warn!("material '{material}': its texture transform has shear, which KHR_texture_transform cannot hold; written without it.");
+    }
+    // glTF's rotation r turns coordinates by glam's angle −r (see the loader).
+    Some(json!({ "offset": offset.to_array(), "rotation": -angle, "scale": scale.to_array() }))
 }
 
 fn area_light_extras(name: &str, shape: &AreaShape) -> Value {
