@@ -2,12 +2,27 @@
 //! and vertices given a single index. MTL `Kd` is the base color and `Ke` the emitted radiance;
 //! emissive materials make their meshes area lights, as in [`crate::gltf_load`]. OBJ has no
 //! lights or cameras.
+//!
+//! Textures and alpha, the convention of Sponza-like scenes (see [`maps`] for the files):
+//! - `map_Kd` is the base colour texture (its rgb multiplies `Kd`), read through glTF's
+//!   default sampler (linear, mipmapped, repeat) from the `vt` coordinates; relative to the
+//!   MTL's folder and inside the OBJ's, like the MTL.
+//! - `map_d` is the alpha (its alpha channel, or its first channel when it has none): the
+//!   material is a cut-out (`Mask`, cutoff 0.5; `d` is then ignored). With a `map_Kd` too, the
+//!   two become one RGBA image.
+//! - Without `map_d`, `d` < 1 (or `Tr` > 0, read as `d` = 1 − `Tr` when there is no `d`)
+//!   makes the material translucent (`Blend`) with alpha `d`.
+//! - Cut-out and translucent materials are double-sided: MTL has no sidedness, and leaf cards
+//!   and panes are seen from both sides.
+
+mod maps;
 
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
 
 use crate::model::{AreaLight, AreaShape, Light, LightKind, Material, Mesh, Scene};
+use crate::texture::{AlphaMode, Sampler, TextureRef};
 use crate::{LoadOptions, Result, SceneError, paths, shapes};
 
 /// Base color of faces without a material, and of MTL materials without `Kd`.
@@ -27,12 +42,16 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let base_dir = path.parent().unwrap_or(Path::new("."));
     // An MTL outside the folder is an error, not a grey fallback: remembered past tobj's callback.
     let refused = std::cell::RefCell::new(None);
+    // Each MTL's folder and material count, in the order tobj appends their materials.
+    let libraries = std::cell::RefCell::new(Vec::new());
     let load_mtl = |mtl: &Path| {
         let name = mtl.to_string_lossy();
         match paths::resolve(base_dir, &name, options.allow_outside_paths, &format!("material library '{name}'")) {
             Ok(file) => {
                 let text = std::fs::read(&file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
-                tobj::load_mtl_buf(&mut text.strip_prefix(BOM).unwrap_or(&text))
+                let loaded = tobj::load_mtl_buf(&mut text.strip_prefix(BOM).unwrap_or(&text))?;
+                libraries.borrow_mut().push((file.parent().unwrap_or(base_dir).to_path_buf(), loaded.0.len()));
+                Ok(loaded)
             }
             Err(message) => {
                 *refused.borrow_mut() = Some(message);
@@ -50,9 +69,18 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
         Vec::new()
     });
 
+    let folders = libraries.into_inner().into_iter().flat_map(|(folder, count)| std::iter::repeat_n(folder, count));
+    let mut maps = maps::Maps::new(options);
+    let materials = materials
+        .iter()
+        .zip(folders.chain(std::iter::repeat(base_dir.to_path_buf())))
+        .map(|(m, folder)| material(m, &folder, &mut maps))
+        .collect::<Result<Vec<_>, String>>()
+        .map_err(parse_error)?;
     let mut scene = Scene {
         name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
-        materials: materials.iter().map(material).collect(),
+        materials,
+        images: maps.images,
         ..Default::default()
     };
     let mut default_material = None;
@@ -141,10 +169,39 @@ fn grey(name: &str) -> Material {
     }
 }
 
-fn material(m: &tobj::Material) -> Material {
-    Material {
+/// An MTL material; `folder` is its MTL's, which its maps are relative to.
+fn material(m: &tobj::Material, folder: &Path, maps: &mut maps::Maps) -> Result<Material, String> {
+    let what = format!("material '{}'", m.name);
+    let mut material = Material {
         base_color: m.diffuse.map_or(Vec3::splat(DEFAULT_BASE_COLOR), Vec3::from),
         emission: m.emissive.map_or(Vec3::ZERO, Vec3::from),
         ..grey(&m.name)
+    };
+    let read = maps.material(folder, m.diffuse_texture.as_deref(), m.dissolve_texture.as_deref(), &what)?;
+    if let Some(read) = &read {
+        material.base_color_texture = Some(TextureRef::new(read.image, Sampler::default()));
     }
+    if read.as_ref().is_some_and(|r| r.has_alpha_map) {
+        material.alpha_mode = AlphaMode::Mask;
+        material.double_sided = true;
+    } else if let Some(alpha) = dissolve(m, &what).filter(|&d| d < 1.0 || d.is_nan()) {
+        material.alpha = alpha;
+        material.alpha_mode = AlphaMode::Blend;
+        material.double_sided = true;
+    }
+    Ok(material)
+}
+
+/// The material's `d`, or 1 − its `Tr` when it has no `d`.
+fn dissolve(m: &tobj::Material, what: &str) -> Option<f32> {
+    m.dissolve.or_else(|| {
+        let tr = m.unknown_param.get("Tr")?;
+        match tr.trim().parse::<f32>() {
+            Ok(tr) => Some(1.0 - tr),
+            Err(_) => {
+                log::warn!("{what}: its Tr '{tr}' is not a number; ignored.");
+                None
+            }
+        }
+    })
 }
