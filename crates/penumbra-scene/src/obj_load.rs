@@ -42,7 +42,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let base_dir = path.parent().unwrap_or(Path::new("."));
     // An MTL outside the folder is an error, not a grey fallback: remembered past tobj's callback.
     let refused = std::cell::RefCell::new(None);
-    // Each MTL's folder and material count, in the order tobj appends their materials.
+    // Each MTL's folder (as the OBJ names it) and material count, in the order tobj appends
+    // their materials.
     let libraries = std::cell::RefCell::new(Vec::new());
     let load_mtl = |mtl: &Path| {
         let name = mtl.to_string_lossy();
@@ -50,7 +51,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
             Ok(file) => {
                 let text = std::fs::read(&file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
                 let loaded = tobj::load_mtl_buf(&mut text.strip_prefix(BOM).unwrap_or(&text))?;
-                libraries.borrow_mut().push((file.parent().unwrap_or(base_dir).to_path_buf(), loaded.0.len()));
+                libraries.borrow_mut().push((mtl.parent().unwrap_or(Path::new("")).to_path_buf(), loaded.0.len()));
                 Ok(loaded)
             }
             Err(message) => {
@@ -70,10 +71,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
     });
 
     let folders = libraries.into_inner().into_iter().flat_map(|(folder, count)| std::iter::repeat_n(folder, count));
-    let mut maps = maps::Maps::new(options);
+    let mut maps = maps::Maps::new(base_dir, options);
     let materials = materials
         .iter()
-        .zip(folders.chain(std::iter::repeat(base_dir.to_path_buf())))
+        .zip(folders.chain(std::iter::repeat(std::path::PathBuf::new())))
         .map(|(m, folder)| material(m, &folder, &mut maps))
         .collect::<Result<Vec<_>, String>>()
         .map_err(parse_error)?;
@@ -169,7 +170,8 @@ fn grey(name: &str) -> Material {
     }
 }
 
-/// An MTL material; `folder` is its MTL's, which its maps are relative to.
+/// An MTL material; `folder` is its MTL's (relative to the OBJ's), which its maps are
+/// relative to.
 fn material(m: &tobj::Material, folder: &Path, maps: &mut maps::Maps) -> Result<Material, String> {
     let what = format!("material '{}'", m.name);
     let mut material = Material {

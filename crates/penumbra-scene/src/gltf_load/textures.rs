@@ -23,7 +23,7 @@ fn label(kind: &str, index: usize, name: Option<&str>) -> String {
 
 /// What a glTF image became, decided on its first use.
 #[derive(Clone)]
-enum Decoded {
+enum Loaded {
     /// Index into the scene's images.
     Image(usize),
     /// A format penumbra does not decode: why, for the warning.
@@ -37,7 +37,7 @@ pub(super) struct Textures<'a> {
     source: &'a Source<'a>,
     images: Vec<Image>,
     /// Per glTF image, once read.
-    decoded: Vec<Option<Decoded>>,
+    decoded: Vec<Option<Loaded>>,
 }
 
 impl<'a> Textures<'a> {
@@ -67,15 +67,15 @@ impl<'a> Textures<'a> {
             let only = if extensions.is_empty() { "no image".to_string() } else { format!("only {}", extensions.join(", ")) };
             return fallback(format!("has no PNG or JPEG source ({only})"));
         };
-        let image = match self.image(image.index())? {
-            Decoded::Image(i) => i,
-            Decoded::Unsupported(why) => return fallback(why),
-        };
         let transform = info.texture_transform();
         let tex_coord = transform.as_ref().and_then(|t| t.tex_coord()).unwrap_or(info.tex_coord());
         if tex_coord > 1 {
             return fallback(format!("reads TEXCOORD_{tex_coord}; penumbra reads sets 0 and 1"));
         }
+        let image = match self.image(image.index())? {
+            Loaded::Image(i) => i,
+            Loaded::Unsupported(why) => return fallback(why),
+        };
         Ok(Some(TextureRef {
             image,
             sampler: sampler(&texture.sampler()),
@@ -85,7 +85,7 @@ impl<'a> Textures<'a> {
     }
 
     /// glTF image `index`, decoded on its first use.
-    fn image(&mut self, index: usize) -> Result<Decoded, String> {
+    fn image(&mut self, index: usize) -> Result<Loaded, String> {
         if let Some(decoded) = &self.decoded[index] {
             return Ok(decoded.clone());
         }
@@ -102,14 +102,14 @@ impl<'a> Textures<'a> {
                 let file = image_file::decode(&bytes, kind, &what)?;
                 let name = name.unwrap_or_else(|| format!("image {index}"));
                 self.images.push(Image::new(&name, file.width, file.height, file.rgba8));
-                Decoded::Image(self.images.len() - 1)
+                Loaded::Image(self.images.len() - 1)
             }
             (None, Some(kind)) => {
                 return Err(format!("{what} is declared {} but its bytes are not a {} file.", kind.mime(), kind.name()));
             }
             (None, None) => {
-                let format = declared.map_or_else(|| "of a format it does not recognise".to_string(), |d| format!("'{d}'"));
-                Decoded::Unsupported(format!("has {what}, which is {format}; penumbra decodes PNG and JPEG only"))
+                let format = declared.map_or_else(|| "of an unrecognised format".to_string(), |d| format!("declared '{d}'"));
+                Loaded::Unsupported(format!("has {what}, {format}, which penumbra does not decode (it reads PNG and JPEG)"))
             }
         };
         self.decoded[index] = Some(decoded.clone());

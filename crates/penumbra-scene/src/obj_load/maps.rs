@@ -75,6 +75,8 @@ struct Map {
 
 /// The maps of one OBJ's materials and the images made from them.
 pub(super) struct Maps<'a> {
+    /// The OBJ's folder: maps must stay inside it, wherever their MTL is.
+    base_dir: &'a Path,
     options: &'a LoadOptions,
     files: HashMap<PathBuf, MapFile>,
     /// Per (map_Kd, map_d) pair of files, its index into `images`.
@@ -89,12 +91,13 @@ pub(super) struct MaterialMaps {
 }
 
 impl<'a> Maps<'a> {
-    pub(super) fn new(options: &'a LoadOptions) -> Self {
-        Maps { options, files: HashMap::new(), merged: HashMap::new(), images: Vec::new() }
+    pub(super) fn new(base_dir: &'a Path, options: &'a LoadOptions) -> Self {
+        Maps { base_dir, options, files: HashMap::new(), merged: HashMap::new(), images: Vec::new() }
     }
 
     /// The image of a material's `map_Kd` and `map_d` statements (relative to `folder`, the
-    /// MTL's), or `None` when neither gives a usable file; `what` names the material.
+    /// MTL's folder as the OBJ names it), or `None` when neither gives a usable file; `what`
+    /// names the material.
     pub(super) fn material(&mut self, folder: &Path, map_kd: Option<&str>, map_d: Option<&str>, what: &str) -> Result<Option<MaterialMaps>, String> {
         let kd = map_kd.map(|s| self.map(folder, s, "map_Kd", what)).transpose()?.flatten();
         let d = map_d.map(|s| self.map(folder, s, "map_d", what)).transpose()?.flatten();
@@ -124,7 +127,8 @@ impl<'a> Maps<'a> {
             log::warn!("{what}: its {key} options '{options}' are ignored.");
         }
         let label = format!("{what}: its {key} '{name}'");
-        let path = paths::resolve(folder, &name, self.options.allow_outside_paths, &label)?;
+        let relative = folder.join(&name).to_string_lossy().into_owned();
+        let path = paths::resolve(self.base_dir, &relative, self.options.allow_outside_paths, &label)?;
         if !self.files.contains_key(&path) {
             let file = read(&path, &label)?;
             self.files.insert(path.clone(), file);
