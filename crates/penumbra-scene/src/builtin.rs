@@ -3,17 +3,20 @@
 //! Radiometric values are chosen so that a render at exposure 1 is well exposed: directly lit
 //! ground has radiance L = ρ/π · E of roughly 0.2–0.8 (ρ albedo, E irradiance).
 
+mod foliage;
+
 use std::f32::consts::PI;
 use std::path::Path;
 
 use glam::{Quat, Vec3};
 
-use crate::model::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Projection, Scene};
+use crate::model::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene};
 use crate::shapes::{self, Geometry};
+use crate::texture::Image;
 
 /// Names accepted by [`by_name`], in a stable order.
 pub const NAMES: &[&str] =
-    &["plane-sphere", "columns", "spot-room", "area-light", "cornell", "mesh-on-plane", "mesh-on-plane-loop3"];
+    &["plane-sphere", "columns", "spot-room", "area-light", "cornell", "mesh-on-plane", "mesh-on-plane-loop3", "foliage"];
 
 /// Families of built-in scenes named by a parameter, for `penumbra scene list` and errors:
 /// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m) under a
@@ -37,6 +40,8 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "mesh-on-plane" => mesh_on_plane(),
         // The benchmark scene: the bunny Loop-subdivided three times, 235 136 triangles.
         "mesh-on-plane-loop3" => crate::subdivide::subdivided_bunny_scene(3),
+        // Textures, cut-outs and translucent casters (issue 25): see [`foliage`].
+        "foliage" => foliage::foliage(),
         _ => match name.strip_prefix("sphere-box-point-") {
             Some(count) => sphere_box(triangle_count(count)?, BenchLight::Point),
             None => sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?, BenchLight::Sun),
@@ -123,13 +128,25 @@ impl Builder {
     }
 
     fn material(&mut self, name: &str, base_color: Vec3) -> usize {
-        let material = Material { name: name.to_string(), base_color, emission: Vec3::ZERO, double_sided: false, ..Default::default() };
+        self.push_material(Material::diffuse(name, base_color))
+    }
+
+    fn push_material(&mut self, material: Material) -> usize {
         self.scene.materials.push(material);
         self.scene.materials.len() - 1
     }
 
+    fn image(&mut self, image: Image) -> usize {
+        self.scene.images.push(image);
+        self.scene.images.len() - 1
+    }
+
     fn mesh(&mut self, name: &str, geometry: Geometry, material: usize) {
-        self.scene.meshes.push(geometry.into_mesh(name, material));
+        self.push_mesh(geometry.into_mesh(name, material));
+    }
+
+    fn push_mesh(&mut self, mesh: Mesh) {
+        self.scene.meshes.push(mesh);
     }
 
     fn light(&mut self, name: &str, kind: LightKind) {
@@ -397,6 +414,16 @@ mod tests {
         assert!(by_name("no-such-scene").is_none());
     }
 
+    /// A material's base color times its texture's mean (linear) colour.
+    fn mean_albedo(scene: &Scene, material: usize) -> Vec3 {
+        let material = &scene.materials[material];
+        let Some(texture) = &material.base_color_texture else { return material.base_color };
+        let image = &scene.images[texture.image];
+        let texels = (0..image.height).flat_map(|y| (0..image.width).map(move |x| (x, y)));
+        let sum: Vec3 = texels.map(|(x, y)| image.texel(x, y).truncate()).sum();
+        material.base_color * sum / (image.width * image.height) as f32
+    }
+
     /// Unshadowed radiance ρ/π · Σ E of the ground (y = 0) below the centre of each scene:
     /// the exposure promise of the module docs.
     #[test]
@@ -414,7 +441,7 @@ mod tests {
                     kind => punctual_irradiance(kind, ws_p, Vec3::Y).unwrap(),
                 })
                 .sum();
-            let radiance = lambertian_radiance(scene.materials[ground.material].base_color, irradiance).max_element();
+            let radiance = lambertian_radiance(mean_albedo(&scene, ground.material), irradiance).max_element();
             assert!((0.2..=0.8).contains(&radiance), "{name}: ground radiance {radiance} at {ws_p}");
         }
     }
