@@ -191,16 +191,79 @@ fn images_outside_the_scene_folder_are_refused_too() {
     assert!(message.contains("image 0 URI '../../secret.png' climbs out"), "{message}");
 }
 
-/// Peak memory of this process so far (Linux: VmHWM), in bytes.
-fn peak_memory() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+/// The textured triangle fixture (one material, texture 0 of image 0) after `edit`.
+fn load_textured_edited(test: &str, image: Value, edit: impl FnOnce(&mut Value)) -> penumbra_scene::Result<penumbra_scene::Scene> {
+    let dir = common::temp_dir(test);
+    let mut buffer = Buffer::default();
+    let mut doc = common::textured_document(&mut buffer, "t.bin", json!({
+        "materials": [{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }],
+        "textures": [{ "source": 0, "sampler": 0 }],
+        "samplers": [{}],
+        "images": [image],
+    }));
+    edit(&mut doc);
+    penumbra_scene::load(&write_gltf(&dir, "t.gltf", &doc, "t.bin", &buffer.bytes))
+}
+
+#[test]
+fn malformed_image_objects_are_errors_before_the_gltf_crate_sees_them() {
+    let cases = [
+        (json!({}), "image 0 has neither a uri nor a bufferView"),
+        (json!({ "name": "both", "uri": "a.png", "bufferView": 0, "mimeType": "image/png" }), "image 0 has both a uri and a bufferView"),
+        (json!({ "bufferView": 0 }), "image 0 is stored in a bufferView but has no mimeType"),
+        (json!({ "bufferView": 99, "mimeType": "image/png" }), "images[0].bufferView"),
+        (json!({ "uri": "data:image/png;base64,@@@@" }), "image 0: bad base64 data URI"),
+        (json!({ "uri": "data:image/png,rawbytes" }), "image 0: only base64 data URIs"),
+        (json!({ "uri": "absent.png" }), "image 0 ('absent.png') refers to 'absent.png'"),
+    ];
+    for (image, expected) in cases {
+        // Neither, both and a missing mimeType are errors whether or not a material uses the image.
+        let message = parse_message(load_textured_edited("bad_image", image.clone(), |_| {}));
+        assert!(message.contains(expected), "{image}: {message}");
+    }
+    let message = parse_message(load_edited("unused_bad_image", |doc, _| doc["images"] = json!([{ "mimeType": "image/png" }])));
+    assert!(message.contains("image 0 has neither"), "{message}");
+    // A view that reaches past its buffer.
+    let message = parse_message(load_textured_edited("image_view_range", json!({ "bufferView": 0, "mimeType": "image/png" }), |doc| {
+        doc["bufferViews"][0]["byteOffset"] = json!(100);
+    }));
+    assert!(message.contains("image 0: buffer view 0 (offset 100, 36 bytes) reaches past the end of buffer 0 (132 bytes)"), "{message}");
+}
+
+#[test]
+fn bad_texture_sampler_and_alpha_fields_are_errors_naming_the_field() {
+    type Edit = fn(&mut Value);
+    let cases: [(&str, Edit, &str); 7] = [
+        ("source", |doc| doc["textures"][0]["source"] = json!(5), "textures[0].source"),
+        ("sampler", |doc| doc["textures"][0]["sampler"] = json!(3), "textures[0].sampler"),
+        ("index", |doc| doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = json!(2), "baseColorTexture.index"),
+        ("mag", |doc| doc["samplers"][0]["magFilter"] = json!(1234), "samplers[0].magFilter"),
+        ("min", |doc| doc["samplers"][0]["minFilter"] = json!(1), "samplers[0].minFilter"),
+        ("wrap", |doc| doc["samplers"][0]["wrapS"] = json!(7), "samplers[0].wrapS"),
+        ("mode", |doc| doc["materials"][0]["alphaMode"] = json!("GLOSSY"), "materials[0].alphaMode"),
+    ];
+    let png = common::png(1, 1, image::ExtendedColorType::Rgba8, &[1, 2, 3, 4]);
+    let image = json!({ "uri": format!("data:image/png;base64,{}", common::base64(&png)) });
+    for (what, edit, expected) in cases {
+        let message = parse_message(load_textured_edited(&format!("bad_field_{what}"), image.clone(), edit));
+        assert!(message.contains(expected), "{what}: {message}");
+    }
+}
+
+#[test]
+fn required_image_format_extensions_are_errors() {
+    for extension in ["KHR_texture_basisu", "EXT_texture_webp"] {
+        let message = parse_message(load_edited(extension, |doc, _| {
+            doc["extensionsUsed"] = json!([extension]);
+            doc["extensionsRequired"] = json!([extension]);
+        }));
+        assert!(message.contains(&format!("requires the glTF extension {extension}")), "{message}");
+    }
 }
 
 #[test]
 fn declared_sizes_are_checked_against_the_file_before_anything_is_allocated() {
-    let before = peak_memory();
+    let before = common::peak_memory();
     // A 4 GB buffer declared in a file of a few hundred bytes.
     let message = parse_message(load_edited("huge_buffer", |doc, _| doc["buffers"][0]["byteLength"] = json!(4u64 << 30)));
     assert!(message.contains("declares a byteLength of 4294967296"), "{message}");
@@ -214,7 +277,7 @@ fn declared_sizes_are_checked_against_the_file_before_anything_is_allocated() {
     // 2^31 elements through a view of 36 bytes.
     let message = parse_message(load_edited("huge_count", |doc, _| doc["accessors"][0]["count"] = json!(1u64 << 31)));
     assert!(message.contains("reads past the end of buffer view"), "{message}");
-    if let (Some(before), Some(after)) = (before, peak_memory()) {
+    if let (Some(before), Some(after)) = (before, common::peak_memory()) {
         assert!(after < before + (256 << 20), "peak memory grew from {before} to {after} bytes");
     }
 }
@@ -343,31 +406,34 @@ fn mutate(value: &mut Value, rng: &mut XorShift) {
 
 #[test]
 fn mutated_documents_are_errors_or_scenes_never_panics() {
-    let glb = export_glb(&builtin::by_name("spot-room").unwrap());
-    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    let original: Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
-    let bin = &glb[20 + json_len..];
     let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
     let dir = common::temp_dir("mutations");
-    for i in 0..300 {
-        let mut doc = original.clone();
-        mutate(&mut doc, &mut rng);
-        let mut json = serde_json::to_vec(&doc).unwrap();
-        json.resize(json.len().div_ceil(4) * 4, b' ');
-        let total = (12 + 8 + json.len() + bin.len()) as u32;
-        let bytes = [
-            b"glTF".as_slice(),
-            &2u32.to_le_bytes(),
-            &total.to_le_bytes(),
-            &(json.len() as u32).to_le_bytes(),
-            b"JSON",
-            &json,
-            bin,
-        ]
-        .concat();
-        let path = dir.join(format!("m{i}.glb"));
-        std::fs::write(&path, &bytes).unwrap();
-        // Any outcome but a panic is fine.
-        let _ = penumbra_scene::load(&path);
+    // foliage: images in the binary buffer, samplers, textures and alpha modes to break too.
+    for (scene, count) in [("spot-room", 300), ("foliage", 150)] {
+        let glb = export_glb(&builtin::by_name(scene).unwrap());
+        let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+        let original: Value = serde_json::from_slice(&glb[20..20 + json_len]).unwrap();
+        let bin = &glb[20 + json_len..];
+        for i in 0..count {
+            let mut doc = original.clone();
+            mutate(&mut doc, &mut rng);
+            let mut json = serde_json::to_vec(&doc).unwrap();
+            json.resize(json.len().div_ceil(4) * 4, b' ');
+            let total = (12 + 8 + json.len() + bin.len()) as u32;
+            let bytes = [
+                b"glTF".as_slice(),
+                &2u32.to_le_bytes(),
+                &total.to_le_bytes(),
+                &(json.len() as u32).to_le_bytes(),
+                b"JSON",
+                &json,
+                bin,
+            ]
+            .concat();
+            let path = dir.join(format!("{scene}-{i}.glb"));
+            std::fs::write(&path, &bytes).unwrap();
+            // Any outcome but a panic is fine.
+            let _ = penumbra_scene::load(&path);
+        }
     }
 }

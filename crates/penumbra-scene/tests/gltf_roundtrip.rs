@@ -2,10 +2,10 @@
 
 mod common;
 
-use glam::{Mat4, Vec3};
+use glam::{Affine2, Mat4, Vec2, Vec3};
 use penumbra_scene::gltf_export::{export_glb, write_glb};
 use penumbra_scene::validate::validate;
-use penumbra_scene::{AreaLight, AreaShape, Camera, Light, LightKind, Material, Mesh, Projection, Scene, builtin};
+use penumbra_scene::{AlphaMode, AreaLight, AreaShape, Camera, Filter, Image, Light, LightKind, Material, Mesh, Projection, Sampler, Scene, TextureRef, Wrap, builtin};
 use serde_json::Value;
 
 const RELATIVE: f32 = 1e-5;
@@ -34,6 +34,15 @@ fn assert_materials(name: &str, a: &Material, b: &Material) {
     assert_eq!((a.name.as_str(), a.double_sided), (b.name.as_str(), b.double_sided), "{what}");
     assert!(close3(a.base_color, b.base_color), "{what}: base color {} vs {}", a.base_color, b.base_color);
     assert!(close3(a.emission, b.emission), "{what}: emission {} vs {}", a.emission, b.emission);
+    assert_eq!((a.alpha, a.alpha_mode, a.alpha_cutoff), (b.alpha, b.alpha_mode, b.alpha_cutoff), "{what}: alpha");
+    match (&a.base_color_texture, &b.base_color_texture) {
+        (Some(t), Some(u)) => {
+            assert_eq!((t.image, t.sampler, t.tex_coord), (u.image, u.sampler, u.tex_coord), "{what}: texture");
+            // A rotation goes through its angle: equal up to f32 rounding, else exactly.
+            assert!(t.transform.abs_diff_eq(u.transform, 1e-6), "{what}: texture transform {:?} vs {:?}", t.transform, u.transform);
+        }
+        (t, u) => assert_eq!(t, u, "{what}: texture"),
+    }
 }
 
 fn assert_lights(name: &str, a: &Light, b: &Light) {
@@ -99,6 +108,8 @@ fn assert_same_scene(name: &str, a: &Scene, b: &Scene) {
     assert_eq!(a.materials.len(), b.materials.len(), "{name}: material count");
     assert_eq!(a.lights.len(), b.lights.len(), "{name}: light count");
     assert_eq!(a.cameras.len(), b.cameras.len(), "{name}: camera count");
+    // Byte for byte, names and sizes too.
+    assert_eq!(a.images, b.images, "{name}: images");
     a.meshes.iter().zip(&b.meshes).for_each(|(x, y)| assert_meshes(name, x, y));
     a.materials.iter().zip(&b.materials).for_each(|(x, y)| assert_materials(name, x, y));
     a.lights.iter().zip(&b.lights).for_each(|(x, y)| assert_lights(name, x, y));
@@ -215,4 +226,48 @@ fn export_declares_extensions_and_position_bounds() {
     let json = glb_json(&export_glb(&lit));
     assert_eq!(json["extensionsUsed"], serde_json::json!(["KHR_lights_punctual"]));
     assert_eq!(json["extensions"]["KHR_lights_punctual"]["lights"][0]["type"], "spot");
+}
+
+#[test]
+fn textures_samplers_transforms_and_alpha_modes_round_trip() {
+    let mut scene = validate(builtin::by_name("plane-sphere").unwrap()).unwrap();
+    scene.name = "textured".into();
+    let texels: Vec<u8> = (0..4 * 12).map(|i| (i * 53 % 256) as u8).collect();
+    scene.images.push(Image::new("translucent", 4, 3, texels));
+    // Every alpha 255 (as a JPEG's): written as an RGB PNG, read back as the same RGBA.
+    scene.images.push(Image::new("opaque", 1, 2, vec![9, 8, 7, 255, 1, 2, 3, 255]));
+    let nearest = Sampler { mag_filter: Filter::Nearest, min_filter: Filter::Nearest, mipmap_filter: None, wrap_s: Wrap::ClampToEdge, wrap_t: Wrap::MirroredRepeat };
+    let mipmapped = Sampler { mag_filter: Filter::Linear, min_filter: Filter::Nearest, mipmap_filter: Some(Filter::Nearest), ..Sampler::default() };
+    let transforms = [
+        Affine2::IDENTITY,
+        Affine2::from_scale_angle_translation(Vec2::new(4.0, 2.0), 0.0, Vec2::new(0.5, -0.25)),
+        Affine2::from_scale_angle_translation(Vec2::new(-1.0, 3.0), 0.7, Vec2::new(0.1, 0.2)),
+    ];
+    let texture = |image, sampler, tex_coord, transform| Some(TextureRef { image, sampler, tex_coord, transform });
+    let base = |name: &str| Material::diffuse(name, Vec3::splat(0.7));
+    scene.materials = vec![
+        Material { alpha_mode: AlphaMode::Mask, alpha_cutoff: 0.3, base_color_texture: texture(0, nearest, 0, transforms[0]), ..base("cut") },
+        Material { alpha_mode: AlphaMode::Blend, alpha: 0.4, double_sided: true, base_color_texture: texture(0, mipmapped, 0, transforms[1]), ..base("glass") },
+        Material { base_color_texture: texture(1, Sampler::default(), 1, transforms[2]), ..base("painted") },
+        // The first's image and sampler again: one glTF texture for both.
+        Material { alpha_mode: AlphaMode::Mask, alpha_cutoff: 0.75, alpha: 0.9, base_color_texture: texture(0, nearest, 0, transforms[0]), ..base("cut again") },
+    ];
+    let copy = scene.meshes[2].clone();
+    scene.meshes.push(Mesh { name: "box again".into(), ..copy });
+    for (i, mesh) in scene.meshes.iter_mut().enumerate() {
+        mesh.material = i;
+        mesh.uvs = Some(mesh.ws_positions.iter().map(|p| Vec2::new(p.x, p.z)).collect());
+        mesh.lightmap_uvs = Some(mesh.ws_positions.iter().map(|p| Vec2::new(p.y, 0.5)).collect());
+    }
+    let scene = validate(scene).unwrap();
+    let glb = export_glb(&scene);
+    let json = glb_json(&glb);
+    assert!(json["extensionsUsed"].as_array().unwrap().contains(&serde_json::json!("KHR_texture_transform")), "{}", json["extensionsUsed"]);
+    assert!(json["images"].as_array().unwrap().iter().all(|i| i["mimeType"] == "image/png" && i["bufferView"].is_u64()));
+    assert_eq!(json["samplers"].as_array().unwrap().len(), 3);
+    assert_eq!(json["textures"].as_array().unwrap().len(), 3);
+    let path = common::temp_dir("textures_round_trip").join("textured.glb");
+    std::fs::write(&path, glb).unwrap();
+    let loaded = penumbra_scene::load(&path).unwrap();
+    assert_same_scene("textured", &scene, &loaded);
 }

@@ -98,6 +98,99 @@ fn a_material_library_outside_the_folder_is_refused_unless_allowed() {
     assert_eq!(scene.materials[scene.meshes[0].material].base_color, Vec3::new(1.0, 0.0, 0.0));
 }
 
+/// A textured quad facing +Y drawn once per material name, after `mtllib mtl`.
+fn textured_obj(mtl: &str, materials: &[&str]) -> String {
+    let mut obj = format!("mtllib {mtl}\nv 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n");
+    for (i, name) in materials.iter().enumerate() {
+        obj += &format!("o quad {i}\nusemtl {name}\nf 1/1 2/2 3/3 4/4\n");
+    }
+    obj
+}
+
+const TEXELS: [u8; 16] = [255, 0, 0, 255, 0, 255, 0, 170, 0, 0, 255, 85, 10, 20, 30, 0];
+
+#[test]
+fn mtl_maps_and_dissolve_give_textures_cut_outs_and_translucency() {
+    use image::ExtendedColorType as Color;
+    use penumbra_scene::{AlphaMode, Sampler};
+    let dir = common::temp_dir("obj_maps");
+    std::fs::create_dir_all(dir.join("mats/tex")).unwrap();
+    std::fs::create_dir_all(dir.join("mats/textures")).unwrap();
+    write(&dir, "mats/tex/leaf.png", &common::png(2, 2, Color::Rgba8, &TEXELS));
+    write(&dir, "mats/tex/mask.png", &common::png(2, 2, Color::L8, &[0, 255, 128, 10]));
+    write(&dir, "mats/tex/small.png", &common::png(1, 1, Color::La8, &[50, 200]));
+    write(&dir, "mats/textures/paint.jpg", &common::jpeg(2, 2, &[40, 80, 160].repeat(4)));
+    write(&dir, "mats/bark.tga", b"\0\0\x02\0 not decoded");
+    let mtl = "\
+newmtl leaf\nKd 1 1 1\nmap_Kd tex/leaf.png\nmap_d tex/mask.png
+newmtl leaf again\nmap_Kd tex/leaf.png\nmap_d tex/mask.png
+newmtl mask only\nKd 0.5 0.5 0.5\nmap_d -imfchan m tex/small.png
+newmtl mixed\nmap_Kd tex/leaf.png\nmap_d tex/small.png
+newmtl glass\nKd 0.5 0.5 1\nd 0.25
+newmtl tinted\nTr 0.75
+newmtl painted\nmap_Kd textures\\paint.jpg
+newmtl lost\nKd 0.3 0.3 0.3\nmap_Kd nowhere.png
+newmtl targa\nmap_Kd bark.tga
+";
+    write(&dir, "mats/m.mtl", mtl.as_bytes());
+    let names = ["leaf", "leaf again", "mask only", "mixed", "glass", "tinted", "painted", "lost", "targa"];
+    let scene = penumbra_scene::load(&write(&dir, "t.obj", textured_obj("mats/m.mtl", &names).as_bytes())).unwrap();
+    let material = |name: &str| scene.materials.iter().find(|m| m.name == name).unwrap();
+    let image = |name: &str| &scene.images[material(name).base_color_texture.as_ref().unwrap().image];
+
+    let leaf = material("leaf");
+    assert_eq!((leaf.alpha_mode, leaf.alpha_cutoff, leaf.alpha, leaf.double_sided), (AlphaMode::Mask, 0.5, 1.0, true));
+    let texture = leaf.base_color_texture.as_ref().unwrap();
+    assert_eq!((texture.sampler, texture.tex_coord), (Sampler::default(), 0));
+    // map_Kd's colour, map_d's grey as the alpha.
+    let alphas: Vec<u8> = image("leaf").rgba8.chunks(4).map(|t| t[3]).collect();
+    assert_eq!(alphas, [0, 255, 128, 10]);
+    assert!(image("leaf").rgba8.chunks(4).zip(TEXELS.chunks(4)).all(|(a, b)| a[..3] == b[..3]));
+    assert_eq!(material("leaf again").base_color_texture, leaf.base_color_texture, "the same maps, one image");
+    // A map_d alone: white texels with its alpha channel (it has one), the factor's colour.
+    assert_eq!((&image("mask only").rgba8[..], material("mask only").alpha_mode), (&[255, 255, 255, 200][..], AlphaMode::Mask));
+    // A 1 × 1 map_d resampled to the 2 × 2 map_Kd.
+    assert!(image("mixed").rgba8.chunks(4).all(|t| t[3] == 200));
+    for name in ["glass", "tinted"] {
+        let m = material(name);
+        assert_eq!((m.alpha_mode, m.alpha, m.double_sided, m.base_color_texture.is_none()), (AlphaMode::Blend, 0.25, true, true), "{name}");
+    }
+    let painted = image("painted");
+    assert!(painted.rgba8.chunks(4).all(|t| t[0].abs_diff(40) <= 3 && t[2].abs_diff(160) <= 3 && t[3] == 255), "{:?}", painted.rgba8);
+    assert_eq!(material("painted").alpha_mode, AlphaMode::Opaque);
+    // A missing map and one of a format penumbra does not decode: the factors alone.
+    assert!(material("lost").base_color_texture.is_none() && material("lost").base_color == Vec3::splat(0.3));
+    assert!(material("targa").base_color_texture.is_none());
+    assert_eq!(scene.images.len(), 4, "leaf, mask only, mixed, painted");
+    // OBJ's v points up the image: vt (0, 0) is the bottom-left texel.
+    let quad = scene.meshes.iter().find(|m| m.material == scene.materials.iter().position(|m| m.name == "painted").unwrap()).unwrap();
+    assert_eq!(quad.uvs.as_ref().unwrap()[0], glam::Vec2::new(0.0, 1.0));
+}
+
+#[test]
+fn hostile_obj_maps_are_errors_naming_the_map() {
+    let dir = common::temp_dir("obj_maps_bad");
+    let scene_dir = dir.join("scene");
+    std::fs::create_dir_all(&scene_dir).unwrap();
+    let png = common::png(1, 1, image::ExtendedColorType::Rgba8, &[1, 2, 3, 4]);
+    write(&dir, "secret.png", &png);
+    write(&scene_dir, "huge.png", &common::png_declaring(100_000, 100_000));
+    write(&scene_dir, "cut.png", &png[..png.len() - 20]);
+    let load = |map: &str, options: &penumbra_scene::LoadOptions| {
+        write(&scene_dir, "m.mtl", format!("newmtl x\nmap_Kd {map}\n").as_bytes());
+        penumbra_scene::load_with(&write(&scene_dir, "t.obj", textured_obj("m.mtl", &["x"]).as_bytes()), options)
+    };
+    let strict = penumbra_scene::LoadOptions::default();
+    let outside = parse_message(load("../secret.png", &strict));
+    assert!(outside.contains("material 'x': its map_Kd '../secret.png' climbs out") && outside.contains("--allow-outside-paths"), "{outside}");
+    let allowed = load("../secret.png", &penumbra_scene::LoadOptions { allow_outside_paths: true }).unwrap();
+    assert_eq!(&allowed.images[0].rgba8[..], &[1, 2, 3, 4]);
+    let huge = parse_message(load("huge.png", &strict));
+    assert!(huge.contains("material 'x': its map_Kd 'huge.png'") && huge.contains("cap of 16384"), "{huge}");
+    let cut = parse_message(load("cut.png", &strict));
+    assert!(cut.contains("material 'x': its map_Kd 'cut.png'") && cut.contains("PNG"), "{cut}");
+}
+
 #[test]
 fn a_nan_ply_vertex_is_named_by_its_index_and_value() {
     // Binary: ASCII PLY readers refuse "nan" themselves.

@@ -129,3 +129,102 @@ pub fn base64(bytes: &[u8]) -> String {
     }
     out
 }
+
+impl Buffer {
+    /// A buffer view holding `bytes` (an image file), padded to 4 bytes; returns its index.
+    pub fn view(&mut self, bytes: &[u8]) -> usize {
+        self.views.push(json!({ "buffer": 0, "byteOffset": self.bytes.len(), "byteLength": bytes.len() }));
+        self.bytes.extend_from_slice(bytes);
+        self.bytes.resize(self.bytes.len().div_ceil(4) * 4, 0);
+        self.views.len() - 1
+    }
+}
+
+/// One triangle (as [`triangle`]) with TEXCOORD_0 (0, 0), (1, 0), (0, 1) and TEXCOORD_1
+/// (0.5, 0.5) at every vertex, drawn once per material of `rest["materials"]` (one node and
+/// mesh each); `rest` also holds the textures, images and samplers.
+pub fn textured_document(buffer: &mut Buffer, uri: &str, rest: Value) -> Value {
+    let (positions, normals, indices) = triangle(buffer);
+    let uv0 = buffer.floats(&[0.0, 0.0, 1.0, 0.0, 0.0, 1.0], "VEC2");
+    let uv1 = buffer.floats(&[0.5; 6], "VEC2");
+    let count = rest["materials"].as_array().map_or(0, Vec::len).max(1);
+    let attributes = json!({ "POSITION": positions, "NORMAL": normals, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1 });
+    let mut doc = json!({
+        "scene": 0,
+        "scenes": [{ "nodes": (0..count).collect::<Vec<_>>() }],
+        "nodes": (0..count).map(|i| json!({ "name": format!("tri {i}"), "mesh": i })).collect::<Vec<_>>(),
+        "meshes": (0..count).map(|i| json!({ "primitives": [{ "attributes": attributes, "indices": indices, "material": i }] })).collect::<Vec<_>>(),
+    });
+    for (key, value) in rest.as_object().expect("an object") {
+        doc[key] = value.clone();
+    }
+    if rest.get("materials").is_none() {
+        doc["meshes"][0]["primitives"][0].as_object_mut().unwrap().remove("material");
+    }
+    buffer.document(uri, doc)
+}
+
+/// A PNG file of `texels` (in `color`'s layout, 16-bit samples in native byte order).
+pub fn png(width: u32, height: u32, color: image::ExtendedColorType, texels: &[u8]) -> Vec<u8> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out).write_image(texels, width, height, color).expect("encode a PNG");
+    out
+}
+
+/// A baseline JPEG file of RGB `texels` at quality 95.
+pub fn jpeg(width: u32, height: u32, texels: &[u8]) -> Vec<u8> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95)
+        .write_image(texels, width, height, image::ExtendedColorType::Rgb8)
+        .expect("encode a JPEG");
+    out
+}
+
+/// CRC-32 (ISO 3309, the one PNG chunks carry), bit by bit.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = u32::MAX;
+    for &byte in bytes {
+        crc ^= u32::from(byte);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// A PNG chunk: length, type, data, CRC of type and data.
+pub fn png_chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
+    let body = [kind.as_slice(), data].concat();
+    [&(data.len() as u32).to_be_bytes()[..], &body, &crc32(&body).to_be_bytes()].concat()
+}
+
+/// A small real PNG whose IHDR is rewritten (with a valid CRC) to declare `width` × `height`
+/// RGBA texels: its few bytes of compressed data would have to inflate to `4 · width ·
+/// height` bytes.
+pub fn png_declaring(width: u32, height: u32) -> Vec<u8> {
+    let real = png(2, 2, image::ExtendedColorType::Rgba8, &[0; 16]);
+    // Signature (8) + IHDR length (4) + type (4) + data (13) + CRC (4).
+    let mut ihdr = real[16..29].to_vec();
+    ihdr[0..4].copy_from_slice(&width.to_be_bytes());
+    ihdr[4..8].copy_from_slice(&height.to_be_bytes());
+    [&real[..8], &png_chunk(b"IHDR", &ihdr), &real[33..]].concat()
+}
+
+/// A small real JPEG whose start-of-frame marker is rewritten to declare `width` × `height`.
+pub fn jpeg_declaring(width: u16, height: u16) -> Vec<u8> {
+    let mut bytes = jpeg(8, 8, &[128; 192]);
+    let sof = bytes.windows(2).position(|w| w == [0xFF, 0xC0]).expect("a baseline JPEG has an SOF0 marker");
+    // Marker (2), length (2), precision (1), then height and width, big-endian.
+    bytes[sof + 5..sof + 7].copy_from_slice(&height.to_be_bytes());
+    bytes[sof + 7..sof + 9].copy_from_slice(&width.to_be_bytes());
+    bytes
+}
+
+/// Peak memory of this process so far (Linux: VmHWM), in bytes.
+pub fn peak_memory() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
+}
