@@ -1,7 +1,7 @@
 //! `penumbra scene list | export | info`.
 
 use clap::Subcommand;
-use penumbra_scene::{LightKind, LoadOptions, builtin};
+use penumbra_scene::{AlphaMode, LightKind, LoadOptions, Material, Scene, builtin};
 use std::path::PathBuf;
 
 #[derive(Subcommand)]
@@ -26,7 +26,8 @@ pub enum SceneCommand {
         #[arg(long, default_value_t = 0, requires = "shadows")]
         shadow_light: usize,
     },
-    /// Counts of meshes, triangles, lights and cameras, and the bounds of a scene.
+    /// Counts of meshes, triangles, lights and cameras, the bounds of a scene, its images and
+    /// each material's alpha mode, cutoff, alpha and texture.
     Info {
         /// Built-in scene name or scene file.
         path: String,
@@ -77,6 +78,8 @@ fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
             "meshes": scene.meshes.len(),
             "triangles": scene.triangle_count(),
             "materials": scene.materials.len(),
+            "material_details": scene.materials.iter().map(|m| material_json(&scene, m)).collect::<Vec<_>>(),
+            "images": scene.images.iter().map(|i| serde_json::json!({"name": i.name, "width": i.width, "height": i.height})).collect::<Vec<_>>(),
             "lights": scene.lights.iter().map(|l| serde_json::json!({"name": l.name, "kind": kind(&l.kind)})).collect::<Vec<_>>(),
             "cameras": scene.cameras.len(),
             "bounds": {"min": bounds.min.to_array().map(round), "max": bounds.max.to_array().map(round)},
@@ -88,6 +91,13 @@ fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
     println!("meshes     {}", scene.meshes.len());
     println!("triangles  {}", scene.triangle_count());
     println!("materials  {}", scene.materials.len());
+    for material in &scene.materials {
+        println!("  {}", material_line(&scene, material));
+    }
+    println!("images     {}", scene.images.len());
+    for image in &scene.images {
+        println!("  {:<12} {}", format!("{} x {}", image.width, image.height), image.name);
+    }
     println!("lights     {}", scene.lights.len());
     for light in &scene.lights {
         println!("  {:<12} {}", kind(&light.kind), light.name);
@@ -95,6 +105,50 @@ fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
     println!("cameras    {}", scene.cameras.len());
     println!("bounds     min {} max {}", short(bounds.min), short(bounds.max));
     Ok(())
+}
+
+/// glTF's name of an alpha mode.
+fn mode_name(mode: AlphaMode) -> &'static str {
+    match mode {
+        AlphaMode::Opaque => "OPAQUE",
+        AlphaMode::Mask => "MASK",
+        AlphaMode::Blend => "BLEND",
+    }
+}
+
+/// `MASK   leaves  alpha 1 cutoff 0.5 texture 'leaf' (TEXCOORD_0)`: what decides its coverage.
+fn material_line(scene: &Scene, material: &Material) -> String {
+    let mut line = format!("{:<6} {}  alpha {}", mode_name(material.alpha_mode), material.name, round(material.alpha));
+    if material.alpha_mode == AlphaMode::Mask {
+        line += &format!(" cutoff {}", round(material.alpha_cutoff));
+    }
+    if let Some(texture) = &material.base_color_texture {
+        line += &format!(" texture '{}' (TEXCOORD_{}", scene.images[texture.image].name, texture.tex_coord);
+        if texture.transform != glam::Affine2::IDENTITY {
+            line += ", transformed";
+        }
+        line += ")";
+    }
+    line
+}
+
+fn material_json(scene: &Scene, material: &Material) -> serde_json::Value {
+    let texture = material.base_color_texture.as_ref().map(|t| {
+        serde_json::json!({
+            "image": t.image,
+            "image_name": scene.images[t.image].name,
+            "tex_coord": t.tex_coord,
+            "transformed": t.transform != glam::Affine2::IDENTITY,
+        })
+    });
+    serde_json::json!({
+        "name": material.name,
+        "alpha_mode": mode_name(material.alpha_mode),
+        "alpha_cutoff": round(material.alpha_cutoff),
+        "alpha": round(material.alpha),
+        "double_sided": material.double_sided,
+        "texture": texture,
+    })
 }
 
 /// A coordinate rounded to 6 significant digits, so that f32 noise (0.30000001) does not show.

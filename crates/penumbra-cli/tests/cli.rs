@@ -735,3 +735,77 @@ fn scene_export_with_shadows_splits_every_mesh_into_lit_and_shadowed_parts() {
     let message = fails(&["scene", "export", "plane-sphere", "--out", s(&glb), "--shadows", "--shadow-light", "3"]);
     assert!(message.contains("light 3"), "{message}");
 }
+
+/// A PNG chunk: length, type, data and the CRC-32 of type and data (bit by bit).
+fn png_chunk(kind: &[u8; 4], data: &[u8]) -> Vec<u8> {
+    let body = [kind.as_slice(), data].concat();
+    let mut crc = u32::MAX;
+    for &byte in &body {
+        crc ^= u32::from(byte);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    [&(data.len() as u32).to_be_bytes()[..], &body, &(!crc).to_be_bytes()].concat()
+}
+
+/// A PNG whose header declares `width` × `height` RGBA texels and whose data is an empty zlib
+/// stream (8 bytes).
+fn png_declaring(width: u32, height: u32) -> Vec<u8> {
+    let ihdr = [&width.to_be_bytes()[..], &height.to_be_bytes(), &[8, 6, 0, 0, 0]].concat();
+    let idat = png_chunk(b"IDAT", &[0x78, 0x9C, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01]);
+    [&b"\x89PNG\r\n\x1a\n"[..], &png_chunk(b"IHDR", &ihdr), &idat, &png_chunk(b"IEND", &[])].concat()
+}
+
+/// The one-triangle glTF whose material's base color texture is `image`.
+fn write_textured_gltf(dir: &Path, name: &str, image: serde_json::Value) -> PathBuf {
+    write_gltf(dir, name, |j| {
+        j["materials"] = serde_json::json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+        j["meshes"][0]["primitives"][0]["material"] = 0.into();
+        j["textures"] = serde_json::json!([{"source": 0}]);
+        j["images"] = serde_json::json!([image]);
+    })
+}
+
+#[test]
+fn hostile_images_are_one_error_line_and_exit_status_1() {
+    let dir = temp_dir("hostile-images");
+    std::fs::create_dir_all(dir.join("scene")).unwrap();
+    std::fs::write(dir.join("huge.png"), png_declaring(100_000, 100_000)).unwrap();
+    std::fs::write(dir.join("scene/m.mtl"), "newmtl x\nmap_Kd ../huge.png\n").unwrap();
+    std::fs::write(dir.join("scene/t.obj"), "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl x\nf 1/1 2/2 3/3\n").unwrap();
+    let cases = [
+        (write_textured_gltf(&dir, "huge", serde_json::json!({"uri": "huge.png"})), "cap of 16384 on a side"),
+        (write_textured_gltf(&dir, "neither", serde_json::json!({"name": "lost"})), "image 0 has neither a uri nor a bufferView"),
+        (dir.join("scene/t.obj"), "its map_Kd '../huge.png' climbs out"),
+    ];
+    for (path, expected) in cases {
+        let out = penumbra(&["scene", "info", s(&path)]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
+        assert!(errors.len() == 1 && errors[0].contains(expected) && !stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
+fn scene_info_lists_images_and_each_materials_alpha_and_texture() {
+    let json: serde_json::Value = serde_json::from_slice(&ok(&["scene", "info", "foliage", "--json"]).stdout).unwrap();
+    let images: Vec<(&str, u64)> = json["images"].as_array().unwrap().iter().map(|i| (i["name"].as_str().unwrap(), i["width"].as_u64().unwrap())).collect();
+    assert!(images.contains(&("leaf", 64)) && images.contains(&("fence", 64)) && images.contains(&("grass", 64)), "{images:?}");
+    let details = json["material_details"].as_array().unwrap();
+    assert_eq!(details.len() as u64, json["materials"].as_u64().unwrap());
+    let material = |name: &str| details.iter().find(|m| m["name"] == name).unwrap_or_else(|| panic!("{name}: {details:?}"));
+    assert_eq!((material("leaves")["alpha_mode"].as_str(), material("leaves")["texture"]["image_name"].as_str()), (Some("MASK"), Some("leaf")));
+    assert_eq!((material("blue pane")["alpha_mode"].as_str(), material("blue pane")["alpha"].as_f64()), (Some("BLEND"), Some(0.5)));
+    assert!(material("bark")["texture"].is_null());
+    let text = String::from_utf8(ok(&["scene", "info", "foliage"]).stdout).unwrap();
+    assert!(text.lines().any(|l| l == "images     3"), "{text}");
+    assert!(text.lines().any(|l| l.trim_start().starts_with("MASK   leaves  alpha 1 cutoff 0.5 texture 'leaf'")), "{text}");
+    // A texture of a format penumbra does not decode: a warning, and the factor.
+    let dir = temp_dir("webp");
+    std::fs::write(dir.join("a.webp"), b"RIFF\x10\0\0\0WEBPVP8 ").unwrap();
+    let webp = write_textured_gltf(&dir, "webp", serde_json::json!({"uri": "a.webp"}));
+    let stderr = succeeds_with_warnings(&["scene", "info", s(&webp)]);
+    assert!(stderr.contains("image 0 ('a.webp')") && stderr.contains("baseColorFactor (1, 1, 1, 1)"), "{stderr}");
+}
