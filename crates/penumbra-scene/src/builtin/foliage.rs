@@ -12,7 +12,8 @@
 //! - A 16 m ground with a generated colour texture (two greens in 0.5 m squares, with noise),
 //!   repeating every 2 m, mipmapped (glTF's default sampler).
 //! - A sun 50° up (3 W/m², shadows falling toward −X and +Z, the camera's side) and a 0.5 m
-//!   rect light 2.6 m above the panes (20 W/(m²·sr)).
+//!   rect light 0.45 m above the back of the canopy (60 W/(m²·sr), 1.1 W/m² on the ground
+//!   below it), for the leaves' soft shadows.
 //!
 //! Everything is generated from a fixed integer hash, so the scene is the same on every build.
 
@@ -43,9 +44,10 @@ pub(super) fn foliage() -> crate::Scene {
     fence(&mut b);
     panes(&mut b);
     b.light("sun", LightKind::Directional { ws_direction: sun_direction(50.0, -60.0), irradiance: Vec3::splat(3.0) });
-    // u × v = X × Z = −Y: the light faces the ground.
-    let shape = AreaShape::Rect { center: Vec3::new(-1.5, 2.6, 1.6), u_half: Vec3::X * 0.25, v_half: Vec3::Z * 0.25 };
-    b.area_light("rect light", shape, Vec3::splat(20.0));
+    // Over the back of the canopy, facing down (u × v = X × Z = −Y), where the sun casts its
+    // emitter into the canopy's own shadow.
+    let shape = AreaShape::Rect { center: Vec3::new(2.0, 3.7, -2.37), u_half: Vec3::X * 0.25, v_half: Vec3::Z * 0.25 };
+    b.area_light("rect light", shape, Vec3::splat(60.0));
     b.camera(Vec3::new(-0.9, 4.6, 7.4), Vec3::new(-0.6, 0.5, -0.4), 52.0, 0.1, 100.0);
     b.build()
 }
@@ -259,6 +261,9 @@ mod tests {
         let seen = leaf_cards.iter().filter(|m| in_view(sun_shadow(&scene, m.area_weighted_centroid()))).count();
         assert!(seen == leaf_cards.len(), "{seen} of {} leaf card shadows are in view", leaf_cards.len());
         assert!(mesh("fence").ws_positions.iter().all(|&p| in_view(sun_shadow(&scene, p))), "the fence's shadow is in view");
+        // The rect light's emitter casts its sun shadow into the middle of the canopy's.
+        let emitter = sun_shadow(&scene, mesh("rect light").area_weighted_centroid());
+        assert!(emitter.distance(sun_shadow(&scene, CANOPY_CENTER)) < 0.05, "{emitter}");
         // Ground points whose ray to the sun crosses both panes: their shadows overlap.
         let panes = ["blue pane", "amber pane"].map(mesh);
         let LightKind::Directional { ws_direction, .. } = scene.lights[0].kind else { unreachable!() };
