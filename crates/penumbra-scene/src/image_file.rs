@@ -4,13 +4,16 @@
 //! An image's declared size is checked against [`MAX_IMAGE_SIDE`] and [`MAX_IMAGE_BYTES`] from
 //! its header, before anything is allocated for its texels, and the decoder runs under the same
 //! caps (`image::Limits`), so a 100 000² header or a deflate bomb is an error, never an
-//! allocation. Colour values are kept as the file stores them (sRGB-encoded, as glTF says);
+//! allocation; a JPEG must reach its end-of-image marker (the decoder would fill a truncated
+//! scan with grey). Colour values are kept as the file stores them (sRGB-encoded, as glTF says);
 //! 16-bit channels are rounded to 8 bits, grey is copied to red, green and blue, and a file
 //! without alpha gets alpha 255.
 
 use std::io::Cursor;
 
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader, Limits};
+
+use crate::obj_load::sentence;
 
 /// The widest and tallest image penumbra decodes: the largest 2D texture most GPUs take.
 pub const MAX_IMAGE_SIDE: u32 = 16_384;
@@ -108,7 +111,8 @@ pub(crate) fn decode(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decode
     let mut header_limits = Limits::default();
     header_limits.max_alloc = Some(MAX_IMAGE_BYTES);
     reader.limits(header_limits);
-    let mut decoder = reader.into_decoder().map_err(|e| format!("{what}: cannot read its {format} header: {e}."))?;
+    // The decoders' messages may span lines; an error is one line.
+    let mut decoder = reader.into_decoder().map_err(|e| format!("{what}: cannot read its {format} header: {}", sentence(&e.to_string())))?;
     let (width, height) = decoder.dimensions();
     if width == 0 || height == 0 {
         return Err(format!("{what}: its {format} header declares {width} × {height} texels; an image needs at least one."));
@@ -126,15 +130,49 @@ pub(crate) fn decode(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decode
             MAX_IMAGE_BYTES >> 20
         ));
     }
+    if kind == ImageKind::Jpeg && !jpeg_reaches_its_end(bytes) {
+        return Err(format!("{what}: its JPEG data stops before the end-of-image marker; the file is truncated or damaged."));
+    }
     let mut limits = Limits::default();
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
     limits.max_alloc = Some(MAX_IMAGE_BYTES);
-    let cannot_decode = |e: image::ImageError| format!("{what}: cannot decode its {format} data: {e}.");
+    let cannot_decode = |e: image::ImageError| format!("{what}: cannot decode its {format} data: {}", sentence(&e.to_string()));
     decoder.set_limits(limits).map_err(cannot_decode)?;
     let has_alpha = decoder.color_type().has_alpha();
     let image = DynamicImage::from_decoder(decoder).map_err(cannot_decode)?;
     Ok(Decoded { width, height, rgba8: image.into_rgba8().into_raw(), has_alpha })
+}
+
+/// Whether a JPEG's marker segments and entropy-coded scans run on to its end-of-image marker
+/// (ITU T.81 §B.2): the decoder fills a scan cut short with grey rather than fail.
+fn jpeg_reaches_its_end(bytes: &[u8]) -> bool {
+    // After the start-of-image marker.
+    let mut i = 2;
+    while i + 1 < bytes.len() {
+        if bytes[i] != 0xFF {
+            return false;
+        }
+        let marker = bytes[i + 1];
+        match marker {
+            0xD9 => return true,
+            // A fill byte before a marker.
+            0xFF => i += 1,
+            // Markers without a length: TEM and the restart markers.
+            0x01 | 0xD0..=0xD7 => i += 2,
+            _ => {
+                let Some(length) = bytes.get(i + 2..i + 4).map(|b| usize::from(u16::from_be_bytes([b[0], b[1]]))) else { return false };
+                i += 2 + length;
+                if marker == 0xDA {
+                    // A scan's data runs to the next marker that is neither a stuffed 0xFF00 nor a restart.
+                    while i + 1 < bytes.len() && !(bytes[i] == 0xFF && bytes[i + 1] != 0x00 && !(0xD0..=0xD7).contains(&bytes[i + 1])) {
+                        i += 1;
+                    }
+                }
+            }
+        }
+    }
+    false
 }
 
 /// `rgba8` (4 bytes a texel, `width · height` texels) as a PNG file: RGB when every alpha is
@@ -186,6 +224,21 @@ mod tests {
         let opaque: Vec<u8> = texels.chunks(4).flat_map(|t| [t[0], t[1], t[2], 255]).collect();
         let back = decode(&encode_png(3, 2, &opaque, true).unwrap(), ImageKind::Png, "t").unwrap();
         assert_eq!((back.rgba8, back.has_alpha), (opaque, false));
+    }
+
+    #[test]
+    fn a_jpeg_must_reach_its_end_of_image_marker() {
+        use image::ImageEncoder;
+        let mut jpeg = Vec::new();
+        let texels: Vec<u8> = (0..16 * 16 * 3).map(|i| (i * 11 % 256) as u8).collect();
+        image::codecs::jpeg::JpegEncoder::new(&mut jpeg).write_image(&texels, 16, 16, image::ExtendedColorType::Rgb8).unwrap();
+        assert!(jpeg_reaches_its_end(&jpeg));
+        // Trailing bytes after the marker are no harm.
+        assert!(jpeg_reaches_its_end(&[jpeg.as_slice(), b"trailer"].concat()));
+        for cut in [jpeg.len() - 2, jpeg.len() - 10, jpeg.len() / 2, 4] {
+            assert!(!jpeg_reaches_its_end(&jpeg[..cut]), "cut at {cut} of {}", jpeg.len());
+        }
+        assert!(decode(&jpeg, ImageKind::Jpeg, "j").is_ok());
     }
 
     #[test]

@@ -231,10 +231,15 @@ fn damaged_pngs_and_jpegs_are_errors_naming_the_image() {
     let sof = scrambled.windows(2).position(|w| w == [0xFF, 0xC0]).unwrap();
     // Zero components in the frame header.
     scrambled[sof + 9] = 0;
-    let cases: [(&str, Vec<u8>, &str); 5] = [
+    let texels: Vec<u8> = (0..64 * 64 * 3).map(|i| (i * 7 % 251) as u8).collect();
+    let (big, noise) = (png(64, 64, Color::Rgb8, &texels), jpeg(64, 64, &texels));
+    let cases: [(&str, Vec<u8>, &str); 7] = [
         ("cut.png", file[..file.len() / 2].to_vec(), "PNG"),
+        ("cut data.png", big[..big.len() / 2].to_vec(), "cannot decode its PNG data"),
         ("crc.png", bad_crc, "PNG"),
         ("cut.jpg", photo[..20].to_vec(), "JPEG"),
+        // Cut in its scan: the decoder would fill the rest with grey.
+        ("cut scan.jpg", noise[..noise.len() * 3 / 4].to_vec(), "JPEG data stops before the end-of-image marker"),
         ("frame.jpg", scrambled, "JPEG"),
         // Named a PNG by its extension, but not one.
         ("fake.png", b"GIF89a not a png".to_vec(), "not a PNG file"),
@@ -242,6 +247,7 @@ fn damaged_pngs_and_jpegs_are_errors_naming_the_image() {
     for (i, (name, bytes, expected)) in cases.iter().enumerate() {
         let message = parse_message(load_textured(&format!("damaged_{i}"), &[(name, bytes)], |_| one_texture(json!({ "uri": name }))));
         assert!(message.contains(&format!("image 0 ('{name}')")) && message.contains(expected), "{name}: {message}");
+        assert!(!message.contains('\n') && message.ends_with('.') && !message.ends_with(".."), "{name}: one sentence: {message}");
     }
     let message = parse_message(load_textured("declared_png", &[], |buffer| {
         let view = buffer.view(b"certainly not a png");
