@@ -17,12 +17,12 @@
 
 mod maps;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
 
 use crate::model::{AreaLight, AreaShape, Light, LightKind, Material, Mesh, Scene};
-use crate::texture::{AlphaMode, Sampler, TextureRef};
+use crate::texture::{AlphaMode, Image, Sampler, TextureRef};
 use crate::{LoadOptions, Result, SceneError, paths, shapes};
 
 /// Base color of faces without a material, and of MTL materials without `Kd`.
@@ -70,18 +70,11 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
         Vec::new()
     });
 
-    let folders = libraries.into_inner().into_iter().flat_map(|(folder, count)| std::iter::repeat_n(folder, count));
-    let mut maps = maps::Maps::new(base_dir, options);
-    let materials = materials
-        .iter()
-        .zip(folders.chain(std::iter::repeat(std::path::PathBuf::new())))
-        .map(|(m, folder)| material(m, &folder, &mut maps))
-        .collect::<Result<Vec<_>, String>>()
-        .map_err(parse_error)?;
+    let (materials, images) = materials_and_maps(&materials, libraries.into_inner(), base_dir, options).map_err(parse_error)?;
     let mut scene = Scene {
         name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
         materials,
-        images: maps.images,
+        images,
         ..Default::default()
     };
     let mut default_material = None;
@@ -168,6 +161,19 @@ fn grey(name: &str) -> Material {
         double_sided: false,
         ..Default::default()
     }
+}
+
+/// The MTL materials and the images of their maps; `libraries` holds each MTL's folder (as the
+/// OBJ names it) and material count, in the order of `materials`.
+fn materials_and_maps(materials: &[tobj::Material], libraries: Vec<(PathBuf, usize)>, base_dir: &Path, options: &LoadOptions) -> Result<(Vec<Material>, Vec<Image>), String> {
+    let folders = libraries.into_iter().flat_map(|(folder, count)| std::iter::repeat_n(folder, count));
+    let mut maps = maps::Maps::new(base_dir, options);
+    let materials = materials
+        .iter()
+        .zip(folders.chain(std::iter::repeat(PathBuf::new())))
+        .map(|(m, folder)| material(m, &folder, &mut maps))
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok((materials, maps.images))
 }
 
 /// An MTL material; `folder` is its MTL's (relative to the OBJ's), which its maps are
