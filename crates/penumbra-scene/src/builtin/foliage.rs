@@ -160,6 +160,8 @@ fn tree(b: &mut Builder) {
     let sampler = Sampler { mag_filter: Filter::Linear, min_filter: Filter::Linear, mipmap_filter: Some(Filter::Linear), wrap_s: Wrap::ClampToEdge, wrap_t: Wrap::ClampToEdge };
     let leaves = Material { alpha_mode: AlphaMode::Mask, double_sided: true, ..Material::diffuse("leaves", Vec3::ONE) };
     let leaves = textured(b, leaves, leaf_image(), sampler);
+    // One mesh of every card: one draw and one BVH leaf set rather than 140 meshes.
+    let mut canopy = Mesh { name: "leaves".to_string(), ws_positions: Vec::new(), ws_normals: Vec::new(), uvs: Some(Vec::new()), lightmap_uvs: None, triangles: Vec::new(), material: leaves };
     for i in 0..LEAF_CARDS {
         let h = |k: u32| hash(8 * i + k);
         // A point in the canopy ellipsoid (cube-root radius: uniform in volume).
@@ -169,8 +171,14 @@ fn tree(b: &mut Builder) {
         let normal = Vec3::new(2.0 * h(3) - 1.0, 2.0 * h(4) - 1.0, 2.0 * h(5) - 1.0).try_normalize().unwrap_or(Vec3::Y);
         let u = Quat::from_axis_angle(normal, 2.0 * PI * h(6)) * normal.any_orthonormal_vector();
         let half = 0.17 + 0.05 * h(7);
-        b.push_mesh(card(&format!("leaf card {i}"), center, u * half, normal.cross(u) * half, Vec2::ONE, leaves));
+        let leaf = card("leaf", center, u * half, normal.cross(u) * half, Vec2::ONE, leaves);
+        let base = canopy.ws_positions.len() as u32;
+        canopy.triangles.extend(leaf.triangles.iter().map(|t| t.map(|i| base + i)));
+        canopy.ws_positions.extend(leaf.ws_positions);
+        canopy.ws_normals.extend(leaf.ws_normals);
+        canopy.uvs.get_or_insert_default().extend(leaf.uvs.unwrap_or_default());
     }
+    b.push_mesh(canopy);
 }
 
 fn fence(b: &mut Builder) {
@@ -257,9 +265,12 @@ mod tests {
             clip.w > 0.0 && ndc.abs().max_element() < 0.95 && p.x.abs() < 8.0 && p.z.abs() < 8.0
         };
         let mesh = |name: &str| scene.meshes.iter().find(|m| m.name == name).unwrap();
-        let leaf_cards: Vec<&Mesh> = scene.meshes.iter().filter(|m| m.name.starts_with("leaf card")).collect();
-        let seen = leaf_cards.iter().filter(|m| in_view(sun_shadow(&scene, m.area_weighted_centroid()))).count();
-        assert!(seen == leaf_cards.len(), "{seen} of {} leaf card shadows are in view", leaf_cards.len());
+        let leaves = mesh("leaves");
+        assert_eq!(leaves.triangles.len() as u32, 2 * LEAF_CARDS);
+        // Each card's four corners.
+        let cards: Vec<Vec3> = leaves.ws_positions.chunks_exact(4).map(|c| c.iter().sum::<Vec3>() / 4.0).collect();
+        let seen = cards.iter().filter(|&&c| in_view(sun_shadow(&scene, c))).count();
+        assert!(seen == cards.len(), "{seen} of {} leaf card shadows are in view", cards.len());
         assert!(mesh("fence").ws_positions.iter().all(|&p| in_view(sun_shadow(&scene, p))), "the fence's shadow is in view");
         // The rect light's emitter casts its sun shadow into the middle of the canopy's.
         let emitter = sun_shadow(&scene, mesh("rect light").area_weighted_centroid());
