@@ -8,8 +8,12 @@
 //! sides: a ray through the edge hits at least one of them. Exact zeros are recomputed in f64,
 //! which is exact for products of f32 values, so the tie-break is consistent too.
 //! Back faces are not culled: a shadow ray is stopped by either side.
+//!
+//! "At least one" is what a blocker needs; a translucent surface needs "exactly one", or a ray
+//! through the edge between two of its triangles would be attenuated twice. [`owns_ties`] is
+//! that tie-break, for the queries that multiply (the BVH's transmittance).
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// A ray prepared for [`WatertightRay::intersect`]: its origin, the permutation that makes
 /// the largest direction component z, and the shear constants.
@@ -92,6 +96,27 @@ impl WatertightRay {
         let inv_det = 1.0 / det;
         Some(TriangleHit { t: t_scaled * inv_det, b1: v * inv_det, b2: w * inv_det })
     }
+}
+
+/// The tie-break for a hit exactly on an edge or a vertex, which the two-sided test accepts on
+/// every triangle there: does this triangle own each edge whose edge function is exactly 0? A
+/// top-left rule in the ray's sheared frame, where the ray is the point (0, 0), `a`, `b`, `c`
+/// are the triangle's sheared corners (x, y) and `u`, `v`, `w` its edge functions, which
+/// belong to the edges b→c, c→a and a→b. Each zero edge is taken in the direction of that
+/// cycle, reversed when the projected winding is the other one (det = u + v + w < 0, that is
+/// no edge function positive), and is owned when that direction (dx, dy) has dy > 0, or dy = 0
+/// and dx < 0. Two triangles beside one edge, projected to either side of it, see it in
+/// opposite directions after the reversal, so exactly one owns it; around a vertex inside a
+/// fan, exactly one triangle owns both its edges there (the directions turn once through the
+/// owned half-plane). Only comparisons of the sheared coordinates, so it is exact, and the
+/// sheared corners are the same bits in every triangle that shares them. Call it on a hit.
+pub fn owns_ties(a: Vec2, b: Vec2, c: Vec2, u: f32, v: f32, w: f32) -> bool {
+    let forward = u > 0.0 || v > 0.0 || w > 0.0;
+    let owns = |p: Vec2, q: Vec2| {
+        let (p, q) = if forward { (p, q) } else { (q, p) };
+        q.y > p.y || (q.y == p.y && q.x < p.x)
+    };
+    (u != 0.0 || owns(b, c)) && (v != 0.0 || owns(c, a)) && (w != 0.0 || owns(a, b))
 }
 
 #[cfg(test)]

@@ -5,6 +5,30 @@
 //! boxes with 4-lane arithmetic (the layout of Embree's BVH4, Wald et al. 2014). Leaf triangles
 //! are copied into packs of four (`packs.rs`) in leaf order, so a leaf is one contiguous run of
 //! memory tested four triangles at a time.
+//!
+//! Transmittance ([`Bvh::transmittance`]) is an any-hit walk that does not stop at the first
+//! hit: it multiplies a factor per hit triangle, T = ((1 · f₁) · f₂) · …, in the walk's order,
+//! which a tracer that must reproduce T bit for bit (the GPU's `ray_traced`) follows:
+//! - from an inner node, the hit child with the smallest entry distance next (the lowest lane
+//!   among equal ones), the other hit children pushed in ascending lane order, so that they
+//!   are popped in descending lane order;
+//! - in a leaf, its packs in order and in each pack the hit lanes in ascending order.
+//!
+//! A factor ≤ 0 ends the walk with 0 (a blocker, as in [`Bvh::occluded`]). Two factors
+//! multiply to the same bits in either order, so only rays that cross three or more surfaces
+//! with factors other than 1 depend on the order; where the walk's boxes differ (the GPU's are
+//! quantised), such rays may differ in the last bits.
+//!
+//! Each triangle is in exactly one leaf (the build partitions triangles; it never splits or
+//! copies them), so it is multiplied at most once. A ray exactly through an edge or vertex
+//! hits every triangle there (the watertight test's zero counts as either side): a blocker
+//! blocks either way, but a translucent surface would be counted twice along the edge between
+//! two of its triangles. So a hit on an edge or vertex that the tie-break
+//! ([`crate::triangle::owns_ties`], a top-left rule in the ray's sheared frame) gives to
+//! another triangle multiplies nothing, unless its factor is 0: an edge between two
+//! triangles counts once, a vertex inside a fan once. Such rays are rare (an edge is
+//! measure-zero) but not negligible in tests: a sun straight down on a quad's diagonal with
+//! receivers on a dyadic grid crosses it exactly.
 
 mod build;
 mod flat;
@@ -72,6 +96,23 @@ pub struct Hit {
     pub barycentrics: Vec2,
     /// Unit normal of the triangle's front face (counter-clockwise seen from it).
     pub ws_geometric_normal: Vec3,
+}
+
+/// One triangle a [`Bvh::transmittance`] walk crosses, as its factor sees it.
+pub struct Crossing<'a> {
+    pub prim: PrimRef,
+    hits: &'a packs::PackHits,
+    lane: usize,
+}
+
+impl Crossing<'_> {
+    /// The barycentric weights (b1, b2) of the triangle's second and third vertex where the
+    /// ray crosses it: the bits [`Hit::barycentrics`] holds for the same ray and triangle.
+    /// Cost: one division.
+    pub fn barycentrics(&self) -> Vec2 {
+        let hit = self.hits.hit(self.lane);
+        Vec2::new(hit.b1, hit.b2)
+    }
 }
 
 /// Four children per node; child boxes as [min x, min y, min z, max x, max y, max z] × lane.
@@ -263,6 +304,25 @@ impl Bvh {
         }
     }
 
+    /// The product of `factor(crossing)` over every triangle hit in (0, t_max] along
+    /// `ws_origin + t · ws_direction`, each once, in the order of the module documentation:
+    /// the transmittance of a shadow segment through translucent and cut-out surfaces. 1 where
+    /// nothing is hit; 0 as soon as a factor is ≤ 0 (or NaN), which ends the walk as
+    /// [`Bvh::occluded`] would. `factor` returns values in [0, 1]; it asks for the crossing's
+    /// barycentrics only where it needs them. A hit on an edge or vertex that the tie-break
+    /// gives to another triangle multiplies nothing unless its factor is 0. Cost: an any-hit
+    /// walk that goes on past every hit whose factor is positive.
+    pub fn transmittance(&self, ws_origin: Vec3, ws_direction: Vec3, t_max: f32, factor: impl FnMut(Crossing<'_>) -> f32) -> f32 {
+        if self.root == NO_ROOT || t_max.is_nan() || t_max <= 0.0 {
+            return 1.0;
+        }
+        if self.shallow() {
+            traverse::transmittance::<{ traverse::SHALLOW_STACK }>(self, ws_origin, ws_direction, t_max, factor)
+        } else {
+            traverse::transmittance::<{ traverse::DEEP_STACK }>(self, ws_origin, ws_direction, t_max, factor)
+        }
+    }
+
     /// The closest hit in (0, t_max], front or back face.
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         self.intersect_where(ray, |_, _| true)
@@ -270,10 +330,17 @@ impl Bvh {
 
     /// The closest hit that `accept(prim, front_facing)` accepts; rejected triangles are
     /// transparent (for example, back faces of single-sided materials for camera rays).
-    pub fn intersect_where(&self, ray: &Ray, accept: impl FnMut(PrimRef, bool) -> bool) -> Option<Hit> {
+    pub fn intersect_where(&self, ray: &Ray, mut accept: impl FnMut(PrimRef, bool) -> bool) -> Option<Hit> {
+        self.intersect_where_at(ray, |prim, front_facing, _| accept(prim, front_facing))
+    }
+
+    /// The closest hit that `accept(prim, front_facing, barycentrics)` accepts, the
+    /// barycentrics being the candidate's [`Hit::barycentrics`]: a cut-out's alpha test.
+    pub fn intersect_where_at(&self, ray: &Ray, mut accept: impl FnMut(PrimRef, bool, Vec2) -> bool) -> Option<Hit> {
         if self.root == NO_ROOT || ray.t_max.is_nan() || ray.t_max <= 0.0 {
             return None;
         }
+        let accept = |prim, front_facing, hit: crate::triangle::TriangleHit| accept(prim, front_facing, Vec2::new(hit.b1, hit.b2));
         let (slot, hit) = if self.shallow() {
             traverse::closest::<{ traverse::SHALLOW_STACK }>(self, ray, accept)
         } else {
@@ -464,6 +531,43 @@ mod tests {
             let hit = bvh.intersect_where(&Ray { ws_origin: o, ws_direction: d, t_max }, |_, is_front| is_front);
             assert_eq!(hit.map(|h| (h.t, h.triangle as usize)), brute_front);
         }
+    }
+
+    /// Transmittance visits every hit triangle once: with blocking factors it answers as
+    /// `occluded` does, bit for bit; with partial ones it is the product over the hits.
+    #[test]
+    fn transmittance_is_occluded_for_blockers_and_the_product_over_hits_otherwise() {
+        let mut rng = Pcg32::new(3, 8);
+        let triangles = soup(700, &mut rng);
+        let bvh = Bvh::from_triangles(triangles.clone(), refs(triangles.len())).unwrap();
+        let mut slots: Vec<PrimRef> = bvh.prim_refs.iter().copied().filter(|&p| p != NO_PRIM).collect();
+        slots.sort_by_key(|p| p.triangle);
+        slots.dedup();
+        assert_eq!(slots.len(), 700, "every triangle in exactly one leaf lane");
+        let factor = |p: PrimRef| [0.5, 0.8, 0.9][p.mesh as usize];
+        let mut partial = 0;
+        for _ in 0..3000 {
+            let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 6.0 - Vec3::splat(3.0);
+            let d = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - Vec3::splat(0.5);
+            let t_max = 8.0 * rng.next_f32();
+            let occluded = bvh.occluded(o, d, t_max);
+            assert_eq!(bvh.transmittance(o, d, t_max, |_| 0.0), if occluded { 0.0 } else { 1.0 });
+            let only_mesh1 = bvh.transmittance(o, d, t_max, |c| if c.prim.mesh == 1 { 0.0 } else { 1.0 });
+            assert_eq!(only_mesh1 == 0.0, bvh.occluded_where(o, d, t_max, |p| p.mesh == 1));
+            let ray = WatertightRay::new(o, d);
+            let hits: Vec<usize> = (0..triangles.len()).filter(|&i| ray.intersect(triangles[i][0], triangles[i][1], triangles[i][2], t_max).is_some()).collect();
+            let brute: f64 = hits.iter().map(|&i| factor(refs(700)[i]) as f64).product();
+            let mut visited = Vec::new();
+            let t = bvh.transmittance(o, d, t_max, |c| {
+                visited.push(c.prim.triangle as usize);
+                factor(c.prim)
+            });
+            visited.sort();
+            assert_eq!(visited, hits, "each hit triangle visited once");
+            assert!((t as f64 - brute).abs() <= 1e-6 * brute, "{t} against {brute}");
+            partial += (hits.len() >= 2) as usize;
+        }
+        assert!(partial > 100, "{partial} rays cross two or more triangles");
     }
 
     #[test]

@@ -7,8 +7,8 @@
 //! contract to FMA), so results are bit-identical to [`WatertightRay::intersect`] and
 //! watertightness carries over.
 
-use crate::triangle::{TriangleHit, WatertightRay};
-use glam::{Vec3, Vec4};
+use crate::triangle::{TriangleHit, WatertightRay, owns_ties};
+use glam::{Vec2, Vec3, Vec4};
 
 /// Four triangles; row `3 · vertex + axis` holds that coordinate of each lane's vertex.
 #[derive(Clone, Copy, Debug)]
@@ -44,6 +44,9 @@ impl TrianglePack {
 /// Per-lane results of one pack test; `mask` bit i is set where lane i hit.
 pub(super) struct PackHits {
     pub mask: u32,
+    /// Bit i is set where lane i's hit lies exactly on an edge or vertex that the tie-break
+    /// ([`crate::triangle::owns_ties`]) gives to a triangle beside it.
+    pub unowned: u32,
     t_scaled: Vec4,
     v: Vec4,
     w: Vec4,
@@ -78,6 +81,7 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
     let mut w = b.0 * a.1 - b.1 * a.0;
     let valid = (1u32 << lanes) - 1;
     let mut zeros = (u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO)).bitmask() & valid;
+    let mut unowned = 0;
     while zeros != 0 {
         let lane = zeros.trailing_zeros() as usize;
         zeros &= zeros - 1;
@@ -88,6 +92,10 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
         u[lane] = f(c.0, b.1, c.1, b.0);
         v[lane] = f(a.0, c.1, a.1, c.0);
         w[lane] = f(b.0, a.1, b.1, a.0);
+        let corner = |p: &(Vec4, Vec4, Vec4)| Vec2::new(p.0[lane], p.1[lane]);
+        if !owns_ties(corner(&a), corner(&b), corner(&c), u[lane], v[lane], w[lane]) {
+            unowned |= 1 << lane;
+        }
     }
     let zero = Vec4::ZERO;
     let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
@@ -99,7 +107,8 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
     let det_abs = Vec4::select(flip, -det, det);
     let ok =
         !(negative & positive) & det.cmpne(zero) & t_signed.cmpgt(zero) & t_signed.cmple(Vec4::splat(t_max) * det_abs);
-    PackHits { mask: ok.bitmask() & valid, t_scaled, v, w, det }
+    let mask = ok.bitmask() & valid;
+    PackHits { mask, unowned: unowned & mask, t_scaled, v, w, det }
 }
 
 #[cfg(test)]

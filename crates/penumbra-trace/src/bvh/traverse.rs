@@ -1,14 +1,15 @@
 //! Single-ray traversal of the 4-wide BVH: a stack walk that visits hit children nearest
-//! first, for any-hit (shadow) and closest-hit queries.
+//! first, for any-hit (shadow), transmittance (every hit, multiplied) and closest-hit queries.
 //!
 //! Robustness: the slab test computes (bound − origin) · (1/d) and widens every far distance
 //! by 1 + 2γ₃ (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2)), so a box never rejects a ray
 //! that the watertight triangle test would accept; together they do not leak.
 
-use super::packs::intersect_pack;
-use super::{Bvh, LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_START_MASK, Node4, PrimRef, Ray};
+use super::packs::{PackHits, intersect_pack};
+use super::{Bvh, Crossing, LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_START_MASK, Node4, PrimRef, Ray};
 use crate::triangle::{TriangleHit, WatertightRay};
 use glam::{Vec3, Vec4};
+use std::ops::ControlFlow;
 
 /// 1 + 2γ₃ rounded up, γₙ = nε/(1 − nε) with ε = 2⁻²⁴ (Ize 2013, eq. 5).
 pub(super) const ROBUST_FAR: f32 = 1.0 + 4.0 * f32::EPSILON;
@@ -98,6 +99,47 @@ pub(super) fn occluded<const STACK: usize>(
     t_max: f32,
     mut blocks: impl FnMut(PrimRef) -> bool,
 ) -> bool {
+    any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, _, _| {
+        if blocks(bvh.prim_refs[slot]) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    })
+}
+
+/// The product of `factor` over the hits in (0, t_max], in [`any_hit`]'s order; 0 as soon as a
+/// factor is (a factor ≤ 0 or NaN blocks). A hit on an edge its triangle does not own
+/// multiplies nothing unless it blocks.
+pub(super) fn transmittance<const STACK: usize>(
+    bvh: &Bvh,
+    ws_origin: Vec3,
+    ws_direction: Vec3,
+    t_max: f32,
+    mut factor: impl FnMut(Crossing<'_>) -> f32,
+) -> f32 {
+    let mut product = 1.0f32;
+    let blocked = any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, hits, lane| {
+        let f = factor(Crossing { prim: bvh.prim_refs[slot], hits, lane });
+        if !(f > 0.0) {
+            return ControlFlow::Break(());
+        }
+        if hits.unowned >> lane & 1 == 0 {
+            product *= f;
+        }
+        ControlFlow::Continue(())
+    });
+    if blocked { 0.0 } else { product }
+}
+
+/// Calls `visit(slot, hits, lane)` for every triangle hit in (0, t_max] until it breaks (then
+/// true). Order: from each node, the nearest hit child next and the others pushed in lane
+/// order (so popped in reverse lane order); in a leaf, its packs in order and each pack's hit
+/// lanes in ascending order.
+#[inline(always)]
+fn any_hit<const STACK: usize>(
+    bvh: &Bvh,
+    ws_origin: Vec3,
+    ws_direction: Vec3,
+    t_max: f32,
+    mut visit: impl FnMut(usize, &PackHits, usize) -> ControlFlow<()>,
+) -> bool {
     let tri_ray = WatertightRay::new(ws_origin, ws_direction);
     let box_ray = BoxRay::new(ws_origin, ws_direction);
     let mut stack = [0u32; STACK];
@@ -106,9 +148,11 @@ pub(super) fn occluded<const STACK: usize>(
     loop {
         if current & LEAF_BIT != 0 {
             for (pack, lanes) in leaf_packs(current) {
-                let mut mask = intersect_pack(&tri_ray, &bvh.packs[pack], lanes, t_max).mask;
+                let hits = intersect_pack(&tri_ray, &bvh.packs[pack], lanes, t_max);
+                let mut mask = hits.mask;
                 while mask != 0 {
-                    if blocks(bvh.prim_refs[4 * pack + mask.trailing_zeros() as usize]) {
+                    let lane = mask.trailing_zeros() as usize;
+                    if visit(4 * pack + lane, &hits, lane).is_break() {
                         return true;
                     }
                     mask &= mask - 1;
@@ -151,7 +195,7 @@ pub(super) fn occluded<const STACK: usize>(
 pub(super) fn closest<const STACK: usize>(
     bvh: &Bvh,
     ray: &Ray,
-    mut accept: impl FnMut(PrimRef, bool) -> bool,
+    mut accept: impl FnMut(PrimRef, bool, TriangleHit) -> bool,
 ) -> Option<(u32, TriangleHit)> {
     let tri_ray = WatertightRay::new(ray.ws_origin, ray.ws_direction);
     let box_ray = BoxRay::new(ray.ws_origin, ray.ws_direction);
@@ -176,7 +220,7 @@ pub(super) fn closest<const STACK: usize>(
                     }
                     let [v0, v1, v2] = bvh.packs[pack].triangle(lane);
                     let front_facing = (v1 - v0).cross(v2 - v0).dot(ray.ws_direction) < 0.0;
-                    if accept(bvh.prim_refs[4 * pack + lane], front_facing) {
+                    if accept(bvh.prim_refs[4 * pack + lane], front_facing, hit) {
                         t_max = hit.t;
                         best = Some(((4 * pack + lane) as u32, hit));
                     }
