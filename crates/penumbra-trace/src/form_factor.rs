@@ -11,8 +11,10 @@
 //!
 //! is exact for a disk facing x head-on and stays finite where r → 0 (unlike A cos cos / π r²).
 //! A surface-to-surface form factor F_ij is the area-weighted mean over the receiving surface's
-//! points of the sum over the source's elements, each term multiplied by its visibility (a
-//! shadow ray through penumbra-trace's BVH, or 1 in the closed-form tests).
+//! points of the sum over the source's elements, each term multiplied by its visibility factor
+//! in [0, 1]: the transmittance of a shadow ray through penumbra-trace's BVH
+//! ([`crate::Occluders::transmittance`]: 0 or 1 through opaque surfaces, the product of the
+//! transmittances of translucent and cut-out ones it crosses), or 1 in the closed-form tests.
 
 use glam::DVec3;
 
@@ -88,7 +90,8 @@ pub fn point_to_polygon(x: DVec3, n: DVec3, polygon: &[DVec3], source_normal: DV
 }
 
 /// F from the surface `receiver` (its elements, used as area-weighted points) to the surface
-/// `source`, each pair weighted by `visible(receiver point, source centre)` ∈ [0, 1].
+/// `source`, each pair weighted by `visible(receiver point, source centre)` ∈ [0, 1] (a shadow
+/// ray's transmittance).
 pub fn surface_to_surface(receiver: &[Element], source: &[Element], visible: impl Fn(DVec3, DVec3) -> f64) -> f64 {
     let area: f64 = receiver.iter().map(|e| e.area).sum();
     if area <= 0.0 {

@@ -9,12 +9,20 @@
 //! emission is never added on a bounce, or it would count twice) and continues, N bounces in
 //! all. L_indirect(x) = the mean over `samples` paths. Every path draws from its own stream
 //! (seed, pixel, BOUNCE_SLOT, sample), so the result is independent of threads.
+//!
+//! Bounce rays pass a cut-out's holes (as camera rays do, [`primary_hit`]). At a translucent
+//! (BLEND) surface of alpha α a path reflects with probability α, taking the surface's ρ as
+//! at any other, and passes through it unchanged with probability 1 − α, drawing one number
+//! from its stream per such surface: the expected radiance is α L(surface) + (1 − α)
+//! L(beyond), traced mode's compositing, without weights (the choice's probability is the
+//! weight). A path passes at most [`MAX_LAYERS`] surfaces on one bounce and ends there. Next-
+//! event rays are the light estimator's, through the transmittance of what lies between.
 
 use crate::lights::ShadingPoint;
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use crate::rng::Pcg32;
 use crate::sampling::concentric_disk;
-use crate::traced::primary_hit;
+use crate::traced::{MAX_LAYERS, SurfacePoint, blend_alpha, primary_hit, ray_beyond};
 use crate::Ray;
 use glam::{Vec2, Vec3};
 use penumbra_scene::terminator::Terminator;
@@ -63,9 +71,9 @@ pub fn indirect_radiance(
         for bounce in 0..indirect.bounces as u64 {
             let direction = cosine_direction(x.ws_normal, Vec2::new(rng.next_f32(), rng.next_f32()));
             let ray = Ray { ws_origin: reference.offset().origin(x.ws_shadow_point, x.ws_normal), ws_direction: direction, t_max: f32::INFINITY };
-            let Some(hit) = primary_hit(reference, &ray) else { break };
-            let material = &scene.materials[scene.meshes[hit.hit.mesh as usize].material];
-            let rho = material.base_color;
+            let Some(hit) = reflecting_surface(reference, ray, &mut rng) else { break };
+            let b = hit.hit.barycentrics;
+            let rho = scene.base_color_at(hit.hit.mesh as usize, hit.hit.triangle as usize, b.x, b.y);
             let next = ShadingPoint {
                 ws_position: hit.ws_position,
                 ws_normal: hit.ws_normal.normalize_or_zero(),
@@ -85,6 +93,20 @@ pub fn indirect_radiance(
         }
     }
     total / indirect.samples.max(1) as f32
+}
+
+/// The surface a bounce ray reflects from: the first it sees ([`primary_hit`]), except that a
+/// translucent one of alpha α lets the path through with probability 1 − α (a number from its
+/// stream `rng`), for at most [`MAX_LAYERS`] surfaces; `None` where the path leaves the scene.
+fn reflecting_surface(reference: &ReferenceScene, mut ray: Ray, rng: &mut Pcg32) -> Option<SurfacePoint> {
+    for _ in 0..MAX_LAYERS {
+        let surface = primary_hit(reference, &ray)?;
+        match blend_alpha(reference, &surface) {
+            Some(alpha) if rng.next_f32() >= alpha => ray = ray_beyond(reference, &surface, &ray),
+            _ => return Some(surface),
+        }
+    }
+    None
 }
 
 /// [`indirect_radiance`] at every G-buffer point (`None`: background, 0), in parallel with

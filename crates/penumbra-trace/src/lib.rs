@@ -25,11 +25,13 @@ pub mod reference;
 pub mod rng;
 pub mod sampling;
 pub mod traced;
+pub mod transmittance;
 pub mod triangle;
 
-pub use bvh::{Bvh, FlatBvh, FlatNode, Hit, PrimRef, Ray};
+pub use bvh::{Bvh, Crossing, FlatBvh, FlatNode, Hit, PrimRef, Ray};
 pub use emitter_points::{EmitterPoint, PointPattern};
 pub use gbuffer::{LightBuffers, gbuffer_lighting};
 pub use lights::{FlatLight, FlatSource, LightEstimate, PreparedLight, ShadingPoint};
 pub use reference::{Progress, ReferenceScene, ReferenceSettings, TraceError};
 pub use traced::{PixelCamera, TracedImage, TracedSettings, render_traced};
+pub use transmittance::{Caster, Casters, Occluders};

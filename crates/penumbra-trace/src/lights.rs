@@ -1,25 +1,32 @@
 //! Light visibility S_l and shadowed irradiance E_l at one surface point, for every light
 //! kind of [`penumbra_scene::model`], with penumbra's conventions:
 //!
-//! - Punctual lights: S ∈ {0, 1}, and S = 0 without a ray where N·L ≤ 0. The spot cone is in
-//!   the unshadowed irradiance, not in S.
+//! Every shadow ray returns its transmittance T ∈ [0, 1], the product of the transmittances of
+//! the surfaces it crosses ([`crate::transmittance`]): 0 or 1 where every caster is opaque (the
+//! visibility V of a plain shadow ray), in between through translucent casters.
+//!
+//! - Punctual lights: S = T of the one ray, and S = 0 without a ray where N·L ≤ 0; the
+//!   shadowed irradiance is T times the unshadowed. The spot cone is in the unshadowed
+//!   irradiance, not in S.
 //! - Area lights: N stratified samples q_i on the emitter (area-uniform). A sample counts when
 //!   it is on the emitter's emitting side and above the receiver's tangent plane. With the
-//!   irradiance kernel k_i = cos θ cos θ' / r² and visibility V_i ∈ {0, 1},
-//!   E = L_e (A/N) Σ V_i k_i, the unbiased area-sampling estimator (pdf 1/A) whose expectation
-//!   is the shadowed irradiance, and S = Σ V_i k_i / Σ k_i, the ratio of shadowed to
+//!   irradiance kernel k_i = cos θ cos θ' / r² and the transmittance T_i of the ray to q_i,
+//!   E = L_e (A/N) Σ T_i k_i, the unbiased area-sampling estimator (pdf 1/A) whose expectation
+//!   is the shadowed irradiance, and S = Σ T_i k_i / Σ k_i, the ratio of shadowed to
 //!   unshadowed irradiance estimated from the same samples (Heitz, Hill & McGuire 2018,
 //!   "Combining analytic direct illumination and stochastic shadows"). That is the S the frame
 //!   needs: it shades S · E_unshadowed with the closed-form
 //!   [`penumbra_scene::radiometry::area_light_irradiance`], which equals the shadowed
-//!   irradiance only for this S. The unoccluded fraction of the counted samples (the emitter's
-//!   visible area, unweighted) is kept as `visible_area`; both are 0 when no sample counts.
+//!   irradiance only for this S. The mean T_i of the counted samples (with opaque casters, the
+//!   emitter's visible area fraction, unweighted) is kept as `visible_area`; both are 0 when
+//!   no sample counts. An analytic emitter's own mesh is not in its rays' product.
 
-use crate::bvh::{Bvh, Ray};
+use crate::bvh::Ray;
 use crate::emitter_points::{EmitterPoint, kernel};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
 use crate::sampling::{Strata, concentric_disk, stratified_1d, stratified_2d, uniform_triangle};
+use crate::transmittance::Occluders;
 use glam::{Vec2, Vec3};
 use penumbra_scene::radiometry::{punctual_irradiance, sphere_silhouette_disk};
 use penumbra_scene::{AreaShape, Light, LightKind, Scene};
@@ -28,10 +35,12 @@ use std::f32::consts::PI;
 /// S_l and E_l at a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightEstimate {
-    /// S_l in [0, 1]: shadowed over unshadowed irradiance (for a punctual light, 0 or 1).
+    /// S_l in [0, 1]: shadowed over unshadowed irradiance (for a punctual light, its ray's
+    /// transmittance).
     pub visibility: f32,
-    /// The unoccluded fraction of the light's area above the tangent plane, unweighted (for
-    /// a punctual light, the same as `visibility`).
+    /// The mean transmittance of the samples on the light's area above the tangent plane,
+    /// unweighted: with opaque casters, its unoccluded fraction (for a punctual light, the
+    /// same as `visibility`).
     pub visible_area: f32,
     /// Shadowed irradiance [W/m²].
     pub irradiance: Vec3,
@@ -167,35 +176,36 @@ impl PreparedLight {
 
     /// S_l and E_l at `point` with `samples` emitter samples for an area light (punctual
     /// lights trace one ray). Cost: at most one shadow ray per sample.
-    pub fn estimate(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
-        self.estimate_in(bvh, offset, point, samples, Strata::own(samples.max(1)), rng)
+    pub fn estimate(&self, occluders: &Occluders, offset: &RayOffset, point: &ShadingPoint, samples: u32, rng: &mut Pcg32) -> LightEstimate {
+        self.estimate_in(occluders, offset, point, samples, Strata::own(samples.max(1)), rng)
     }
 
     /// [`PreparedLight::estimate`] with the area light's `samples` taking `strata` of a larger
     /// stratified set (a pixel's, shared by its camera samples) instead of stratifying alone.
-    pub fn estimate_in(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
+    pub fn estimate_in(&self, occluders: &Occluders, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let origin = offset.origin(ws_shadow_point, ws_n);
-        let visible = match &self.source {
-            Source::Area(emitter) => return self.estimate_area(emitter, bvh, offset, point, samples.max(1), strata, rng),
-            Source::Directional(ws_direction) => {
-                ws_n.dot(-*ws_direction) > 0.0 && !bvh.occluded(origin, -*ws_direction, f32::INFINITY)
+        let transmittance = match &self.source {
+            Source::Area(emitter) => return self.estimate_area(emitter, occluders, offset, point, samples.max(1), strata, rng),
+            Source::Directional(ws_direction) if ws_n.dot(-*ws_direction) > 0.0 => {
+                occluders.transmittance(origin, -*ws_direction, f32::INFINITY, None)
             }
-            Source::Positional(ws_position) => {
-                ws_n.dot(*ws_position - ws_p) > 0.0
-                    && offset.segment(origin, *ws_position).is_none_or(|(d, t_max)| !bvh.occluded(origin, d, t_max))
+            Source::Positional(ws_position) if ws_n.dot(*ws_position - ws_p) > 0.0 => {
+                offset.segment(origin, *ws_position).map_or(1.0, |(d, t_max)| occluders.transmittance(origin, d, t_max, None))
             }
+            Source::Directional(_) | Source::Positional(_) => 0.0,
         };
-        if !visible {
+        if transmittance <= 0.0 {
             return LightEstimate::DARK;
         }
-        LightEstimate { visibility: 1.0, visible_area: 1.0, irradiance: punctual_irradiance(&self.kind, ws_p, ws_n).unwrap_or(Vec3::ZERO) }
+        let unshadowed = punctual_irradiance(&self.kind, ws_p, ws_n).unwrap_or(Vec3::ZERO);
+        LightEstimate { visibility: transmittance, visible_area: transmittance, irradiance: unshadowed * transmittance }
     }
 
     /// One shadow ray from `(ws_p, ws_n)` toward the light: for a punctual light the ray
     /// [`PreparedLight::estimate`] traces, for an area light the ray to one uniform emitter
     /// sample. `None` where that ray is not traced (N·L ≤ 0, a sample that does not count).
-    /// For benchmarks, which trace these rays with [`Bvh::occluded`].
+    /// For benchmarks, which trace these rays with [`crate::Bvh::occluded`].
     pub fn shadow_ray(&self, offset: &RayOffset, ws_p: Vec3, ws_n: Vec3, rng: &mut Pcg32) -> Option<Ray> {
         let ws_origin = offset.origin(ws_p, ws_n);
         let ws_target = match &self.source {
@@ -214,17 +224,17 @@ impl PreparedLight {
 
     /// S_l and E_l at `point` from fixed emitter points instead of random samples (the
     /// reference's `light_points`): one shadow ray to each point whose kernel is positive,
-    /// S = Σ V k / Σ k, E = L_e (A/N) Σ V k with N the points per side. A punctual light
+    /// S = Σ T k / Σ k, E = L_e (A/N) Σ T k with N the points per side. A punctual light
     /// ignores the points.
-    pub fn estimate_points(&self, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, points: &[EmitterPoint], rng: &mut Pcg32) -> LightEstimate {
-        let Source::Area(emitter) = &self.source else { return self.estimate(bvh, offset, point, 1, rng) };
+    pub fn estimate_points(&self, occluders: &Occluders, offset: &RayOffset, point: &ShadingPoint, points: &[EmitterPoint], rng: &mut Pcg32) -> LightEstimate {
+        let Source::Area(emitter) = &self.source else { return self.estimate(occluders, offset, point, 1, rng) };
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let origin = offset.origin(ws_shadow_point, ws_n);
         let mut sums = KernelSums::default();
         for q in points {
             let k = kernel(q, ws_p, ws_n);
             if k > 0.0 {
-                sums.add(k, !self.blocked(bvh, offset, origin, q.ws_position));
+                sums.add(k, self.transmittance(occluders, offset, origin, q.ws_position));
             }
         }
         let area = match emitter {
@@ -236,7 +246,7 @@ impl PreparedLight {
         sums.estimate(self.radiance, area / per_side.max(1) as f32)
     }
 
-    fn estimate_area(&self, emitter: &Emitter, bvh: &Bvh, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
+    fn estimate_area(&self, emitter: &Emitter, occluders: &Occluders, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };
         let origin = offset.origin(ws_shadow_point, ws_n);
@@ -251,15 +261,16 @@ impl PreparedLight {
             }
             // cos θ · cos θ' / r² with both cosines still scaled by r: divide by r⁴.
             let k = cos_receiver * s.ws_normal.dot(to_q).abs() / (r2 * r2);
-            sums.add(k, !self.blocked(bvh, offset, origin, s.ws_target));
+            sums.add(k, self.transmittance(occluders, offset, origin, s.ws_target));
         }
         sums.estimate(self.radiance, view.area() / samples as f32)
     }
 
-    /// Whether the shadow ray from `origin` to an emitter point `ws_target` is blocked (by
-    /// anything but an analytic emitter's own mesh).
-    fn blocked(&self, bvh: &Bvh, offset: &RayOffset, origin: Vec3, ws_target: Vec3) -> bool {
-        offset.segment(origin, ws_target).is_some_and(|(d, t_max)| bvh.occluded_where(origin, d, t_max, |prim| Some(prim.mesh) != self.own_mesh))
+    /// The transmittance of the shadow ray from `origin` to an emitter point `ws_target`
+    /// (through anything but an analytic emitter's own mesh); 1 where the two are too close
+    /// for a segment.
+    fn transmittance(&self, occluders: &Occluders, offset: &RayOffset, origin: Vec3, ws_target: Vec3) -> f32 {
+        offset.segment(origin, ws_target).map_or(1.0, |(d, t_max)| occluders.transmittance(origin, d, t_max, self.own_mesh))
     }
 }
 
@@ -311,32 +322,34 @@ impl PreparedLight {
 }
 
 /// An area light's samples at one receiver point, as the estimators need them: how many
-/// counted (on the emitting side, above the horizon) and how many of those were unoccluded,
-/// Σ V_i k_i and Σ k_i (k_i without L_e and A/N, which cancel in S).
+/// counted (on the emitting side, above the horizon), the sum of their transmittances,
+/// Σ T_i k_i and Σ k_i (k_i without L_e and A/N, which cancel in S).
 #[derive(Default)]
 struct KernelSums {
     counted: u32,
-    unoccluded: u32,
+    /// Σ T_i: with opaque casters a count of unoccluded samples, exact in f32 to 2²⁴.
+    transmitted: f32,
     shadowed: f32,
     unshadowed: f32,
 }
 
 impl KernelSums {
-    fn add(&mut self, kernel: f32, visible: bool) {
+    fn add(&mut self, kernel: f32, transmittance: f32) {
         self.counted += 1;
         self.unshadowed += kernel;
-        if visible {
-            self.unoccluded += 1;
-            self.shadowed += kernel;
+        // T = 1 adds exactly k and T = 0 nothing: opaque casters give the sums of V ∈ {0, 1}.
+        if transmittance > 0.0 {
+            self.transmitted += transmittance;
+            self.shadowed += transmittance * kernel;
         }
     }
 
-    /// S = Σ V k / Σ k, the area fraction, and E = L_e · area_per_sample · Σ V k.
+    /// S = Σ T k / Σ k, the mean transmittance, and E = L_e · area_per_sample · Σ T k.
     fn estimate(&self, radiance: Vec3, area_per_sample: f32) -> LightEstimate {
         if self.counted == 0 {
             return LightEstimate::DARK;
         }
-        let visible_area = self.unoccluded as f32 / self.counted as f32;
+        let visible_area = self.transmitted / self.counted as f32;
         LightEstimate {
             // Counted samples whose kernels all vanish (an emitter seen exactly edge-on) carry no
             // irradiance either way; the area fraction is then the only visibility there is.

@@ -7,6 +7,7 @@ use crate::lights::{LightEstimate, PreparedLight, ShadingPoint};
 use crate::offset::RayOffset;
 use crate::rng::Pcg32;
 use crate::sampling::Strata;
+use crate::transmittance::{Casters, Occluders};
 use glam::Vec3;
 use penumbra_scene::Scene;
 use rayon::prelude::*;
@@ -46,10 +47,11 @@ pub struct Progress {
     pub total: usize,
 }
 
-/// A scene ready to be traced: its BVH, prepared lights and ray-offset rule.
+/// A scene ready to be traced: its BVH, casters, prepared lights and ray-offset rule.
 pub struct ReferenceScene<'a> {
     pub scene: &'a Scene,
     pub bvh: Bvh,
+    casters: Casters,
     lights: Vec<PreparedLight>,
     offset: RayOffset,
     /// Per light, the fixed emitter points it is traced to instead of random samples
@@ -58,13 +60,15 @@ pub struct ReferenceScene<'a> {
 }
 
 impl<'a> ReferenceScene<'a> {
-    /// Builds the BVH over every mesh (emitters included) and prepares the lights.
+    /// Builds the BVH over every mesh (emitters included), finds how each mesh casts
+    /// ([`Casters`]) and prepares the lights.
     pub fn new(scene: &'a Scene) -> Result<Self, TraceError> {
+        let casters = Casters::new(scene)?;
         let bvh = Bvh::build(scene)?;
         let b = bvh.ws_bounds();
         let ws_max_abs = if bvh.triangle_count() == 0 { 0.0 } else { b.min.abs().max(b.max.abs()).max_element() };
         let lights = scene.lights.iter().map(|l| PreparedLight::new(l, scene)).collect();
-        Ok(ReferenceScene { scene, bvh, lights, offset: RayOffset::new(ws_max_abs), fixed_points: Vec::new() })
+        Ok(ReferenceScene { scene, bvh, casters, lights, offset: RayOffset::new(ws_max_abs), fixed_points: Vec::new() })
     }
 
     /// Traces every area light to `count` fixed points of `pattern` (for a two-sided light,
@@ -84,6 +88,11 @@ impl<'a> ReferenceScene<'a> {
         &self.offset
     }
 
+    /// What shadow rays are traced against: [`Occluders::transmittance`] is a segment's T.
+    pub fn occluders(&self) -> Occluders<'_> {
+        Occluders { bvh: &self.bvh, scene: self.scene, casters: &self.casters }
+    }
+
     /// The scene's lights as the estimators sample them (for a tracer outside this crate).
     pub fn prepared_lights(&self) -> &[PreparedLight] {
         &self.lights
@@ -98,8 +107,8 @@ impl<'a> ReferenceScene<'a> {
     pub fn estimate_light(&self, light: usize, point: &ShadingPoint, pixel: u64, pixel_sample: u64, settings: &ReferenceSettings) -> LightEstimate {
         let mut rng = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, pixel_sample);
         match self.fixed_points.get(light) {
-            Some(points) if !points.is_empty() => self.lights[light].estimate_points(&self.bvh, &self.offset, point, points, &mut rng),
-            _ => self.lights[light].estimate(&self.bvh, &self.offset, point, settings.light_samples, &mut rng),
+            Some(points) if !points.is_empty() => self.lights[light].estimate_points(&self.occluders(), &self.offset, point, points, &mut rng),
+            _ => self.lights[light].estimate(&self.occluders(), &self.offset, point, settings.light_samples, &mut rng),
         }
     }
 
@@ -128,7 +137,7 @@ impl<'a> ReferenceScene<'a> {
         let key = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, STRATA_SAMPLE).next_u32() | 1;
         let strata = Strata { total, first: n * pixel_sample, key };
         let mut rng = Pcg32::for_key(settings.seed, pixel, light as u64 + 1, pixel_sample as u64);
-        self.lights[light].estimate_in(&self.bvh, &self.offset, point, n, strata, &mut rng)
+        self.lights[light].estimate_in(&self.occluders(), &self.offset, point, n, strata, &mut rng)
     }
 
     /// [`PreparedLight::shadow_ray`] for light `light` from pixel `pixel`'s stream.

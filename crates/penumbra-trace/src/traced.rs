@@ -1,13 +1,21 @@
 //! `points=traced`: primary rays from a camera, then S_l, irradiance and radiance at the hits.
+//!
+//! A camera ray passes a cut-out's holes and the back faces of single-sided materials, and is
+//! composited through translucent surfaces: at a BLEND surface of alpha α (factor × texture,
+//! level 0) the radiance is α · L(surface) + (1 − α) · L(what the ray sees beyond it), the
+//! surface shaded like any Lambertian one (textured ρ, lit by every light through the
+//! transmittance of what lies between, emission and ambient), for at most [`MAX_LAYERS`]
+//! layers. The comparison's outputs (S_l, visible area, position, normal, depth) stay those of
+//! the first opaque surface, the one the G-buffer holds.
 
-use crate::bvh::{Hit, Ray};
-use crate::lights::ShadingPoint;
+use crate::bvh::{Hit, PrimRef, Ray};
+use crate::lights::{LightEstimate, ShadingPoint};
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use crate::rng::{CAMERA_SLOT, Pcg32};
 use crate::sampling::stratified_2d;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use penumbra_scene::radiometry::lambertian_radiance;
-use penumbra_scene::Camera;
+use penumbra_scene::{AlphaMode, Camera};
 use penumbra_scene::terminator::{self, Terminator};
 use std::sync::atomic::AtomicBool;
 
@@ -58,6 +66,14 @@ impl PixelCamera {
     }
 }
 
+/// Translucent surfaces a camera ray is composited through, at most: the surface after the
+/// last still counts if it is opaque, and a ray that would need more ends as if it left the
+/// scene. A bounce ray passes at most as many ([`crate::indirect`]).
+pub const MAX_LAYERS: u32 = 16;
+/// Pixel samples of a translucent layer's light estimates: far above any `spp` and below
+/// indirect light's bounce keys, so they share no other estimate's stream.
+const LAYER_SAMPLE_BASE: u64 = 1 << 39;
+
 /// Traced-mode settings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TracedSettings {
@@ -74,19 +90,21 @@ pub struct TracedSettings {
 pub struct TracedImage {
     pub width: u32,
     pub height: u32,
-    /// Linear RGB radiance averaged over the pixel's samples (background black).
+    /// Linear RGB radiance averaged over the pixel's samples, translucent surfaces composited
+    /// (background black).
     pub radiance: Vec<Vec3>,
-    /// `visibility[l][pixel]`: S_l averaged over the samples, a background sample counting 1.
+    /// `visibility[l][pixel]`: S_l at the first opaque surface averaged over the samples, a
+    /// sample that reaches none (the background) counting 1.
     pub visibility: Vec<Vec<f32>>,
     /// `visible_area[l][pixel]`: the unweighted visible area fraction (LightBuffers'), averaged
     /// like `visibility`.
     pub visible_area: Vec<Vec<f32>>,
-    /// Distance of the first sample's hit from the eye (perspective) or from the near plane
-    /// (orthographic); +inf when no sample hit.
+    /// Distance of the first opaque surface a sample reaches (the pixel's first such sample)
+    /// from the eye (perspective) or from the near plane (orthographic); +inf when none does.
     pub depth: Vec<f32>,
-    /// Shading normal (facing the camera for double-sided back faces) of the first hit; 0 if none.
+    /// Shading normal (facing the camera for double-sided back faces) of that surface; 0 if none.
     pub ws_normal: Vec<Vec3>,
-    /// Surface point of the first hit; 0 if none.
+    /// That surface's point; 0 if none.
     pub ws_position: Vec<Vec3>,
 }
 
@@ -103,11 +121,17 @@ pub struct SurfacePoint {
 }
 
 /// The first surface along `ray` that a rasterizer would show: back faces of single-sided
-/// materials are culled (glTF), so the ray passes through them.
+/// materials are culled (glTF), and so are a cut-out's holes (a MASK surface where its
+/// transmittance is 1, the shadow rays' lookup), so the ray passes through both. Translucent
+/// (BLEND) surfaces are hit like opaque ones.
 pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint> {
     let scene = reference.scene;
-    let double_sided = |mesh: u32| scene.materials[scene.meshes[mesh as usize].material].double_sided;
-    let hit = reference.bvh.intersect_where(ray, |prim, front| front || double_sided(prim.mesh))?;
+    let accept = |prim: PrimRef, front: bool, b: Vec2| {
+        let material = &scene.materials[scene.meshes[prim.mesh as usize].material];
+        (front || material.double_sided)
+            && !(material.alpha_mode == AlphaMode::Mask && scene.transmittance_at(prim.mesh as usize, prim.triangle as usize, b.x, b.y) == 1.0)
+    };
+    let hit = reference.bvh.intersect_where_at(ray, accept)?;
     let mesh = &scene.meshes[hit.mesh as usize];
     let [i0, i1, i2] = mesh.triangles[hit.triangle as usize].map(|i| i as usize);
     let (b1, b2) = (hit.barycentrics.x, hit.barycentrics.y);
@@ -127,14 +151,35 @@ pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint
     Some(SurfacePoint { ws_position, ws_normal, ws_smooth_point, hit })
 }
 
+/// What is left of `ray` beyond `surface`, which it hit: from ε(p) behind the surface (along
+/// its geometric normal, away from the ray's side, so the surface is not met again), in the
+/// same direction, for the rest of t_max.
+pub fn ray_beyond(reference: &ReferenceScene, surface: &SurfacePoint, ray: &Ray) -> Ray {
+    let g = surface.hit.ws_geometric_normal;
+    let away = if g.dot(ray.ws_direction) > 0.0 { g } else { -g };
+    let ws_origin = surface.ws_position + away * reference.offset().epsilon(surface.ws_position);
+    Ray { ws_origin, ws_direction: ray.ws_direction, t_max: ray.t_max - surface.hit.t }
+}
+
+/// Whether `surface` is translucent, and its alpha there (`baseColorFactor` alpha × the
+/// texture's, level 0, clamped to [0, 1]).
+pub fn blend_alpha(reference: &ReferenceScene, surface: &SurfacePoint) -> Option<f32> {
+    let scene = reference.scene;
+    let (mesh, triangle) = (surface.hit.mesh as usize, surface.hit.triangle as usize);
+    (scene.materials[scene.meshes[mesh].material].alpha_mode == AlphaMode::Blend)
+        .then(|| scene.alpha_at(mesh, triangle, surface.hit.barycentrics.x, surface.hit.barycentrics.y).clamp(0.0, 1.0))
+}
+
 /// Renders `camera` by path-tracing primary rays and computing every light's S_l and
 /// irradiance at the hits, in parallel over rows (rayon), checking `cancel` per pixel.
-/// radiance = emission + Σ_l ρ/π E_l + ρ · ambient. The spp · N emitter samples of one pixel
+/// radiance = emission + Σ_l ρ/π E_l + ρ · ambient, translucent surfaces composited over the
+/// first opaque one (module documentation). The spp · N emitter samples of one pixel
 /// and area light are stratified as one set, each camera sample taking N of the shuffled
 /// strata ([`ReferenceScene::estimate_light_in_pixel`]), so that few light samples per camera
 /// sample still stratify the light; pixel sample s draws its jitter from the stream
 /// (seed, i, l + 1, s), and at one sample per pixel the result is [`crate::gbuffer_lighting`]'s.
-/// Cost: spp · (1 closest-hit ray + Σ_l shadow rays) per pixel.
+/// Cost: spp · (1 closest-hit ray + Σ_l shadow rays) per pixel, and as much again per
+/// translucent layer.
 pub fn render_traced(
     reference: &ReferenceScene,
     camera: &PixelCamera,
@@ -190,7 +235,6 @@ fn render_pixel(
     ws_eye: Option<Vec3>,
     index: usize,
 ) -> PixelResult {
-    let scene = reference.scene;
     let lights = reference.light_count();
     let pixel = Vec2::new((index % camera.width as usize) as f32, (index / camera.width as usize) as f32);
     let mut jitter_rng = Pcg32::for_key(settings.reference.seed, index as u64, CAMERA_SLOT, 0);
@@ -204,36 +248,7 @@ fn render_pixel(
     };
     for s in 0..settings.spp {
         let jitter = if settings.spp == 1 { Vec2::splat(0.5) } else { stratified_2d(s, settings.spp, &mut jitter_rng) };
-        let ray = camera.ray(pixel + jitter);
-        let Some(surface) = primary_hit(reference, &ray) else {
-            out.visibility.iter_mut().for_each(|v| *v += 1.0);
-            out.visible_area.iter_mut().for_each(|v| *v += 1.0);
-            continue;
-        };
-        if out.depth == f32::INFINITY {
-            out.depth = match ws_eye {
-                Some(eye) => (surface.ws_position - eye).length(),
-                None => surface.hit.t,
-            };
-            out.ws_normal = surface.ws_normal;
-            out.ws_position = surface.ws_position;
-        }
-        let material = &scene.materials[scene.meshes[surface.hit.mesh as usize].material];
-        let mut radiance = material.emission + material.base_color * scene.ambient;
-        let ws_shadow_point = match settings.terminator {
-            Terminator::Offset => surface.ws_smooth_point,
-            Terminator::Raw => surface.ws_position,
-        };
-        // Normalised again exactly as G-buffer mode does its input normals, so that both modes
-        // weigh area-light samples by bit-identical cosines.
-        let ws_normal = surface.ws_normal.normalize_or_zero();
-        let point = ShadingPoint { ws_position: surface.ws_position, ws_normal, ws_shadow_point };
-        for l in 0..lights {
-            let e = reference.estimate_light_in_pixel(l, &point, index as u64, s, settings.spp, &settings.reference);
-            out.visibility[l] += e.visibility;
-            out.visible_area[l] += e.visible_area;
-            radiance += lambertian_radiance(material.base_color, e.irradiance);
-        }
+        let radiance = render_sample(reference, settings, ws_eye, index, s, &camera.ray(pixel + jitter), &mut out);
         out.radiance += radiance;
     }
     let inv = 1.0 / settings.spp as f32;
@@ -241,6 +256,86 @@ fn render_pixel(
     out.visibility.iter_mut().for_each(|v| *v *= inv);
     out.visible_area.iter_mut().for_each(|v| *v *= inv);
     out
+}
+
+/// The radiance along camera sample `s`'s ray: the translucent (BLEND) surfaces it meets
+/// composited front to back over the first opaque one, α₁ L₁ + (1 − α₁) (α₂ L₂ + (1 − α₂) (…
+/// L_opaque)), each surface shaded as any is ([`shade`]); black where the ray leaves the
+/// scene. A translucent layer's lights are estimated from their own streams (seed, pixel,
+/// light + 1, LAYER_SAMPLE_BASE + s · MAX_LAYERS + layer). S_l, the visible area and the AOVs
+/// are the first opaque surface's, added to `out` (the AOVs from the pixel's first sample that
+/// reaches one); a ray that reaches none adds the background's S = 1.
+fn render_sample(
+    reference: &ReferenceScene,
+    settings: &TracedSettings,
+    ws_eye: Option<Vec3>,
+    index: usize,
+    s: u32,
+    camera_ray: &Ray,
+    out: &mut PixelResult,
+) -> Vec3 {
+    let (mut ray, mut radiance, mut behind) = (*camera_ray, Vec3::ZERO, 1.0f32);
+    for layer in 0..=MAX_LAYERS {
+        let Some(surface) = primary_hit(reference, &ray) else { break };
+        let point = shading_point(&surface, settings.terminator);
+        if let Some(alpha) = blend_alpha(reference, &surface) {
+            if layer == MAX_LAYERS {
+                break;
+            }
+            let key = LAYER_SAMPLE_BASE + s as u64 * MAX_LAYERS as u64 + layer as u64;
+            let lit = shade(reference, &surface, |l| reference.estimate_light(l, &point, index as u64, key, &settings.reference));
+            radiance += behind * alpha * lit;
+            behind *= 1.0 - alpha;
+            ray = ray_beyond(reference, &surface, &ray);
+            continue;
+        }
+        if out.depth == f32::INFINITY {
+            out.depth = match ws_eye {
+                Some(eye) => (surface.ws_position - eye).length(),
+                None if layer == 0 => surface.hit.t,
+                // Behind a translucent layer t starts there: measure along the camera ray.
+                None => (surface.ws_position - camera_ray.ws_origin).dot(camera_ray.ws_direction),
+            };
+            out.ws_normal = surface.ws_normal;
+            out.ws_position = surface.ws_position;
+        }
+        let lit = shade(reference, &surface, |l| {
+            let e = reference.estimate_light_in_pixel(l, &point, index as u64, s, settings.spp, &settings.reference);
+            out.visibility[l] += e.visibility;
+            out.visible_area[l] += e.visible_area;
+            e
+        });
+        return radiance + behind * lit;
+    }
+    out.visibility.iter_mut().for_each(|v| *v += 1.0);
+    out.visible_area.iter_mut().for_each(|v| *v += 1.0);
+    radiance
+}
+
+/// The point the lights see at `surface`: its shading normal normalised again exactly as
+/// G-buffer mode does its input normals (so both modes weigh area-light samples by
+/// bit-identical cosines), its shadow rays starting where `terminator` says.
+fn shading_point(surface: &SurfacePoint, terminator: Terminator) -> ShadingPoint {
+    let ws_shadow_point = match terminator {
+        Terminator::Offset => surface.ws_smooth_point,
+        Terminator::Raw => surface.ws_position,
+    };
+    ShadingPoint { ws_position: surface.ws_position, ws_normal: surface.ws_normal.normalize_or_zero(), ws_shadow_point }
+}
+
+/// The radiance a surface sends back along the ray: emission + ρ · ambient + Σ_l ρ/π E_l, with
+/// ρ its textured reflectance ([`penumbra_scene::Scene::base_color_at`]) and E_l from
+/// `estimate(l)`.
+fn shade(reference: &ReferenceScene, surface: &SurfacePoint, mut estimate: impl FnMut(usize) -> LightEstimate) -> Vec3 {
+    let scene = reference.scene;
+    let (mesh, b) = (surface.hit.mesh as usize, surface.hit.barycentrics);
+    let material = &scene.materials[scene.meshes[mesh].material];
+    let rho = scene.base_color_at(mesh, surface.hit.triangle as usize, b.x, b.y);
+    let mut radiance = material.emission + rho * scene.ambient;
+    for l in 0..reference.light_count() {
+        radiance += lambertian_radiance(rho, estimate(l).irradiance);
+    }
+    radiance
 }
 
 #[cfg(test)]

@@ -123,8 +123,8 @@ pub trait FormFactors {
 }
 
 /// Ray-cast form factors (Wallace, Elmquist & Haines 89): from each receiving vertex, the exact
-/// unoccluded point-to-polygon form factor of the shooting patch times its visibility, one
-/// shadow ray to its centroid; a vertex near the patch (closer than twice its size, where one
+/// unoccluded point-to-polygon form factor of the shooting patch times its visibility, the
+/// transmittance of one shadow ray to its centroid; a vertex near the patch (closer than twice its size, where one
 /// ray is a poor sample of a partly hidden patch) takes the patch element by element, a ray to
 /// each.
 pub struct RayCast<'a> {
@@ -150,7 +150,7 @@ impl FormFactors for RayCast<'_> {
         let source = mesh.patches[patch];
         let near = 4.0 * source.disk.area;
         let offset = self.reference.offset();
-        let bvh = &self.reference.bvh;
+        let occluders = self.reference.occluders();
         let normal = source.disk.ws_normal;
         let elements: Vec<([DVec3; 3], DVec3)> = self.patch_elements[patch]
             .iter()
@@ -167,13 +167,14 @@ impl FormFactors for RayCast<'_> {
             }
             let (x, n) = (mesh.vertices[v].ws_receiver, mesh.vertices[v].ws_normal.as_dvec3());
             let origin = self.origins[v];
-            let visible = |target: DVec3| !offset.segment(origin, target.as_vec3()).is_some_and(|(d, t_max)| bvh.occluded(origin, d, t_max));
+            // The visibility factor is the segment's transmittance (0 or 1 through opaque surfaces).
+            let transmittance = |target: DVec3| offset.segment(origin, target.as_vec3()).map_or(1.0, |(d, t_max)| occluders.transmittance(origin, d, t_max, None)) as f64;
             let pieces = if (source.disk.ws_center - x).length_squared() < near { &elements[..] } else { &whole[..] };
             *g = pieces
                 .iter()
                 .map(|(polygon, center)| {
                     let f = point_to_polygon(x, n, polygon, normal);
-                    if f > 0.0 && visible(*center) { f } else { 0.0 }
+                    if f > 0.0 { f * transmittance(*center) } else { 0.0 }
                 })
                 .sum::<f64>() as f32;
         });
