@@ -2,9 +2,9 @@
 
 #![allow(dead_code)] // each test binary uses its own subset
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use penumbra_scene::shapes::{self, Geometry};
-use penumbra_scene::{AreaLight, AreaShape, Light, LightKind, Material, Scene};
+use penumbra_scene::{AlphaMode, AreaLight, AreaShape, Filter, Image, Light, LightKind, Material, Sampler, Scene, TextureRef, Wrap};
 use penumbra_trace::{LightBuffers, Progress, ReferenceScene, ReferenceSettings, ShadingPoint, gbuffer_lighting};
 use std::sync::atomic::AtomicBool;
 
@@ -53,6 +53,41 @@ pub fn add_emitter_mesh(
     let area = AreaLight { shape, radiance, two_sided, mesh: scene.meshes.len() - 1 };
     scene.lights.push(Light { name: "area".into(), kind: LightKind::Area(area) });
     scene.lights.len() - 1
+}
+
+/// Adds `material` to the scene; returns its index.
+pub fn add_material(scene: &mut Scene, material: Material) -> usize {
+    scene.materials.push(material);
+    scene.materials.len() - 1
+}
+
+/// A double-sided material of `mode` and `baseColorFactor` alpha `alpha`, grey.
+pub fn alpha_material(mode: AlphaMode, alpha: f32) -> Material {
+    Material { name: format!("{mode:?} {alpha}"), base_color: Vec3::splat(0.5), alpha, alpha_mode: mode, double_sided: true, ..Default::default() }
+}
+
+/// Adds `image` to the scene and returns a texture of it read with `filter` and `wrap` on both
+/// axes from `TEXCOORD_0`, untransformed.
+pub fn add_texture(scene: &mut Scene, image: Image, filter: Filter, wrap: Wrap) -> TextureRef {
+    scene.images.push(image);
+    let sampler = Sampler { mag_filter: filter, min_filter: filter, mipmap_filter: None, wrap_s: wrap, wrap_t: wrap };
+    TextureRef::new(scene.images.len() - 1, sampler)
+}
+
+/// A white image of `width` × `height` texels with these alphas (row-major, top row first).
+pub fn alpha_image(width: u32, height: u32, alphas: &[u8]) -> Image {
+    Image::new("alpha", width, height, alphas.iter().flat_map(|&a| [255, 255, 255, a]).collect())
+}
+
+/// Adds the square [x0, x0 + size] × [z0, z0 + size] at height y (`corner` = (x0, y, z0)),
+/// facing up, with texture coordinates u = (x − x0) / size, v = (z − z0) / size; returns the
+/// mesh index. Its two triangles share the diagonal u + v = 1.
+pub fn add_sheet(scene: &mut Scene, corner: Vec3, size: f32, material: usize) -> usize {
+    let h = size / 2.0;
+    let mut mesh = shapes::quad(corner + Vec3::new(h, 0.0, h), Vec3::X * h, -Vec3::Z * h).into_mesh("sheet", material);
+    mesh.uvs = Some(mesh.ws_positions.iter().map(|p| Vec2::new((p.x - corner.x) / size, (p.z - corner.z) / size)).collect());
+    scene.meshes.push(mesh);
+    scene.meshes.len() - 1
 }
 
 pub fn no_progress(_: Progress) {}
