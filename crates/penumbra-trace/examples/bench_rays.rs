@@ -43,6 +43,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let reference = ReferenceScene::new(scene)?;
         let camera = scene.cameras.first().cloned().unwrap_or_else(|| penumbra_scene::builtin::auto_camera(scene));
         let rays = camera_shadow_rays(&reference, &PixelCamera::from_camera(&camera, size, size), 0, options.seed);
+        // The transmittance walk on the same rays: every surface a blocker (it stops at the first
+        // hit, as `occluded` does), and every surface letting half through (it visits every hit).
+        let bvh = &reference.bvh;
+        let walk = |factor: f32| best_pass_rate(rays.len(), options.min_seconds, || rays.iter().map(|r| bvh.transmittance(r.ws_origin, r.ws_direction, r.t_max, |_| factor)).sum::<f32>());
+        println!("{:<22} transmittance walk: {:>6.2} Mrays/s 1 thread with blockers, {:>6.2} with every surface at 0.5", "", walk(0.0) / 1e6, walk(0.5) / 1e6);
         let ours_occluded = reference.bvh.occluded_batch(&rays);
         let theirs = Obvhs::build(&reference.bvh.triangles());
         let agree = rays.par_iter().zip(&ours_occluded).filter(|(r, o)| theirs.occluded(r) == **o).count();

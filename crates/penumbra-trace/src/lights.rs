@@ -269,6 +269,7 @@ impl PreparedLight {
     /// The transmittance of the shadow ray from `origin` to an emitter point `ws_target`
     /// (through anything but an analytic emitter's own mesh); 1 where the two are too close
     /// for a segment.
+    #[inline]
     fn transmittance(&self, occluders: &Occluders, offset: &RayOffset, origin: Vec3, ws_target: Vec3) -> f32 {
         offset.segment(origin, ws_target).map_or(1.0, |(d, t_max)| occluders.transmittance(origin, d, t_max, self.own_mesh))
     }
@@ -337,8 +338,12 @@ impl KernelSums {
     fn add(&mut self, kernel: f32, transmittance: f32) {
         self.counted += 1;
         self.unshadowed += kernel;
-        // T = 1 adds exactly k and T = 0 nothing: opaque casters give the sums of V ∈ {0, 1}.
-        if transmittance > 0.0 {
+        // Opaque casters give T ∈ {0, 1}, and these the sums of V ∈ {0, 1}: T = 1 adds exactly
+        // k (taken apart, as it is the common case, it costs no multiplication), T = 0 nothing.
+        if transmittance == 1.0 {
+            self.transmitted += 1.0;
+            self.shadowed += kernel;
+        } else if transmittance > 0.0 {
             self.transmitted += transmittance;
             self.shadowed += transmittance * kernel;
         }

@@ -126,12 +126,7 @@ pub struct SurfacePoint {
 /// (BLEND) surfaces are hit like opaque ones.
 pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint> {
     let scene = reference.scene;
-    let accept = |prim: PrimRef, front: bool, b: Vec2| {
-        let material = &scene.materials[scene.meshes[prim.mesh as usize].material];
-        (front || material.double_sided)
-            && !(material.alpha_mode == AlphaMode::Mask && scene.transmittance_at(prim.mesh as usize, prim.triangle as usize, b.x, b.y) == 1.0)
-    };
-    let hit = reference.bvh.intersect_where_at(ray, accept)?;
+    let hit = first_hit(reference, ray)?;
     let mesh = &scene.meshes[hit.mesh as usize];
     let [i0, i1, i2] = mesh.triangles[hit.triangle as usize].map(|i| i as usize);
     let (b1, b2) = (hit.barycentrics.x, hit.barycentrics.y);
@@ -149,6 +144,20 @@ pub fn primary_hit(reference: &ReferenceScene, ray: &Ray) -> Option<SurfacePoint
     let normals = [n[i0], n[i1], n[i2]].map(|v| side * v.normalize_or_zero());
     let ws_smooth_point = ws_position + terminator::shadow_offset(ws_position, vertices, normals, [b0, b1, b2]);
     Some(SurfacePoint { ws_position, ws_normal, ws_smooth_point, hit })
+}
+
+/// [`primary_hit`]'s hit. A scene without cut-outs or translucent surfaces skips the alpha
+/// test altogether.
+fn first_hit(reference: &ReferenceScene, ray: &Ray) -> Option<Hit> {
+    let scene = reference.scene;
+    let material = |mesh: u32| &scene.materials[scene.meshes[mesh as usize].material];
+    if reference.occluders().casters.all_opaque() {
+        return reference.bvh.intersect_where(ray, |prim, front| front || material(prim.mesh).double_sided);
+    }
+    let hole = |prim: PrimRef, b: Vec2| {
+        material(prim.mesh).alpha_mode == AlphaMode::Mask && scene.transmittance_at(prim.mesh as usize, prim.triangle as usize, b.x, b.y) == 1.0
+    };
+    reference.bvh.intersect_where_at(ray, |prim, front, b| (front || material(prim.mesh).double_sided) && !hole(prim, b))
 }
 
 /// What is left of `ray` beyond `surface`, which it hit: from ε(p) behind the surface (along

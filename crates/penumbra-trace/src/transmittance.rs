@@ -15,6 +15,7 @@
 
 use crate::bvh::Bvh;
 use crate::reference::TraceError;
+use glam::Vec3;
 use penumbra_scene::Scene;
 
 /// How a mesh's surface treats a shadow ray that crosses it.
@@ -95,14 +96,23 @@ impl Occluders<'_> {
     /// surface is opaque; otherwise a walk that goes on past every surface that lets light
     /// through, with a texture lookup (one texel, or four under linear filtering) per crossing
     /// of a [`Caster::Textured`] mesh.
-    pub fn transmittance(&self, ws_origin: glam::Vec3, ws_direction: glam::Vec3, t_max: f32, skip_mesh: Option<u32>) -> f32 {
-        if self.casters.all_opaque {
-            let blocked = match skip_mesh {
-                None => self.bvh.occluded(ws_origin, ws_direction, t_max),
-                Some(skip) => self.bvh.occluded_where(ws_origin, ws_direction, t_max, |prim| prim.mesh != skip),
-            };
-            return if blocked { 0.0 } else { 1.0 };
+    #[inline]
+    pub fn transmittance(&self, ws_origin: Vec3, ws_direction: Vec3, t_max: f32, skip_mesh: Option<u32>) -> f32 {
+        if !self.casters.all_opaque {
+            return self.walk(ws_origin, ws_direction, t_max, skip_mesh);
         }
+        let blocked = match skip_mesh {
+            None => self.bvh.occluded(ws_origin, ws_direction, t_max),
+            Some(skip) => self.bvh.occluded_where(ws_origin, ws_direction, t_max, |prim| prim.mesh != skip),
+        };
+        if blocked { 0.0 } else { 1.0 }
+    }
+
+    // Out of line, so that the opaque path above stays small enough to inline into the
+    // estimators' sample loops as the plain any-hit call it replaces (callgrind: with the walk
+    // inlined too, area-light's estimates ran 2 % more instructions).
+    #[inline(never)]
+    fn walk(&self, ws_origin: Vec3, ws_direction: Vec3, t_max: f32, skip_mesh: Option<u32>) -> f32 {
         self.bvh.transmittance(ws_origin, ws_direction, t_max, |crossing| {
             let mesh = crossing.prim.mesh;
             if Some(mesh) == skip_mesh {

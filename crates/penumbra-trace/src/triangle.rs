@@ -40,6 +40,9 @@ pub struct TriangleHit {
 impl WatertightRay {
     /// Prepares a ray; `ws_direction` must be finite and non-zero (it need not be unit).
     /// Cost: one division and a few comparisons.
+    // Inlined into every traversal: called out of line (as LLVM chose for the transmittance
+    // walk) it cost three times its inlined instructions, callgrind says.
+    #[inline(always)]
     pub fn new(ws_origin: Vec3, ws_direction: Vec3) -> Self {
         let abs = ws_direction.abs();
         let kz = if abs.x > abs.y {

@@ -35,19 +35,32 @@ impl TrianglePack {
         self.rows
     }
 
+    // Called for every candidate in the closest-hit loop, where LLVM otherwise calls the array
+    // map out of line (4 % more instructions per camera ray, measured with callgrind).
+    #[inline(always)]
     pub fn triangle(&self, lane: usize) -> [Vec3; 3] {
         let r = &self.rows;
         [0, 1, 2].map(|v| Vec3::new(r[3 * v][lane], r[3 * v + 1][lane], r[3 * v + 2][lane]))
+    }
+
+    /// Lane `lane`'s corners (x, y) in `ray`'s sheared frame: the values [`intersect_pack`]
+    /// computes for that lane, by the same operations.
+    fn sheared(&self, ray: &WatertightRay, lane: usize) -> [Vec2; 3] {
+        let o = ray.ws_origin;
+        [0, 1, 2].map(|vertex| {
+            let r = |axis: usize| self.rows[3 * vertex + axis][lane];
+            let z = r(ray.kz) - o[ray.kz];
+            Vec2::new((r(ray.kx) - o[ray.kx]) - ray.sx * z, (r(ray.ky) - o[ray.ky]) - ray.sy * z)
+        })
     }
 }
 
 /// Per-lane results of one pack test; `mask` bit i is set where lane i hit.
 pub(super) struct PackHits {
     pub mask: u32,
-    /// Bit i is set where lane i's hit lies exactly on an edge or vertex that the tie-break
-    /// ([`crate::triangle::owns_ties`]) gives to a triangle beside it.
-    pub unowned: u32,
     t_scaled: Vec4,
+    /// The edge functions, exact where they are 0.
+    u: Vec4,
     v: Vec4,
     w: Vec4,
     det: Vec4,
@@ -57,6 +70,18 @@ impl PackHits {
     pub fn hit(&self, lane: usize) -> TriangleHit {
         let inv_det = 1.0 / self.det[lane];
         TriangleHit { t: self.t_scaled[lane] * inv_det, b1: self.v[lane] * inv_det, b2: self.w[lane] * inv_det }
+    }
+
+    /// Whether lane `lane` (of `pack`, tested against `ray`) owns its hit: true off edges and
+    /// vertices, and on them what the tie-break ([`owns_ties`]) says. Cost: three comparisons
+    /// off edges.
+    pub fn owns(&self, ray: &WatertightRay, pack: &TrianglePack, lane: usize) -> bool {
+        let (u, v, w) = (self.u[lane], self.v[lane], self.w[lane]);
+        if u != 0.0 && v != 0.0 && w != 0.0 {
+            return true;
+        }
+        let [a, b, c] = pack.sheared(ray, lane);
+        owns_ties(a, b, c, u, v, w)
     }
 }
 
@@ -81,7 +106,6 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
     let mut w = b.0 * a.1 - b.1 * a.0;
     let valid = (1u32 << lanes) - 1;
     let mut zeros = (u.cmpeq(Vec4::ZERO) | v.cmpeq(Vec4::ZERO) | w.cmpeq(Vec4::ZERO)).bitmask() & valid;
-    let mut unowned = 0;
     while zeros != 0 {
         let lane = zeros.trailing_zeros() as usize;
         zeros &= zeros - 1;
@@ -92,10 +116,6 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
         u[lane] = f(c.0, b.1, c.1, b.0);
         v[lane] = f(a.0, c.1, a.1, c.0);
         w[lane] = f(b.0, a.1, b.1, a.0);
-        let corner = |p: &(Vec4, Vec4, Vec4)| Vec2::new(p.0[lane], p.1[lane]);
-        if !owns_ties(corner(&a), corner(&b), corner(&c), u[lane], v[lane], w[lane]) {
-            unowned |= 1 << lane;
-        }
     }
     let zero = Vec4::ZERO;
     let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
@@ -107,8 +127,7 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
     let det_abs = Vec4::select(flip, -det, det);
     let ok =
         !(negative & positive) & det.cmpne(zero) & t_signed.cmpgt(zero) & t_signed.cmple(Vec4::splat(t_max) * det_abs);
-    let mask = ok.bitmask() & valid;
-    PackHits { mask, unowned: unowned & mask, t_scaled, v, w, det }
+    PackHits { mask: ok.bitmask() & valid, t_scaled, u, v, w, det }
 }
 
 #[cfg(test)]

@@ -30,6 +30,8 @@ struct BoxRay {
 }
 
 impl BoxRay {
+    // As WatertightRay::new: out of line it costs several times its inlined instructions.
+    #[inline(always)]
     fn new(ws_origin: Vec3, ws_direction: Vec3) -> Self {
         let mut inv_direction = [Vec4::ZERO; 3];
         let mut near_row = [0; 3];
@@ -99,7 +101,7 @@ pub(super) fn occluded<const STACK: usize>(
     t_max: f32,
     mut blocks: impl FnMut(PrimRef) -> bool,
 ) -> bool {
-    any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, _, _| {
+    any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, _, _, _| {
         if blocks(bvh.prim_refs[slot]) { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     })
 }
@@ -115,12 +117,12 @@ pub(super) fn transmittance<const STACK: usize>(
     mut factor: impl FnMut(Crossing<'_>) -> f32,
 ) -> f32 {
     let mut product = 1.0f32;
-    let blocked = any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, hits, lane| {
+    let blocked = any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, hits, lane, tri_ray| {
         let f = factor(Crossing { prim: bvh.prim_refs[slot], hits, lane });
         if !(f > 0.0) {
             return ControlFlow::Break(());
         }
-        if hits.unowned >> lane & 1 == 0 {
+        if hits.owns(tri_ray, &bvh.packs[slot / 4], lane) {
             product *= f;
         }
         ControlFlow::Continue(())
@@ -128,7 +130,7 @@ pub(super) fn transmittance<const STACK: usize>(
     if blocked { 0.0 } else { product }
 }
 
-/// Calls `visit(slot, hits, lane)` for every triangle hit in (0, t_max] until it breaks (then
+/// Calls `visit(slot, hits, lane, ray)` for every triangle hit in (0, t_max] until it breaks (then
 /// true). Order: from each node, the nearest hit child next and the others pushed in lane
 /// order (so popped in reverse lane order); in a leaf, its packs in order and each pack's hit
 /// lanes in ascending order.
@@ -138,7 +140,7 @@ fn any_hit<const STACK: usize>(
     ws_origin: Vec3,
     ws_direction: Vec3,
     t_max: f32,
-    mut visit: impl FnMut(usize, &PackHits, usize) -> ControlFlow<()>,
+    mut visit: impl FnMut(usize, &PackHits, usize, &WatertightRay) -> ControlFlow<()>,
 ) -> bool {
     let tri_ray = WatertightRay::new(ws_origin, ws_direction);
     let box_ray = BoxRay::new(ws_origin, ws_direction);
@@ -152,7 +154,7 @@ fn any_hit<const STACK: usize>(
                 let mut mask = hits.mask;
                 while mask != 0 {
                     let lane = mask.trailing_zeros() as usize;
-                    if visit(4 * pack + lane, &hits, lane).is_break() {
+                    if visit(4 * pack + lane, &hits, lane, &tri_ray).is_break() {
                         return true;
                     }
                     mask &= mask - 1;
