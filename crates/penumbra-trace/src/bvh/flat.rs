@@ -11,8 +11,11 @@
 //!   whose lanes are the CPU's lanes: 144 bytes per pack, 36 per triangle when packs are full.
 //! - pack meshes: the scene mesh of each lane (u32::MAX in unused lanes), for rays that must
 //!   ignore one mesh (an area light's own emitter): 16 bytes per pack.
+//! - pack triangles: each lane's triangle within its mesh (u32::MAX in unused lanes), for
+//!   rays that read a hit's texture coordinates (cut-out and translucent casters): 16 bytes
+//!   per pack.
 
-use super::{Bvh, LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_START_MASK, NO_PRIM, NO_ROOT};
+use super::{Bvh, LEAF_BIT, LEAF_COUNT_SHIFT, LEAF_START_MASK, NO_PRIM, NO_ROOT, PrimRef};
 
 /// One 4-wide node: `bounds[row][lane]`, rows min x, min y, min z, max x, max y, max z (an
 /// unused lane holds an inverted box no slab test passes), and the child references.
@@ -30,6 +33,9 @@ pub struct FlatBvh {
     pub packs: Vec<[[f32; 4]; 9]>,
     /// `pack_meshes[p][lane]`: the lane's scene mesh, u32::MAX where the lane is unused.
     pub pack_meshes: Vec<[u32; 4]>,
+    /// `pack_triangles[p][lane]`: the lane's index into its mesh's triangles, u32::MAX where
+    /// the lane is unused.
+    pub pack_triangles: Vec<[u32; 4]>,
     /// The root's child reference ([`FlatBvh::NO_ROOT`] without triangles).
     pub root: u32,
     /// The most entries an any-hit walk that continues with one hit child and pushes the
@@ -59,12 +65,11 @@ impl Bvh {
     pub fn flatten(&self) -> FlatBvh {
         let nodes = self.nodes.iter().map(|n| FlatNode { bounds: n.bounds.map(|r| r.to_array()), children: n.children }).collect();
         let packs = self.packs.iter().map(|p| p.rows().map(|r| r.to_array())).collect();
-        let pack_meshes = self
-            .prim_refs
-            .chunks(4)
-            .map(|c| [0, 1, 2, 3].map(|lane| c.get(lane).filter(|p| **p != NO_PRIM).map_or(u32::MAX, |p| p.mesh)))
-            .collect();
-        FlatBvh { nodes, packs, pack_meshes, root: self.root, stack_entries: self.stack_entries(), triangles: self.triangle_count }
+        let lanes = |field: fn(&PrimRef) -> u32| -> Vec<[u32; 4]> {
+            self.prim_refs.chunks(4).map(|c| [0, 1, 2, 3].map(|lane| c.get(lane).filter(|p| **p != NO_PRIM).map_or(u32::MAX, field))).collect()
+        };
+        let (pack_meshes, pack_triangles) = (lanes(|p| p.mesh), lanes(|p| p.triangle));
+        FlatBvh { nodes, packs, pack_meshes, pack_triangles, root: self.root, stack_entries: self.stack_entries(), triangles: self.triangle_count }
     }
 
     /// See [`FlatBvh::stack_entries`].
@@ -110,6 +115,11 @@ mod tests {
         let flat = bvh.flatten();
         let lanes = flat.pack_meshes.iter().flatten().filter(|&&m| m != u32::MAX).count();
         assert_eq!((lanes, flat.triangles, flat.packs.len(), flat.nodes.len()), (120, 120, bvh.packs.len(), bvh.nodes.len()));
+        let mut triangles: Vec<u32> = flat.pack_triangles.iter().flatten().copied().filter(|&t| t != u32::MAX).collect();
+        triangles.sort();
+        assert_eq!(triangles, (0..120).collect::<Vec<u32>>(), "every triangle once");
+        let mut pairs = flat.pack_meshes.iter().flatten().zip(flat.pack_triangles.iter().flatten());
+        assert!(pairs.all(|(&m, &t)| if t == u32::MAX { m == u32::MAX } else { m == t % 2 }), "each lane's mesh beside its triangle");
         let depth = bvh.stats().max_depth as u32;
         assert!(flat.stack_entries <= 3 * depth, "{} entries for {depth} levels", flat.stack_entries);
         assert!(flat.stack_entries > 24, "the chain should need a deep stack: {} entries, {depth} levels", flat.stack_entries);
