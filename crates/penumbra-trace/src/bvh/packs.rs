@@ -7,8 +7,8 @@
 //! contract to FMA), so results are bit-identical to [`WatertightRay::intersect`] and
 //! watertightness carries over.
 
-use crate::triangle::{TriangleHit, WatertightRay};
-use glam::{Vec3, Vec4};
+use crate::triangle::{TriangleHit, WatertightRay, owns_ties};
+use glam::{Vec2, Vec3, Vec4};
 
 /// Four triangles; row `3 · vertex + axis` holds that coordinate of each lane's vertex.
 #[derive(Clone, Copy, Debug)]
@@ -35,9 +35,23 @@ impl TrianglePack {
         self.rows
     }
 
+    // Called for every candidate in the closest-hit loop, where LLVM otherwise calls the array
+    // map out of line (4 % more instructions per camera ray, measured with callgrind).
+    #[inline(always)]
     pub fn triangle(&self, lane: usize) -> [Vec3; 3] {
         let r = &self.rows;
         [0, 1, 2].map(|v| Vec3::new(r[3 * v][lane], r[3 * v + 1][lane], r[3 * v + 2][lane]))
+    }
+
+    /// Lane `lane`'s corners (x, y) in `ray`'s sheared frame: the values [`intersect_pack`]
+    /// computes for that lane, by the same operations.
+    fn sheared(&self, ray: &WatertightRay, lane: usize) -> [Vec2; 3] {
+        let o = ray.ws_origin;
+        [0, 1, 2].map(|vertex| {
+            let r = |axis: usize| self.rows[3 * vertex + axis][lane];
+            let z = r(ray.kz) - o[ray.kz];
+            Vec2::new((r(ray.kx) - o[ray.kx]) - ray.sx * z, (r(ray.ky) - o[ray.ky]) - ray.sy * z)
+        })
     }
 }
 
@@ -45,6 +59,8 @@ impl TrianglePack {
 pub(super) struct PackHits {
     pub mask: u32,
     t_scaled: Vec4,
+    /// The edge functions, exact where they are 0.
+    u: Vec4,
     v: Vec4,
     w: Vec4,
     det: Vec4,
@@ -54,6 +70,18 @@ impl PackHits {
     pub fn hit(&self, lane: usize) -> TriangleHit {
         let inv_det = 1.0 / self.det[lane];
         TriangleHit { t: self.t_scaled[lane] * inv_det, b1: self.v[lane] * inv_det, b2: self.w[lane] * inv_det }
+    }
+
+    /// Whether lane `lane` (of `pack`, tested against `ray`) owns its hit: true off edges and
+    /// vertices, and on them what the tie-break ([`owns_ties`]) says. Cost: three comparisons
+    /// off edges.
+    pub fn owns(&self, ray: &WatertightRay, pack: &TrianglePack, lane: usize) -> bool {
+        let (u, v, w) = (self.u[lane], self.v[lane], self.w[lane]);
+        if u != 0.0 && v != 0.0 && w != 0.0 {
+            return true;
+        }
+        let [a, b, c] = pack.sheared(ray, lane);
+        owns_ties(a, b, c, u, v, w)
     }
 }
 
@@ -99,7 +127,7 @@ pub(super) fn intersect_pack(ray: &WatertightRay, pack: &TrianglePack, lanes: us
     let det_abs = Vec4::select(flip, -det, det);
     let ok =
         !(negative & positive) & det.cmpne(zero) & t_signed.cmpgt(zero) & t_signed.cmple(Vec4::splat(t_max) * det_abs);
-    PackHits { mask: ok.bitmask() & valid, t_scaled, v, w, det }
+    PackHits { mask: ok.bitmask() & valid, t_scaled, u, v, w, det }
 }
 
 #[cfg(test)]
