@@ -159,7 +159,7 @@ fn translucent_layers_are_composited_front_to_back_over_the_opaque_frame() {
     let renderer = common::renderer(&gpu, &scene, Frame::square(SIZE, 0));
     // With `none` nothing is shadowed; ray_traced and the reference shadow the ground under
     // each sheet by 1 − α (and the lower sheet under the upper one).
-    for (technique, shadowed) in [("none", false), ("ray_traced", true)] {
+    for (technique, shadowed) in [("none", false), ("ray_traced", true), ("reference", true)] {
         let images = common::render_on(&renderer, technique, &[]);
         let eye = Vec3::new(0.0, 4.0, 0.0);
         let mut checked = [0; 3];

@@ -214,3 +214,25 @@ fn hard_shadows_are_the_references_with_the_raw_terminator_too() {
         assert!(off <= 0.0001, "{name}: {:.4} % of pixels differ from the reference (bound 0.01 %)", 100.0 * off);
     }
 }
+
+/// Through cut-outs and translucent casters (`foliage`: leaf cards, a picket fence, two panes)
+/// the GPU's transmittance is the reference's on the same samples: the sun's S_l to 10⁻⁵ on
+/// all but 0.01 % of pixels, the area light's within 1/N as for opaque scenes.
+#[test]
+fn cut_outs_and_translucent_casters_trace_the_references_own_samples() {
+    let gpu = GpuContext::new().unwrap();
+    let scene = scene("foliage");
+    let r = renderer(&gpu, &scene, Frame::square(128, 3));
+    let n = 16u32;
+    let reference = render_on(&r, "reference", &[("light_samples", &n.to_string())]);
+    let images = render_on(&r, "ray_traced", &[("samples", &n.to_string())]);
+    let mask = foreground(&reference);
+    for (l, light) in scene.lights.iter().enumerate() {
+        let partial = reference.visibility[l].iter().zip(&mask).filter(|&(&v, &m)| m && v > 0.05 && v < 0.95).count();
+        assert!(partial > 100, "light {l}: only {partial} partly lit pixels: the comparison would prove little");
+        let (tolerance, bound) = if light.is_punctual() { (1e-5, 0.0001) } else { (1.0 / n as f32, SAME_SAMPLES_OFF) };
+        let off = differing(&images.visibility[l], &reference.visibility[l], &mask, tolerance);
+        eprintln!("foliage light {l}: {:.4} % of pixels off by more than {tolerance}", 100.0 * off);
+        assert!(off <= bound, "foliage light {l}: {:.4} % of pixels off by more than {tolerance} (bound {:.2} %)", 100.0 * off, 100.0 * bound);
+    }
+}

@@ -19,7 +19,7 @@ const MARGIN: f32 = 0.03;
 
 /// The techniques whose shadows through these sheets are exact, with their parameters, and
 /// the largest |ΔS| each may show at a checked pixel.
-const EXACT: &[(&str, &[(&str, &str)], f32)] = &[("ray_traced", &[], 1e-5)];
+const EXACT: &[(&str, &[(&str, &str)], f32)] = &[("reference", &[], 1e-5), ("ray_traced", &[], 1e-5)];
 
 /// A horizontal sheet: centre, half-extents in x and z, its material (in `Scene::materials`).
 struct Sheet {

@@ -136,10 +136,28 @@ fn shear_vertex(ray: TraceRay, p: u32, vertex: u32) -> Sheared {
 // (packs::PackHits).
 struct PackHits {
     mask: u32,
+    // Lanes hit exactly on an edge or vertex that their triangle does not own (owns_ties):
+    // another triangle there counts the crossing. Found only with TRANSLUCENT.
+    unowned: u32,
     v: vec4<f32>,
     w: vec4<f32>,
     det: vec4<f32>,
 };
+
+// Per lane, whether the zero edge p → q (reversed where `forward` is false) is owned: it runs
+// up in the sheared frame, or along it toward −x (penumbra_trace::triangle::owns_ties).
+fn owns_edge(p: Sheared, q: Sheared, forward: vec4<bool>) -> vec4<bool> {
+    let from_x = select(q.x, p.x, forward);
+    let from_y = select(q.y, p.y, forward);
+    let to_x = select(p.x, q.x, forward);
+    let to_y = select(p.y, q.y, forward);
+    return (to_y > from_y) | ((to_y == from_y) & (to_x < from_x));
+}
+
+fn bits(lanes: vec4<bool>) -> u32 {
+    let b = select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), lanes);
+    return b.x | b.y | b.z | b.w;
+}
 
 // The first `lanes` triangles of pack `p` against the ray (packs::intersect_pack).
 fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> PackHits {
@@ -158,8 +176,20 @@ fn pack_hits(ray: TraceRay, p: u32, lanes: u32, t_max: f32) -> PackHits {
     let t_signed = select(t_scaled, -t_scaled, flip);
     let det_abs = select(det, -det, flip);
     let ok = !(negative & positive) & (det != zero) & (t_signed > zero) & (t_signed <= t_max * det_abs);
-    let bits = select(vec4<u32>(0u), vec4<u32>(1u, 2u, 4u, 8u), ok);
-    return PackHits((bits.x | bits.y | bits.z | bits.w) & ((1u << lanes) - 1u), v, w, det);
+    let mask = bits(ok) & ((1u << lanes) - 1u);
+    var unowned = 0u;
+    if TRANSLUCENT {
+        // A ray through an edge or vertex hits every triangle there; exactly one owns it, so a
+        // translucent surface attenuates the ray once (the CPU's top-left rule, same bits).
+        let zu = u == zero;
+        let zv = v == zero;
+        let zw = w == zero;
+        if (bits(zu | zv | zw) & mask) != 0u {
+            let owned = (!zu | owns_edge(b, c, positive)) & (!zv | owns_edge(c, a, positive)) & (!zw | owns_edge(a, b, positive));
+            unowned = bits(!owned) & mask;
+        }
+    }
+    return PackHits(mask, unowned, v, w, det);
 }
 
 fn lane_of(v: vec4<f32>, lane: u32) -> f32 {
@@ -254,9 +284,13 @@ fn pack_transmittance(p: u32, mask: u32, hits: PackHits) -> f32 {
     while rest != 0u {
         let lane = firstTrailingBit(rest);
         rest &= rest - 1u;
-        product *= lane_transmittance(p, lane, hits);
-        if product == 0.0 {
+        let factor = lane_transmittance(p, lane, hits);
+        // A factor that is not positive blocks, owned or not: blockers stay watertight.
+        if !(factor > 0.0) {
             return 0.0;
+        }
+        if ((hits.unowned >> lane) & 1u) == 0u {
+            product *= factor;
         }
     }
     return product;
