@@ -87,8 +87,8 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     }],
     debug_aovs: &[DebugAov {
         name: "visible_area",
-        doc: "the unoccluded fraction of each light's area above the tangent plane, unweighted (S_l is \
-              irradiance-weighted; the two agree for punctual lights); one channel per light",
+        doc: "the fraction of each light's area above the tangent plane that reaches the point, unweighted: the mean \
+              transmittance of its samples (S_l is irradiance-weighted; the two agree for punctual lights); one channel per light",
     }],
     frame_inputs: &[FrameInput::CpuGbuffer],
     check_scene: crate::technique::any_scene,
