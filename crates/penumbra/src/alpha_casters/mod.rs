@@ -159,12 +159,12 @@ pub fn cut_out(scene: &Scene, technique: &str, casts: &mut [Cast], budget: usize
                 }
                 Err(exceeded) => {
                     let why = match exceeded {
-                        solid::Exceeded::Texels(n) => format!("its triangles cover {n} texels"),
-                        solid::Exceeded::Triangles => "its solid texels need more polygons".to_string(),
+                        solid::Exceeded::Texels(n) => format!("its triangles cover {n} texels, more than 64 × cutout_triangles={budget}"),
+                        solid::Exceeded::Triangles => format!("its solid texels need more polygons than cutout_triangles={budget} allows"),
                     };
                     log::warn!(
-                        "{technique}: cut-out mesh '{}' (material '{material}'): {why} than cutout_triangles={budget} allows (with what \
-                         the cut-outs before it took); it casts an opaque shadow of its whole triangles",
+                        "{technique}: cut-out mesh '{}' (material '{material}'): {why} (less what the cut-outs before it took); it casts \
+                         an opaque shadow of its whole triangles",
                         mesh.name
                     );
                     casts[m] = Cast::Opaque;
