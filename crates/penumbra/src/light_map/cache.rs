@@ -1,6 +1,7 @@
 //! The bake cache: a baked atlas as one EXR under the cache folder, named by a hash of
-//! everything the bake depends on (the geometry, the lights, the bake parameters, the seed, the
-//! terminator rule and this format's version), so a second render of the same scene, from any
+//! everything the bake depends on (the geometry, the lights, what lets light through the
+//! casters: their alpha modes, factors, textures and coordinates; the bake parameters, the
+//! seed, the terminator rule and this format's version), so a second render of the same scene, from any
 //! camera, loads it instead of baking, and a changed light or mesh misses. Channels per light
 //! l: `lightL.S` (S_l) and `lightL.E.R`, `.G`, `.B` (the shadowed irradiance, for display by
 //! the radiosity issue). A file that does not read back as such an atlas is a warning and a
@@ -12,8 +13,9 @@ use penumbra_scene::Scene;
 use penumbra_scene::terminator::Terminator;
 use std::path::{Path, PathBuf};
 
-/// Bumped whenever the charts, the bake or the channels change meaning.
-const FORMAT: u64 = 1;
+/// Bumped whenever the charts, the bake or the channels change meaning (2: shadow rays carry
+/// transmittance through cut-outs and translucent casters).
+const FORMAT: u64 = 2;
 
 /// 64-bit FNV-1a: stable across runs, platforms and Rust versions (std's hasher is not).
 #[derive(Clone, Copy)]
@@ -55,6 +57,16 @@ pub fn file_name(scene: &Scene, key: &BakeKey) -> String {
         h.bytes(bytemuck::cast_slice(&mesh.triangles));
         if let Some(uvs) = &mesh.lightmap_uvs {
             h.bytes(bytemuck::cast_slice(uvs));
+        }
+        // What the mesh lets through: an opaque one nothing, whatever its texture.
+        let material = &scene.materials[mesh.material];
+        if !material.is_opaque(&scene.images) {
+            h.bytes(format!("{:?} {:?} {:?} {:?}", material.alpha_mode, material.alpha, material.alpha_cutoff, material.base_color_texture).as_bytes());
+            if let Some(texture) = &material.base_color_texture {
+                let uvs = if texture.tex_coord == 0 { &mesh.uvs } else { &mesh.lightmap_uvs };
+                h.bytes(bytemuck::cast_slice(uvs.as_deref().unwrap_or_default()));
+                h.bytes(&scene.images[texture.image].rgba8);
+            }
         }
     }
     for light in &scene.lights {
@@ -129,5 +141,33 @@ pub fn store(path: &Path, baked: &Baked) {
     }
     if let Err(e) = written {
         log::warn!("light_map: cannot write the bake cache {}: {e}", path.display());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn what_a_caster_lets_through_is_in_the_key_and_an_opaque_texture_is_not() {
+        let key = BakeKey { texels_per_metre: 32.0, max_size: 1024, supersample: 4, light_samples: 64, seed: 0, terminator: Terminator::Offset };
+        let scene = penumbra_scene::builtin::by_name("foliage").expect("a built-in scene");
+        let name = file_name(&scene, &key);
+        let pane = scene.materials.iter().position(|m| m.alpha_mode == penumbra_scene::AlphaMode::Blend).expect("foliage has panes");
+        let mut clearer = scene.clone();
+        clearer.materials[pane].alpha *= 0.5;
+        assert_ne!(file_name(&clearer, &key), name, "a pane's alpha changes the bake");
+        let leaves = scene.materials.iter().position(|m| m.alpha_mode == penumbra_scene::AlphaMode::Mask && m.base_color_texture.is_some()).expect("foliage has cut-outs");
+        let image = scene.materials[leaves].base_color_texture.as_ref().unwrap().image;
+        let mut holes = scene.clone();
+        let mut texels = holes.images[image].rgba8.to_vec();
+        texels[3] = 255 - texels[3];
+        holes.images[image] = penumbra_scene::Image::new("changed", holes.images[image].width, holes.images[image].height, texels);
+        assert_ne!(file_name(&holes, &key), name, "a cut-out's alpha texture changes the bake");
+        // The ground's colour texture lets nothing through: it does not change the shadows.
+        let ground = scene.meshes.iter().find(|m| m.name == "ground").expect("foliage has a ground").material;
+        let mut recoloured = scene.clone();
+        recoloured.materials[ground].base_color *= 0.5;
+        assert_eq!(file_name(&recoloured, &key), name, "an opaque material's colour does not");
     }
 }

@@ -87,6 +87,29 @@ fn even_hemicube(params: &Params) -> Result<(), String> {
     if n % 2 == 1 { Err(format!("hemicube={n} is odd: the side faces are half a face tall")) } else { Ok(()) }
 }
 
+/// A material's reflectance for interreflection, one value per mesh: the factor times the mean
+/// over its texture's texels of their colour weighted by what of them reflects (all of an
+/// opaque texel, α of a translucent one, a cut-out's solid texels), the mean of what the
+/// reference's bounce paths reflect there (they pass a translucent surface with probability
+/// 1 − α and a cut-out's holes always). Per mesh, not per element: a texture's detail is the
+/// display's (the G-buffer's albedo), not the solution's.
+fn reflectance(scene: &Scene, material: &penumbra_scene::Material) -> Vec3 {
+    use penumbra_scene::{AlphaMode, texture::transmittance};
+    let reflects = |alpha: f32| match material.alpha_mode {
+        AlphaMode::Opaque => 1.0,
+        mode => 1.0 - transmittance(mode, alpha, material.alpha_cutoff),
+    };
+    let Some(texture) = &material.base_color_texture else { return material.base_color * reflects(material.alpha) };
+    let image = &scene.images[texture.image];
+    let lut = penumbra_scene::texture::srgb_to_linear_table();
+    let sum: glam::DVec3 = image
+        .rgba8
+        .chunks_exact(4)
+        .map(|t| Vec3::new(lut[t[0] as usize], lut[t[1] as usize], lut[t[2] as usize]).as_dvec3() * reflects(material.alpha * t[3] as f32 / 255.0) as f64)
+        .sum();
+    material.base_color * (sum / (image.width as f64 * image.height as f64)).as_vec3()
+}
+
 fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
     match key {
         "hemicube" => params.choice::<FormFactorMethod>("form_factors") == FormFactorMethod::Hemicube,
@@ -180,10 +203,20 @@ pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Param
     }
     lap("subdivide", &mut timings);
 
-    let albedo: Vec<Vec3> = scene.meshes.iter().map(|m| scene.materials[m.material].base_color).collect();
+    let albedo: Vec<Vec3> = scene.meshes.iter().map(|m| reflectance(scene, &scene.materials[m.material])).collect();
     let mut form_factors: Box<dyn FormFactors + '_> = match params.choice::<FormFactorMethod>("form_factors") {
         FormFactorMethod::Raycast => Box::new(RayCast::new(&reference, &mesh, &albedo, terminator)),
-        FormFactorMethod::Hemicube => Box::new(solve::HemicubeShooter::new(gpu, &mesh, params.int("hemicube") as u32, reference.offset())?),
+        FormFactorMethod::Hemicube => {
+            let through: Vec<&str> =
+                scene.materials.iter().filter(|m| !m.is_opaque(&scene.images) && m.coverage(&scene.images) != penumbra_scene::Coverage::Invisible).map(|m| m.name.as_str()).collect();
+            if !through.is_empty() {
+                log::warn!(
+                    "radiosity: form_factors=hemicube sees cut-out and translucent surfaces ({}) as opaque between patches; form_factors=raycast lets light through them",
+                    through.join(", ")
+                );
+            }
+            Box::new(solve::HemicubeShooter::new(gpu, &mesh, params.int("hemicube") as u32, reference.offset())?)
+        }
     };
     lap("form_factor_setup", &mut timings);
     let solve_settings = SolveSettings { tolerance: params.float("tolerance"), max_shots: params.int("max_shots") as usize };
@@ -399,5 +432,24 @@ impl Technique for Radiosity {
 
     fn setup_timings(&self) -> Vec<(String, f64)> {
         self.setup_ms.clone()
+    }
+}
+
+#[cfg(test)]
+mod reflectance_tests {
+    use super::reflectance;
+    use glam::Vec3;
+    use penumbra_scene::{AlphaMode, Image, Material, Sampler, Scene, TextureRef};
+
+    #[test]
+    fn what_a_surface_reflects_is_its_colour_times_what_of_it_is_there() {
+        let mut scene = Scene::default();
+        // Black and white texels, the white one transparent.
+        scene.images.push(Image::new("half", 2, 1, vec![0, 0, 0, 255, 255, 255, 255, 0]));
+        let textured = |alpha_mode| Material { alpha_mode, base_color_texture: Some(TextureRef::new(0, Sampler::default())), ..Material::diffuse("m", Vec3::splat(0.8)) };
+        assert!((reflectance(&scene, &textured(AlphaMode::Opaque)) - Vec3::splat(0.4)).abs().max_element() < 1e-6, "opaque: the mean colour");
+        assert_eq!(reflectance(&scene, &textured(AlphaMode::Mask)), Vec3::ZERO, "a cut-out: only its solid (black) texel");
+        let pane = Material { alpha_mode: AlphaMode::Blend, alpha: 0.4, ..Material::diffuse("pane", Vec3::splat(0.5)) };
+        assert!((reflectance(&scene, &pane) - Vec3::splat(0.2)).abs().max_element() < 1e-6, "a pane reflects α of its colour");
     }
 }
