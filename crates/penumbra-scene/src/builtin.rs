@@ -20,8 +20,9 @@ pub const NAMES: &[&str] =
 
 /// Families of built-in scenes named by a parameter, for `penumbra scene list` and errors:
 /// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m) under a
-/// sun; `sphere-box-point-N` the same under a point light.
-pub const FAMILIES: &[&str] = &["sphere-box-N", "sphere-box-point-N"];
+/// sun; `sphere-box-point-N` the same under a point light; `sphere-box-textured-N` the sun's
+/// with a 1024² colour texture on the ground (the cost of textures in the G-buffer).
+pub const FAMILIES: &[&str] = &["sphere-box-N", "sphere-box-point-N", "sphere-box-textured-N"];
 
 /// The largest triangle count `sphere-box-N` makes (a 50 M-triangle sphere is ~2 GB of mesh).
 pub const MAX_SPHERE_BOX_TRIANGLES: u64 = 50_000_000;
@@ -42,10 +43,15 @@ pub fn by_name(name: &str) -> Option<Scene> {
         "mesh-on-plane-loop3" => crate::subdivide::subdivided_bunny_scene(3),
         // Textures, cut-outs and translucent casters (issue 25): see [`foliage`].
         "foliage" => foliage::foliage(),
-        _ => match name.strip_prefix("sphere-box-point-") {
-            Some(count) => sphere_box(triangle_count(count)?, BenchLight::Point),
-            None => sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?, BenchLight::Sun),
-        },
+        _ => {
+            if let Some(count) = name.strip_prefix("sphere-box-point-") {
+                sphere_box(triangle_count(count)?, BenchLight::Point)
+            } else if let Some(count) = name.strip_prefix("sphere-box-textured-") {
+                sphere_box_textured(triangle_count(count)?)
+            } else {
+                sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?, BenchLight::Sun)
+            }
+        }
     })
 }
 
@@ -86,6 +92,20 @@ pub fn sphere_box(triangles: u64, light: BenchLight) -> Scene {
     }
     b.camera(Vec3::new(0.0, 4.5, 9.0), Vec3::new(-0.5, 0.8, 0.0), 45.0, 0.1, 100.0);
     b.build()
+}
+
+/// [`sphere_box`] under its sun with the ground's colour from a 1024² grass texture (trilinear,
+/// repeated every 2 m): the scene of the G-buffer's cost with textures against factors.
+pub fn sphere_box_textured(triangles: u64) -> Scene {
+    let mut scene = sphere_box(triangles, BenchLight::Sun);
+    scene.name = format!("sphere-box-textured-{triangles}");
+    scene.images.push(foliage::ground_image(1024));
+    let ground = scene.meshes.iter_mut().find(|m| m.name == "ground").expect("sphere_box has a ground");
+    ground.uvs = Some(ground.ws_positions.iter().map(|p| glam::Vec2::new(p.x, p.z) / 2.0).collect());
+    let material = &mut scene.materials[ground.material];
+    material.base_color = Vec3::splat(0.9);
+    material.base_color_texture = Some(crate::texture::TextureRef::new(0, crate::texture::Sampler::default()));
+    scene
 }
 
 /// The light of [`sphere_box`].
@@ -392,9 +412,15 @@ mod tests {
             let point = matches!(scene.lights[..], [super::Light { kind: super::LightKind::Point { .. }, .. }]);
             assert_eq!(point, name.contains("point"), "{name}: {:?}", scene.lights);
         }
-        for bad in ["sphere-box-", "sphere-box-99", "sphere-box-1x", "sphere-box-51m", "sphere-box--5", "sphere-box-point-", "sphere-box-point-99"] {
+        for bad in ["sphere-box-", "sphere-box-99", "sphere-box-1x", "sphere-box-51m", "sphere-box--5", "sphere-box-point-", "sphere-box-point-99", "sphere-box-textured-9"] {
             assert!(by_name(bad).is_none(), "{bad}");
         }
+        // The textured one differs only by its ground's texture.
+        let (plain, textured) = (by_name("sphere-box-10k").unwrap(), validate(by_name("sphere-box-textured-10k").unwrap()).unwrap());
+        assert_eq!(plain.meshes.iter().map(|m| m.triangles.len()).sum::<usize>(), textured.meshes.iter().map(|m| m.triangles.len()).sum::<usize>());
+        let ground = textured.meshes.iter().find(|m| m.name == "ground").unwrap();
+        assert!(textured.materials[ground.material].base_color_texture.is_some() && ground.uvs.is_some());
+        assert_eq!((textured.images[0].width, textured.images[0].height), (1024, 1024));
     }
 
     use super::*;

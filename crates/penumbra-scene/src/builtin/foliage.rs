@@ -63,9 +63,8 @@ fn hash(seed: u32) -> f32 {
     (x >> 8) as f32 / (1u32 << 24) as f32
 }
 
-/// An image of `TEXTURE_SIZE`² texels, each from `texel(u, v)` at its centre (u right, v down).
-fn generated_image(name: &str, texel: impl Fn(f32, f32, u32) -> [u8; 4]) -> Image {
-    let n = TEXTURE_SIZE;
+/// An image of `n`² texels, each from `texel(u, v)` at its centre (u right, v down).
+fn generated_image(name: &str, n: u32, texel: impl Fn(f32, f32, u32) -> [u8; 4]) -> Image {
     let mut rgba8 = Vec::with_capacity(4 * (n * n) as usize);
     for y in 0..n {
         for x in 0..n {
@@ -84,7 +83,7 @@ fn noisy(rgb: [u8; 3], amount: f32, seed: u32) -> [u8; 3] {
 /// One leaf, stem at the bottom, tip at the top: alpha 255 inside its outline, 0 outside
 /// (where the colour is the leaf's too, so that linear filtering darkens no edge).
 fn leaf_image() -> Image {
-    generated_image("leaf", |u, v, i| {
+    generated_image("leaf", TEXTURE_SIZE, |u, v, i| {
         let (t, s) = (1.0 - v, (u - 0.5).abs());
         let along = (t - 0.14) / 0.83;
         let half_width = if (0.0..=1.0).contains(&along) { 0.4 * (PI * along).sin().powf(0.7) * (1.0 - 0.3 * along) } else { 0.0 };
@@ -97,7 +96,7 @@ fn leaf_image() -> Image {
 
 /// One metre of picket fence: four slats with pointed tops and two rails.
 fn fence_image() -> Image {
-    generated_image("fence", |u, v, i| {
+    generated_image("fence", TEXTURE_SIZE, |u, v, i| {
         let across = (u * 4.0).fract();
         let slat = (0.2..0.8).contains(&across);
         let point = 0.06 + 0.12 * ((across - 0.5).abs() / 0.3);
@@ -108,9 +107,9 @@ fn fence_image() -> Image {
     })
 }
 
-/// Grass in two greens, in squares of a quarter of the image, with per-texel noise.
-fn ground_image() -> Image {
-    generated_image("grass", |u, v, i| {
+/// Grass in two greens, in squares of a quarter of the image, with per-texel noise: `n`² texels.
+pub(super) fn ground_image(n: u32) -> Image {
+    generated_image("grass", n, |u, v, i| {
         let square = ((u * 4.0) as u32 + (v * 4.0) as u32) % 2;
         let base = if square == 0 { [150, 195, 110] } else { [175, 205, 120] };
         let [r, g, b] = noisy(base, 14.0, i);
@@ -141,7 +140,7 @@ fn card(name: &str, center: Vec3, u_half: Vec3, v_half: Vec3, uv_scale: Vec2, ma
 
 fn ground(b: &mut Builder) {
     let sampler = Sampler::default();
-    let material = textured(b, Material::diffuse("ground", Vec3::splat(0.9)), ground_image(), sampler);
+    let material = textured(b, Material::diffuse("ground", Vec3::splat(0.9)), ground_image(TEXTURE_SIZE), sampler);
     let mut mesh = shapes::plane(Vec3::ZERO, Vec3::Y, 8.0).into_mesh("ground", material);
     // The texture repeats every 2 m.
     mesh.uvs = Some(mesh.ws_positions.iter().map(|p| Vec2::new(p.x, p.z) / 2.0).collect());
