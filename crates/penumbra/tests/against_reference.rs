@@ -39,9 +39,12 @@ enum Lights {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Metric {
     Misclassified,
+    /// |S − S_ref| > 0.05: the issue-25 bound of exact techniques, where S_l takes the values
+    /// between 0 and 1 that translucent casters give (a misclassification misses those).
+    OffBy005,
 }
 
-const METRICS: &[(&str, Metric)] = &[("misclassified", Metric::Misclassified)];
+const METRICS: &[(&str, Metric)] = &[("misclassified", Metric::Misclassified), ("off_by_0.05", Metric::OffBy005)];
 
 /// The value of `text` in a table of words.
 fn lookup<T: Copy>(words: &[(&str, T)], what: &str, text: &str) -> Result<T, String> {
@@ -260,6 +263,7 @@ fn measure(row: &Row, images: &FrameImages, reference: &FrameImages, mask: &[boo
     }
     let value = |l: usize| match row.metric {
         Metric::Misclassified => common::misclassified(&images.visibility[l], &reference.visibility[l], mask),
+        Metric::OffBy005 => common::differing(&images.visibility[l], &reference.visibility[l], mask, 0.05),
     };
     let mut measured: Vec<(usize, f64)> = checked.iter().map(|&l| (l, value(l))).collect();
     if row.lights == Lights::Worst {
