@@ -17,9 +17,15 @@ const SIZE: u32 = 128;
 /// rasterizer's and the tracer's edges may round to either side.
 const MARGIN: f32 = 0.03;
 
-/// The techniques whose shadows through these sheets are exact, with their parameters, and
-/// the largest |ΔS| each may show at a checked pixel.
-const EXACT: &[(&str, &[(&str, &str)], f32)] = &[("reference", &[], 1e-5), ("ray_traced", &[], 1e-5)];
+/// A technique, its parameters, and the largest |ΔS| it may show at a checked pixel.
+type Exact = (&'static str, &'static [(&'static str, &'static str)], f32);
+
+/// The techniques whose shadows through uniform translucent sheets and cut-outs are exact.
+const EXACT: &[Exact] =
+    &[("reference", &[], 1e-5), ("ray_traced", &[], 1e-5), ("shadow_volume", &[], 1e-5), ("area_subdivision", &[], 1e-5), ("planar_projection", &[], 1e-5)];
+/// Those exact through a sheet whose alpha varies with its texture too (shadow volumes and
+/// shadow polygons give such a caster its mean transmittance, with a warning).
+const EXACT_TEXTURED: &[Exact] = &[("reference", &[], 1e-5), ("ray_traced", &[], 1e-5), ("planar_projection", &[], 1e-5)];
 
 /// A horizontal sheet: centre, half-extents in x and z, its material (in `Scene::materials`).
 struct Sheet {
@@ -104,10 +110,10 @@ fn expected(scene: &Scene, sheets: &[Sheet], boxes: &[(Vec2, Vec2)], p: Vec3, ce
 }
 
 /// Renders every exact technique and checks each ground pixel against the closed form.
-fn check(scene: &Scene, sheets: &[Sheet], boxes: &[(Vec2, Vec2)], cells: f32) {
+fn check(scene: &Scene, sheets: &[Sheet], boxes: &[(Vec2, Vec2)], cells: f32, exact: &[Exact]) {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
     let renderer = common::renderer(&gpu, scene, Frame::square(SIZE, 0));
-    for (technique, params, tolerance) in EXACT {
+    for (technique, params, tolerance) in exact {
         let images = common::render_on(&renderer, technique, params);
         let (mut checked, mut shaded) = (0, 0);
         for (p, s) in images.ws_position.iter().zip(&images.visibility[0]) {
@@ -139,7 +145,7 @@ fn uniform_translucent_sheets_multiply_and_leave_what_is_above_them_lit() {
     let geometry = shapes::cuboid(Vec3::new(centre.x, 2.2, centre.y), Vec3::new(half.x, 0.1, half.y), Quat::IDENTITY);
     scene.meshes.push(geometry.into_mesh("box", material));
     let scene = penumbra_scene::validate::validate(scene).unwrap();
-    check(&scene, &sheets, &[BOX], 1.0);
+    check(&scene, &sheets, &[BOX], 1.0, EXACT);
     // The box's top (y = 2.3) is lit by every exact technique.
     let gpu = GpuContext::new().unwrap();
     let renderer = common::renderer(&gpu, &scene, Frame::square(SIZE, 0));
@@ -165,7 +171,7 @@ fn a_cut_out_checker_casts_its_texels() {
     let texture = TextureRef::new(0, sampler(Filter::Nearest, Wrap::ClampToEdge));
     let cutout = Material { alpha_mode: AlphaMode::Mask, double_sided: true, base_color_texture: Some(texture), ..Material::diffuse("checker", Vec3::ONE) };
     let sheets = [Sheet { centre: Vec3::new(0.0, 1.0, 0.0), half: Vec2::new(1.2, 1.2), material: 0 }];
-    check(&sheets_scene("checker", vec![image], vec![cutout], &sheets), &sheets, &[], 4.0);
+    check(&sheets_scene("checker", vec![image], vec![cutout], &sheets), &sheets, &[], 4.0, EXACT);
 }
 
 #[test]
@@ -177,5 +183,5 @@ fn a_textured_translucent_sheet_lets_through_one_minus_its_bilinear_alpha() {
     texture.transform = glam::Affine2::from_scale(Vec2::splat(2.0));
     let glass = Material { base_color_texture: Some(texture), ..blend("tinted glass", 0.9) };
     let sheets = [Sheet { centre: Vec3::new(0.0, 1.0, 0.0), half: Vec2::new(1.2, 1.2), material: 0 }];
-    check(&sheets_scene("textured glass", vec![image], vec![glass], &sheets), &sheets, &[], 1.0);
+    check(&sheets_scene("textured glass", vec![image], vec![glass], &sheets), &sheets, &[], 1.0, EXACT_TEXTURED);
 }
