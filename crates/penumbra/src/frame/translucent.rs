@@ -51,25 +51,38 @@ pub struct TranslucentPass {
     peel: SurfaceDraws,
     /// Group 1 of the peel: the opaque depth, the previous layer's, and whether it is the first.
     peel_groups: [wgpu::BindGroup; 2],
-    /// The opaque frame's G-buffer, depth-stencil, S_l and radiance while the layers use theirs.
-    saved_gbuffer: [wgpu::Texture; 4],
-    saved_depth: wgpu::Texture,
-    saved_visibility: wgpu::Texture,
-    saved_radiance: wgpu::Texture,
+    saved: SavedFrame,
     previous_depth: wgpu::Texture,
-    /// (C, T) ping-pong targets, and the composite's group 1 reading the other one.
-    accumulated: [wgpu::TextureView; 2],
-    composite_groups: [wgpu::BindGroup; 2],
-    /// The finish pass's group 1: the saved opaque radiance under the accumulated layers (one
-    /// per target the last composite may have written).
-    finish_groups: [wgpu::BindGroup; 2],
-    composite: wgpu::RenderPipeline,
-    finish: wgpu::RenderPipeline,
+    accumulation: Accumulation,
     radiance_view: wgpu::TextureView,
-    /// How many samples the last peel drew.
+    samples: SampleCount,
+}
+
+/// The opaque frame's G-buffer, depth-stencil, S_l and radiance, kept while the layers use the
+/// frame's own.
+struct SavedFrame {
+    gbuffer: [wgpu::Texture; 4],
+    depth: wgpu::Texture,
+    visibility: wgpu::Texture,
+    radiance: wgpu::Texture,
+}
+
+/// The (C, T) ping-pong targets and the passes that write them: layer k's composite reads
+/// `targets[k % 2]` and writes the other; the finish reads the last one written under the saved
+/// opaque radiance.
+struct Accumulation {
+    targets: [wgpu::TextureView; 2],
+    composite: wgpu::RenderPipeline,
+    composite_groups: [wgpu::BindGroup; 2],
+    finish: wgpu::RenderPipeline,
+    finish_groups: [wgpu::BindGroup; 2],
+}
+
+/// An occlusion query of how many samples the last peel drew, and where it is read back.
+struct SampleCount {
     query: wgpu::QuerySet,
-    query_resolve: wgpu::Buffer,
-    query_staging: wgpu::Buffer,
+    resolve: wgpu::Buffer,
+    staging: wgpu::Buffer,
 }
 
 impl TranslucentPass {
@@ -102,12 +115,14 @@ impl TranslucentPass {
         let key = |mesh: &MeshDraw| PipelineKey { double_sided: mesh.double_sided, offset: false, textured: mesh.textured, cutout: false };
         let peel = SurfaceDraws::new(device, &meshes, key, &spec);
 
-        let saved_gbuffer = [0, 1, 2, 3].map(|i| copy_of(gpu, "saved gbuffer", &targets.gbuffer[i]));
-        let saved_depth = copy_of(gpu, "saved camera depth", &targets.depth_stencil.texture);
+        let saved = SavedFrame {
+            gbuffer: [0, 1, 2, 3].map(|i| copy_of(gpu, "saved gbuffer", &targets.gbuffer[i])),
+            depth: copy_of(gpu, "saved camera depth", &targets.depth_stencil.texture),
+            visibility: copy_of(gpu, "saved S_l", &targets.visibility),
+            radiance: copy_of(gpu, "saved radiance", &targets.radiance),
+        };
         let previous_depth = copy_of(gpu, "previous layer depth", &targets.depth_stencil.texture);
-        let saved_visibility = copy_of(gpu, "saved S_l", &targets.visibility);
-        let saved_radiance = copy_of(gpu, "saved radiance", &targets.radiance);
-        let (opaque_view, previous_view) = (depth_aspect(&saved_depth), depth_aspect(&previous_depth));
+        let (opaque_view, previous_view) = (depth_aspect(&saved.depth), depth_aspect(&previous_depth));
         let peel_groups = [1u32, 0].map(|first| {
             let uniform = penumbra_gpu::uniform_buffer(device, "translucent peel", &[first, 0, 0, 0]);
             let resources = [wgpu::BindingResource::TextureView(&opaque_view), wgpu::BindingResource::TextureView(&previous_view), uniform.as_entire_binding()];
@@ -122,7 +137,7 @@ impl TranslucentPass {
         let screen = layout::SCREEN;
         let pair_layout = layout::bind_group_layout(device, "translucent group 1", &[layout::float_texture(0, screen, d2), layout::float_texture(1, screen, d2)]);
         let radiance_view = targets.radiance.create_view(&Default::default());
-        let saved_radiance_view = saved_radiance.create_view(&Default::default());
+        let saved_radiance_view = saved.radiance.create_view(&Default::default());
         let pair = |radiance: &wgpu::TextureView, accumulated: &wgpu::TextureView| {
             let resources = [wgpu::BindingResource::TextureView(radiance), wgpu::BindingResource::TextureView(accumulated)];
             layout::bind_group(device, "translucent group 1", &pair_layout, &resources)
@@ -142,42 +157,33 @@ impl TranslucentPass {
             };
             penumbra_gpu::fullscreen_pipeline(device, &fullscreen)
         };
-        let (composite, finish) = (pipeline("translucent/composite", "fs_composite"), pipeline("translucent/finish", "fs_finish"));
-        let query = device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("translucent samples"), ty: wgpu::QueryType::Occlusion, count: 1 });
-        let buffer = |label, usage| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: 8, usage, mapped_at_creation: false });
-        let query_resolve = buffer("translucent samples", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC);
-        let query_staging = buffer("translucent samples staging", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
-        Some(TranslucentPass {
-            peel,
-            peel_groups,
-            saved_gbuffer,
-            saved_depth,
-            saved_visibility,
-            saved_radiance,
-            previous_depth,
-            accumulated,
+        let accumulation = Accumulation {
+            targets: accumulated,
+            composite: pipeline("translucent/composite", "fs_composite"),
             composite_groups,
+            finish: pipeline("translucent/finish", "fs_finish"),
             finish_groups,
-            composite,
-            finish,
-            radiance_view,
-            query,
-            query_resolve,
-            query_staging,
-        })
+        };
+        let buffer = |label, usage| device.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: 8, usage, mapped_at_creation: false });
+        let samples = SampleCount {
+            query: device.create_query_set(&wgpu::QuerySetDescriptor { label: Some("translucent samples"), ty: wgpu::QueryType::Occlusion, count: 1 }),
+            resolve: buffer("translucent samples", wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC),
+            staging: buffer("translucent samples staging", wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ),
+        };
+        Some(TranslucentPass { peel, peel_groups, saved, previous_depth, accumulation, radiance_view, samples })
     }
 
     /// Copies the opaque frame aside and clears the accumulation: before the first peel.
     pub fn save(&self, encoder: &mut wgpu::CommandEncoder, targets: &FrameTargets) {
-        for (from, to) in targets.gbuffer.iter().zip(&self.saved_gbuffer) {
+        for (from, to) in targets.gbuffer.iter().zip(&self.saved.gbuffer) {
             copy(encoder, from, to);
         }
-        copy(encoder, &targets.depth_stencil.texture, &self.saved_depth);
-        copy(encoder, &targets.visibility, &self.saved_visibility);
-        copy(encoder, &targets.radiance, &self.saved_radiance);
+        copy(encoder, &targets.depth_stencil.texture, &self.saved.depth);
+        copy(encoder, &targets.visibility, &self.saved.visibility);
+        copy(encoder, &targets.radiance, &self.saved.radiance);
         // (C, T) = (0, 1): nothing in front yet.
         let clear = wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: 1.0 };
-        penumbra_gpu::color_pass(encoder, "translucent (C, T) clear", &self.accumulated[0], clear, None);
+        penumbra_gpu::color_pass(encoder, "translucent (C, T) clear", &self.accumulation.targets[0], clear, None);
     }
 
     /// Peels layer `layer` into the frame's G-buffer and depth-stencil, counting its samples.
@@ -195,7 +201,7 @@ impl TranslucentPass {
                     stencil_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0), store: wgpu::StoreOp::Store }),
                 }),
                 timestamp_writes: stamps.as_ref().map(|t| t.render()),
-                occlusion_query_set: Some(&self.query),
+                occlusion_query_set: Some(&self.samples.query),
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &gbuffer.group, &[]);
@@ -204,13 +210,13 @@ impl TranslucentPass {
             self.peel.record(&mut pass, scene);
             pass.end_occlusion_query();
         }
-        encoder.resolve_query_set(&self.query, 0..1, &self.query_resolve, 0);
-        encoder.copy_buffer_to_buffer(&self.query_resolve, 0, &self.query_staging, 0, 8);
+        encoder.resolve_query_set(&self.samples.query, 0..1, &self.samples.resolve, 0);
+        encoder.copy_buffer_to_buffer(&self.samples.resolve, 0, &self.samples.staging, 0, 8);
     }
 
     /// The samples the last peel drew (0: the layer is empty and the layers are done).
     pub fn peeled_samples(&self, gpu: &GpuContext) -> Result<u64, GpuError> {
-        let bytes = penumbra_gpu::map_read(gpu, &self.query_staging)?;
+        let bytes = penumbra_gpu::map_read(gpu, &self.samples.staging)?;
         Ok(u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")))
     }
 
@@ -218,27 +224,29 @@ impl TranslucentPass {
     /// and keeps its depth for the next peel.
     pub fn record_composite(&self, encoder: &mut wgpu::CommandEncoder, bindings: &FrameBindings, targets: &FrameTargets, layer: u32, stamps: Option<PassTimestamps<'_>>) {
         let k = (layer % 2) as usize;
-        let groups = [Some(&bindings.frame_group), Some(&self.composite_groups[k])];
-        penumbra_gpu::draw_fullscreen(encoder, "translucent/composite", &self.accumulated[1 - k], &self.composite, &groups, stamps);
+        let a = &self.accumulation;
+        let groups = [Some(&bindings.frame_group), Some(&a.composite_groups[k])];
+        penumbra_gpu::draw_fullscreen(encoder, "translucent/composite", &a.targets[1 - k], &a.composite, &groups, stamps);
         copy(encoder, &targets.depth_stencil.texture, &self.previous_depth);
     }
 
     /// The radiance target = C + T · the opaque radiance, after `layers` layers; then the
     /// opaque frame's G-buffer, depth-stencil and S_l are put back.
     pub fn record_finish(&self, encoder: &mut wgpu::CommandEncoder, bindings: &FrameBindings, targets: &FrameTargets, layers: u32, stamps: Option<PassTimestamps<'_>>) {
-        let groups = [Some(&bindings.frame_group), Some(&self.finish_groups[(layers % 2) as usize])];
-        penumbra_gpu::draw_fullscreen(encoder, "translucent/finish", &self.radiance_view, &self.finish, &groups, stamps);
-        for (from, to) in self.saved_gbuffer.iter().zip(&targets.gbuffer) {
+        let a = &self.accumulation;
+        let groups = [Some(&bindings.frame_group), Some(&a.finish_groups[(layers % 2) as usize])];
+        penumbra_gpu::draw_fullscreen(encoder, "translucent/finish", &self.radiance_view, &a.finish, &groups, stamps);
+        for (from, to) in self.saved.gbuffer.iter().zip(&targets.gbuffer) {
             copy(encoder, from, to);
         }
-        copy(encoder, &self.saved_depth, &targets.depth_stencil.texture);
-        copy(encoder, &self.saved_visibility, &targets.visibility);
+        copy(encoder, &self.saved.depth, &targets.depth_stencil.texture);
+        copy(encoder, &self.saved.visibility, &targets.visibility);
     }
 
     /// The accumulated (C, T) after `layers` layers, read back: for a technique whose radiance
     /// is its own (computed on the CPU), which the frame composes with it there.
     pub fn read_accumulated(&self, gpu: &GpuContext, layers: u32) -> Result<Vec<[f32; 4]>, GpuError> {
-        let texture = self.accumulated[(layers % 2) as usize].texture();
+        let texture = self.accumulation.targets[(layers % 2) as usize].texture();
         let values = penumbra_gpu::read_texture_layer(gpu, texture, 0, 16)?;
         Ok(bytemuck::cast_slice::<u8, [f32; 4]>(&values).to_vec())
     }
