@@ -5,6 +5,7 @@
 //! docs/ARCHITECTURE.md for the frame and how to add a technique.
 
 pub mod area_subdivision;
+pub mod depth_pass;
 pub mod frame;
 pub mod gpu_scene;
 pub mod layered_attenuation;

@@ -2,12 +2,14 @@
 //! Ramamoorthi, Heirich & Moll 00, §4):
 //!
 //! 1. *Layers.* Each texel of the centre view holds the first `layers` surfaces along its ray
-//!    (hits of the CPU tracer's BVH, the emitter left out), surfaces within `depth_tolerance`
-//!    of each other merged, the rest dropped and counted. These are every surface a receiver
+//!    (hits of the CPU tracer's BVH on what casts, [`Blockers`]: the emitter, translucent and
+//!    invisible meshes left out, a cut-out's holes passed through), surfaces within
+//!    `depth_tolerance` of each other merged, the rest dropped and counted. These are every surface a receiver
 //!    could lie on, lit or not: a receiver no sample sees still finds its layer, with an
 //!    empty mask, so "no layer matches" means a failure of the map, never an umbra.
 //! 2. *Sample depth images.* The scene's depth from each light sample, rasterised with the
-//!    centre's orientation and field of view (view.rs), read back one at a time.
+//!    centre's orientation and field of view (view.rs), read back one at a time: the same
+//!    casters, cut-outs alpha-tested by the G-buffer's rule (`depth_pass`).
 //! 3. *Masks.* Each layer sample is reprojected into each sample's depth image (the inverse
 //!    of the paper's forward warp): bit i of its mask is set when sample i sees it, i.e. its
 //!    depth is within `depth_tolerance` of the farthest of the 2 × 2 depths around where it
@@ -21,11 +23,13 @@
 
 use super::view::LightView;
 use crate::Error;
-use crate::gpu_scene::{GpuScene, GpuVertex};
+use crate::depth_pass::{self, Draw, Surface};
+use crate::gpu_scene::GpuScene;
 use glam::{Mat4, Vec3};
 use penumbra_gpu::layout;
 use penumbra_gpu::{GpuContext, wgpu};
-use penumbra_trace::{Bvh, Ray};
+use penumbra_scene::{Coverage, Scene};
+use penumbra_trace::{Bvh, Hit, Ray};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -114,12 +118,48 @@ pub struct BuildStats {
     pub gather_ms: f64,
 }
 
-/// The most hits traced along one texel's ray: merged hits (coplanar faces) count too.
+/// The most hits traced along one texel's ray: merged hits (coplanar faces) count too, a
+/// cut-out's holes do not.
 const MAX_HITS_PER_LAYER: usize = 4;
 
-/// Step 1: the first `capacity` surfaces along each texel's ray of `view`, ignoring mesh
-/// `excluded`. Returns per texel its sorted depths, and how many texels overflowed.
-pub fn peel(bvh: &Bvh, view: &LightView, excluded: Option<usize>, capacity: usize, tolerance: f32) -> (Vec<Vec<f32>>, usize) {
+/// What the map's layers and sample depth images are made of, mesh by mesh: the meshes that
+/// cast (opaque and cut-out ones, not the light's own emitter, nor translucent or invisible
+/// ones, which layered_attenuation does not cast: mod.rs warns), where they are there.
+pub struct Blockers<'a> {
+    casts: Vec<bool>,
+    /// Cut-outs' holes are read from the scene's materials (None: every mesh is opaque).
+    cutouts: Option<(&'a Scene, Vec<bool>)>,
+}
+
+impl<'a> Blockers<'a> {
+    pub fn of(scene: &'a Scene, excluded: Option<usize>) -> Blockers<'a> {
+        let coverage: Vec<Coverage> = scene.meshes.iter().map(|m| scene.materials[m.material].coverage(&scene.images)).collect();
+        let casts = coverage.iter().enumerate().map(|(i, c)| Some(i) != excluded && matches!(c, Coverage::Opaque | Coverage::Cutout)).collect();
+        Blockers { casts, cutouts: Some((scene, coverage.iter().map(|c| *c == Coverage::Cutout).collect())) }
+    }
+
+    /// `meshes` opaque meshes, every one but `excluded`.
+    #[cfg(test)]
+    pub fn opaque(meshes: usize, excluded: Option<usize>) -> Blockers<'static> {
+        Blockers { casts: (0..meshes).map(|i| Some(i) != excluded).collect(), cutouts: None }
+    }
+
+    fn casts(&self, mesh: u32) -> bool {
+        self.casts.get(mesh as usize).copied().unwrap_or(false)
+    }
+
+    /// Whether `hit` (on a mesh that casts) is on the surface: not in a cut-out's hole.
+    fn there(&self, hit: &Hit) -> bool {
+        match &self.cutouts {
+            Some((scene, cutouts)) if cutouts[hit.mesh as usize] => scene.transmittance_at(hit.mesh as usize, hit.triangle as usize, hit.barycentrics.x, hit.barycentrics.y) < 1.0,
+            _ => true,
+        }
+    }
+}
+
+/// Step 1: the first `capacity` surfaces of `blockers` along each texel's ray of `view`.
+/// Returns per texel its sorted depths, and how many texels overflowed.
+pub fn peel(bvh: &Bvh, view: &LightView, blockers: &Blockers<'_>, capacity: usize, tolerance: f32) -> (Vec<Vec<f32>>, usize) {
     let size = view.size;
     let texels: Vec<(Vec<f32>, bool)> = (0..size * size)
         .into_par_iter()
@@ -128,15 +168,20 @@ pub fn peel(bvh: &Bvh, view: &LightView, excluded: Option<usize>, capacity: usiz
             let dir = view.texel_ray(t % size, t / size);
             let mut layers = Vec::with_capacity(capacity);
             let mut t0 = 0.0f32;
-            for _ in 0..MAX_HITS_PER_LAYER * capacity + 1 {
+            let mut hits = 0;
+            while hits <= MAX_HITS_PER_LAYER * capacity {
                 let ray = Ray { ws_origin: view.ws_eye + t0 * dir, ws_direction: dir, t_max: 2.0 * view.far };
-                let Some(hit) = bvh.intersect_where(&ray, |prim, _| Some(prim.mesh as usize) != excluded) else { break };
+                let Some(hit) = bvh.intersect_where(&ray, |prim, _| blockers.casts(prim.mesh)) else { break };
                 let depth = t0 + hit.t;
+                // Past the surface just found: far below the merge tolerance, far above f32's step.
+                t0 = depth * (1.0 + 1e-5) + 1e-6;
+                if !blockers.there(&hit) {
+                    continue;
+                }
+                hits += 1;
                 if matches!(insert_layer(&mut layers, capacity, depth, tolerance), Insert::Evicted(_) | Insert::Dropped) {
                     return (layers, true);
                 }
-                // Past the surface just found: far below the merge tolerance, far above f32's step.
-                t0 = depth * (1.0 + 1e-5) + 1e-6;
             }
             (layers, false)
         })
@@ -165,18 +210,19 @@ pub fn sample_sees(view: &LightView, depth: &[f32], ws_p: Vec3, tolerance: f32) 
 }
 
 /// Steps 1–3 for one light: the layers of `centre`, and the mask over `samples` (each a
-/// view from one light sample; `depth_image(view)` renders its reversed-Z depth).
+/// view from one light sample; `depth_image(view)` renders its reversed-Z depth of the same
+/// `blockers`).
 pub fn build(
     bvh: &Bvh,
     centre: &LightView,
     samples: &[LightView],
-    excluded: Option<usize>,
+    blockers: &Blockers<'_>,
     capacity: u32,
     tolerance: f32,
     mut depth_image: impl FnMut(&LightView) -> Result<Vec<f32>, Error>,
 ) -> Result<LayeredMap, Error> {
     let start = Instant::now();
-    let (texel_layers, overflowing_texels) = peel(bvh, centre, excluded, capacity as usize, tolerance);
+    let (texel_layers, overflowing_texels) = peel(bvh, centre, blockers, capacity as usize, tolerance);
     let peel_ms = start.elapsed().as_secs_f64() * 1e3;
     let size = centre.size;
     let words = (samples.len() as u32).div_ceil(32).max(1);
@@ -219,70 +265,66 @@ pub fn build(
 }
 
 pub fn depth_source() -> String {
-    include_str!("depth.wgsl").to_string()
+    depth_pass::source(include_str!("depth.wgsl"))
 }
 
-/// Reversed-Z float depth, as shadow_map's perspective faces.
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// Step 2 on the GPU: the scene's depth (every mesh but the emitter, both faces) from one view
-/// at a time, into one reused target.
+/// Step 2 on the GPU: the scene's depth (every mesh that casts, both faces, cut-outs
+/// alpha-tested) from one view at a time, into one reused target.
 pub struct SampleDepth {
-    pipeline: wgpu::RenderPipeline,
+    depth_only: wgpu::RenderPipeline,
+    /// Scenes with cut-outs only.
+    cutout: Option<wgpu::RenderPipeline>,
     uniform: wgpu::Buffer,
     group: wgpu::BindGroup,
     target: wgpu::Texture,
     view: wgpu::TextureView,
-    draws: Vec<std::ops::Range<u32>>,
+    draws: Vec<Draw>,
 }
 
 impl SampleDepth {
+    /// The casters of `gpu_scene` but `excluded`, opaque and cut-out (the draws of [`Blockers`]).
     pub fn new(gpu: &GpuContext, gpu_scene: &GpuScene, excluded: Option<usize>, size: u32) -> SampleDepth {
         let device = &gpu.device;
-        let group_layout = layout::bind_group_layout(device, "layered_attenuation sample view", &[layout::uniform(0, wgpu::ShaderStages::VERTEX)]);
-        let pipeline_layout = layout::pipeline_layout(device, "layered_attenuation sample depth", &[None, None, Some(&group_layout)]);
+        let group_layout = layout::bind_group_layout(
+            device,
+            "layered_attenuation sample view",
+            &[layout::uniform(0, wgpu::ShaderStages::VERTEX), layout::storage(1, wgpu::ShaderStages::FRAGMENT)],
+        );
         let module = penumbra_gpu::shader_module(device, "layered_attenuation sample depth", &depth_source());
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("layered_attenuation sample depth"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_sample_depth"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<GpuVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            // Both faces: a closed room's walls and single-sided quads block whichever side faces the sample.
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                // reversed-Z: nearer is larger
-                depth_compare: Some(wgpu::CompareFunction::Greater),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
-        });
+        let draws: Vec<Draw> = depth_pass::scene_draws(gpu_scene, excluded).into_iter().filter(|d| !matches!(d.surface, Surface::Translucent { .. })).collect();
+        let pipeline = |cutout: bool| {
+            // Cut-outs read their material's texture at group 3.
+            let groups: &[Option<&wgpu::BindGroupLayout>] =
+                if cutout { &[None, None, Some(&group_layout), Some(&gpu_scene.textures.layout)] } else { &[None, None, Some(&group_layout)] };
+            let layout = layout::pipeline_layout(device, "layered_attenuation sample depth", groups);
+            depth_pass::pipeline(
+                device,
+                &depth_pass::DepthPipeline {
+                    label: "layered_attenuation sample depth",
+                    layout: &layout,
+                    module: &module,
+                    vertex: if cutout { "vs_surface" } else { "vs_depth" },
+                    vertices: if cutout { depth_pass::Vertices::SceneSurfaces } else { depth_pass::Vertices::ScenePositions },
+                    constants: &[],
+                    // Both faces: a closed room's walls and single-sided quads block whichever side faces the sample.
+                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                    depth: depth_pass::depth_test(Default::default(), true),
+                    fragment: cutout.then_some(("fs_cutout", &[][..])),
+                },
+            )
+        };
+        let cutout = draws.iter().any(|d| matches!(d.surface, Surface::Cutout { .. })).then(|| pipeline(true));
         let uniform = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("layered_attenuation sample view"),
             size: std::mem::size_of::<Mat4>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = layout::bind_group(device, "layered_attenuation sample view", &group_layout, &[uniform.as_entire_binding()]);
+        let group = layout::bind_group(device, "layered_attenuation sample view", &group_layout, &[uniform.as_entire_binding(), gpu_scene.materials.as_entire_binding()]);
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
-        let target = penumbra_gpu::texture_2d(device, "layered_attenuation sample depth", [size, size], 1, DEPTH_FORMAT, usage);
+        let target = penumbra_gpu::texture_2d(device, "layered_attenuation sample depth", [size, size], 1, depth_pass::DEPTH_FORMAT, usage);
         let view = target.create_view(&Default::default());
-        let draws = crate::shadow_map::casters::caster_ranges(gpu_scene, excluded);
-        SampleDepth { pipeline, uniform, group, target, view, draws }
+        SampleDepth { depth_only: pipeline(false), cutout, uniform, group, target, view, draws }
     }
 
     /// The reversed-Z depth image of `view` (row-major, top row first; 0 where nothing is).
@@ -293,23 +335,16 @@ impl SampleDepth {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("layered_attenuation sample depth"),
                 color_attachments: &[],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.view,
-                    // reversed-Z: clear to the far plane
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(depth_pass::cleared(&self.view, wgpu::StoreOp::Store)),
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(2, &self.group, &[]);
             pass.set_vertex_buffer(0, gpu_scene.vertices.slice(..));
             pass.set_index_buffer(gpu_scene.indices.slice(..), wgpu::IndexFormat::Uint32);
-            for range in &self.draws {
-                pass.draw_indexed(range.clone(), 0, 0..1);
-            }
+            let cutout = self.cutout.as_ref().unwrap_or(&self.depth_only);
+            depth_pass::record(&mut pass, &self.draws, &gpu_scene.textures, |surface| if surface == Surface::Opaque { &self.depth_only } else { cutout });
         }
         gpu.queue.submit([encoder.finish()]);
         Ok(penumbra_gpu::read_f32_layer(gpu, &self.target, 0, 1)?)
@@ -360,15 +395,15 @@ mod tests {
         let bvh = Bvh::from_triangles(triangles, refs).unwrap();
         let bounds = penumbra_scene::Bounds { min: Vec3::new(-1.0, 0.0, -1.0), max: Vec3::new(1.0, 1.0, 1.0) };
         let view = LightView::centre(Vec3::new(0.0, 2.0, 0.0), Vec3::NEG_Y, &bounds, 16);
-        let (layers, overflowing) = peel(&bvh, &view, None, 2, 0.01);
+        let (layers, overflowing) = peel(&bvh, &view, &Blockers::opaque(2, None), 2, 0.01);
         let centre = &layers[8 * 16 + 8];
         assert!(centre.len() == 2 && (centre[0] - 1.0).abs() < 0.01 && (centre[1] - 2.0).abs() < 0.01, "{centre:?}");
         assert_eq!((layers[0].len(), overflowing), (1, 0));
         // One layer a texel: the square's texels overflow.
-        let (_, overflowing) = peel(&bvh, &view, None, 1, 0.01);
+        let (_, overflowing) = peel(&bvh, &view, &Blockers::opaque(2, None), 1, 0.01);
         assert!(overflowing > 0 && overflowing < 256, "{overflowing}");
         // Leaving the square's mesh out, nothing does.
-        assert_eq!(peel(&bvh, &view, Some(1), 1, 0.01).1, 0);
+        assert_eq!(peel(&bvh, &view, &Blockers::opaque(2, Some(1)), 1, 0.01).1, 0);
     }
 
     #[test]

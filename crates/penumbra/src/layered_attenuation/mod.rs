@@ -32,12 +32,12 @@ use crate::multi_point::GpuPoint;
 use crate::params::{ParamDesc, ParamKind, Params};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::{Error, shadow_map};
-use build::{BuildStats, LayeredMap, SampleDepth};
+use build::{Blockers, BuildStats, LayeredMap, SampleDepth};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use glam::Vec4;
-use penumbra_scene::{AreaShape, Light, LightKind, Scene};
+use penumbra_scene::{AreaShape, Coverage, Light, LightKind, Scene};
 use penumbra_trace::emitter_points::{PointPattern, emitter_area, emitter_points};
 use std::time::Instant;
 use view::LightView;
@@ -155,6 +155,27 @@ fn outside_the_view(scene: &Scene, light: &Light, views: &[LightView], points: &
     (outside, reachable)
 }
 
+/// The scene's translucent materials (on some mesh) by name, said once in a warning: the map
+/// casts none of them under area lights, since a mask holds whether a light sample sees a
+/// point, not how much of its light arrives; a receiver behind a pane is lit as if the pane
+/// were not there. (Punctual lights go through shadow_map, which honours them.)
+fn warn_translucent(scene: &Scene) {
+    let used = |i: usize| scene.meshes.iter().any(|m| m.material == i);
+    let names: Vec<String> = scene
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|&(i, m)| used(i) && m.coverage(&scene.images) == Coverage::Translucent)
+        .map(|(_, m)| format!("'{}'", m.name))
+        .collect();
+    if !names.is_empty() {
+        log::warn!(
+            "layered_attenuation: translucent material {} casts no shadow from area lights: its meshes are left out of the layers and the samples' depth images, which record whether a sample sees a point, not how much of its light passes",
+            names.join(", ")
+        );
+    }
+}
+
 /// `Layered` in lookup.wgsl: one centre view per emitting side (a second for the back of a
 /// two-sided planar light, looking the other way), their maps one after the other in the
 /// buffers.
@@ -258,6 +279,9 @@ impl<'a> LayeredAttenuation<'a> {
             true => Some(penumbra_trace::Bvh::build(setup.scene)?),
             false => None,
         };
+        if bvh.is_some() {
+            warn_translucent(setup.scene);
+        }
         let mut maps = Vec::with_capacity(setup.scene.lights.len());
         for (l, light) in setup.scene.lights.iter().enumerate() {
             let LightKind::Area(area) = &light.kind else {
@@ -285,12 +309,13 @@ impl<'a> LayeredAttenuation<'a> {
             }
             let tolerance = params.float("depth_tolerance") as f32;
             let depth = SampleDepth::new(gpu, setup.gpu_scene, light.emitter_mesh(), views[0].size);
+            let blockers = Blockers::of(setup.scene, light.emitter_mesh());
             let bvh = bvh.as_ref().expect("built when the scene has an area light");
             // One map per side, the second's texels after the first's in the same buffers.
             let mut map: Option<LayeredMap> = None;
             for centre in &views {
                 let samples: Vec<LightView> = points.iter().map(|p| centre.moved_to(p.ws_position, &bounds)).collect();
-                let side = build::build(bvh, centre, &samples, light.emitter_mesh(), params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
+                let side = build::build(bvh, centre, &samples, &blockers, params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
                 map = Some(match map {
                     None => side,
                     Some(first) => first.followed_by(side),

@@ -1,5 +1,6 @@
-// Technique `shadow_map`, the caster passes' face (caster.wgsl, moments.wgsl): its uniform and
-// where a caster vertex lands in it. Needs paraboloid.wgsl.
+// Technique `shadow_map`, the caster passes' face (depth_pass/surface.wgsl, moments.wgsl,
+// transmittance.wgsl): its uniform and where a caster vertex lands in it, `depth_clip`. Needs
+// paraboloid.wgsl.
 
 // The face is a paraboloid (paraboloid.wgsl): `clip_from_world` is then its light_from_world
 // and the vertices are the caster tessellation's.
@@ -27,7 +28,7 @@ struct Caster {
 
 // A caster vertex in the face's clip space (reversed-Z; the viewport places the face in the
 // atlas).
-fn caster_clip(ws_position: vec3<f32>) -> vec4<f32> {
+fn depth_clip(ws_position: vec3<f32>) -> vec4<f32> {
     let q = caster.clip_from_world * vec4<f32>(ws_position, 1.0);
     if PARABOLOID {
         return paraboloid_clip(q.xyz, caster.paraboloid_scale, caster.inverse_far, dot(caster.ws_emitter_plane, vec4<f32>(ws_position, 1.0)) < 0.0);

@@ -13,6 +13,9 @@ override TAPS: u32 = 1u;
 override RECEIVER_PLANE: bool = true;
 // Whether any light's map may be cascades (warp=cascades), so the lookup blends between them.
 override CASCADES: bool = true;
+// Whether the scene has translucent casters, whose transmittance map (transmittance.rs) the
+// lookup multiplies in; without, none of its code is compiled.
+override TRANSMITTANCE: bool = false;
 
 // `GpuShadowLight` in gpu.rs.
 struct ShadowLight {
@@ -62,6 +65,10 @@ struct ShadowLight {
 @group(2) @binding(3) var shadow_moments: texture_2d<f32>;
 // Nearest texels, clamped at the atlas's edge: PCF's textureGather.
 @group(2) @binding(4) var shadow_gather: sampler;
+// Per atlas texel, the transmittance of the translucent casters in front of the opaque depth,
+// and the depth of the nearest of them (transmittance.rs).
+@group(2) @binding(5) var shadow_transmittance: texture_2d<f32>;
+@group(2) @binding(6) var shadow_translucent_depth: texture_depth_2d;
 
 // The VSM light-bleeding cut (Lauritzen 07: p below it is bleeding through a nearer caster
 // and maps to 0).
@@ -236,9 +243,10 @@ struct Tap {
     // The receiver's depth at the texel, and the caster depth stored there.
     receiver: f32,
     stored: f32,
-    // Where the stored depth lies: its face and its texel centre in (u, v).
+    // Where the stored depth lies: its face, its texel centre in (u, v) and its atlas texel.
     face: u32,
     uv: vec2<f32>,
+    texel: vec2<i32>,
 };
 
 fn face_origin(face: u32) -> vec2<f32> {
@@ -275,11 +283,20 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
     let size = shadow.face_texels;
     let texel = floor(uv * size);
     let centre = (texel + 0.5) / size;
+    let atlas_texel = vec2<i32>(face_origin(face) + texel);
     if !inside_face(texel) {
-        return Tap(false, 0.0, 0.0, face, centre);
+        return Tap(false, 0.0, 0.0, face, centre, atlas_texel);
     }
-    let stored = textureLoad(shadow_atlas, vec2<i32>(face_origin(face) + texel), 0);
-    return Tap(true, receiver_depth(face, grad, ws_plane, uvz, centre), stored, face, centre);
+    let stored = textureLoad(shadow_atlas, atlas_texel, 0);
+    return Tap(true, receiver_depth(face, grad, ws_plane, uvz, centre), stored, face, centre, atlas_texel);
+}
+
+// What reaches a receiver at (biased) depth `receiver` through the translucent casters at atlas
+// texel `texel`: their transmittance where it lies behind the nearest of them, all the light
+// in front (a surface between the light and a pane).
+fn through_translucent(texel: vec2<i32>, receiver: f32) -> f32 {
+    let nearest = textureLoad(shadow_translucent_depth, texel, 0);
+    return select(textureLoad(shadow_transmittance, texel, 0).x, 1.0, receiver >= nearest);
 }
 
 // The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless
@@ -305,10 +322,25 @@ fn texel_depths(l: Lookup, uv: vec2<f32>) -> Tap {
     return read_texel(l.face, l.grad, l.ws_plane, l.uvz, uv);
 }
 
-// 1 where the texel under `uv` does not hide the receiver.
+// 1 where the texel under `uv` does not hide the receiver (times what its translucent casters
+// let through), 0 where it does.
 fn tap(l: Lookup, uv: vec2<f32>) -> f32 {
     let t = texel_depths(l, uv);
-    return select(0.0, 1.0, !t.inside || t.receiver >= t.stored);
+    var s = select(0.0, 1.0, !t.inside || t.receiver >= t.stored);
+    if TRANSMITTANCE && t.inside {
+        s *= through_translucent(t.texel, t.receiver);
+    }
+    return s;
+}
+
+// The translucent casters' share at the receiver's own texel (1 without them): what the
+// moments, the hardware 2 × 2 filter and PCSS without blockers multiply in.
+fn centre_transmittance(l: Lookup) -> f32 {
+    if !TRANSMITTANCE {
+        return 1.0;
+    }
+    let t = texel_depths(l, l.uvz.xy);
+    return select(1.0, through_translucent(t.texel, t.receiver), t.inside);
 }
 
 fn hash(pixel: vec2<u32>) -> f32 {
@@ -370,7 +402,7 @@ fn pcss(l: Lookup, rotation: mat2x2<f32>) -> f32 {
         }
     }
     if blockers == 0.0 {
-        return 1.0;
+        return centre_transmittance(l);
     }
     let radius = clamp(light_cone_texels(receiver, depth_sum / blockers, texel_world), 1.0, max_texels);
     return poisson_pcf(l, rotation, radius);
@@ -432,7 +464,14 @@ fn pcf_gathered(l: Lookup) -> f32 {
             let base = first + 2.0 * vec2<f32>(f32(bi), f32(bj));
             // Sampled at the block's shared corner, the gather returns texels
             // (0, 1), (1, 1), (1, 0), (0, 0) from `base`, in that order.
-            let stored = textureGather(shadow_atlas, shadow_gather, (l.origin + base + 1.0) / shadow.atlas_texels);
+            let corner = (l.origin + base + 1.0) / shadow.atlas_texels;
+            let stored = textureGather(shadow_atlas, shadow_gather, corner);
+            var transmittance = vec4<f32>(1.0);
+            var nearest = vec4<f32>(0.0);
+            if TRANSMITTANCE {
+                transmittance = textureGather(0, shadow_transmittance, shadow_gather, corner);
+                nearest = textureGather(shadow_translucent_depth, shadow_gather, corner);
+            }
             let offsets = array<vec2<f32>, 4>(vec2<f32>(0.0, 1.0), vec2<f32>(1.0, 1.0), vec2<f32>(1.0, 0.0), vec2<f32>(0.0, 0.0));
             for (var c = 0u; c < 4u; c++) {
                 let step = offsets[c];
@@ -440,7 +479,11 @@ fn pcf_gathered(l: Lookup) -> f32 {
                 let texel = base + step;
                 let receiver = receiver_depth(l.face, l.grad, l.ws_plane, l.uvz, (texel + 0.5) / size);
                 let lit = !inside_face(texel) || receiver >= stored[c];
-                sum += select(0.0, select(0.0, 1.0, lit), in_kernel);
+                var s = select(0.0, 1.0, lit);
+                if TRANSMITTANCE && inside_face(texel) && receiver < nearest[c] {
+                    s *= transmittance[c];
+                }
+                sum += select(0.0, s, in_kernel);
             }
         }
     }
@@ -463,7 +506,7 @@ fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
             if any(l.uvz.xy < vec2<f32>(0.0)) || any(l.uvz.xy > vec2<f32>(1.0)) {
                 return 1.0;
             }
-            return select(esm(l), vsm(l), FILTER == FILTER_VSM);
+            return select(esm(l), vsm(l), FILTER == FILTER_VSM) * centre_transmittance(l);
         }
         case FILTER_HARDWARE: {
             if any(l.uvz.xy < vec2<f32>(0.0)) || any(l.uvz.xy > vec2<f32>(1.0)) {
@@ -475,7 +518,7 @@ fn filtered(l: Lookup, pixel: vec2<u32>) -> f32 {
                 z += (abs(l.grad.x) + abs(l.grad.y)) * texel;
             }
             let uv = (l.origin + l.uvz.xy * shadow.face_texels) / shadow.atlas_texels;
-            return textureSampleCompareLevel(shadow_atlas, shadow_compare, uv, z);
+            return textureSampleCompareLevel(shadow_atlas, shadow_compare, uv, z) * centre_transmittance(l);
         }
         default: {
             return tap(l, l.uvz.xy);

@@ -13,10 +13,17 @@
 //! hardware) to `taps` (2 · `taps` for PCSS) depth reads per pixel, twice in the band where
 //! cascades blend; VSM and ESM add two blur passes over the atlas (moments.rs).
 //!
+//! Materials: cut-outs (`Mask`) are drawn into the depth (and moments) with their holes
+//! discarded by the G-buffer's rule, opaque meshes stay depth only (`depth_pass`), invisible
+//! ones cast nothing; translucent casters (`Blend`) go into a transmittance map beside the
+//! atlas, which every filter multiplies in (transmittance.rs). A scene without them pays
+//! nothing for either.
+//!
 //! Files: lights.rs (each light's projection from the parameters), light_space.rs (spot, cube,
 //! paraboloid), warp/ (one file per directional warp), atlas.rs, casters.rs (what each caster
-//! pass draws), gpu.rs (the uniforms and the constants shared with WGSL), bias.rs, filter.rs,
-//! moments.rs, pipelines.rs, tessellate.rs.
+//! pass draws) and clusters.rs (what each face draws of it), gpu.rs (the uniforms and the
+//! constants shared with WGSL), bias.rs, filter.rs, moments.rs, pipelines.rs, tessellate.rs,
+//! transmittance.rs.
 //!
 //! Paraboloids store reversed linear distance and map non-linearly (paraboloid.wgsl), so the
 //! lookup evaluates the receiver plane exactly along each texel's ray rather than through a
@@ -27,7 +34,8 @@
 
 mod atlas;
 mod bias;
-pub(crate) mod casters;
+mod casters;
+mod clusters;
 mod filter;
 mod gpu;
 pub(crate) mod light_space;
@@ -35,6 +43,7 @@ mod lights;
 mod moments;
 mod pipelines;
 mod tessellate;
+mod transmittance;
 mod warp;
 
 use crate::Error;
@@ -50,6 +59,8 @@ use light_space::{Layout, LightProjection};
 use lights::{MapSettings, Omni};
 use penumbra_gpu::layout;
 use penumbra_gpu::wgpu;
+use penumbra_scene::Coverage;
+use transmittance::Transmittance;
 use warp::{Warp, WarpKind};
 
 const PARAMS: &[ParamDesc] = &[
@@ -128,11 +139,14 @@ const AOVS: &[DebugAov] = &[
     DebugAov { name: "texel_density", doc: "shadow-map texels per screen pixel at each surface (the aliasing measure warps improve); one channel per light" },
 ];
 
-/// The face a caster pass draws into (caster_face.wgsl and the paraboloid mapping it uses).
+/// The face a caster pass draws into (caster_face.wgsl and the paraboloid mapping it uses):
+/// its `depth_clip` for `depth_pass`.
 const CASTER_FACE: &str = concat!(include_str!("caster_face.wgsl"), "\n", include_str!("paraboloid.wgsl"));
 
+/// The caster passes' module: depth_pass's surfaces through the face, and the translucent
+/// casters' fragment (transmittance.wgsl).
 fn caster_source() -> String {
-    [CASTER_FACE, include_str!("caster.wgsl")].join("\n")
+    [crate::depth_pass::source(CASTER_FACE).as_str(), include_str!("transmittance.wgsl")].join("\n")
 }
 
 fn lookup_source() -> String {
@@ -152,6 +166,8 @@ struct ShadowMap {
     atlas_view: wgpu::TextureView,
     /// VSM and ESM only.
     moments: Option<moments::Moments>,
+    /// Scenes with translucent casters only.
+    transmittance: Option<Transmittance>,
     lights: Vec<LightMaps>,
     /// For the debug pipelines, built only when a debug AOV is asked for.
     lookup_layout: wgpu::BindGroupLayout,
@@ -173,35 +189,29 @@ impl ShadowMap {
         let any_paraboloid = projections.iter().any(|p| p.layout == Layout::Paraboloid);
         let atlas = Atlas::new(projections.iter().map(|p| p.faces.len()).max().unwrap_or(1), size);
         let atlas_view = atlas.depth_texture(device)?;
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("shadow_map compare"),
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            compare: Some(wgpu::CompareFunction::GreaterEqual),
-            ..Default::default()
-        });
-        // PCF reads its grid's depths four at a time (lookup.wgsl's pcf_gathered).
-        let gather = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow_map gather"), ..Default::default() });
-        let layouts = pipelines::Layouts::new(device);
+        let has = |coverage: Coverage| setup.gpu_scene.mesh_indices.iter().any(|d| d.coverage == coverage && !d.indices.is_empty());
+        let (cutouts, translucent) = (has(Coverage::Cutout), has(Coverage::Translucent));
+        let layouts = pipelines::Layouts::new(device, &setup.gpu_scene.textures.layout);
         let caster_module = penumbra_gpu::shader_module(device, "shadow_map caster", &caster_source());
-        let casters = pipelines::Casters::new(device, &caster_module, &layouts.caster, bias.rasterizer(), unclipped_depth, any_paraboloid, None);
+        let casters = pipelines::Casters::new(device, &caster_module, &layouts, bias.rasterizer(), unclipped_depth, any_paraboloid, cutouts, None);
         let moments = match filter {
             Filter::Vsm { radius } => Some((moments::MomentsKind::Vsm, radius)),
             Filter::Esm { radius } => Some((moments::MomentsKind::Esm, radius)),
             _ => None,
         }
-        .map(|(kind, radius)| moments::Moments::new(device, kind, &layouts.caster, atlas.size, radius, bias.rasterizer(), unclipped_depth, any_paraboloid));
-        let placeholder = moments::placeholder(device);
-        let moments_view = moments.as_ref().map_or(&placeholder, |m| &m.views[0]);
+        .map(|(kind, radius)| moments::Moments::new(device, kind, &layouts, atlas.size, radius, bias.rasterizer(), unclipped_depth, any_paraboloid, cutouts));
+        let transmittance = translucent.then(|| Transmittance::new(device, &caster_module, &layouts, &atlas, bias.rasterizer(), unclipped_depth, any_paraboloid));
         let mut constants = filter.constants().to_vec();
         constants.push(("RECEIVER_PLANE", bias.receiver_plane as u32 as f64));
         constants.push(("CASCADES", (params.choice::<WarpKind>("warp") == WarpKind::Cascades) as u32 as f64));
         // Only the lights' layouts are compiled (lookup.wgsl's layout_of).
         let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
+        constants.push(("TRANSMITTANCE", translucent as u32 as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
+        let inputs = LookupInputs::new(device, &atlas_view, moments.as_ref(), transmittance.as_ref());
         // The closed meshes, whose caster passes may draw only what faces the light.
-        let closed_boxes = if params.flag("cull_casters") { casters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
+        let closed_boxes = if params.flag("cull_casters") { clusters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
         let lights = setup
             .scene
             .lights
@@ -210,33 +220,73 @@ impl ShadowMap {
             .map(|(light, projection)| {
                 let light_size = lights::light_size(params, setup.scene, &light.kind);
                 let uniform = GpuShadowLight::to_gpu(projection, &bias, &filter, light_size, &atlas, setup.view);
-                let buffer = penumbra_gpu::uniform_buffer(device, "shadow_map light", &uniform);
-                let resources = [
-                    buffer.as_entire_binding(),
-                    wgpu::BindingResource::TextureView(&atlas_view),
-                    wgpu::BindingResource::Sampler(&sampler),
-                    wgpu::BindingResource::TextureView(moments_view),
-                    wgpu::BindingResource::Sampler(&gather),
-                ];
-                let lookup_group = layout::bind_group(device, "shadow_map lookup", &layouts.lookup, &resources);
+                let lookup_group = inputs.group(device, &layouts.lookup, &penumbra_gpu::uniform_buffer(device, "shadow_map light", &uniform));
                 let paraboloid = projection.layout == Layout::Paraboloid;
-                let light_facing = casters::light_facing_meshes(&closed_boxes, projection.perspective.then_some(projection.ws_position));
+                let light_facing = clusters::light_facing_meshes(&closed_boxes, projection.perspective.then_some(projection.ws_position));
                 let casters = LightCasters::new(device, setup.scene, setup.gpu_scene, light, projection, paraboloid, &layouts.caster, &atlas, &light_facing);
                 LightMaps { casters, lookup_group }
             })
             .collect();
-        Ok(ShadowMap { size, casters, lookup, atlas_view, moments, lights, lookup_layout: layouts.lookup, constants })
+        Ok(ShadowMap { size, casters, lookup, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
     }
 
-    /// Light `l`'s caster pass (and, for VSM and ESM, its two blur passes).
-    fn render_maps(&self, ctx: &mut FrameContext<'_>, l: usize, label: &str) -> Result<(), Error> {
+    /// Light `l`'s caster pass, and with translucent casters its transmittance map's two
+    /// passes, labelled `shadow_map/{prefix}casters/lightN` and so on.
+    fn render_maps(&self, ctx: &mut FrameContext<'_>, l: usize, prefix: &str) -> Result<(), Error> {
         let (gpu, gpu_scene) = (ctx.frame.gpu, ctx.frame.gpu_scene);
         let pipelines = self.moments.as_ref().map_or(&self.casters, |m| &m.casters);
-        ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{label}/light{l}"), |encoder, stamps| {
+        let casters = &self.lights[l].casters;
+        ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}casters/light{l}"), |encoder, stamps| {
             let moments = self.moments.as_ref().map(|m| m.attachment());
-            self.lights[l].casters.record(encoder, gpu_scene, &self.atlas_view, self.size, pipelines, moments, stamps)
+            casters.record(encoder, gpu_scene, &self.atlas_view, self.size, pipelines, moments, stamps)
         })?;
+        if let Some(transmittance) = &self.transmittance {
+            ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}nearest_translucent/light{l}"), |encoder, stamps| {
+                transmittance.record_nearest(encoder, casters, gpu_scene, self.size, stamps)
+            })?;
+            ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}transmittance/light{l}"), |encoder, stamps| {
+                transmittance.record_product(encoder, casters, gpu_scene, &self.atlas_view, self.size, stamps)
+            })?;
+        }
         Ok(())
+    }
+}
+
+/// What every light's lookup group binds besides its uniform: the depth atlas, the moments and
+/// the transmittance map with its nearest depth (1 × 1 stand-ins where the filter or the scene
+/// reads none), and the samplers.
+struct LookupInputs {
+    textures: [wgpu::TextureView; 4],
+    compare: wgpu::Sampler,
+    gather: wgpu::Sampler,
+}
+
+impl LookupInputs {
+    fn new(device: &wgpu::Device, atlas: &wgpu::TextureView, moments: Option<&moments::Moments>, transmittance: Option<&Transmittance>) -> LookupInputs {
+        let moments = moments.map_or_else(|| moments::placeholder(device), |m| m.views[0].clone());
+        let [product, nearest] = match transmittance {
+            Some(t) => [t.product_view.clone(), t.nearest_view.clone()],
+            None => transmittance::placeholders(device),
+        };
+        let compare = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow_map compare"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::GreaterEqual),
+            ..Default::default()
+        });
+        // PCF reads its grid's depths four at a time (lookup.wgsl's pcf_gathered).
+        let gather = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow_map gather"), ..Default::default() });
+        LookupInputs { textures: [atlas.clone(), moments, product, nearest], compare, gather }
+    }
+
+    /// A light's lookup group (pipelines::Layouts::lookup), with its `ShadowLight` uniform.
+    fn group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout, uniform: &wgpu::Buffer) -> wgpu::BindGroup {
+        let [atlas, moments, product, nearest] = &self.textures;
+        let view = wgpu::BindingResource::TextureView;
+        let resources =
+            [uniform.as_entire_binding(), view(atlas), wgpu::BindingResource::Sampler(&self.compare), view(moments), wgpu::BindingResource::Sampler(&self.gather), view(product), view(nearest)];
+        layout::bind_group(device, "shadow_map lookup", layout, &resources)
     }
 }
 
@@ -266,7 +316,7 @@ impl Technique for ShadowMap {
             );
             let mut channels = Vec::new();
             for l in 0..self.lights.len() {
-                self.render_maps(ctx, l, "debug_casters")?;
+                self.render_maps(ctx, l, "debug_")?;
                 let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[l]), Some(&self.lights[l].lookup_group)];
                 ctx.profiler.gpu_pass(gpu, &format!("shadow_map/debug_{name}/light{l}"), |encoder, stamps| {
                     penumbra_gpu::draw_fullscreen(encoder, "shadow_map debug", &target, &pipeline, &groups, stamps)
@@ -279,7 +329,7 @@ impl Technique for ShadowMap {
     }
 
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
-        self.render_maps(ctx, light_index, "casters")?;
+        self.render_maps(ctx, light_index, "")?;
         let gpu = ctx.frame.gpu;
         if let Some(moments) = &self.moments {
             for (axis, name) in ["x", "y"].iter().enumerate() {

@@ -3,7 +3,7 @@
 //! (two passes of 2·radius + 1 taps) prefilters before the lookup reads it. Cost per light:
 //! two full-atlas blur passes on top of the depth pass; one bilinear (4 loads) lookup per pixel.
 
-use super::pipelines::{CasterFragment, Casters};
+use super::pipelines::{CasterFragment, Casters, Layouts};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
@@ -12,9 +12,10 @@ pub const MOMENTS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Float;
 /// ESM's exponent: sharp enough to keep contact shadows, small enough that exp(c) fits f32.
 pub const ESM_C: f32 = 80.0;
 
-/// moments.wgsl, after the constants it shares with Rust and the caster face it draws into.
+/// moments.wgsl, after the constants it shares with Rust and the caster face it draws into
+/// (with depth_pass's surfaces, for cut-outs).
 pub fn source() -> String {
-    [penumbra_gpu::FULLSCREEN_WGSL, &super::gpu::shared_constants(), super::CASTER_FACE, include_str!("moments.wgsl")].join("\n")
+    [penumbra_gpu::FULLSCREEN_WGSL, &super::gpu::shared_constants(), &crate::depth_pass::source(super::CASTER_FACE), include_str!("moments.wgsl")].join("\n")
 }
 
 /// What the moments hold (`MOMENTS_*` in WGSL).
@@ -67,22 +68,23 @@ pub fn placeholder(device: &wgpu::Device) -> wgpu::TextureView {
 }
 
 impl Moments {
-    /// `paraboloid`: also a caster pipeline for paraboloid faces.
+    /// `paraboloid`: also caster pipelines for paraboloid faces; `cutouts`: for cut-outs.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &wgpu::Device,
         kind: MomentsKind,
-        caster_layout: &wgpu::BindGroupLayout,
+        layouts: &Layouts,
         atlas: [u32; 2],
         radius: u32,
         bias: wgpu::DepthBiasState,
         unclipped_depth: bool,
         paraboloid: bool,
+        cutouts: bool,
     ) -> Moments {
         let module = penumbra_gpu::shader_module(device, "shadow_map moments", &source());
         let caster_constants = [("MOMENTS", kind as u32 as f64)];
-        let fragment = CasterFragment { entry: "fs_moments", constants: &caster_constants, format: MOMENTS_FORMAT };
-        let casters = Casters::new(device, &module, caster_layout, bias, unclipped_depth, paraboloid, Some(fragment));
+        let fragment = CasterFragment { opaque: "fs_moments", cutout: "fs_moments_cutout", constants: &caster_constants, format: MOMENTS_FORMAT };
+        let casters = Casters::new(device, &module, layouts, bias, unclipped_depth, paraboloid, cutouts, Some(fragment));
         let blur_layout = layout::bind_group_layout(device, "shadow_map blur", &[layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)]);
         let blur = [1.0, 0.0].map(|horizontal| {
             penumbra_gpu::fullscreen_pipeline(

@@ -1,7 +1,8 @@
 // Technique `shadow_map`, filterable maps (VSM, ESM): the caster pass's colour output and the
 // separable blur of the atlas. Depth here is linear, in [0, 1]: distance / far for
 // perspective faces, the distance along the light over the scene's extent for directional
-// ones (whose warped maps' z is not linear). Needs caster_face.wgsl.
+// ones (whose warped maps' z is not linear). Needs caster_face.wgsl and depth_pass/surface.wgsl
+// (cut-outs).
 
 // MOMENTS_VSM (Donnelly & Lauritzen 06) stores (d, d²); MOMENTS_ESM (Annen et al. 08)
 // exp(ESM_C·d). Both, and ESM_C, are generated from Rust (gpu::shared_constants).
@@ -15,19 +16,32 @@ struct CasterOut {
 
 @vertex
 fn vs_moments(@location(0) ws_position: vec3<f32>) -> CasterOut {
-    return CasterOut(caster_clip(ws_position), ws_position);
+    return CasterOut(depth_clip(ws_position), ws_position);
 }
 
-@fragment
-fn fs_moments(in: CasterOut) -> @location(0) vec2<f32> {
-    var d = dot(caster.depth_plane, vec4<f32>(in.ws_position, 1.0));
+fn moments(ws_position: vec3<f32>) -> vec2<f32> {
+    var d = dot(caster.depth_plane, vec4<f32>(ws_position, 1.0));
     if caster.inverse_far > 0.0 {
-        d = length(in.ws_position - caster.ws_light) * caster.inverse_far;
+        d = length(ws_position - caster.ws_light) * caster.inverse_far;
     }
     if MOMENTS == MOMENTS_ESM {
         return vec2<f32>(exp(ESM_C * d), 0.0);
     }
     return vec2<f32>(d, d * d);
+}
+
+@fragment
+fn fs_moments(in: CasterOut) -> @location(0) vec2<f32> {
+    return moments(in.ws_position);
+}
+
+// A cut-out's moments where it is there (`vs_surface`, depth_pass/surface.wgsl).
+@fragment
+fn fs_moments_cutout(in: SurfaceOut) -> @location(0) vec2<f32> {
+    if !cutout_covers(materials[in.material], in.uv) {
+        discard;
+    }
+    return moments(in.ws_position);
 }
 
 // `GpuBlur` in moments.rs.

@@ -7,8 +7,9 @@
 //! Cost: on the CPU once per paraboloid light, and a caster pass over the split triangles
 //! (a few × 10⁴ for the built-in scenes, never more than `MAX_TRIANGLES`).
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 use std::collections::HashMap;
+use std::ops::Range;
 
 /// Past this count triangles are no longer split (4 M triangles: 48 MB of indices and at most
 /// about as much again of positions); a scene that reaches it keeps some straight edges.
@@ -28,29 +29,53 @@ pub fn max_edge_angle(size: u32, scale: f32) -> f32 {
     (16.0 * CHORD_TEXELS / (size as f32 * scale)).sqrt()
 }
 
-/// Triangles whose edges all subtend at most `max_angle` from `ws_light`, positions as the
-/// caster's vertex buffer holds them.
+/// Triangles whose edges all subtend at most `max_angle` from `ws_light`, positions (and, when
+/// some mesh has them, texture coordinates) as the caster's vertex buffers hold them.
 pub struct Tessellation {
     pub ws_positions: Vec<[f32; 3]>,
+    /// Per vertex when some input mesh has texture coordinates (zero for the others'), else
+    /// empty.
+    pub uvs: Vec<[f32; 2]>,
     pub indices: Vec<u32>,
+    /// Each input mesh's run of `indices`.
+    pub mesh_indices: Vec<Range<u32>>,
 }
 
-/// Splits the triangles of `meshes` (positions, triangles) by longest-edge bisection, the
-/// longest edge measured by the angle it subtends from `ws_light`, and drops those wholly
-/// behind `ws_emitter_plane` (a one-sided light's, zero for none: they cast nothing, and a
-/// ceiling just above the light would otherwise split into 10⁵ slivers around it). Whether an edge is split
-/// depends on the edge alone and it is split at its midpoint, so two triangles sharing an
-/// edge split it alike: the result has no T-junctions, hence no cracks for light to leak
-/// through (until `MAX_TRIANGLES` stops the splitting).
-pub fn tessellate<'a>(meshes: impl Iterator<Item = (&'a [Vec3], &'a [[u32; 3]])>, ws_light: Vec3, ws_emitter_plane: Vec4, max_angle: f32) -> Tessellation {
+/// One mesh to tessellate: its positions, its material texture's coordinates per vertex where
+/// its caster pass reads them (cut-outs, translucent casters), its triangles.
+pub struct CasterMesh<'a> {
+    pub ws_positions: &'a [Vec3],
+    pub uvs: Option<Vec<Vec2>>,
+    pub triangles: &'a [[u32; 3]],
+}
+
+/// Splits the triangles of `meshes` by longest-edge bisection, the longest edge measured by
+/// the angle it subtends from `ws_light`, and drops those wholly behind `ws_emitter_plane` (a
+/// one-sided light's, zero for none: they cast nothing, and a ceiling just above the light
+/// would otherwise split into 10⁵ slivers around it). Whether an edge is split depends on the
+/// edge alone and it is split at its midpoint, so two triangles sharing an edge split it alike:
+/// the result has no T-junctions, hence no cracks for light to leak through (until
+/// `MAX_TRIANGLES` stops the splitting). Texture coordinates are split at the same midpoints
+/// (they are affine over a triangle, so the map is the same).
+pub fn tessellate(meshes: &[CasterMesh<'_>], ws_light: Vec3, ws_emitter_plane: Vec4, max_angle: f32) -> Tessellation {
     let mut positions: Vec<Vec3> = Vec::new();
+    let with_uvs = meshes.iter().any(|m| m.uvs.is_some());
+    let mut uvs: Vec<Vec2> = Vec::new();
     let mut indices = Vec::new();
-    let meshes: Vec<(&[Vec3], Vec<[u32; 3]>)> =
-        meshes.map(|(p, t)| (p, t.iter().filter(|t| super::casters::can_cast(ws_emitter_plane, p, t)).copied().collect())).collect();
-    let mut count: usize = meshes.iter().map(|(_, t)| t.len()).sum();
-    for (ws_positions, triangles) in meshes {
+    let mut mesh_indices = Vec::with_capacity(meshes.len());
+    let casting: Vec<Vec<[u32; 3]>> =
+        meshes.iter().map(|m| m.triangles.iter().filter(|t| super::casters::can_cast(ws_emitter_plane, m.ws_positions, t)).copied().collect()).collect();
+    let mut count: usize = casting.iter().map(Vec::len).sum();
+    for (mesh, triangles) in meshes.iter().zip(casting) {
         let base = positions.len() as u32;
-        positions.extend_from_slice(ws_positions);
+        let first = indices.len() as u32;
+        positions.extend_from_slice(mesh.ws_positions);
+        if with_uvs {
+            match &mesh.uvs {
+                Some(mesh_uvs) => uvs.extend_from_slice(mesh_uvs),
+                None => uvs.resize(positions.len(), Vec2::ZERO),
+            }
+        }
         let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
         let mut stack: Vec<[u32; 3]> = triangles.iter().rev().map(|t| t.map(|i| base + i)).collect();
         while let Some(t) = stack.pop() {
@@ -65,14 +90,23 @@ pub fn tessellate<'a>(meshes: impl Iterator<Item = (&'a [Vec3], &'a [[u32; 3]])>
             let m = *midpoints.entry(key).or_insert_with(|| {
                 // (a + b) / 2 is symmetric in a and b, so both neighbours get the same point.
                 positions.push(0.5 * (positions[a as usize] + positions[b as usize]));
+                if with_uvs {
+                    uvs.push(0.5 * (uvs[a as usize] + uvs[b as usize]));
+                }
                 positions.len() as u32 - 1
             });
             stack.push([m, b, c]);
             stack.push([a, m, c]);
             count += 1;
         }
+        mesh_indices.push(first..indices.len() as u32);
     }
-    Tessellation { ws_positions: positions.iter().map(|p| p.to_array()).collect(), indices }
+    Tessellation {
+        ws_positions: positions.iter().map(|p| p.to_array()).collect(),
+        uvs: uvs.iter().map(|uv| uv.to_array()).collect(),
+        indices,
+        mesh_indices,
+    }
 }
 
 /// The angle between two directions from the light (0 when either is the light itself).
@@ -95,7 +129,7 @@ mod tests {
         let (p, t) = ground();
         let light = Vec3::new(3.0, 6.0, 2.0);
         let max_angle = max_edge_angle(512, 1.0);
-        let out = tessellate(std::iter::once((p.as_slice(), t.as_slice())), light, Vec4::ZERO, max_angle);
+        let out = tessellate(&[CasterMesh { ws_positions: &p, uvs: None, triangles: &t }], light, Vec4::ZERO, max_angle);
         let v = |i: u32| Vec3::from_array(out.ws_positions[i as usize]);
         let mut area = 0.0;
         for tri in out.indices.chunks(3) {
@@ -123,8 +157,8 @@ mod tests {
             let counts: Vec<usize> = [512, 2048, 8192]
                 .iter()
                 .map(|&size| {
-                    let meshes = scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded).map(|(_, m)| (m.ws_positions.as_slice(), m.triangles.as_slice()));
-                    tessellate(meshes, ws_light, super::super::casters::emitter_plane(&light.kind), max_edge_angle(size, 1.0)).indices.len() / 3
+                    let meshes: Vec<CasterMesh> = scene.meshes.iter().enumerate().filter(|(i, _)| Some(*i) != excluded).map(|(_, m)| CasterMesh { ws_positions: &m.ws_positions, uvs: None, triangles: &m.triangles }).collect();
+                    tessellate(&meshes, ws_light, super::super::casters::emitter_plane(&light.kind), max_edge_angle(size, 1.0)).indices.len() / 3
                 })
                 .collect();
             eprintln!("{name}: {input} triangles → {counts:?} at sizes 512, 2048, 8192");
@@ -136,7 +170,7 @@ mod tests {
     fn shared_edges_are_split_alike() {
         // Every edge used once is on the square's boundary: no T-junctions inside.
         let (p, t) = ground();
-        let out = tessellate(std::iter::once((p.as_slice(), t.as_slice())), Vec3::new(3.0, 6.0, 2.0), Vec4::ZERO, max_edge_angle(256, 1.0));
+        let out = tessellate(&[CasterMesh { ws_positions: &p, uvs: None, triangles: &t }], Vec3::new(3.0, 6.0, 2.0), Vec4::ZERO, max_edge_angle(256, 1.0));
         let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
         for tri in out.indices.chunks(3) {
             for i in 0..3 {
