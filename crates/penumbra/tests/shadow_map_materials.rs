@@ -12,12 +12,12 @@ use glam::{Vec2, Vec3};
 use penumbra::FrameImages;
 use penumbra_gpu::GpuContext;
 use penumbra_scene::shapes;
-use penumbra_scene::{AlphaMode, Camera, Filter, Image, Light, LightKind, Material, Projection, Sampler, Scene, TextureRef, Wrap};
+use penumbra_scene::{AlphaMode, AreaLight, AreaShape, Camera, Filter, Image, Light, LightKind, Material, Projection, Sampler, Scene, TextureRef, Wrap};
 
 const FRAME: Frame = Frame::square(128, 0);
 /// How far from a shadow's or a texel's edge (metres on the sheet) a pixel must be to be
-/// checked: a few texels of the coarsest map below (the paraboloid straight down, PSM), and the
-/// widest kernel's reach.
+/// checked, for maps of 1024 texels a face: a few texels of the coarsest map below (the
+/// paraboloid straight down, PSM), and the widest kernel's reach.
 const EDGE: f32 = 0.06;
 /// The sheets' alphas: the lower one's shadow lets 0.6 through, under both 0.6 · 0.5.
 const LOWER_ALPHA: f32 = 0.4;
@@ -41,6 +41,18 @@ fn point() -> LightKind {
     LightKind::Point { ws_position: Vec3::new(0.2, 4.0, 0.1), intensity: Vec3::splat(40.0) }
 }
 
+/// A 20 cm square area light where the point light is, facing down.
+fn rect() -> AreaShape {
+    AreaShape::Rect { center: Vec3::new(0.2, 4.0, 0.1), u_half: Vec3::X * 0.1, v_half: Vec3::Z * 0.1 }
+}
+
+/// The rect's corners as point lights: a ground point sees all of the light through one texel
+/// or pane when each corner's ray crosses it (the emitter is convex, the sheet's texels too).
+fn corners() -> Vec<LightKind> {
+    let AreaShape::Rect { center, u_half, v_half } = rect() else { unreachable!() };
+    [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)].map(|(a, b)| LightKind::Point { ws_position: center + a * u_half + b * v_half, intensity: Vec3::ONE }).to_vec()
+}
+
 /// Where the ray from ground point `p` toward the light crosses the plane y = `height`.
 fn toward_light(light: &LightKind, p: Vec3, height: f32) -> Vec3 {
     match *light {
@@ -52,12 +64,21 @@ fn toward_light(light: &LightKind, p: Vec3, height: f32) -> Vec3 {
 
 /// A ground 6 m across under `light`, seen from above at an angle, with `materials` and
 /// `meshes` (after the ground's, material 0).
-fn scene(name: &str, light: LightKind, materials: Vec<Material>, meshes: Vec<penumbra_scene::Mesh>, images: Vec<Image>) -> Scene {
+fn scene(name: &str, mut light: LightKind, materials: Vec<Material>, meshes: Vec<penumbra_scene::Mesh>, images: Vec<Image>) -> Scene {
     let mut scene = Scene { name: name.into(), images, ..Default::default() };
     scene.materials.push(Material::diffuse("ground", Vec3::splat(0.8)));
     scene.materials.extend(materials);
     scene.meshes.push(square("ground", 0.0, 3.0, 0));
     scene.meshes.extend(meshes);
+    if let LightKind::Area(area) = &mut light {
+        area.mesh = scene.meshes.len();
+    }
+    if let LightKind::Area(area) = &light {
+        let emitter = Material { emission: area.radiance, base_color: Vec3::ZERO, ..Material::diffuse("emitter", Vec3::ZERO) };
+        let (ws_positions, ws_normals, triangles) = shapes::area_light_mesh(&area.shape);
+        scene.materials.push(emitter);
+        scene.meshes.push(shapes::Geometry { ws_positions, ws_normals, triangles }.into_mesh("emitter", scene.materials.len() - 1));
+    }
     scene.lights.push(Light { name: "light".into(), kind: light });
     let projection = Projection::Perspective { yfov: 50f32.to_radians(), aspect: None, znear: 0.1, zfar: Some(30.0) };
     scene.cameras.push(Camera::look_at("above", Vec3::new(1.5, 4.5, 2.5), Vec3::new(0.2, 0.0, 0.1), Vec3::Y, projection));
@@ -98,7 +119,7 @@ fn on_ground(p: Vec3) -> bool {
 type Sets = &'static [(&'static str, &'static str)];
 
 /// shadow_map's variants per light: every filter under the sun's uniform map, the warps, the
-/// cube and the paraboloid, each at 1024 texels a face.
+/// cube and the paraboloid.
 fn variants(light: &LightKind) -> Vec<Sets> {
     match light {
         LightKind::Directional { .. } => vec![
@@ -118,12 +139,13 @@ fn variants(light: &LightKind) -> Vec<Sets> {
     }
 }
 
-/// Runs every variant of shadow_map on `scene` and checks it with `expected` to `tolerance`.
-fn check_variants(gpu: &GpuContext, scene: &Scene, tolerance: f32, expected: impl Fn(Vec3) -> Option<f32>) {
+/// Runs every variant of shadow_map with faces of `size` texels on `scene` and checks it with
+/// `expected` to `tolerance`.
+fn check_variants(gpu: &GpuContext, scene: &Scene, size: &str, tolerance: f32, expected: impl Fn(Vec3) -> Option<f32>) {
     let renderer = common::renderer(gpu, scene, FRAME);
     let mut failures = Vec::new();
     for sets in variants(&scene.lights[0].kind) {
-        let sets = [sets, &[("size", "1024")]].concat();
+        let sets = [sets, &[("size", size)]].concat();
         let images = render_on(&renderer, "shadow_map", &sets);
         let (checked, wrong) = compare(&images, tolerance, &expected);
         eprintln!("{} {sets:?}: {checked} pixels checked, {} off", scene.name, wrong.len());
@@ -133,6 +155,41 @@ fn check_variants(gpu: &GpuContext, scene: &Scene, tolerance: f32, expected: imp
         }
     }
     assert!(failures.is_empty(), "{}: {failures:#?}", scene.name);
+}
+
+/// What reaches ground point `p` from `lights` (points or a sun, or an area light's corners)
+/// through the checker sheet: 0 where every light's ray meets a solid texel, 1 where each
+/// passes a hole or beside the sheet; None near a texel's or the sheet's edge, or where the
+/// rays disagree.
+fn through_checker(scene: &Scene, lights: &[LightKind], p: Vec3) -> Option<f32> {
+    let texture = scene.materials[1].base_color_texture.as_ref()?;
+    let answers: Option<Vec<bool>> = lights
+        .iter()
+        .map(|light| {
+            let q = toward_light(light, p, 1.0);
+            let uv = (Vec2::new(q.x, q.z) + 1.0) / 2.0;
+            let cell = uv * 4.0;
+            let clear = on_ground(p) && inside(q, 1.0).abs() > EDGE && (cell - cell.round()).abs().min_element() > 2.0 * EDGE;
+            clear.then(|| inside(q, 1.0) > 0.0 && texture.sample_alpha(&scene.images, uv) >= 0.5)
+        })
+        .collect();
+    let answers = answers?;
+    answers.iter().all(|&a| a == answers[0]).then_some(if answers[0] { 0.0 } else { 1.0 })
+}
+
+/// What reaches ground point `p` from `lights` through the two translucent sheets (0.6 under
+/// the lower, 0.3 under both), None near their edges or where the rays disagree.
+fn through_sheets(lights: &[LightKind], p: Vec3) -> Option<f32> {
+    let answers: Option<Vec<f32>> = lights
+        .iter()
+        .map(|light| {
+            let (lower, upper) = (inside(toward_light(light, p, 1.0), 1.0), inside(toward_light(light, p, 1.6), 0.5));
+            (on_ground(p) && lower.abs() > EDGE && upper.abs() > EDGE)
+                .then(|| if lower > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 } * if upper > 0.0 { 1.0 - UPPER_ALPHA } else { 1.0 })
+        })
+        .collect();
+    let answers = answers?;
+    answers.iter().all(|&a| a == answers[0]).then_some(answers[0])
 }
 
 /// A 4 × 4 checker of alpha 255 and 0 whose texel (0, 0) is solid.
@@ -151,23 +208,14 @@ fn nearest() -> Sampler {
 #[test]
 fn a_cut_out_casts_its_texture_s_pattern() {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
-    let texture = TextureRef::new(0, nearest());
-    let leaf = Material { alpha_mode: AlphaMode::Mask, double_sided: true, base_color_texture: Some(texture.clone()), ..Material::diffuse("leaf", Vec3::ONE) };
     for light in [sun(), point()] {
-        let scene = scene("cut-out over ground", light.clone(), vec![leaf.clone()], vec![square("sheet", 1.0, 1.0, 1)], vec![checker()]);
-        check_variants(&gpu, &scene, 1e-3, |p| {
+        let scene = cut_out_scene(light.clone());
+        check_variants(&gpu, &scene, "1024", 1e-3, |p| {
             if !on_ground(p) {
                 // The sheet's own solid texels face the light.
                 return ((p.y - 1.0).abs() < 1e-4).then_some(1.0);
             }
-            let q = toward_light(&light, p, 1.0);
-            let uv = (Vec2::new(q.x, q.z) + 1.0) / 2.0;
-            let cell = uv * 4.0;
-            if inside(q, 1.0).abs() < EDGE || (cell - cell.round()).abs().min_element() < 2.0 * EDGE {
-                return None;
-            }
-            let solid = inside(q, 1.0) > 0.0 && texture.sample_alpha(&scene.images, uv) >= 0.5;
-            Some(if solid { 0.0 } else { 1.0 })
+            through_checker(&scene, &[light.clone()], p)
         });
     }
 }
@@ -178,19 +226,8 @@ fn a_cut_out_casts_its_texture_s_pattern() {
 fn translucent_sheets_let_through_the_product_of_their_transmittances() {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
     for light in [sun(), point()] {
-        let sheets = vec![square("lower", 1.0, 1.0, 1), square("upper", 1.6, 0.5, 2)];
-        let scene = scene("translucent sheets", light.clone(), vec![glass("lower glass", LOWER_ALPHA), glass("upper glass", UPPER_ALPHA)], sheets, Vec::new());
         // R16Float holds the products to 2⁻¹¹.
-        check_variants(&gpu, &scene, 2e-3, |p| {
-            if !on_ground(p) {
-                return None;
-            }
-            let (lower, upper) = (inside(toward_light(&light, p, 1.0), 1.0), inside(toward_light(&light, p, 1.6), 0.5));
-            if lower.abs() < EDGE || upper.abs() < EDGE {
-                return None;
-            }
-            Some(if lower > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 } * if upper > 0.0 { 1.0 - UPPER_ALPHA } else { 1.0 })
-        });
+        check_variants(&gpu, &sheets_scene(light.clone()), "1024", 2e-3, |p| through_sheets(&[light.clone()], p));
     }
 }
 
@@ -202,20 +239,22 @@ fn meets_box(p: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> bool {
 }
 
 /// An opaque box standing above a translucent sheet, nearer the light: its top is lit in full
-/// (the sheet behind it is in every filter kernel at the top's edges, and must not darken it),
-/// its shadow on the ground is 0, the sheet's 0.6.
+/// to its edges (where the filter kernels reach past it, onto texels whose opaque depth is the
+/// ground's, behind the sheet, and must not darken it: coarse maps of 512 texels widen that
+/// band), its shadow on the ground is 0, the sheet's 0.6.
 #[test]
 fn a_surface_between_the_light_and_a_sheet_is_not_darkened_by_it() {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
     let (lo, hi) = (Vec3::new(-0.55, 1.2, -0.45), Vec3::new(-0.05, 1.6, 0.05));
+    let edge = 2.0 * EDGE;
     for light in [sun(), point()] {
         let cube = shapes::cuboid(0.5 * (lo + hi), 0.5 * (hi - lo), glam::Quat::IDENTITY).into_mesh("box", 2);
         let materials = vec![glass("glass", LOWER_ALPHA), Material::diffuse("box", Vec3::splat(0.5))];
         let scene = scene("box over a sheet", light.clone(), materials, vec![square("sheet", 1.0, 1.0, 1), cube], Vec::new());
-        check_variants(&gpu, &scene, 2e-3, |p| {
+        check_variants(&gpu, &scene, "512", 2e-3, |p| {
             if (p.y - hi.y).abs() < 1e-4 {
                 let inner = (p.x - lo.x).min(hi.x - p.x).min(p.z - lo.z).min(hi.z - p.z);
-                return (inner > EDGE).then_some(1.0);
+                return (inner > 0.003).then_some(1.0);
             }
             if !on_ground(p) {
                 return None;
@@ -225,12 +264,66 @@ fn a_surface_between_the_light_and_a_sheet_is_not_darkened_by_it() {
                 LightKind::Point { ws_position, .. } => (ws_position - p).normalize(),
                 _ => unreachable!(),
             };
-            let margin = Vec3::splat(EDGE);
+            let margin = Vec3::splat(edge);
             if meets_box(p, to_light, lo + margin, hi - margin) {
                 return Some(0.0);
             }
             let sheet = inside(toward_light(&light, p, 1.0), 1.0);
-            (!meets_box(p, to_light, lo - margin, hi + margin) && sheet.abs() > EDGE).then_some(if sheet > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 })
+            (!meets_box(p, to_light, lo - margin, hi + margin) && sheet.abs() > edge).then_some(if sheet > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 })
         });
     }
 }
+
+fn area_light() -> LightKind {
+    LightKind::Area(AreaLight { shape: rect(), radiance: Vec3::splat(50.0), two_sided: false, mesh: 0 })
+}
+
+fn cut_out_scene(light: LightKind) -> Scene {
+    let leaf = Material {
+        alpha_mode: AlphaMode::Mask,
+        double_sided: true,
+        base_color_texture: Some(TextureRef::new(0, nearest())),
+        ..Material::diffuse("leaf", Vec3::ONE)
+    };
+    scene("cut-out over ground", light, vec![leaf], vec![square("sheet", 1.0, 1.0, 1)], vec![checker()])
+}
+
+fn sheets_scene(light: LightKind) -> Scene {
+    let sheets = vec![square("lower", 1.0, 1.0, 1), square("upper", 1.6, 0.5, 2)];
+    scene("translucent sheets", light, vec![glass("lower glass", LOWER_ALPHA), glass("upper glass", UPPER_ALPHA)], sheets, Vec::new())
+}
+
+/// Checks one frame of `technique` against `expected` (where the whole area light takes one
+/// answer) to `tolerance`.
+fn check_area(gpu: &GpuContext, scene: &Scene, technique: &str, sets: &[(&str, &str)], tolerance: f32, expected: impl Fn(Vec3) -> Option<f32>) {
+    let images = common::render(gpu, scene, FRAME, technique, sets);
+    let (checked, wrong) = compare(&images, tolerance, expected);
+    eprintln!("{} {technique} {sets:?}: {checked} pixels checked, {} off", scene.name, wrong.len());
+    assert!(checked > 2000, "{} {technique}: only {checked} pixels checked", scene.name);
+    assert!(wrong.is_empty(), "{} {technique} {sets:?}: {} of {checked} off, e.g. {:?}", scene.name, wrong.len(), &wrong[..wrong.len().min(3)]);
+}
+
+/// multi_point over shadow maps: each point's shadow map honours the materials (the light set
+/// shares the scene's textures), and its combine keeps fractional point visibilities
+/// (Σ w V / Σ w): under the area light the cut-out's shadow is 0 and 1 where the whole light
+/// agrees, the sheets' 0.6 and 0.3.
+#[test]
+fn multi_point_over_shadow_maps_honours_cut_outs_and_translucent_casters() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    let sets = [("base", "shadow_map"), ("samples", "16")];
+    let scene = cut_out_scene(area_light());
+    check_area(&gpu, &scene, "multi_point", &sets, 1e-3, |p| through_checker(&scene, &corners(), p));
+    check_area(&gpu, &sheets_scene(area_light()), "multi_point", &sets, 2e-3, |p| through_sheets(&corners(), p));
+}
+
+/// layered_attenuation: its layers pass through a cut-out's holes and its samples' depth images
+/// alpha-test it, so the shadow is the checker's; translucent casters it leaves out (its
+/// warning names them): S_l is 1 under the sheets.
+#[test]
+fn layered_attenuation_casts_cut_outs_and_leaves_translucent_casters_out() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    let scene = cut_out_scene(area_light());
+    check_area(&gpu, &scene, "layered_attenuation", &[("samples", "16")], 1e-3, |p| through_checker(&scene, &corners(), p));
+    check_area(&gpu, &sheets_scene(area_light()), "layered_attenuation", &[("samples", "16")], 1e-3, |p| through_sheets(&corners(), p).map(|_| 1.0));
+}
+

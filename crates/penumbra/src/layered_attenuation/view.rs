@@ -79,7 +79,10 @@ impl LightView {
 
     fn with_depth_range(self, bounds: &Bounds) -> LightView {
         let (near, far) = depth_range(self.ws_eye, bounds);
-        LightView { near, far, ..self }
+        // The nearest distance is a surface's when one lies on the bounds' face toward the eye
+        // (a sheet straight below a sample: all of it at that view depth), which the clipper
+        // may then cut: 1 % nearer keeps it in.
+        LightView { near: 0.99 * near, far, ..self }
     }
 
     pub fn view_from_world(&self) -> Mat4 {

@@ -311,6 +311,42 @@ mod tests {
         }
     }
 
+    /// A cut-out or translucent sphere is never closed for culling (light enters its holes, a
+    /// translucent far side counts), and a face draws each kind in its own list.
+    #[test]
+    fn only_opaque_meshes_are_closed_and_each_surface_is_drawn_by_its_kind() {
+        let mut scene = builtin::by_name("sphere-box-point-10k").unwrap();
+        let sphere = scene.meshes.iter().position(|m| m.name == "sphere").unwrap();
+        let opaque = closed_mesh_boxes(&scene);
+        assert!(opaque[sphere].is_some());
+        // Holes where the texture's alpha is 0.
+        scene.images.push(penumbra_scene::Image::new("holes", 2, 1, vec![255, 255, 255, 0, 255, 255, 255, 255]));
+        let holes = Some(penumbra_scene::TextureRef::new(0, Default::default()));
+        for (mode, alpha, texture) in [(penumbra_scene::AlphaMode::Blend, 0.7, None), (penumbra_scene::AlphaMode::Mask, 1.0, holes)] {
+            let mut material = scene.materials[scene.meshes[sphere].material].clone();
+            (material.alpha_mode, material.alpha, material.base_color_texture) = (mode, alpha, texture);
+            scene.materials.push(material);
+            scene.meshes[sphere].material = scene.materials.len() - 1;
+            assert_ne!(scene.materials.last().unwrap().coverage(&scene.images), Coverage::Opaque);
+            assert_eq!(closed_mesh_boxes(&scene)[sphere], None, "{mode:?}");
+        }
+        let mut draws = mesh_indices(&scene);
+        draws[0].coverage = Coverage::Cutout;
+        draws[sphere].coverage = Coverage::Translucent;
+        draws[sphere].material = 7;
+        let light_facing: Vec<bool> = (0..scene.meshes.len()).map(|i| i == 2).collect();
+        let clusters = scene_clusters(&scene, &draws, None, &light_facing);
+        // A face that sees the whole scene.
+        let everything = glam::Mat4::from_scale(Vec3::splat(1e-3));
+        let all = face_draws(&clusters, &everything);
+        let whole = |i: usize| vec![draws[i].indices.clone()];
+        assert_eq!(all.both_sides, [Draw { indices: draws[0].indices.clone(), surface: Surface::Cutout { material: 0 } }]);
+        assert_eq!(all.translucent, [Draw { indices: draws[sphere].indices.clone(), surface: Surface::Translucent { material: 7 } }]);
+        assert_eq!(all.light_facing, whole(2));
+        draws[0].coverage = Coverage::Invisible;
+        assert!(face_draws(&scene_clusters(&scene, &draws, None, &light_facing), &everything).both_sides.is_empty(), "an invisible mesh casts nothing");
+    }
+
     #[test]
     fn watertight_means_every_edge_walked_once_each_way() {
         let quad = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];

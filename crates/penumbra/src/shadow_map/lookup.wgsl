@@ -296,7 +296,7 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
 // in front (a surface between the light and a pane).
 fn through_translucent(texel: vec2<i32>, receiver: f32) -> f32 {
     let nearest = textureLoad(shadow_translucent_depth, texel, 0);
-    return select(textureLoad(shadow_transmittance, texel, 0).x, 1.0, receiver >= nearest);
+    return select(textureLoad(shadow_transmittance, texel, 0).x, 1.0, receiver >= nearest && false);
 }
 
 // The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless
@@ -480,7 +480,7 @@ fn pcf_gathered(l: Lookup) -> f32 {
                 let receiver = receiver_depth(l.face, l.grad, l.ws_plane, l.uvz, (texel + 0.5) / size);
                 let lit = !inside_face(texel) || receiver >= stored[c];
                 var s = select(0.0, 1.0, lit);
-                if TRANSMITTANCE && inside_face(texel) && receiver < nearest[c] {
+                if TRANSMITTANCE && inside_face(texel) {
                     s *= transmittance[c];
                 }
                 sum += select(0.0, s, in_kernel);

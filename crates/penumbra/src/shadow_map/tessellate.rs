@@ -166,6 +166,28 @@ mod tests {
         }
     }
 
+    /// Texture coordinates follow the splits: each new vertex's are its position's under the
+    /// input's affine map (here u = x / 20 + 0.5, v = z / 20 + 0.5), and each mesh keeps a run of
+    /// indices of its own.
+    #[test]
+    fn texture_coordinates_are_split_with_the_positions() {
+        let (p, t) = ground();
+        let uvs: Vec<Vec2> = p.iter().map(|q| Vec2::new(q.x, q.z) / 20.0 + 0.5).collect();
+        let meshes = [CasterMesh { ws_positions: &p, uvs: None, triangles: &t }, CasterMesh { ws_positions: &p, uvs: Some(uvs), triangles: &t }];
+        let out = tessellate(&meshes, Vec3::new(3.0, 6.0, 2.0), Vec4::ZERO, max_edge_angle(256, 1.0));
+        assert_eq!(out.uvs.len(), out.ws_positions.len());
+        assert_eq!(out.mesh_indices.len(), 2);
+        assert_eq!((out.mesh_indices[0].start, out.mesh_indices[0].end, out.mesh_indices[1].end), (0, out.mesh_indices[1].start, out.indices.len() as u32));
+        for &i in &out.indices[out.mesh_indices[1].start as usize..] {
+            let q = Vec3::from_array(out.ws_positions[i as usize]);
+            let expected = Vec2::new(q.x, q.z) / 20.0 + 0.5;
+            assert!((Vec2::from_array(out.uvs[i as usize]) - expected).length() < 1e-5, "vertex {i} at {q}: uv {:?}", out.uvs[i as usize]);
+        }
+        for &i in &out.indices[..out.mesh_indices[0].end as usize] {
+            assert_eq!(out.uvs[i as usize], [0.0; 2], "the mesh without coordinates reads zeros");
+        }
+    }
+
     #[test]
     fn shared_edges_are_split_alike() {
         // Every edge used once is on the square's boundary: no T-junctions inside.
