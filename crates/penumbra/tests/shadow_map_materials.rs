@@ -185,7 +185,7 @@ fn through_sheets(lights: &[LightKind], p: Vec3) -> Option<f32> {
         .map(|light| {
             let (lower, upper) = (inside(toward_light(light, p, 1.0), 1.0), inside(toward_light(light, p, 1.6), 0.5));
             (on_ground(p) && lower.abs() > EDGE && upper.abs() > EDGE)
-                .then(|| if lower > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 } * if upper > 0.0 { 1.0 - UPPER_ALPHA } else { 1.0 })
+                .then_some(if lower > 0.0 { 1.0 - LOWER_ALPHA } else { 1.0 } * if upper > 0.0 { 1.0 - UPPER_ALPHA } else { 1.0 })
         })
         .collect();
     let answers = answers?;
@@ -215,7 +215,7 @@ fn a_cut_out_casts_its_texture_s_pattern() {
                 // The sheet's own solid texels face the light.
                 return ((p.y - 1.0).abs() < 1e-4).then_some(1.0);
             }
-            through_checker(&scene, &[light.clone()], p)
+            through_checker(&scene, std::slice::from_ref(&light), p)
         });
     }
 }
@@ -227,7 +227,7 @@ fn translucent_sheets_let_through_the_product_of_their_transmittances() {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
     for light in [sun(), point()] {
         // R16Float holds the products to 2⁻¹¹.
-        check_variants(&gpu, &sheets_scene(light.clone()), "1024", 2e-3, |p| through_sheets(&[light.clone()], p));
+        check_variants(&gpu, &sheets_scene(light.clone()), "1024", 2e-3, |p| through_sheets(std::slice::from_ref(&light), p));
     }
 }
 
