@@ -327,3 +327,69 @@ fn layered_attenuation_casts_cut_outs_and_leaves_translucent_casters_out() {
     check_area(&gpu, &sheets_scene(area_light()), "layered_attenuation", &[("samples", "16")], 1e-3, |p| through_sheets(&corners(), p).map(|_| 1.0));
 }
 
+
+/// A textured translucent sheet (alpha rising along u and falling along v, magnified linearly,
+/// repeated twice and mirrored by its transform): S_l is 1 − alpha where the ray crosses it, by
+/// the CPU lookup (level 0, the magnification filter); PCF's kernel averages a few
+/// millimetres of a ramp that changes by 0.2 over 30 cm.
+#[test]
+fn a_textured_translucent_sheet_lets_through_one_minus_its_alpha() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    let image = Image::new("ramp", 4, 4, (0..16u32).flat_map(|i| [128, 128, 128, (40 + 50 * (i % 4) + 10 * (3 - i / 4)) as u8]).collect());
+    let mut texture = TextureRef::new(0, Sampler { mag_filter: Filter::Linear, min_filter: Filter::Linear, mipmap_filter: None, wrap_s: Wrap::MirroredRepeat, wrap_t: Wrap::MirroredRepeat });
+    texture.transform = glam::Affine2::from_scale(Vec2::splat(2.0));
+    let tinted = Material { base_color_texture: Some(texture), ..glass("tinted glass", 0.9) };
+    for light in [sun(), point()] {
+        let scene = scene("textured glass", light.clone(), vec![tinted.clone()], vec![square("sheet", 1.0, 1.0, 1)], vec![image.clone()]);
+        check_variants(&gpu, &scene, "1024", 0.01, |p| {
+            let q = toward_light(&light, p, 1.0);
+            let edge = inside(q, 1.0);
+            let material = &scene.materials[1];
+            let alpha = |uv: Vec2| material.alpha * material.base_color_texture.as_ref().map_or(1.0, |t| t.sample_alpha(&scene.images, uv));
+            (on_ground(p) && edge.abs() > EDGE).then(|| if edge > 0.0 { 1.0 - alpha((Vec2::new(q.x, q.z) + 1.0) / 2.0) } else { 1.0 })
+        });
+    }
+}
+
+/// The panes the camera sees are shadowed too (the frame's translucent layers): the upper one
+/// in full light, the lower one through the upper one alone (its own transmittance is not
+/// between it and the light), the ground through both; so the composited radiance is
+/// ray_traced's (exact hard shadows through the same panes) but at shadow edges.
+#[test]
+fn translucent_layers_are_lit_through_the_panes_in_front_of_them() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    for light in [sun(), point()] {
+        let scene = sheets_scene(light.clone());
+        let renderer = common::renderer(&gpu, &scene, FRAME);
+        let exact = render_on(&renderer, "ray_traced", &[]);
+        let mut variants: Vec<Sets> = vec![&[], &[("filter", "pcf")]];
+        if matches!(light, LightKind::Point { .. }) {
+            variants.push(&[("omni", "paraboloid")]);
+        }
+        // The pixels whose ground point and pane crossings lie away from every sheet's and
+        // shadow's edge.
+        let clear: Vec<bool> = exact.ws_position.iter().map(|p| p.is_some_and(|p| !near_an_edge(&light, p))).collect();
+        let checked = clear.iter().filter(|&&c| c).count();
+        assert!(checked > 5000, "{}: only {checked} pixels away from the edges", scene.name);
+        for sets in variants {
+            let images = render_on(&renderer, "shadow_map", &[sets, &[("size", "1024")]].concat());
+            let off = (images.radiance.iter().zip(&exact.radiance).zip(&clear)).filter(|((l, e), c)| **c && (**l - **e).abs().max_element() > 1e-3 * e.max_element().max(0.1)).count();
+            eprintln!("{} {sets:?}: radiance off on {off} of {checked} pixels", scene.name);
+            assert_eq!(off, 0, "{} {sets:?}: radiance off ray_traced's on {off} of {checked} pixels", scene.name);
+        }
+    }
+}
+
+/// The camera's eye (`scene`'s camera).
+const EYE: Vec3 = Vec3::new(1.5, 4.5, 2.5);
+
+/// Whether the camera ray to ground point `p` crosses a pane within `EDGE` of its edge, or
+/// the ground point or a crossing lies within `EDGE` of a pane's shadow's edge.
+fn near_an_edge(light: &LightKind, p: Vec3) -> bool {
+    let on_camera_ray = |y: f32| EYE + (p - EYE) * (EYE.y - y) / (EYE.y - p.y);
+    let sheets = [(1.0, 1.0), (1.6, 0.5)];
+    let points = [p, on_camera_ray(1.0), on_camera_ray(1.6)];
+    let own_edges = sheets.iter().zip(&points[1..]).any(|(&(_, half), q)| inside(*q, half).abs() < EDGE);
+    let shadow_edges = points.iter().any(|q| sheets.iter().filter(|(y, _)| *y > q.y + 1e-3).any(|&(y, half)| inside(toward_light(light, *q, y), half).abs() < EDGE));
+    own_edges || shadow_edges
+}

@@ -5,13 +5,16 @@
 
 @group(2) @binding(1) var<storage, read> materials: array<Material>;
 
+// Both entry points' positions are @invariant: a pass that tests against a depth another drew
+// (shadow_map's nearest translucent layer, `GreaterEqual`) finds the same triangles at the same
+// depth.
 @vertex
-fn vs_depth(@location(0) ws_position: vec3<f32>) -> @builtin(position) vec4<f32> {
+fn vs_depth(@location(0) ws_position: vec3<f32>) -> @invariant @builtin(position) vec4<f32> {
     return depth_clip(ws_position);
 }
 
 struct SurfaceOut {
-    @builtin(position) clip_position: vec4<f32>,
+    @invariant @builtin(position) clip_position: vec4<f32>,
     @location(0) ws_position: vec3<f32>,
     @location(1) uv: vec2<f32>,
     @location(2) @interpolate(flat) material: u32,

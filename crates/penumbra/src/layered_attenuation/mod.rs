@@ -405,6 +405,13 @@ impl Technique for LayeredAttenuation<'_> {
         }
     }
 
+    fn begin_translucent_layer(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        match &mut self.punctual {
+            Some(punctual) => punctual.begin_translucent_layer(ctx),
+            None => Ok(()),
+        }
+    }
+
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         if self.maps[light_index].is_none() {
             let punctual = self.punctual.as_mut().expect("built when the scene has a punctual light");

@@ -331,6 +331,14 @@ impl Technique for MultiPoint<'_> {
         self.run_base(ctx, "multi_point/base_begin", |base, inner| base.begin_frame(inner))
     }
 
+    /// The base learns that the light set's G-buffer (the frame's) holds a translucent layer.
+    fn begin_translucent_layer(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        if let Some(punctual) = &mut self.punctual {
+            punctual.begin_translucent_layer(ctx)?;
+        }
+        self.run_base(ctx, "multi_point/base_begin", |base, inner| base.begin_translucent_layer(inner))
+    }
+
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
         if ctx.frame.scene.lights[light_index].is_punctual() {
             let punctual = self.punctual.as_mut().expect("built when the scene has a punctual light");

@@ -14,8 +14,11 @@ override RECEIVER_PLANE: bool = true;
 // Whether any light's map may be cascades (warp=cascades), so the lookup blends between them.
 override CASCADES: bool = true;
 // Whether the scene has translucent casters, whose transmittance map (transmittance.rs) the
-// lookup multiplies in; without, none of its code is compiled.
+// lookup multiplies in; without, none of its code is compiled. RECEIVERS_TRANSLUCENT: the
+// G-buffer holds a translucent layer the frame peeled (Technique::begin_translucent_layer),
+// whose surfaces behind the nearest translucent layer take that layer's transmittance alone.
 override TRANSMITTANCE: bool = false;
+override RECEIVERS_TRANSLUCENT: bool = false;
 
 // `GpuShadowLight` in gpu.rs.
 struct ShadowLight {
@@ -65,8 +68,9 @@ struct ShadowLight {
 @group(2) @binding(3) var shadow_moments: texture_2d<f32>;
 // Nearest texels, clamped at the atlas's edge: PCF's textureGather.
 @group(2) @binding(4) var shadow_gather: sampler;
-// Per atlas texel, the transmittance of the translucent casters in front of the opaque depth,
-// and the depth of the nearest of them (transmittance.rs).
+// Per atlas texel, the transmittance of the translucent casters in front of the opaque depth
+// (red) and of the nearest of them alone (green), and the nearest one's depth
+// (transmittance.rs).
 @group(2) @binding(5) var shadow_transmittance: texture_2d<f32>;
 @group(2) @binding(6) var shadow_translucent_depth: texture_depth_2d;
 
@@ -292,11 +296,12 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
 }
 
 // What reaches a receiver at (biased) depth `receiver` through the translucent casters at atlas
-// texel `texel`: their transmittance where it lies behind the nearest of them, all the light
-// in front (a surface between the light and a pane).
+// texel `texel`: all the light in front of the nearest of them (a surface between the light and
+// a pane, the nearest pane itself), else what they let through.
 fn through_translucent(texel: vec2<i32>, receiver: f32) -> f32 {
     let nearest = textureLoad(shadow_translucent_depth, texel, 0);
-    return select(textureLoad(shadow_transmittance, texel, 0).x, 1.0, receiver >= nearest && false);
+    let t = textureLoad(shadow_transmittance, texel, 0);
+    return select(select(t.x, t.y, RECEIVERS_TRANSLUCENT), 1.0, receiver >= nearest);
 }
 
 // The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless
@@ -469,7 +474,11 @@ fn pcf_gathered(l: Lookup) -> f32 {
             var transmittance = vec4<f32>(1.0);
             var nearest = vec4<f32>(0.0);
             if TRANSMITTANCE {
-                transmittance = textureGather(0, shadow_transmittance, shadow_gather, corner);
+                if RECEIVERS_TRANSLUCENT {
+                    transmittance = textureGather(1, shadow_transmittance, shadow_gather, corner);
+                } else {
+                    transmittance = textureGather(0, shadow_transmittance, shadow_gather, corner);
+                }
                 nearest = textureGather(shadow_translucent_depth, shadow_gather, corner);
             }
             let offsets = array<vec2<f32>, 4>(vec2<f32>(0.0, 1.0), vec2<f32>(1.0, 1.0), vec2<f32>(1.0, 0.0), vec2<f32>(0.0, 0.0));
@@ -480,7 +489,7 @@ fn pcf_gathered(l: Lookup) -> f32 {
                 let receiver = receiver_depth(l.face, l.grad, l.ws_plane, l.uvz, (texel + 0.5) / size);
                 let lit = !inside_face(texel) || receiver >= stored[c];
                 var s = select(0.0, 1.0, lit);
-                if TRANSMITTANCE && inside_face(texel) {
+                if TRANSMITTANCE && inside_face(texel) && receiver < nearest[c] {
                     s *= transmittance[c];
                 }
                 sum += select(0.0, s, in_kernel);

@@ -162,7 +162,12 @@ struct LightMaps {
 struct ShadowMap {
     size: u32,
     casters: pipelines::Casters,
+    /// For the frame's opaque surfaces, and (with translucent casters) for the translucent
+    /// layers it peels (`RECEIVERS_TRANSLUCENT`).
     lookup: wgpu::RenderPipeline,
+    layer_lookup: Option<wgpu::RenderPipeline>,
+    /// Whether the frame's G-buffer holds a translucent layer now.
+    translucent_layer: bool,
     atlas_view: wgpu::TextureView,
     /// VSM and ESM only.
     moments: Option<moments::Moments>,
@@ -209,6 +214,10 @@ impl ShadowMap {
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
         constants.push(("TRANSMITTANCE", translucent as u32 as f64));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants);
+        let layer_lookup = translucent.then(|| {
+            let constants = [constants.as_slice(), &[("RECEIVERS_TRANSLUCENT", 1.0)]].concat();
+            visibility_pipeline(setup, "shadow_map lookup of translucent layers", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants)
+        });
         let inputs = LookupInputs::new(device, &atlas_view, moments.as_ref(), transmittance.as_ref());
         // The closed meshes, whose caster passes may draw only what faces the light.
         let closed_boxes = if params.flag("cull_casters") { clusters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
@@ -227,7 +236,7 @@ impl ShadowMap {
                 LightMaps { casters, lookup_group }
             })
             .collect();
-        Ok(ShadowMap { size, casters, lookup, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
+        Ok(ShadowMap { size, casters, lookup, layer_lookup, translucent_layer: false, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
     }
 
     /// Light `l`'s caster pass, and with translucent casters its transmittance map's two
@@ -244,9 +253,11 @@ impl ShadowMap {
             ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}nearest_translucent/light{l}"), |encoder, stamps| {
                 transmittance.record_nearest(encoder, casters, gpu_scene, self.size, stamps)
             })?;
-            ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}transmittance/light{l}"), |encoder, stamps| {
-                transmittance.record_product(encoder, casters, gpu_scene, &self.atlas_view, self.size, stamps)
-            })?;
+            for (stage, nearest_layer) in [("transmittance", false), ("nearest_transmittance", true)] {
+                ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}{stage}/light{l}"), |encoder, stamps| {
+                    transmittance.record_product(encoder, casters, gpu_scene, &self.atlas_view, self.size, nearest_layer, stamps)
+                })?;
+            }
         }
         Ok(())
     }
@@ -291,6 +302,16 @@ impl LookupInputs {
 }
 
 impl Technique for ShadowMap {
+    fn begin_frame(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        self.translucent_layer = false;
+        Ok(())
+    }
+
+    fn begin_translucent_layer(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        self.translucent_layer = true;
+        Ok(())
+    }
+
     fn render_debug_aovs(&mut self, ctx: &mut FrameContext<'_>, names: &[&str]) -> Result<Vec<DebugImage>, Error> {
         let gpu = ctx.frame.gpu;
         let (w, h) = (ctx.frame.targets.width, ctx.frame.targets.height);
@@ -340,8 +361,12 @@ impl Technique for ShadowMap {
         }
         let target = &ctx.frame.targets.visibility_layers[light_index];
         let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[light_index]), Some(&self.lights[light_index].lookup_group)];
+        let lookup = match &self.layer_lookup {
+            Some(layer_lookup) if self.translucent_layer => layer_lookup,
+            _ => &self.lookup,
+        };
         ctx.profiler.gpu_pass(gpu, &format!("shadow_map/lookup/light{light_index}"), |encoder, stamps| {
-            penumbra_gpu::draw_fullscreen(encoder, "shadow_map lookup", target, &self.lookup, &groups, stamps)
+            penumbra_gpu::draw_fullscreen(encoder, "shadow_map lookup", target, lookup, &groups, stamps)
         })?;
         Ok(())
     }

@@ -1,26 +1,35 @@
 //! Translucent casters (`Blend` materials, `Coverage::Translucent`): a transmittance map beside
 //! the depth atlas, in its layout (every face of the light at the same texels). After a light's
-//! caster pass, two passes over its translucent casters only (both faces: a ray through a
+//! caster pass, three passes over its translucent casters only (both faces: a ray through a
 //! closed translucent mesh crosses it twice, and the reference multiplies both):
 //!
-//! 1. *nearest*: their depth, depth only, into a second depth atlas (the nearest translucent
-//!    surface per texel);
-//! 2. *product*: each of their fragments nearer the light than the opaque depth (the atlas
-//!    attached read-only, the caster pass's own test and bias) multiplies an R16Float atlas
-//!    cleared to 1 by its 1 − alpha (blending dst · src, so the order of drawing does not
-//!    matter): the transmittance of the translucent surfaces between the light and the first
-//!    opaque one, as the reference's shadow rays multiply it.
+//! 1. *nearest*: their depth, depth only, into a second depth atlas: the nearest translucent
+//!    surface per texel;
+//! 2. *transmittance*: each of their fragments nearer the light than the opaque depth (the
+//!    atlas attached read-only, the caster pass's own test and bias) multiplies the red channel
+//!    of an Rg16Float atlas cleared to 1 by its 1 − alpha (blending dst · src, so the order of
+//!    drawing does not matter): the transmittance of every translucent surface between the
+//!    light and the first opaque one, as the reference's shadow rays multiply it;
+//! 3. *nearest layer*: the same into the green channel for the fragments at the nearest depth
+//!    (pass 1's atlas read-only, `GreaterEqual`: the same triangles through the same `@invariant`
+//!    transform and bias land on the same depth): the nearest translucent layer's alone.
 //!
-//! The lookup (lookup.wgsl, `translucent`) multiplies each depth tap that finds the receiver lit
-//! by the product at that texel, where the receiver lies behind the nearest translucent surface
-//! there, and by 1 where it lies in front (a box standing on a pane, the pane's far side in a
-//! filter kernel's texels beside the box): every filter, warp, cube and paraboloid reads it per
-//! tap, the moments (VSM, ESM) at the receiver's own texel. So the product in the receiver's own
-//! texel is exact (its surfaces are those in front of the first opaque surface there, which a
-//! lit receiver is); a kernel's other texels hold the product in front of *their* opaque
-//! surface, which differs only where a second translucent surface lies between the receiver and
-//! that surface (a receiver between two panes, near its shadow's edge: a texel-wide band of
-//! the farther pane's product).
+//! The lookup (lookup.wgsl, `through_translucent`) multiplies each depth tap that finds the
+//! receiver lit by 1 where the receiver lies in front of the nearest translucent surface there
+//! (a box standing on a pane, nearer the light: at the box top's edge a filter kernel reaches
+//! texels whose opaque surface is the ground behind the pane; the nearest pane itself, as a
+//! receiver in a translucent layer of the frame), else by what lies in front of it: for the
+//! frame's opaque surfaces every translucent surface in front of the opaque depth (red), for
+//! the translucent layers the frame peels (`begin_translucent_layer`) the nearest layer (green),
+//! which a translucent receiver behind it lies just behind. Every filter, warp, cube and
+//! paraboloid reads it per depth tap, the moments (VSM, ESM) and the hardware 2 × 2 filter at
+//! the receiver's own texel. What is exact: an opaque receiver's own texel (its translucent
+//! surfaces are those in front of the first opaque surface there, which a lit receiver is),
+//! and translucent receivers in the first two layers along the light. What is not: a filter
+//! kernel's other texels hold the product in front of *their* opaque surface, which differs
+//! where a translucent surface lies between the receiver and that surface (a box between two
+//! panes, at its shadow's edge: a texel-wide band darkened by the farther pane), and a third
+//! translucent layer along the light gets the first layer's transmittance alone.
 //!
 //! Why a map and not stochastic transparency (Enderton et al. 2010, translucent fragments
 //! discarded at random in the depth pass): its shadow is only right on average over a filter
@@ -29,8 +38,8 @@
 //!
 //! Scenes without translucent casters get none of it: no pass, no atlas (1 × 1 placeholders
 //! fill the lookup's bindings), and the lookup compiles without its code (`TRANSMITTANCE`).
-//! Cost with them: two passes over the translucent casters, 6 bytes a texel (an R16Float and a
-//! Depth32Float atlas), and in the lookup two more reads per depth read.
+//! Cost with them: three passes over the translucent casters, 8 bytes a texel (an Rg16Float
+//! and a Depth32Float atlas), and in the lookup two more reads per depth read.
 
 use super::atlas::Atlas;
 use super::casters::LightCasters;
@@ -39,19 +48,20 @@ use crate::depth_pass;
 use crate::gpu_scene::GpuScene;
 use penumbra_gpu::wgpu;
 
-/// The product: 11 bits of mantissa, far below what S_l is compared at, and blendable
-/// everywhere (R32Float blending is an optional feature).
-pub const TRANSMITTANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The products (red: in front of the opaque depth, green: the nearest layer's): 11 bits of
+/// mantissa, far below what S_l is compared at, and blendable everywhere (32-bit float blending
+/// is an optional feature).
+pub const TRANSMITTANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
 
 /// What the product pass's blending keeps: dst · src.
 const MULTIPLY: wgpu::BlendComponent = wgpu::BlendComponent { src_factor: wgpu::BlendFactor::Zero, dst_factor: wgpu::BlendFactor::Src, operation: wgpu::BlendOperation::Add };
 
 /// The two atlases and the pipelines that draw them.
 pub struct Transmittance {
-    /// Through each face's matrix and onto paraboloids: the nearest translucent depth, and
-    /// the product.
+    /// Through each face's matrix and onto paraboloids: passes 1, 2 and 3.
     nearest: [Option<wgpu::RenderPipeline>; 2],
     product: [Option<wgpu::RenderPipeline>; 2],
+    nearest_layer: [Option<wgpu::RenderPipeline>; 2],
     pub product_view: wgpu::TextureView,
     pub nearest_view: wgpu::TextureView,
 }
@@ -61,19 +71,18 @@ impl Transmittance {
     /// transmittance.wgsl), `bias` and `unclipped_depth` the caster pass's own; `paraboloid`: a
     /// light has paraboloid faces.
     pub fn new(device: &wgpu::Device, module: &wgpu::ShaderModule, layouts: &Layouts, atlas: &Atlas, bias: wgpu::DepthBiasState, unclipped_depth: bool, paraboloid: bool) -> Transmittance {
-        let targets = [Some(wgpu::ColorTargetState {
-            format: TRANSMITTANCE_FORMAT,
-            blend: Some(wgpu::BlendState { color: MULTIPLY, alpha: MULTIPLY }),
-            write_mask: wgpu::ColorWrites::RED,
-        })];
         let nearest = |on_paraboloid: bool| caster_pipeline(device, layouts, module, CasterKind::new(on_paraboloid, false), "vs_depth", None, &[], depth_pass::depth_test(bias, true), unclipped_depth);
-        let product = |on_paraboloid: bool| {
-            let fragment = Some(("fs_transmittance", &targets[..]));
-            caster_pipeline(device, layouts, module, CasterKind::new(on_paraboloid, true), "vs_surface", fragment, &[], depth_pass::depth_test(bias, false), unclipped_depth)
+        // Red: every fragment in front of the opaque depth; green: those at the nearest depth.
+        let product = |on_paraboloid: bool, write_mask: wgpu::ColorWrites, compare: wgpu::CompareFunction| {
+            let targets = [Some(wgpu::ColorTargetState { format: TRANSMITTANCE_FORMAT, blend: Some(wgpu::BlendState { color: MULTIPLY, alpha: MULTIPLY }), write_mask })];
+            let depth = wgpu::DepthStencilState { depth_compare: Some(compare), ..depth_pass::depth_test(bias, false) };
+            caster_pipeline(device, layouts, module, CasterKind::new(on_paraboloid, true), "vs_surface", Some(("fs_transmittance", &targets[..])), &[], depth, unclipped_depth)
         };
+        let (all, layer) = ((wgpu::ColorWrites::RED, wgpu::CompareFunction::Greater), (wgpu::ColorWrites::GREEN, wgpu::CompareFunction::GreaterEqual));
         Transmittance {
             nearest: [Some(nearest(false)), paraboloid.then(|| nearest(true))],
-            product: [Some(product(false)), paraboloid.then(|| product(true))],
+            product: [Some(product(false, all.0, all.1)), paraboloid.then(|| product(true, all.0, all.1))],
+            nearest_layer: [Some(product(false, layer.0, layer.1)), paraboloid.then(|| product(true, layer.0, layer.1))],
             product_view: penumbra_gpu::render_target(device, "shadow_map transmittance", atlas.size, TRANSMITTANCE_FORMAT),
             nearest_view: penumbra_gpu::render_target(device, "shadow_map nearest translucent depth", atlas.size, depth_pass::DEPTH_FORMAT),
         }
@@ -93,8 +102,9 @@ impl Transmittance {
         casters.record_translucent(&mut pass, gpu_scene, face_texels, pipeline);
     }
 
-    /// Pass 2: the product of the translucent casters in front of the opaque depth in
-    /// `atlas_view` (drawn by the caster pass just before).
+    /// Pass 2 (`nearest_layer` false) into the cleared map, the product of the translucent
+    /// casters in front of the opaque depth in `atlas_view` (the caster pass's), or pass 3 over
+    /// it, the nearest layer's (in front of pass 1's depth).
     #[allow(clippy::too_many_arguments)]
     pub fn record_product(
         &self,
@@ -103,18 +113,21 @@ impl Transmittance {
         gpu_scene: &GpuScene,
         atlas_view: &wgpu::TextureView,
         face_texels: u32,
+        nearest_layer: bool,
         stamps: Option<penumbra_gpu::PassTimestamps<'_>>,
     ) {
+        // Nothing in the way lets everything through.
+        let load = if nearest_layer { wgpu::LoadOp::Load } else { wgpu::LoadOp::Clear(wgpu::Color::WHITE) };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow_map transmittance"),
-            // Nothing in the way lets everything through.
-            color_attachments: &[Some(penumbra_gpu::color_attachment(&self.product_view, wgpu::LoadOp::Clear(wgpu::Color::WHITE)))],
-            depth_stencil_attachment: Some(depth_pass::read_only(atlas_view)),
+            label: Some(if nearest_layer { "shadow_map nearest layer's transmittance" } else { "shadow_map transmittance" }),
+            color_attachments: &[Some(penumbra_gpu::color_attachment(&self.product_view, load))],
+            depth_stencil_attachment: Some(depth_pass::read_only(if nearest_layer { &self.nearest_view } else { atlas_view })),
             timestamp_writes: stamps.as_ref().map(|t| t.render()),
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        let pipeline = self.product[casters.paraboloid() as usize].as_ref().expect("built for the scene's lights");
+        let pipelines = if nearest_layer { &self.nearest_layer } else { &self.product };
+        let pipeline = pipelines[casters.paraboloid() as usize].as_ref().expect("built for the scene's lights");
         casters.record_translucent(&mut pass, gpu_scene, face_texels, pipeline);
     }
 }
