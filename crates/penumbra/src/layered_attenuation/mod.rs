@@ -21,6 +21,11 @@
 //!
 //! Punctual lights go through `shadow_map` with its defaults, as in `multi_point`.
 //!
+//! Materials: cut-outs cast through their holes (the layers pass through them, the samples'
+//! depth images alpha-test them); translucent casters cast nothing, since a mask records
+//! whether a sample sees a point, not how much of its light passes: one warning names their
+//! materials (`warn_translucent`).
+//!
 //! Cost: the build, size² · (layers + 1) rays + `samples` depth renders + size² · layers ·
 //! samples reprojections per light (reported by `penumbra bench` as its `build` lines); the
 //! lookup, 4 · layers plane tests and `samples` kernels per pixel.
@@ -44,7 +49,7 @@ use view::LightView;
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "layered_attenuation",
-    description: "Layered attenuation maps (Agrawala, Ramamoorthi, Heirich & Moll 2000): per area light, once, a layered depth image from the light's centre whose layer samples know which of N light samples see them (from the samples' depth images); per frame, each receiver's layer, S_l the irradiance-weighted fraction",
+    description: "Layered attenuation maps (Agrawala, Ramamoorthi, Heirich & Moll 2000): per area light, once, a layered depth image from the light's centre whose layer samples know which of N light samples see them (from the samples' depth images); per frame, each receiver's layer, S_l the irradiance-weighted fraction; cut-outs cast through their holes, translucent casters not at all (a warning names them)",
     params: &[
         ParamDesc { key: "samples", kind: ParamKind::Int { min: 1, max: MAX_SAMPLES as i64 }, default: "64", doc: "light samples per area light (per side of a two-sided one): the points of multi_point and of reference light_points" },
         crate::multi_point::PATTERN,

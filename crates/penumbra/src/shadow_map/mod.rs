@@ -118,7 +118,7 @@ const PARAMS: &[ParamDesc] = &[
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "shadow_map",
-    description: "Shadow maps (Williams 78): spot, cube or dual-paraboloid (point; Brabec 02) and directional maps, uniform, PSM (Stamminger & Drettakis 02), LiSPSM (Wimmer 04) or cascaded; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering",
+    description: "Shadow maps (Williams 78): spot, cube or dual-paraboloid (point; Brabec 02) and directional maps, uniform, PSM (Stamminger & Drettakis 02), LiSPSM (Wimmer 04) or cascaded; hard, PCF (Reeves 87), Poisson, hardware 2×2, PCSS (Fernando 05), VSM (Donnelly & Lauritzen 06) and ESM (Annen 08) filtering; cut-outs alpha-tested, translucent casters through a transmittance map",
     params: PARAMS,
     rules: &[filter::TAPS_RULE],
     debug_aovs: AOVS,
