@@ -393,3 +393,107 @@ fn near_an_edge(light: &LightKind, p: Vec3) -> bool {
     let shadow_edges = points.iter().any(|q| sheets.iter().filter(|(y, _)| *y > q.y + 1e-3).any(|&(y, half)| inside(toward_light(light, *q, y), half).abs() < EDGE));
     own_edges || shadow_edges
 }
+
+/// A leaf: alpha 255 inside the disc the texture's square holds, 0 outside (bilinear, so the
+/// cut-out follows the disc).
+fn leaf() -> Image {
+    let n = 32;
+    let texels = (0..n * n).flat_map(|i| {
+        let (x, y) = ((i % n) as f32 + 0.5 - n as f32 / 2.0, (i / n) as f32 + 0.5 - n as f32 / 2.0);
+        [60, 140, 50, if x * x + y * y < (n * n) as f32 / 4.0 { 255 } else { 0 }]
+    });
+    Image::new("leaf", n, n, texels.collect())
+}
+
+/// `cards` leaf cards of 0.25 m, hashed into a 5 × 1.5 × 5 m canopy 1.5 m above the ground,
+/// each turned its own way, of `leaves` (material 1); with `panes`, two translucent panes
+/// (materials 2, 3) beside the canopy.
+fn canopy(light: LightKind, cards: u32, leaves: Material, panes: bool) -> Scene {
+    let hash = |i: u32| {
+        let mut x = i.wrapping_mul(0x9e37_79b9) ^ 0x85eb_ca6b;
+        x ^= x >> 16;
+        x = x.wrapping_mul(0x7feb_352d);
+        x ^= x >> 15;
+        (x >> 8) as f32 / (1u32 << 24) as f32
+    };
+    let mut meshes = Vec::new();
+    let mut mesh = square("leaves", 0.0, 0.125, 1);
+    let (card, uvs, triangles) = (mesh.ws_positions.clone(), mesh.uvs.clone().unwrap(), mesh.triangles.clone());
+    (mesh.ws_positions, mesh.ws_normals, mesh.triangles, mesh.uvs) = (Vec::new(), Vec::new(), Vec::new(), Some(Vec::new()));
+    for i in 0..cards {
+        let centre = Vec3::new(5.0 * hash(4 * i) - 2.5, 1.5 + 1.5 * hash(4 * i + 1), 5.0 * hash(4 * i + 2) - 2.5);
+        let turn = glam::Quat::from_euler(glam::EulerRot::YXZ, 6.3 * hash(4 * i + 3), 1.2 * hash(4 * i + 3) - 0.6, 0.0);
+        let base = mesh.ws_positions.len() as u32;
+        mesh.ws_positions.extend(card.iter().map(|&p| centre + turn * p));
+        mesh.ws_normals.extend(card.iter().map(|_| turn * Vec3::Y));
+        mesh.uvs.as_mut().unwrap().extend(&uvs);
+        mesh.triangles.extend(triangles.iter().map(|t| t.map(|v| base + v)));
+    }
+    meshes.push(mesh);
+    let mut materials = vec![leaves];
+    if panes {
+        meshes.push(shapes::quad(Vec3::new(-2.0, 1.0, 2.8), Vec3::X * 1.5, Vec3::Y).into_mesh("pane", 2));
+        meshes.push(shapes::quad(Vec3::new(-1.0, 1.2, 3.2), Vec3::X * 1.5, Vec3::Y * 1.2).into_mesh("pane", 3));
+        materials.extend([glass("pane 0.5", 0.5), glass("pane 0.35", 0.35)]);
+    }
+    scene("canopy", light, materials, meshes, vec![leaf()])
+}
+
+/// Per scene of `scenes`, the median over `frames` frames (after two untimed, the scenes'
+/// frames interleaved so that the machine's drift hits all alike) of each pass `shadow_map`
+/// records, summed by stage (the label before `/light`), and of the whole frame.
+fn pass_times(gpu: &GpuContext, scenes: &[Scene], sets: &[(&str, &str)], frames: usize) -> Vec<(Vec<(String, f64)>, f64)> {
+    let settings = penumbra::FrameSettings { width: 1920, height: 1080, ..FRAME.settings() };
+    let renderers: Vec<penumbra::Renderer> = scenes.iter().map(|scene| penumbra::Renderer::new(gpu, scene, &settings).unwrap()).collect();
+    let mut techniques: Vec<_> = renderers.iter().map(|r| penumbra::build_technique("shadow_map", &common::sets(sets), r).unwrap()).collect();
+    type Stages = std::collections::BTreeMap<String, Vec<f64>>;
+    let mut times: Vec<(Stages, Vec<f64>)> = vec![Default::default(); scenes.len()];
+    for frame in 0..frames + 2 {
+        for ((renderer, technique), (stages, totals)) in renderers.iter().zip(&mut techniques).zip(&mut times) {
+            let timings = renderer.render(technique).unwrap().timings;
+            if frame < 2 {
+                continue;
+            }
+            let mut sums: std::collections::BTreeMap<String, f64> = Default::default();
+            for t in &timings {
+                *sums.entry(t.label.split("/light").next().unwrap_or(&t.label).to_string()).or_default() += t.milliseconds;
+            }
+            for (stage, ms) in sums {
+                stages.entry(stage).or_default().push(ms);
+            }
+            totals.push(timings.iter().map(|t| t.milliseconds).sum::<f64>());
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    times.into_iter().map(|(stages, totals)| (stages.into_iter().filter(|(s, _)| s.contains("shadow_map")).map(|(s, v)| (s, median(v))).collect(), median(totals))).collect()
+}
+
+/// What the materials cost shadow_map at 1920 × 1080 on lavapipe: 20 000 leaf cards opaque, cut
+/// out, and cut out beside two translucent panes, under the sun and a point light (cube), hard
+/// and PCF 16; each stage's median time and its ratio to the opaque cards'. A measurement, not
+/// a check: `cargo test --release -p penumbra --test shadow_map_materials -- --ignored
+/// --nocapture material_costs`.
+#[test]
+#[ignore]
+fn material_costs() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe in CI)");
+    let texture = Some(TextureRef::new(0, Sampler { mag_filter: Filter::Linear, min_filter: Filter::Linear, mipmap_filter: None, wrap_s: Wrap::ClampToEdge, wrap_t: Wrap::ClampToEdge }));
+    let opaque = Material { base_color_texture: texture.clone(), double_sided: true, ..Material::diffuse("leaf", Vec3::ONE) };
+    let cutout = Material { alpha_mode: AlphaMode::Mask, ..opaque.clone() };
+    for light in [sun(), point()] {
+        for sets in [&[("size", "2048")][..], &[("size", "2048"), ("filter", "pcf")]] {
+            let cases = [("opaque cards", opaque.clone(), false), ("cut-out cards", cutout.clone(), false), ("cut-out cards + panes", cutout.clone(), true)];
+            let scenes: Vec<Scene> = cases.iter().map(|(_, leaves, panes)| canopy(light.clone(), 20_000, leaves.clone(), *panes)).collect();
+            let results = pass_times(&gpu, &scenes, sets, 8);
+            let (base, base_total) = &results[0];
+            for ((name, _, _), (stages, total)) in cases.iter().zip(&results) {
+                let ratio = |stage: &str, ms: f64| base.iter().find(|(s, _)| s == stage).map_or(String::new(), |(_, b)| format!(" ({:.2}×)", ms / b));
+                let cells: Vec<String> = stages.iter().map(|(s, ms)| format!("{s} {ms:.1} ms{}", ratio(s, *ms))).collect();
+                eprintln!("{} {sets:?} {name}: frame {total:.1} ms ({:.2}×); {}", if matches!(light, LightKind::Directional { .. }) { "sun" } else { "point" }, total / base_total, cells.join(", "));
+            }
+        }
+    }
+}

@@ -168,6 +168,10 @@ struct ShadowMap {
     layer_lookup: Option<wgpu::RenderPipeline>,
     /// Whether the frame's G-buffer holds a translucent layer now.
     translucent_layer: bool,
+    /// The light whose maps (depth, moments blurred, transmittance) the atlases hold from
+    /// this frame: the frame's translucent layers look them up again instead of drawing them
+    /// anew.
+    atlas_holds: Option<usize>,
     atlas_view: wgpu::TextureView,
     /// VSM and ESM only.
     moments: Option<moments::Moments>,
@@ -236,7 +240,7 @@ impl ShadowMap {
                 LightMaps { casters, lookup_group }
             })
             .collect();
-        Ok(ShadowMap { size, casters, lookup, layer_lookup, translucent_layer: false, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
+        Ok(ShadowMap { size, casters, lookup, layer_lookup, translucent_layer: false, atlas_holds: None, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
     }
 
     /// Light `l`'s caster pass, and with translucent casters its transmittance map's two
@@ -304,6 +308,7 @@ impl LookupInputs {
 impl Technique for ShadowMap {
     fn begin_frame(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
         self.translucent_layer = false;
+        self.atlas_holds = None;
         Ok(())
     }
 
@@ -338,6 +343,8 @@ impl Technique for ShadowMap {
             let mut channels = Vec::new();
             for l in 0..self.lights.len() {
                 self.render_maps(ctx, l, "debug_")?;
+                // Not blurred: the next frame's lookup draws its maps anew.
+                self.atlas_holds = None;
                 let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[l]), Some(&self.lights[l].lookup_group)];
                 ctx.profiler.gpu_pass(gpu, &format!("shadow_map/debug_{name}/light{l}"), |encoder, stamps| {
                     penumbra_gpu::draw_fullscreen(encoder, "shadow_map debug", &target, &pipeline, &groups, stamps)
@@ -350,14 +357,17 @@ impl Technique for ShadowMap {
     }
 
     fn visibility(&mut self, ctx: &mut FrameContext<'_>, light_index: usize) -> Result<(), Error> {
-        self.render_maps(ctx, light_index, "")?;
         let gpu = ctx.frame.gpu;
-        if let Some(moments) = &self.moments {
-            for (axis, name) in ["x", "y"].iter().enumerate() {
-                ctx.profiler.gpu_pass(gpu, &format!("shadow_map/blur_{name}/light{light_index}"), |encoder, stamps| {
-                    moments.record_blur(encoder, axis, stamps)
-                })?;
+        if self.atlas_holds != Some(light_index) {
+            self.render_maps(ctx, light_index, "")?;
+            if let Some(moments) = &self.moments {
+                for (axis, name) in ["x", "y"].iter().enumerate() {
+                    ctx.profiler.gpu_pass(gpu, &format!("shadow_map/blur_{name}/light{light_index}"), |encoder, stamps| {
+                        moments.record_blur(encoder, axis, stamps)
+                    })?;
+                }
             }
+            self.atlas_holds = Some(light_index);
         }
         let target = &ctx.frame.targets.visibility_layers[light_index];
         let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[light_index]), Some(&self.lights[light_index].lookup_group)];
