@@ -1,6 +1,7 @@
 // Technique `shadow_map`, lookup pass: S_l at each G-buffer point from the light's depth atlas.
-// Needs common/frame.wgsl, common/lights.wgsl and paraboloid.wgsl. Depth is reversed-Z (larger
-// is nearer the light), so a receiver is lit where its depth is at least the stored caster depth.
+// Needs common/frame.wgsl, common/lights.wgsl, paraboloid.wgsl and lookup_transmittance.wgsl.
+// Depth is reversed-Z (larger is nearer the light), so a receiver is lit where its depth is at
+// least the stored caster depth.
 
 // FILTER is one of the generated FILTER_* codes (the `filter` words): FILTER_NONE (hard, one
 // texel), FILTER_PCF (TAPS = k² texels on a grid), FILTER_POISSON (TAPS rotated Poisson-disk
@@ -13,12 +14,6 @@ override TAPS: u32 = 1u;
 override RECEIVER_PLANE: bool = true;
 // Whether any light's map may be cascades (warp=cascades), so the lookup blends between them.
 override CASCADES: bool = true;
-// Whether the scene has translucent casters, whose transmittance map (transmittance.rs) the
-// lookup multiplies in; without, none of its code is compiled. RECEIVERS_TRANSLUCENT: the
-// G-buffer holds a translucent layer the frame peeled (Technique::begin_translucent_layer),
-// whose surfaces behind the nearest translucent layer take that layer's transmittance alone.
-override TRANSMITTANCE: bool = false;
-override RECEIVERS_TRANSLUCENT: bool = false;
 
 // `GpuShadowLight` in gpu.rs.
 struct ShadowLight {
@@ -68,11 +63,6 @@ struct ShadowLight {
 @group(2) @binding(3) var shadow_moments: texture_2d<f32>;
 // Nearest texels, clamped at the atlas's edge: PCF's textureGather.
 @group(2) @binding(4) var shadow_gather: sampler;
-// Per atlas texel, the transmittance of the translucent casters in front of the opaque depth
-// (red) and of the nearest of them alone (green), and the nearest one's depth
-// (transmittance.rs).
-@group(2) @binding(5) var shadow_transmittance: texture_2d<f32>;
-@group(2) @binding(6) var shadow_translucent_depth: texture_depth_2d;
 
 // The VSM light-bleeding cut (Lauritzen 07: p below it is bleeding through a nearer caster
 // and maps to 0).
@@ -295,14 +285,6 @@ fn read_texel(face: u32, grad: vec2<f32>, ws_plane: vec4<f32>, uvz: vec3<f32>, u
     return Tap(true, receiver_depth(face, grad, ws_plane, uvz, centre), stored, face, centre, atlas_texel);
 }
 
-// What reaches a receiver at (biased) depth `receiver` through the translucent casters at atlas
-// texel `texel`: all the light in front of the nearest of them (a surface between the light and
-// a pane, the nearest pane itself), else what they let through.
-fn through_translucent(texel: vec2<i32>, receiver: f32) -> f32 {
-    let nearest = textureLoad(shadow_translucent_depth, texel, 0);
-    let t = textureLoad(shadow_transmittance, texel, 0);
-    return select(select(t.x, t.y, RECEIVERS_TRANSLUCENT), 1.0, receiver >= nearest);
-}
 
 // The texel under `uv` (in the receiver's face texture space). A cube's faces are seamless
 // for PCSS: past the face's edge the tap's direction from the light is looked up in the face
@@ -338,15 +320,6 @@ fn tap(l: Lookup, uv: vec2<f32>) -> f32 {
     return s;
 }
 
-// The translucent casters' share at the receiver's own texel (1 without them): what the
-// moments, the hardware 2 × 2 filter and PCSS without blockers multiply in.
-fn centre_transmittance(l: Lookup) -> f32 {
-    if !TRANSMITTANCE {
-        return 1.0;
-    }
-    let t = texel_depths(l, l.uvz.xy);
-    return select(1.0, through_translucent(t.texel, t.receiver), t.inside);
-}
 
 fn hash(pixel: vec2<u32>) -> f32 {
     var h = pixel.x * 1973u + pixel.y * 9277u + 89173u;

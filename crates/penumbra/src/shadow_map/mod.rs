@@ -150,7 +150,9 @@ fn caster_source() -> String {
 }
 
 fn lookup_source() -> String {
-    crate::shaders::screen_space_source(&[gpu::shared_constants().as_str(), include_str!("lookup.wgsl"), include_str!("paraboloid.wgsl")].join("\n"))
+    let constants = gpu::shared_constants();
+    let own = [constants.as_str(), include_str!("lookup.wgsl"), include_str!("lookup_transmittance.wgsl"), include_str!("paraboloid.wgsl")];
+    crate::shaders::screen_space_source(&own.join("\n"))
 }
 
 /// One light's maps: its caster pass and its lookup's bind group.
