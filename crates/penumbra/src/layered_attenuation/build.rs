@@ -2,7 +2,7 @@
 //! Ramamoorthi, Heirich & Moll 00, §4):
 //!
 //! 1. *Layers.* Each texel of the centre view holds the first `layers` surfaces along its ray
-//!    (hits of the CPU tracer's BVH on what casts, [`Blockers`]: the emitter, translucent and
+//!    (the CPU tracer's closest hits on what casts, [`Blockers`]: the emitter, translucent and
 //!    invisible meshes left out, a cut-out's holes passed through), surfaces within
 //!    `depth_tolerance` of each other merged, the rest dropped and counted. These are every surface a receiver
 //!    could lie on, lit or not: a receiver no sample sees still finds its layer, with an
@@ -25,11 +25,11 @@ use super::view::LightView;
 use crate::Error;
 use crate::depth_pass::{self, Draw, Surface};
 use crate::gpu_scene::GpuScene;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use penumbra_gpu::layout;
 use penumbra_gpu::{GpuContext, wgpu};
 use penumbra_scene::{Coverage, Scene};
-use penumbra_trace::{Bvh, Hit, Ray};
+use penumbra_trace::{Bvh, PrimRef, Ray};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -118,8 +118,7 @@ pub struct BuildStats {
     pub gather_ms: f64,
 }
 
-/// The most hits traced along one texel's ray: merged hits (coplanar faces) count too, a
-/// cut-out's holes do not.
+/// The most hits traced along one texel's ray: merged hits (coplanar faces) count too.
 const MAX_HITS_PER_LAYER: usize = 4;
 
 /// What the map's layers and sample depth images are made of, mesh by mesh: the meshes that
@@ -144,16 +143,15 @@ impl<'a> Blockers<'a> {
         Blockers { casts: (0..meshes).map(|i| Some(i) != excluded).collect(), cutouts: None }
     }
 
-    fn casts(&self, mesh: u32) -> bool {
-        self.casts.get(mesh as usize).copied().unwrap_or(false)
-    }
-
-    /// Whether `hit` (on a mesh that casts) is on the surface: not in a cut-out's hole.
-    fn there(&self, hit: &Hit) -> bool {
-        match &self.cutouts {
-            Some((scene, cutouts)) if cutouts[hit.mesh as usize] => scene.transmittance_at(hit.mesh as usize, hit.triangle as usize, hit.barycentrics.x, hit.barycentrics.y) < 1.0,
-            _ => true,
-        }
+    /// Whether a ray stops where it crosses `prim` at barycentrics `b`: a mesh that casts,
+    /// but not in a cut-out's hole.
+    fn stops(&self, prim: PrimRef, b: Vec2) -> bool {
+        let mesh = prim.mesh as usize;
+        self.casts.get(mesh).copied().unwrap_or(false)
+            && match &self.cutouts {
+                Some((scene, cutouts)) if cutouts[mesh] => scene.transmittance_at(mesh, prim.triangle as usize, b.x, b.y) < 1.0,
+                _ => true,
+            }
     }
 }
 
@@ -168,20 +166,15 @@ pub fn peel(bvh: &Bvh, view: &LightView, blockers: &Blockers<'_>, capacity: usiz
             let dir = view.texel_ray(t % size, t / size);
             let mut layers = Vec::with_capacity(capacity);
             let mut t0 = 0.0f32;
-            let mut hits = 0;
-            while hits <= MAX_HITS_PER_LAYER * capacity {
+            for _ in 0..MAX_HITS_PER_LAYER * capacity + 1 {
                 let ray = Ray { ws_origin: view.ws_eye + t0 * dir, ws_direction: dir, t_max: 2.0 * view.far };
-                let Some(hit) = bvh.intersect_where(&ray, |prim, _| blockers.casts(prim.mesh)) else { break };
+                let Some(hit) = bvh.intersect_where_at(&ray, |prim, _, b| blockers.stops(prim, b)) else { break };
                 let depth = t0 + hit.t;
-                // Past the surface just found: far below the merge tolerance, far above f32's step.
-                t0 = depth * (1.0 + 1e-5) + 1e-6;
-                if !blockers.there(&hit) {
-                    continue;
-                }
-                hits += 1;
                 if matches!(insert_layer(&mut layers, capacity, depth, tolerance), Insert::Evicted(_) | Insert::Dropped) {
                     return (layers, true);
                 }
+                // Past the surface just found: far below the merge tolerance, far above f32's step.
+                t0 = depth * (1.0 + 1e-5) + 1e-6;
             }
             (layers, false)
         })
