@@ -6,6 +6,7 @@
 
 pub mod alpha_casters;
 pub mod area_subdivision;
+pub mod depth_pass;
 pub mod frame;
 pub mod gpu_scene;
 pub mod layered_attenuation;

@@ -21,6 +21,11 @@
 //!
 //! Punctual lights go through `shadow_map` with its defaults, as in `multi_point`.
 //!
+//! Materials: cut-outs cast through their holes (the layers pass through them, the samples'
+//! depth images alpha-test them); translucent casters cast nothing, since a mask records
+//! whether a sample sees a point, not how much of its light passes: one warning names their
+//! materials (`warn_translucent`).
+//!
 //! Cost: the build, size² · (layers + 1) rays + `samples` depth renders + size² · layers ·
 //! samples reprojections per light (reported by `penumbra bench` as its `build` lines); the
 //! lookup, 4 · layers plane tests and `samples` kernels per pixel.
@@ -32,19 +37,19 @@ use crate::multi_point::GpuPoint;
 use crate::params::{ParamDesc, ParamKind, Params};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
 use crate::{Error, shadow_map};
-use build::{BuildStats, LayeredMap, SampleDepth};
+use build::{Blockers, BuildStats, LayeredMap, SampleDepth};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use glam::Vec4;
-use penumbra_scene::{AreaShape, Light, LightKind, Scene};
+use penumbra_scene::{AreaShape, Coverage, Light, LightKind, Scene};
 use penumbra_trace::emitter_points::{PointPattern, emitter_area, emitter_points};
 use std::time::Instant;
 use view::LightView;
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "layered_attenuation",
-    description: "Layered attenuation maps (Agrawala, Ramamoorthi, Heirich & Moll 2000): per area light, once, a layered depth image from the light's centre whose layer samples know which of N light samples see them (from the samples' depth images); per frame, each receiver's layer, S_l the irradiance-weighted fraction",
+    description: "Layered attenuation maps (Agrawala, Ramamoorthi, Heirich & Moll 2000): per area light, once, a layered depth image from the light's centre whose layer samples know which of N light samples see them (from the samples' depth images); per frame, each receiver's layer, S_l the irradiance-weighted fraction; cut-outs cast through their holes, translucent casters not at all (a warning names them)",
     params: &[
         ParamDesc { key: "samples", kind: ParamKind::Int { min: 1, max: MAX_SAMPLES as i64 }, default: "64", doc: "light samples per area light (per side of a two-sided one): the points of multi_point and of reference light_points" },
         crate::multi_point::PATTERN,
@@ -155,6 +160,27 @@ fn outside_the_view(scene: &Scene, light: &Light, views: &[LightView], points: &
     (outside, reachable)
 }
 
+/// The scene's translucent materials (on some mesh) by name, said once in a warning: the map
+/// casts none of them under area lights, since a mask holds whether a light sample sees a
+/// point, not how much of its light arrives; a receiver behind a pane is lit as if the pane
+/// were not there. (Punctual lights go through shadow_map, which honours them.)
+fn warn_translucent(scene: &Scene) {
+    let used = |i: usize| scene.meshes.iter().any(|m| m.material == i);
+    let names: Vec<String> = scene
+        .materials
+        .iter()
+        .enumerate()
+        .filter(|&(i, m)| used(i) && m.coverage(&scene.images) == Coverage::Translucent)
+        .map(|(_, m)| format!("'{}'", m.name))
+        .collect();
+    if !names.is_empty() {
+        log::warn!(
+            "layered_attenuation: translucent material {} casts no shadow from area lights: its meshes are left out of the layers and the samples' depth images, which record whether a sample sees a point, not how much of its light passes",
+            names.join(", ")
+        );
+    }
+}
+
 /// `Layered` in lookup.wgsl: one centre view per emitting side (a second for the back of a
 /// two-sided planar light, looking the other way), their maps one after the other in the
 /// buffers.
@@ -258,6 +284,9 @@ impl<'a> LayeredAttenuation<'a> {
             true => Some(penumbra_trace::Bvh::build(setup.scene)?),
             false => None,
         };
+        if bvh.is_some() {
+            warn_translucent(setup.scene);
+        }
         let mut maps = Vec::with_capacity(setup.scene.lights.len());
         for (l, light) in setup.scene.lights.iter().enumerate() {
             let LightKind::Area(area) = &light.kind else {
@@ -285,12 +314,13 @@ impl<'a> LayeredAttenuation<'a> {
             }
             let tolerance = params.float("depth_tolerance") as f32;
             let depth = SampleDepth::new(gpu, setup.gpu_scene, light.emitter_mesh(), views[0].size);
+            let blockers = Blockers::of(setup.scene, light.emitter_mesh());
             let bvh = bvh.as_ref().expect("built when the scene has an area light");
             // One map per side, the second's texels after the first's in the same buffers.
             let mut map: Option<LayeredMap> = None;
             for centre in &views {
                 let samples: Vec<LightView> = points.iter().map(|p| centre.moved_to(p.ws_position, &bounds)).collect();
-                let side = build::build(bvh, centre, &samples, light.emitter_mesh(), params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
+                let side = build::build(bvh, centre, &samples, &blockers, params.int("layers") as u32, tolerance, |v| depth.render(gpu, setup.gpu_scene, v))?;
                 map = Some(match map {
                     None => side,
                     Some(first) => first.followed_by(side),
@@ -376,6 +406,13 @@ impl Technique for LayeredAttenuation<'_> {
     fn begin_frame(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
         match &mut self.punctual {
             Some(punctual) => punctual.begin_frame(ctx),
+            None => Ok(()),
+        }
+    }
+
+    fn begin_translucent_layer(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        match &mut self.punctual {
+            Some(punctual) => punctual.begin_translucent_layer(ctx),
             None => Ok(()),
         }
     }
