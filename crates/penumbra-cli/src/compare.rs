@@ -139,6 +139,8 @@ struct Run {
     name: String,
     label: String,
     params: Vec<Param>,
+    /// What it makes of the scene's cut-outs and translucent casters, when it has any.
+    materials: Option<String>,
     baseline: bool,
     images: FrameImages,
     timings: Timings,
@@ -267,6 +269,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             name: entry.desc.name.to_string(),
             label: entry.label,
             params: applicable_params(&technique, &scene),
+            materials: entry.desc.materials.for_scene(&scene),
             baseline: entry.desc.baseline,
             images: renderer.read_images(frame)?,
             timings,
@@ -286,6 +289,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let reference_entry = ReferenceEntry {
         name: reference.name.clone(),
         params: reference.params,
+        materials: reference.materials,
         images: comparer.write_reference_images(&args.out, REFERENCE)?,
         timings: reference.timings,
     };
@@ -298,6 +302,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             name: run.name,
             label: run.label,
             params: run.params,
+            materials: run.materials,
             images,
             metrics: evaluation.metrics,
             timings: run.timings,

@@ -117,6 +117,7 @@ fn techniques(json: bool) -> anyhow::Result<()> {
                     }).collect::<Vec<_>>(),
                     "rules": t.rules.iter().map(|r| serde_json::json!({ "keys": r.keys, "doc": r.doc })).collect::<Vec<_>>(),
                     "frame_inputs": t.frame_inputs.iter().map(|f| f.name()).collect::<Vec<_>>(),
+                    "materials": { "cutouts": t.materials.cutouts, "translucent": t.materials.translucent },
                     "debug_aovs": t.debug_aovs.iter().map(|a| serde_json::json!({ "name": a.name, "doc": a.doc })).collect::<Vec<_>>(),
                 })
             })
@@ -138,6 +139,7 @@ fn techniques(json: bool) -> anyhow::Result<()> {
         for a in t.debug_aovs {
             println!("    --aov {}=FILE.exr  (debug)\n        {}", a.name, a.doc);
         }
+        println!("    cut-outs: {}\n    translucent casters: {}", t.materials.cutouts, t.materials.translucent);
     }
     Ok(())
 }

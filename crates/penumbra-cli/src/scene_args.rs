@@ -18,6 +18,10 @@ pub struct SceneOptions {
     /// its own folder or by absolute path; refused otherwise.
     #[arg(long)]
     pub allow_outside_paths: bool,
+    /// Render every material opaque (alpha 1, alphaMode OPAQUE; colours and textures kept):
+    /// the same geometry without cut-outs or translucent casters, to see what they cost.
+    #[arg(long)]
+    pub opaque: bool,
 }
 
 /// Which camera renders, and the ambient term: `render`, `compare` and `bench` share them.
@@ -145,6 +149,9 @@ pub fn load_scene(name_or_path: &str, options: &SceneOptions, view: &ViewOptions
     let camera = view.camera;
     let look = view.look()?;
     let mut scene = penumbra_scene::load_named_or_path_with(name_or_path, &options.load_options())?;
+    if options.opaque {
+        scene.make_opaque();
+    }
     if scene.cameras.is_empty() {
         log::info!("{name_or_path} has no camera; framing it automatically");
         let auto = penumbra_scene::builtin::auto_camera(&scene);

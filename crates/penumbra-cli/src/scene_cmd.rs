@@ -47,7 +47,7 @@ pub fn run(command: SceneCommand) -> anyhow::Result<()> {
                 println!("{name}");
             }
             // Stdout stays one name a line (scripts read it); the families go beside it.
-            eprintln!("also: sphere-box-N, ground + box + sphere with N triangles (100k, 1m, …; at most {}), the performance benchmark's scene (under a sun; sphere-box-point-N: a point light; sphere-box-textured-N: the sun's with a textured ground)", builtin::MAX_SPHERE_BOX_TRIANGLES);
+            eprintln!("also: sphere-box-N, ground + box + sphere with N triangles (100k, 1m, …; at most {}), the performance benchmark's scene (under a sun; sphere-box-point-N: a point light; sphere-box-textured-N: the sun's with a textured ground); foliage-N, foliage with N smaller leaf cards (at most {}, the same leaf area), the cost of cut-outs per caster", builtin::MAX_SPHERE_BOX_TRIANGLES, builtin::MAX_LEAF_CARDS);
         }
         SceneCommand::Export { name, out, allow_outside_paths, shadows, shadow_light } => {
             if out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() != Some("glb") {

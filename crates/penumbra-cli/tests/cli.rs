@@ -82,7 +82,14 @@ fn techniques_lists_the_registry_as_text_and_json() {
     let shadow_map = json.as_array().unwrap().iter().find(|t| t["name"] == "shadow_map").unwrap();
     let aovs: Vec<&str> = shadow_map["debug_aovs"].as_array().unwrap().iter().map(|a| a["name"].as_str().unwrap()).collect();
     assert_eq!(aovs, ["shadow_map", "texel_density"]);
+    // What each technique makes of cut-outs and translucent casters, in both forms.
+    for t in json.as_array().unwrap() {
+        let materials = &t["materials"];
+        assert!(materials["cutouts"].as_str().is_some_and(|s| !s.is_empty()) && materials["translucent"].as_str().is_some_and(|s| !s.is_empty()), "{t}");
+    }
+    assert_eq!(shadow_map["materials"]["cutouts"], penumbra::registry::find("shadow_map").unwrap().materials.cutouts);
     let text = String::from_utf8(ok(&["techniques"]).stdout).unwrap();
+    assert!(text.contains("    cut-outs: alpha-tested in the caster pass") && text.contains("    translucent casters: a transmittance map"), "{text}");
     assert!(text.contains("--aov texel_density=FILE.exr") && text.contains("warp=<one of uniform|psm|lispsm|cascades>"), "{text}");
     // Every parameter's accepted words or range, for tools that build widgets from the table.
     let params = shadow_map["params"].as_array().unwrap();
@@ -238,6 +245,29 @@ fn bench_reports_every_pass_as_json() {
         let (min, median, max) = (pass["min_ms"].as_f64().unwrap(), pass["median_ms"].as_f64().unwrap(), pass["max_ms"].as_f64().unwrap());
         assert!(0.0 <= min && min <= median && median <= max, "{pass}");
     }
+}
+
+/// `--opaque` renders the same geometry with every material opaque: shadow_map's transmittance
+/// passes, there for foliage's panes, go.
+#[test]
+fn opaque_renders_without_cut_outs_or_translucent_casters() {
+    let dir = temp_dir("bench-opaque");
+    let labels = |opaque: bool| {
+        let json = dir.join(format!("{opaque}.json"));
+        let mut args = vec!["bench", "--scene", "foliage-300", "--technique", "shadow_map", "--set", "size=256", "--width", "32", "--height", "32", "--frames", "1", "--warmup", "0", "--json", s(&json)];
+        if opaque {
+            args.push("--opaque");
+        }
+        ok(&args);
+        let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        report["passes"].as_array().unwrap().iter().map(|p| p["label"].as_str().unwrap().to_string()).collect::<Vec<_>>()
+    };
+    let (materials, opaque) = (labels(false), labels(true));
+    let transmittance = |labels: &[String]| labels.iter().filter(|l| l.starts_with("shadow_map/") && l.contains("transmittance")).count();
+    // Two lights, a product and a nearest layer's product pass each; the panes' layers peeled.
+    assert_eq!(transmittance(&materials), 4, "{materials:?}");
+    assert!(materials.iter().any(|l| l.starts_with("translucent/peel")), "{materials:?}");
+    assert!(transmittance(&opaque) == 0 && !opaque.iter().any(|l| l.starts_with("translucent")), "{opaque:?}");
 }
 
 #[test]

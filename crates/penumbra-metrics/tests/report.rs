@@ -40,12 +40,12 @@ fn json_has_the_documented_keys() {
         ])
     );
     assert_eq!(keys(&json["options"]), sorted(vec!["exposure", "boundary_radius", "pixels_per_degree"]));
-    assert_eq!(keys(&json["reference"]), sorted(vec!["name", "params", "images", "timings"]));
+    assert_eq!(keys(&json["reference"]), sorted(vec!["name", "params", "materials", "images", "timings"]));
     assert_eq!(keys(&json["reference"]["images"]), sorted(vec!["image", "visibility"]));
     assert_eq!(keys(&json["reference"]["params"][0]), sorted(vec!["key", "value", "set"]));
 
     let t = &json["techniques"][0];
-    assert_eq!(keys(t), sorted(vec!["name", "label", "params", "images", "metrics", "timings", "baseline"]));
+    assert_eq!(keys(t), sorted(vec!["name", "label", "params", "materials", "images", "metrics", "timings", "baseline"]));
     assert_eq!(keys(&t["images"]), sorted(vec!["image", "visibility", "difference", "flip"]));
     assert_eq!(keys(&t["metrics"]), sorted(vec!["visibility", "image"]));
     assert_eq!(keys(&t["metrics"]["visibility"]), sorted(vec!["per_light", "all_lights"]));
@@ -69,6 +69,8 @@ fn json_has_the_documented_keys() {
     );
     assert_eq!(keys(&t["timings"]), sorted(vec!["passes", "total_ms"]));
     assert_eq!(keys(&t["timings"]["passes"][0]), sorted(vec!["label", "milliseconds", "source"]));
+    assert_eq!(t["materials"], common::SHADOW_MAP_MATERIALS);
+    assert!(json["reference"]["materials"].is_null());
     assert_eq!(t["timings"]["passes"][0]["source"], "gpu-timestamps");
     assert_eq!(json["reference"]["timings"]["passes"][0]["source"], "wall-clock");
     let total = t["timings"]["total_ms"].as_f64().unwrap();
@@ -96,7 +98,9 @@ fn html_escapes_every_input_string() {
     assert!(html.contains("pcf &lt;b&gt;bold&lt;/b&gt; &amp; &quot;quoted&quot;"));
     assert!(html.contains("&quot;&gt;&lt;script&gt;document.title=&#39;pwned&#39;&lt;/script&gt;"));
     assert!(html.contains("&lt;img src=x onerror=alert(1)&gt;"));
-    for raw in [common::HOSTILE_NAME, common::HOSTILE_VALUE, "<scene>", "<img src=x"] {
+    let materials = "<span class=\"materials\">cut-outs: alpha-tested; translucent: &lt;i&gt;a map&lt;/i&gt;</span>";
+    assert!(html.contains(materials), "the materials in the parameter column");
+    for raw in [common::HOSTILE_NAME, common::HOSTILE_VALUE, "<scene>", "<img src=x", "<i>a map"] {
         assert!(!html.contains(raw), "unescaped {raw:?}");
     }
 }

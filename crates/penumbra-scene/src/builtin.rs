@@ -5,6 +5,8 @@
 
 mod foliage;
 
+pub use foliage::MAX_LEAF_CARDS;
+
 use std::f32::consts::PI;
 use std::path::Path;
 
@@ -21,8 +23,9 @@ pub const NAMES: &[&str] =
 /// Families of built-in scenes named by a parameter, for `penumbra scene list` and errors:
 /// `sphere-box-N` is [`sphere_box`] with N triangles (a count, or with k or m: 100k, 1m) under a
 /// sun; `sphere-box-point-N` the same under a point light; `sphere-box-textured-N` the sun's
-/// with a 1024² colour texture on the ground (the cost of textures in the G-buffer).
-pub const FAMILIES: &[&str] = &["sphere-box-N", "sphere-box-point-N", "sphere-box-textured-N"];
+/// with a 1024² colour texture on the ground (the cost of textures in the G-buffer);
+/// `foliage-N` is `foliage` with N smaller leaf cards (the cost of cut-outs per caster).
+pub const FAMILIES: &[&str] = &["sphere-box-N", "sphere-box-point-N", "sphere-box-textured-N", "foliage-N"];
 
 /// The largest triangle count `sphere-box-N` makes (a 50 M-triangle sphere is ~2 GB of mesh).
 pub const MAX_SPHERE_BOX_TRIANGLES: u64 = 50_000_000;
@@ -42,12 +45,14 @@ pub fn by_name(name: &str) -> Option<Scene> {
         // The benchmark scene: the bunny Loop-subdivided three times, 235 136 triangles.
         "mesh-on-plane-loop3" => crate::subdivide::subdivided_bunny_scene(3),
         // Textures, cut-outs and translucent casters (issue 25): see [`foliage`].
-        "foliage" => foliage::foliage(),
+        "foliage" => foliage::foliage(foliage::LEAF_CARDS),
         _ => {
             if let Some(count) = name.strip_prefix("sphere-box-point-") {
                 sphere_box(triangle_count(count)?, BenchLight::Point)
             } else if let Some(count) = name.strip_prefix("sphere-box-textured-") {
                 sphere_box_textured(triangle_count(count)?)
+            } else if let Some(count) = name.strip_prefix("foliage-") {
+                foliage::foliage(scaled_count(count).filter(|n| (1..=foliage::MAX_LEAF_CARDS).contains(n))? as u32)
             } else {
                 sphere_box(name.strip_prefix("sphere-box-").and_then(triangle_count)?, BenchLight::Sun)
             }
@@ -55,16 +60,20 @@ pub fn by_name(name: &str) -> Option<Scene> {
     })
 }
 
-/// "100k" → 100 000, "1m" → 1 000 000, "2500" → 2 500; `None` beyond
+/// A sphere-box triangle count ([`scaled_count`]); `None` beyond
 /// [`MAX_SPHERE_BOX_TRIANGLES`] or below 100.
 fn triangle_count(text: &str) -> Option<u64> {
+    scaled_count(text).filter(|n| (100..=MAX_SPHERE_BOX_TRIANGLES).contains(n))
+}
+
+/// "100k" → 100 000, "1m" → 1 000 000, "2500" → 2 500.
+fn scaled_count(text: &str) -> Option<u64> {
     let (digits, scale) = match text.as_bytes().last()? {
         b'k' | b'K' => (&text[..text.len() - 1], 1_000),
         b'm' | b'M' => (&text[..text.len() - 1], 1_000_000),
         _ => (text, 1),
     };
-    let n = digits.parse::<u64>().ok()?.checked_mul(scale)?;
-    (100..=MAX_SPHERE_BOX_TRIANGLES).contains(&n).then_some(n)
+    digits.parse::<u64>().ok()?.checked_mul(scale)
 }
 
 /// The performance benchmark's scene (issue 17), the one its peers render too: a 20 m ground, a

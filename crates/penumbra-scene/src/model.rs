@@ -306,6 +306,15 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Makes every material `OPAQUE` (alpha 1), keeping its colour and texture: the same
+    /// geometry with no cut-outs and no translucent casters, which `--opaque` renders to show
+    /// what they cost a technique (or change its image).
+    pub fn make_opaque(&mut self) {
+        for material in &mut self.materials {
+            (material.alpha_mode, material.alpha) = (crate::texture::AlphaMode::Opaque, 1.0);
+        }
+    }
+
     pub fn bounds(&self) -> Bounds {
         let mut b = Bounds::EMPTY;
         for m in &self.meshes {

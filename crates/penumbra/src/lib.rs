@@ -27,7 +27,7 @@ pub mod technique;
 pub use frame::{FrameImages, FrameSettings, Renderer};
 pub use params::{ParamDesc, ParamError, ParamKind, Params};
 pub use registry::REGISTRY;
-pub use technique::{BuiltTechnique, Technique, TechniqueDesc};
+pub use technique::{BuiltTechnique, MaterialHandling, Technique, TechniqueDesc};
 
 use std::path::PathBuf;
 

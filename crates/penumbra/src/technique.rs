@@ -46,6 +46,37 @@ pub struct DebugAov {
     pub doc: &'static str,
 }
 
+/// How a technique's shadows honour the scene's non-opaque materials (what it casts from a
+/// cut-out and from a translucent surface), in a phrase each: `penumbra techniques` prints it
+/// and a comparison report puts it in the parameter column when the scene has such materials.
+/// A technique that cannot honour one also warns, naming the material, when it is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MaterialHandling {
+    /// `MASK` materials with holes.
+    pub cutouts: &'static str,
+    /// `BLEND` materials that let light through.
+    pub translucent: &'static str,
+}
+
+impl MaterialHandling {
+    /// The phrases for what `scene`'s meshes carry (`cut-outs: …; translucent: …`), or `None`
+    /// for a scene whose meshes are all opaque (or invisible), where neither applies.
+    pub fn for_scene(&self, scene: &Scene) -> Option<String> {
+        use penumbra_scene::Coverage;
+        let has = |coverage: Coverage| {
+            scene.meshes.iter().any(|m| scene.materials.get(m.material).is_some_and(|mat| mat.coverage(&scene.images) == coverage))
+        };
+        let mut parts = Vec::new();
+        if has(Coverage::Cutout) {
+            parts.push(format!("cut-outs: {}", self.cutouts));
+        }
+        if has(Coverage::Translucent) {
+            parts.push(format!("translucent: {}", self.translucent));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
+}
+
 /// One row of the technique table.
 pub struct TechniqueDesc {
     pub name: &'static str,
@@ -57,6 +88,8 @@ pub struct TechniqueDesc {
     pub debug_aovs: &'static [DebugAov],
     /// What it reads of the frame besides group 0.
     pub frame_inputs: &'static [FrameInput],
+    /// What its shadows make of cut-outs and translucent casters.
+    pub materials: MaterialHandling,
     /// Every WGSL module it builds, composed, by name (validated with naga in a unit test).
     pub shaders: fn() -> Vec<(&'static str, String)>,
     /// What the parameters cannot be for this scene, checked before any GPU work (a shadow

@@ -27,6 +27,7 @@ fn desc(name: &'static str, frame_inputs: &'static [FrameInput]) -> TechniqueDes
         rules: &[],
         debug_aovs: &[],
         frame_inputs,
+        materials: penumbra::MaterialHandling { cutouts: "test", translucent: "test" },
         shaders: Vec::new,
         check_scene: penumbra::technique::any_scene,
         applies: penumbra::technique::always_applies,

@@ -200,7 +200,7 @@ fn summary(c: &Comparison) -> String {
             name = escape(&t.name),
             label = escape(&t.label),
             swatch = swatch(i),
-            params = params_inline(&t.params),
+            params = params_inline(&t.params, t.materials.as_deref()),
         );
         for (col, best) in COLUMNS.iter().zip(&bests) {
             let class = if is_best(t, col, best) { " class=\"best\"" } else { "" };
@@ -265,7 +265,7 @@ fn verdict(c: &Comparison) -> String {
 fn reference_section(c: &Comparison) -> String {
     let r = &c.reference;
     let mut s = format!("<section class=\"entry\" id=\"reference\">\n<h2>Reference: {}</h2>\n", escape(&r.name));
-    s += &params_line(&r.params);
+    s += &params_line(&r.params, r.materials.as_deref());
     s += "<div class=\"gallery\">\n";
     s += &figure(&r.images.image, &format!("radiance × {}", c.options.exposure), c);
     for (l, file) in r.images.visibility.iter().enumerate() {
@@ -280,7 +280,7 @@ fn reference_section(c: &Comparison) -> String {
 fn technique_section(c: &Comparison, i: usize, t: &TechniqueEntry) -> String {
     let name = escape(&t.label);
     let mut s = format!("<section class=\"entry\" id=\"technique-{i}\">\n<h2>{}{name}</h2>\n", swatch(i));
-    s += &params_line(&t.params);
+    s += &params_line(&t.params, t.materials.as_deref());
     s += &format!(
         "<div class=\"gallery\">\n<div class=\"col-head\">reference</div><div class=\"col-head\">{name}</div>\
          <div class=\"col-head\">error against the reference</div>\n"
@@ -396,8 +396,10 @@ fn swatch(i: usize) -> String {
     format!("<span class=\"swatch\" style=\"background:{}\"></span>", PALETTE[i % PALETTE.len()])
 }
 
-/// The parameters the user set, then (greyed) the defaults that apply to the scene.
-fn params_inline(params: &[Param]) -> String {
+/// The parameters the user set, then (greyed) the defaults that apply to the scene, then what
+/// the technique makes of the scene's cut-outs and translucent casters (`materials`), when it
+/// has any.
+fn params_inline(params: &[Param], materials: Option<&str>) -> String {
     let code = |p: &Param| format!("<code>{}={}</code>", escape(&p.key), escape(&p.value));
     let set: Vec<String> = params.iter().filter(|p| p.set).map(code).collect();
     let defaults: Vec<String> = params.iter().filter(|p| !p.set).map(code).collect();
@@ -408,11 +410,17 @@ fn params_inline(params: &[Param]) -> String {
     if !defaults.is_empty() {
         parts.push(format!("<span class=\"defaults\">defaults: {}</span>", defaults.join(" ")));
     }
-    if parts.is_empty() { "<span class=\"source\">no parameters</span>".into() } else { parts.join(" ") }
+    if parts.is_empty() {
+        parts.push("<span class=\"source\">no parameters</span>".into());
+    }
+    if let Some(materials) = materials {
+        parts.push(format!("<span class=\"materials\">{}</span>", escape(materials)));
+    }
+    parts.join(" ")
 }
 
-fn params_line(params: &[Param]) -> String {
-    format!("<p class=\"params-line\">{}</p>\n", params_inline(params))
+fn params_line(params: &[Param], materials: Option<&str>) -> String {
+    format!("<p class=\"params-line\">{}</p>\n", params_inline(params, materials))
 }
 
 /// An image linked to its full-size file; `caption` is trusted markup made here.

@@ -12,12 +12,12 @@
 //!   "scene": str, "width": int, "height": int, "device": str,
 //!   "options": { "exposure": num, "boundary_radius": int, "pixels_per_degree": num },
 //!   "reference": {
-//!     "name": str, "params": [ { "key": str, "value": str } ],
+//!     "name": str, "params": [ { "key": str, "value": str } ], "materials": str|null,
 //!     "images": { "image": file, "visibility": [file per light] },
 //!     "timings": Timings
 //!   },
 //!   "techniques": [ {
-//!     "name": str, "params": [ { "key": str, "value": str } ],
+//!     "name": str, "params": [ { "key": str, "value": str } ], "materials": str|null,
 //!     "images": { "image": file, "visibility": [file per light],
 //!                 "difference": [file per light], "flip": file },
 //!     "metrics": {
@@ -93,6 +93,9 @@ pub struct Comparison {
 pub struct ReferenceEntry {
     pub name: String,
     pub params: Vec<Param>,
+    /// How its shadows handle the scene's cut-outs and translucent casters
+    /// (`cut-outs: …; translucent: …`); `None` (JSON `null`) for a scene without them.
+    pub materials: Option<String>,
     pub images: ReferenceImages,
     pub timings: Timings,
 }
@@ -106,6 +109,9 @@ pub struct TechniqueEntry {
     /// the parameters that set it apart, e.g. `shadow_map warp=lispsm`.
     pub label: String,
     pub params: Vec<Param>,
+    /// How its shadows handle the scene's cut-outs and translucent casters
+    /// (`cut-outs: …; translucent: …`); `None` (JSON `null`) for a scene without them.
+    pub materials: Option<String>,
     pub images: TechniqueImages,
     pub metrics: Metrics,
     pub timings: Timings,

@@ -57,6 +57,10 @@ fn timing(label: &str, milliseconds: f64, source: TimingSource) -> PassTiming {
     PassTiming { label: label.into(), milliseconds, source }
 }
 
+/// What every fake technique says it makes of cut-outs and translucent casters (markup, to be
+/// escaped).
+pub const SHADOW_MAP_MATERIALS: &str = "cut-outs: alpha-tested; translucent: <i>a map</i>";
+
 /// Writes every image of the fake comparison into `dir` and returns the comparison.
 pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
     let background = background();
@@ -65,6 +69,7 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
     let reference_entry = ReferenceEntry {
         name: "reference".into(),
         params: vec![Param::new("spp", "64")],
+        materials: None,
         images: comparer.write_reference_images(dir, "reference").expect("reference images"),
         timings: Timings::new(vec![timing("reference/trace", 812.5, TimingSource::WallClock)]),
     };
@@ -83,7 +88,8 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
                 timing(&format!("{name}/visibility/light1"), ms * 0.5, TimingSource::GpuTimestamps),
                 timing("shade", 0.31, TimingSource::GpuTimestamps),
             ]);
-            TechniqueEntry { name: name.into(), label: name.into(), params, images, metrics: evaluation.metrics, timings, baseline: false }
+            let materials = Some(SHADOW_MAP_MATERIALS.to_string());
+            TechniqueEntry { name: name.into(), label: name.into(), params, materials, images, metrics: evaluation.metrics, timings, baseline: false }
         })
         .collect();
     Comparison {

@@ -26,8 +26,10 @@ use crate::model::{AreaShape, LightKind, Material, Mesh};
 use crate::shapes;
 use crate::texture::{AlphaMode, Filter, Image, Sampler, TextureRef, Wrap};
 
-/// Leaf cards in the canopy.
-const LEAF_CARDS: u32 = 140;
+/// Leaf cards in the canopy of `foliage` (`foliage-N` has N).
+pub(super) const LEAF_CARDS: u32 = 140;
+/// The most leaf cards `foliage-N` makes (two triangles each).
+pub const MAX_LEAF_CARDS: u64 = 1_000_000;
 /// The side of each generated texture, in texels.
 const TEXTURE_SIZE: u32 = 64;
 
@@ -36,11 +38,14 @@ const TREE: Vec3 = Vec3::new(1.5, 0.0, -1.5);
 const CANOPY_CENTER: Vec3 = Vec3::new(1.5, 2.5, -1.5);
 const CANOPY_RADII: Vec3 = Vec3::new(1.1, 0.75, 1.1);
 
-/// Builds the scene (see the module docs).
-pub(super) fn foliage() -> crate::Scene {
-    let mut b = Builder::new("foliage");
+/// Builds the scene (see the module docs) with `cards` leaf cards: [`LEAF_CARDS`] for
+/// `foliage`, any other count for `foliage-N`, whose leaves are smaller by √(140 / N) a side so
+/// that the canopy holds the same leaf area (about the same shadow, N times the cards to cast).
+pub(super) fn foliage(cards: u32) -> crate::Scene {
+    let name = if cards == LEAF_CARDS { "foliage".to_string() } else { format!("foliage-{cards}") };
+    let mut b = Builder::new(&name);
     ground(&mut b);
-    tree(&mut b);
+    tree(&mut b, cards);
     fence(&mut b);
     panes(&mut b);
     b.light("sun", LightKind::Directional { ws_direction: sun_direction(50.0, -60.0), irradiance: Vec3::splat(3.0) });
@@ -147,7 +152,7 @@ fn ground(b: &mut Builder) {
     b.push_mesh(mesh);
 }
 
-fn tree(b: &mut Builder) {
+fn tree(b: &mut Builder, cards: u32) {
     let bark = b.material("bark", Vec3::new(0.45, 0.33, 0.22));
     b.mesh("trunk", shapes::cuboid(TREE + Vec3::Y * 1.1, Vec3::new(0.1, 1.1, 0.1), Quat::IDENTITY), bark);
     for k in 0..3 {
@@ -161,7 +166,8 @@ fn tree(b: &mut Builder) {
     let leaves = textured(b, leaves, leaf_image(), sampler);
     // One mesh of every card: one draw and one BVH leaf set rather than 140 meshes.
     let mut canopy = Mesh { name: "leaves".to_string(), ws_positions: Vec::new(), ws_normals: Vec::new(), uvs: Some(Vec::new()), lightmap_uvs: None, triangles: Vec::new(), material: leaves };
-    for i in 0..LEAF_CARDS {
+    let scale = (LEAF_CARDS as f32 / cards as f32).sqrt();
+    for i in 0..cards {
         let h = |k: u32| hash(8 * i + k);
         // A point in the canopy ellipsoid (cube-root radius: uniform in volume).
         let (z, phi) = (2.0 * h(0) - 1.0, 2.0 * PI * h(1));
@@ -169,7 +175,7 @@ fn tree(b: &mut Builder) {
         let center = CANOPY_CENTER + CANOPY_RADII * direction * h(2).cbrt();
         let normal = Vec3::new(2.0 * h(3) - 1.0, 2.0 * h(4) - 1.0, 2.0 * h(5) - 1.0).try_normalize().unwrap_or(Vec3::Y);
         let u = Quat::from_axis_angle(normal, 2.0 * PI * h(6)) * normal.any_orthonormal_vector();
-        let half = 0.17 + 0.05 * h(7);
+        let half = (0.17 + 0.05 * h(7)) * scale;
         let leaf = card("leaf", center, u * half, normal.cross(u) * half, Vec2::ONE, leaves);
         let base = canopy.ws_positions.len() as u32;
         canopy.triangles.extend(leaf.triangles.iter().map(|t| t.map(|i| base + i)));
@@ -208,7 +214,7 @@ mod tests {
     use crate::validate::validate;
 
     fn scene() -> crate::Scene {
-        validate(foliage()).unwrap()
+        validate(foliage(LEAF_CARDS)).unwrap()
     }
 
     fn material<'s>(scene: &'s crate::Scene, name: &str) -> &'s Material {
@@ -233,6 +239,30 @@ mod tests {
         assert_eq!(transmittances, [0.5, 0.65]);
         assert!((transmittances[0] * transmittances[1] - 0.325).abs() < 1e-6);
         assert!(!scene.materials.iter().any(|m| m.name.ends_with("(untextured)")), "every textured mesh has its coordinates");
+    }
+
+    #[test]
+    fn foliage_n_has_n_leaf_cards_holding_the_same_leaf_area() {
+        let area = |scene: &crate::Scene| {
+            let leaves = scene.meshes.iter().find(|m| m.name == "leaves").unwrap();
+            let p = &leaves.ws_positions;
+            let area: f32 = leaves.triangles.iter().map(|t| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]).length() / 2.0).sum();
+            (leaves.triangles.len(), area)
+        };
+        let (triangles, base) = area(&scene());
+        assert_eq!(triangles, 2 * LEAF_CARDS as usize);
+        for (name, cards) in [("foliage-20k", 20_000), ("foliage-1", 1)] {
+            let scene = validate(super::super::by_name(name).unwrap()).unwrap();
+            assert_eq!(scene.name, format!("foliage-{cards}"));
+            let (triangles, leaf_area) = area(&scene);
+            assert_eq!(triangles, 2 * cards);
+            // Each card's size is hashed, so the totals agree in the mean: within 15 % for 1 card.
+            let tolerance = if cards == 1 { 0.15 } else { 0.02 };
+            assert!((leaf_area / base - 1.0).abs() < tolerance, "{name}: {leaf_area} m² of leaves against {base}");
+        }
+        for bad in ["foliage-0", "foliage-", "foliage-2m", "foliage-x"] {
+            assert!(super::super::by_name(bad).is_none(), "{bad}");
+        }
     }
 
     #[test]

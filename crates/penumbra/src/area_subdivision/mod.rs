@@ -27,7 +27,7 @@ pub use subdivide::{Coverage, Receiver, Setup, Source, subdivide};
 
 use crate::alpha_casters::{self, Abilities, Cast};
 use crate::frame::{SurfacePass, surface_pipeline, surface_pipeline_blended};
-use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::{Error, cancel};
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
@@ -49,6 +49,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         doc: "per light: `lightL.outline` 1 on the outlines of the shadowed polygons, `lightL.shadowed` 1 on the shadowed polygons (before the frame's facing term)",
     }],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "shadow polygons of their solid texels (cutout_triangles caps them; past it opaque, warned)",
+        translucent: "shadow polygons drawn with their transmittance and multiplied; a textured pane casts its mean (warned)",
+    },
     check_scene: crate::technique::any_scene,
     applies: |_, _, scene| crate::alpha_casters::has_cutouts(scene),
     baseline: false,

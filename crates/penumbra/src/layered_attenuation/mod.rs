@@ -35,7 +35,7 @@ mod view;
 
 use crate::multi_point::GpuPoint;
 use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::{Error, shadow_map};
 use build::{Blockers, BuildStats, LayeredMap, SampleDepth};
 use bytemuck::{Pod, Zeroable};
@@ -60,6 +60,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: AOVS,
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "cast through their holes: the layers pass them, the samples' depth images alpha-test them",
+        translucent: "cast nothing under area lights (warned); punctual lights go through shadow_map",
+    },
     check_scene,
     applies,
     baseline: false,

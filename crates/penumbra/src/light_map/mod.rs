@@ -17,7 +17,7 @@ pub use bake::{Baked, bake, coverage};
 
 use crate::params::{ParamDesc, ParamKind, Params};
 use crate::frame::{SurfacePass, surface_pipeline};
-use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
@@ -49,6 +49,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         DebugAov { name: "texel_density", doc: "light-map texels per screen pixel at each surface (1: one texel per pixel)" },
     ],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "baked by the reference's estimator, which honours them (exact at the texels)",
+        translucent: "baked by the reference's estimator, which multiplies 1 − alpha (exact at the texels)",
+    },
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,

@@ -21,7 +21,7 @@
 //! full-screen combine pass per batch of `SLOTS_MAX` points.
 
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{FrameContext, FrameInput, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{FrameContext, FrameInput, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::{Error, shadow_map, shadow_volume};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
@@ -42,6 +42,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CameraDepthStencil],
+    materials: MaterialHandling {
+        cutouts: "as its base technique, per point light",
+        translucent: "as its base technique, per point light (fractional visibilities averaged)",
+    },
     check_scene,
     applies,
     baseline: false,

@@ -4,7 +4,7 @@
 //! clear per light.
 
 use crate::Error;
-use crate::technique::{FrameContext, Technique, TechniqueDesc};
+use crate::technique::{FrameContext, MaterialHandling, Technique, TechniqueDesc};
 use penumbra_gpu::wgpu;
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
@@ -14,6 +14,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "cast nothing (no shadows at all)",
+        translucent: "cast nothing (no shadows at all)",
+    },
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: true,

@@ -36,7 +36,7 @@ use crate::Error;
 use crate::alpha_casters::{self, Abilities, Cast};
 use crate::frame::technique_pipeline_layout;
 use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{FrameContext, FrameInput, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use penumbra_gpu::layout::{self, ALL_STAGES};
 use penumbra_gpu::wgpu;
 use pipelines::{PipelineSetup, Pipelines};
@@ -70,6 +70,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[FrameInput::CameraDepthStencil],
+    materials: MaterialHandling {
+        cutouts: "alpha-tested per projected fragment",
+        translucent: "projected fragments multiply S_l by 1 − alpha (read from the texture)",
+    },
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: false,

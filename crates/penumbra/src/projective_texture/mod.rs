@@ -40,7 +40,7 @@ mod pipelines;
 use crate::Error;
 use crate::alpha_casters::{self, Abilities, Cast};
 use crate::params::{ParamDesc, ParamKind, Params, code, words};
-use crate::technique::{FrameContext, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use penumbra_gpu::wgpu;
@@ -68,6 +68,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "alpha-tested in the id pass",
+        translucent: "a transmittance texture beside the ids, taken by each texel's opaque receiver; translucent receivers are not darkened by other panes",
+    },
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: false,

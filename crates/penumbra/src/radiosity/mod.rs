@@ -28,7 +28,7 @@ pub mod solve;
 
 use crate::params::{ParamDesc, ParamKind, Params, Rule, words};
 use crate::frame::{SurfacePass, surface_pipeline};
-use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, ReplacedOutputs, Technique, TechniqueDesc};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, ReplacedOutputs, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -75,6 +75,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[Rule { keys: &["form_factors", "hemicube"], doc: "the hemicube's resolution is even", check: even_hemicube }],
     debug_aovs: &[DebugAov { name: "elements", doc: "`id` the element's index, `level` its adaptive splits, `edge` 1 on the elements' edges" }],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "ray-cast form factors let light through the holes; form_factors=hemicube sees them opaque (warned)",
+        translucent: "ray-cast form factors multiply by 1 − alpha; form_factors=hemicube sees panes opaque (warned)",
+    },
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,

@@ -29,7 +29,7 @@ pub use batch::{RayBatch, UploadedRays};
 pub use gpu_bvh::GpuBvh;
 
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{FrameContext, FrameResources, Technique, TechniqueDesc};
+use crate::technique::{FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::Error;
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
@@ -65,6 +65,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: &[],
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "the reference's alpha lookup at every hit, on the GPU (exact)",
+        translucent: "the reference's product of 1 − alpha along every ray, on the GPU (exact)",
+    },
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,

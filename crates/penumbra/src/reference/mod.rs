@@ -22,7 +22,7 @@
 //! Mitsuba 3 at equal RMSE by `bench/peers/reference.sh`).
 
 use crate::params::{ParamDesc, ParamKind, Params, Rule, words};
-use crate::technique::{DebugAov, DebugImage, FrameContext, FrameInput, ReplacedOutputs, Surfaces, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameInput, FrameResources, MaterialHandling, ReplacedOutputs, Surfaces, Technique, TechniqueDesc};
 use crate::{Error, cancel};
 use glam::Vec3;
 use penumbra_scene::Scene;
@@ -91,6 +91,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
               transmittance of its samples (S_l is irradiance-weighted; the two agree for punctual lights); one channel per light",
     }],
     frame_inputs: &[FrameInput::CpuGbuffer],
+    materials: MaterialHandling {
+        cutouts: "alpha looked up at every hit with the file's sampler: holes let the ray through (exact)",
+        translucent: "each surface a shadow ray crosses multiplies S_l by 1 − alpha (exact)",
+    },
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,

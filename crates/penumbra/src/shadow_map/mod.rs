@@ -49,7 +49,7 @@ mod warp;
 use crate::Error;
 use crate::frame::visibility_pipeline;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{DebugAov, DebugImage, FrameContext, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use atlas::Atlas;
 use bias::{Bias, BiasMode};
 use casters::LightCasters;
@@ -123,6 +123,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[filter::TAPS_RULE],
     debug_aovs: AOVS,
     frame_inputs: &[],
+    materials: MaterialHandling {
+        cutouts: "alpha-tested in the caster pass (depth and VSM/ESM moments)",
+        translucent: "a transmittance map beside the depth atlas: the product of 1 − alpha in front of the opaque depth, and the nearest translucent depth",
+    },
     check_scene: atlas::check_scene,
     applies: lights::applies,
     baseline: false,

@@ -39,7 +39,7 @@ mod silhouette;
 
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{DebugImage, FrameContext, FrameInput, Technique, TechniqueDesc, FrameResources};
+use crate::technique::{DebugImage, FrameContext, FrameInput, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use casters::{Caster, VolumeLight, VolumeSet};
 use glam::{Vec3, Vec4};
 use gpu_extract::GpuExtract;
@@ -88,6 +88,10 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     rules: &[],
     debug_aovs: debug::AOVS,
     frame_inputs: &[FrameInput::CameraDepthStencil],
+    materials: MaterialHandling {
+        cutouts: "volumes of the polygons of their solid texels (cutout_triangles caps them; past it opaque, warned)",
+        translucent: "a stencil count per distinct transmittance t, S_l × t per surface crossed; a textured pane casts its mean (warned)",
+    },
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,
