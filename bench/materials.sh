@@ -39,7 +39,10 @@ args = sys.argv[1:]
 gbuffer, shadow_map = args[:args.index("--")], args[args.index("--") + 1:]
 load = lambda f: json.load(open(f))
 passes = lambda r: {p["label"]: p["median_ms"] for p in r["passes"]}
-pick = lambda r, stage: sum(v for k, v in passes(r).items() if f"shadow_map/{stage}/" in k)
+# The opaque frame's passes of one stage, over both lights (the translucent layers' own are
+# summed apart: every label under translucent).
+pick = lambda r, stage: sum(v for k, v in passes(r).items() if k.startswith(f"shadow_map/{stage}/"))
+layers = lambda r: sum(v for k, v in passes(r).items() if k.startswith("translucent"))
 
 factors, textured = map(load, gbuffer)
 print(f"\nG-buffer, sphere-box-1m at {factors['width']}x{factors['height']}, {factors['device']}, {factors['timing_source']}, median of {factors['frames']} frames\n")
@@ -50,8 +53,8 @@ for name, r in [("factors", factors), ("1024² texture", textured)]:
 print(f"\ntextured / factors: gbuffer {passes(textured)['gbuffer'] / passes(factors)['gbuffer']:.2f}×, frame {textured['frame']['median_ms'] / factors['frame']['median_ms']:.2f}×")
 
 print("\nshadow_map on foliage-20k (40 000 leaf triangles, two panes; sun and rect light), per frame, both lights\n")
-print("| variant | casters ms | × opaque | transmittance map ms | × opaque casters | lookup ms | frame ms | × opaque |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|")
+print("| variant | casters ms | × opaque | transmittance map ms | × opaque casters | lookup ms | translucent layers ms | frame ms | × opaque |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
 for opaque_file, materials_file in zip(shadow_map[::2], shadow_map[1::2]):
     opaque, materials = load(opaque_file), load(materials_file)
     name = materials_file.rsplit("/", 1)[1][len("materials-"):-5].replace("_", " ")
@@ -60,5 +63,5 @@ for opaque_file, materials_file in zip(shadow_map[::2], shadow_map[1::2]):
         casters = pick(r, "casters")
         t = map_ms if r is materials else 0.0
         frame = r["frame"]["median_ms"]
-        print(f"| {label} | {casters:.2f} | {casters / pick(opaque, 'casters'):.2f} | {t:.2f} | {t / pick(opaque, 'casters'):.2f} | {pick(r, 'lookup'):.2f} | {frame:.2f} | {frame / opaque['frame']['median_ms']:.2f} |")
+        print(f"| {label} | {casters:.2f} | {casters / pick(opaque, 'casters'):.2f} | {t:.2f} | {t / pick(opaque, 'casters'):.2f} | {pick(r, 'lookup'):.2f} | {layers(r):.2f} | {frame:.2f} | {frame / opaque['frame']['median_ms']:.2f} |")
 EOF

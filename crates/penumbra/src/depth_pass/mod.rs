@@ -1,11 +1,11 @@
 //! Reversed-Z depth passes over the scene's surfaces, with cut-outs: what shadow_map's caster
-//! passes and layered_attenuation's sample depth images share (and radiosity's hemicube can:
-//! the format, the test and the cleared attachment). A pass's module composes [`source`]:
-//! common/material.wgsl, its own `fn depth_clip(ws_position) -> vec4<f32>` (its view) and
-//! surface.wgsl, whose `vs_depth` draws opaque meshes without a fragment shader (on llvmpipe a
-//! fragment shader costs even where it writes nothing) and whose `vs_surface` + `fs_cutout`
-//! discard a cut-out's holes by the G-buffer's rule (`cutout_covers`: level 0, the CPU
-//! lookup's), with the material's texture bound at group 3.
+//! passes and layered_attenuation's sample depth images share (and radiosity's hemicube, over
+//! its own vertices: the format, the test and the cleared attachment). A pass's module composes
+//! [`source`]: common/material.wgsl, its own `fn depth_clip(ws_position) -> vec4<f32>` (its
+//! view) and surface.wgsl, whose `vs_depth` draws opaque meshes without a fragment shader (on
+//! llvmpipe a fragment shader costs even where it writes nothing) and whose `vs_surface` +
+//! `fs_cutout` discard a cut-out's holes by the G-buffer's rule (`cutout_covers`: level 0, the
+//! CPU lookup's), with the material's texture bound at group 3.
 //!
 //! What a mesh is to such a pass is its material's coverage ([`Surface`]): opaque meshes are
 //! drawn depth only, cut-outs alpha-tested, translucent meshes are the pass's to handle

@@ -20,7 +20,7 @@
 //! call writes a 336-byte uniform. On lavapipe (2 cores, N = 128) a call takes about 1 ms for
 //! 1 000 triangles and 20 ms for 100 000, where the vertex work dominates.
 
-use crate::Error;
+use crate::{Error, depth_pass};
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Mat4, Vec3, Vec4};
 use penumbra_gpu::wgsl::{Value, constants};
@@ -35,7 +35,6 @@ use std::sync::{Mutex, PoisonError};
 const FACES: usize = 5;
 /// Per texel the id of the nearest element + 1, 0 where nothing is seen.
 const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Each face's view in the hemicube's frame (z the normal): where it looks, its image's right
 /// (forward × up) and its up. A side's up is the normal, so the upper half of its image is what
@@ -246,7 +245,7 @@ impl Hemicube {
             let group = layout::bind_group(device, "radiosity hemicube", &group_layout, &[uniform.as_entire_binding()]);
             let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
             let ids = penumbra_gpu::texture_2d(device, "radiosity hemicube: ids", [n, 3 * n], 1, ID_FORMAT, attachment | wgpu::TextureUsages::COPY_SRC);
-            let depth = penumbra_gpu::texture_2d(device, "radiosity hemicube: depth", [n, 3 * n], 1, DEPTH_FORMAT, attachment);
+            let depth = penumbra_gpu::texture_2d(device, "radiosity hemicube: depth", [n, 3 * n], 1, depth_pass::DEPTH_FORMAT, attachment);
             let padded_row = (4 * n).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
             let staging = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("radiosity hemicube: readback"),
@@ -320,12 +319,7 @@ impl Hemicube {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("radiosity hemicube"),
                 color_attachments: &[Some(penumbra_gpu::color_attachment(&targets.ids_view, wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)))],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &targets.depth_view,
-                    // reversed-Z: clear to the far plane
-                    depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Discard }),
-                    stencil_ops: None,
-                }),
+                depth_stencil_attachment: Some(depth_pass::cleared(&targets.depth_view, wgpu::StoreOp::Discard)),
                 timestamp_writes: None,
                 occlusion_query_set: None,
                 multiview_mask: None,
@@ -374,14 +368,7 @@ fn pipeline(device: &wgpu::Device, group_layout: &wgpu::BindGroupLayout) -> wgpu
             buffers: &[Some(wgpu::VertexBufferLayout { array_stride: std::mem::size_of::<GpuCorner>() as u64, step_mode: wgpu::VertexStepMode::Vertex, attributes: &attributes })],
         },
         primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            // reversed-Z: nearer is larger
-            depth_compare: Some(wgpu::CompareFunction::Greater),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
+        depth_stencil: Some(depth_pass::depth_test(Default::default(), true)),
         multisample: Default::default(),
         fragment: Some(wgpu::FragmentState { module: &module, entry_point: Some("fs_hemicube"), compilation_options: Default::default(), targets: &[Some(ID_FORMAT.into())] }),
         multiview_mask: None,
