@@ -248,7 +248,7 @@ fn bench_reports_every_pass_as_json() {
 }
 
 /// `--opaque` renders the same geometry with every material opaque: shadow_map's transmittance
-/// passes, there for foliage's panes, go.
+/// passes and the translucent layers, there for foliage's panes, go.
 #[test]
 fn opaque_renders_without_cut_outs_or_translucent_casters() {
     let dir = temp_dir("bench-opaque");
@@ -267,6 +267,13 @@ fn opaque_renders_without_cut_outs_or_translucent_casters() {
     // Two lights, a product and a nearest layer's product pass each; the panes' layers peeled.
     assert_eq!(transmittance(&materials), 4, "{materials:?}");
     assert!(materials.iter().any(|l| l.starts_with("translucent/peel")), "{materials:?}");
+    // Each layer draws the maps of one light of the two again: it starts with the one the
+    // atlas holds (the lights go back and forth, layer after layer).
+    let layers = materials.iter().filter(|l| l.starts_with("translucent/shade")).count();
+    for layer in 0..layers {
+        let drawn: Vec<&String> = materials.iter().filter(|l| l.starts_with(&format!("translucent{layer}/shadow_map/casters/"))).collect();
+        assert_eq!(drawn.len(), 1, "layer {layer}: {drawn:?}");
+    }
     assert!(transmittance(&opaque) == 0 && !opaque.iter().any(|l| l.starts_with("translucent")), "{opaque:?}");
 }
 

@@ -290,7 +290,12 @@ impl<'a> Renderer<'a> {
             let cpu_gbuffer = OnceCell::new();
             let mut ctx = self.context(technique.desc, profiler, &cpu_gbuffer);
             technique.technique.begin_translucent_layer(&mut ctx)?;
-            for light_index in 0..self.scene.lights.len() {
+            // The lights back and forth, layer after layer (the opaque frame went forward): a
+            // technique that keeps the last light's maps (shadow_map's one atlas) starts each
+            // layer with the light it holds, drawing one light's maps fewer per layer.
+            let lights = self.scene.lights.len();
+            for k in 0..lights {
+                let light_index = if layer % 2 == 0 { lights - 1 - k } else { k };
                 technique.technique.visibility(&mut ctx, light_index)?;
             }
             profiler.set_prefix("");

@@ -176,7 +176,8 @@ struct ShadowMap {
     translucent_layer: bool,
     /// The light whose maps (depth, moments blurred, transmittance) the atlases hold from
     /// this frame: the frame's translucent layers look them up again instead of drawing them
-    /// anew.
+    /// anew (the frame visits the lights back and forth, layer after layer, so each layer
+    /// starts with the light drawn last; the others' maps are drawn again, one atlas a frame).
     atlas_holds: Option<usize>,
     atlas_view: wgpu::TextureView,
     /// VSM and ESM only.
