@@ -449,10 +449,31 @@ fn compare_writes_a_report_of_the_reference_and_every_technique() {
     assert_eq!(none["metrics"]["visibility"]["all_lights"]["false_shadowed"].as_u64().unwrap(), 0);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("area-light") && html.contains("none"));
+    // An opaque scene's entries say nothing of cut-outs or translucent casters.
+    assert!(json["techniques"].as_array().unwrap().iter().all(|t| t["materials"].is_null()) && json["reference"]["materials"].is_null());
 
     fails(&["compare", "--scene", "area-light", "--techniques", "nope", "--out", s(&out)]);
     fails(&["compare", "--scene", "area-light", "--set", "none.taps=4", "--out", s(&out)]);
     fails(&["compare", "--scene", "area-light", "--set", "shadow_map.size=4", "--out", s(&out)]);
+}
+
+/// On foliage (cut-outs and panes), every entry's parameter column says what its technique
+/// makes of both, as its registry row does.
+#[test]
+fn compare_says_what_each_technique_makes_of_cut_outs_and_translucent_casters() {
+    let dir = temp_dir("compare-materials");
+    let out = dir.join("report");
+    ok(&["compare", "--scene", "foliage", "--width", "48", "--techniques", "shadow_map,planar_projection", "--set", "reference.light_samples=4", "--out", s(&out)]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let entries = json["techniques"].as_array().unwrap().iter().chain([&json["reference"]]);
+    for entry in entries {
+        let row = penumbra::registry::find(entry["name"].as_str().unwrap()).unwrap().materials;
+        let expected = format!("cut-outs: {}; translucent: {}", row.cutouts, row.translucent);
+        assert_eq!(entry["materials"], expected.as_str());
+        let escaped = expected.replace('&', "&amp;").replace('\'', "&#39;");
+        assert!(html.contains(&format!("<span class=\"materials\">{escaped}</span>")), "{escaped} not in the report");
+    }
 }
 
 #[test]
