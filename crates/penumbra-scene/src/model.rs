@@ -127,8 +127,8 @@ impl Material {
     /// scene sorts its materials by this.
     pub fn coverage(&self, images: &[Image]) -> Coverage {
         match self.uniform_transmittance(images) {
-            Some(t) if t == 0.0 => Coverage::Opaque,
-            Some(t) if t == 1.0 => Coverage::Invisible,
+            Some(0.0) => Coverage::Opaque,
+            Some(1.0) => Coverage::Invisible,
             _ if self.alpha_mode == AlphaMode::Mask => Coverage::Cutout,
             _ => Coverage::Translucent,
         }

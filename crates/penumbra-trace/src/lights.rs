@@ -246,6 +246,7 @@ impl PreparedLight {
         sums.estimate(self.radiance, area / per_side.max(1) as f32)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn estimate_area(&self, emitter: &Emitter, occluders: &Occluders, offset: &RayOffset, point: &ShadingPoint, samples: u32, strata: Strata, rng: &mut Pcg32) -> LightEstimate {
         let ShadingPoint { ws_position: ws_p, ws_normal: ws_n, ws_shadow_point } = *point;
         let Some(view) = EmitterView::new(emitter, ws_p) else { return LightEstimate::DARK };

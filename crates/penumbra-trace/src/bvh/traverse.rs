@@ -119,7 +119,7 @@ pub(super) fn transmittance<const STACK: usize>(
     let mut product = 1.0f32;
     let blocked = any_hit::<STACK>(bvh, ws_origin, ws_direction, t_max, |slot, hits, lane, tri_ray| {
         let f = factor(Crossing { prim: bvh.prim_refs[slot], hits, lane });
-        if !(f > 0.0) {
+        if f.is_nan() || f <= 0.0 {
             return ControlFlow::Break(());
         }
         if hits.owns(tri_ray, &bvh.packs[slot / 4], lane) {
