@@ -4,24 +4,8 @@
 // tangent plane (within depth_tolerance · its distance from the centre) is its layer there,
 // and S = Σ w_i V_i / Σ w_i over that layer's mask, w_i the kernel of light sample i at the
 // receiver (`point_kernel`), blended bilinearly over the texels that matched. Needs
-// common/emitter_points.wgsl and the OUTPUT_* constants.
-
-// `GpuLayered` in mod.rs.
-struct Layered {
-    // Per side (the back of a two-sided planar light has its own view, looking the other way).
-    view_from_world: array<mat4x4<f32>, 2>,
-    ws_eye: vec3<f32>,
-    sides: u32,
-    tan_half: vec2<f32>,
-    size: u32,
-    layers: u32,
-    words: u32,
-    points: u32,
-    depth_tolerance: f32,
-    light: u32,
-    // The emitter's plane: receivers behind it (dot < 0) use side 1 when there are two.
-    ws_side_plane: vec4<f32>,
-};
+// common/emitter_points.wgsl, the OUTPUT_* constants and `Layered`, the map's uniform (declared
+// in mod.rs: `GpuLayered`, gpu_struct!).
 
 // What the pass writes: S_l or one of the debug AOVs (`Output` in mod.rs).
 override OUTPUT: u32 = 0u;

@@ -38,8 +38,8 @@ use crate::params::{ParamDesc, ParamKind, Params};
 use crate::technique::{DebugAov, DebugImage, FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::{Error, shadow_map};
 use build::{Blockers, BuildStats, LayeredMap, SampleDepth};
-use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::{self, SCREEN};
+use penumbra_gpu::wgsl::GpuStruct;
 use penumbra_gpu::wgpu;
 use glam::Vec4;
 use penumbra_scene::{AreaShape, Coverage, Light, LightKind, Scene};
@@ -96,7 +96,7 @@ fn applies(_key: &str, _params: &Params, scene: &Scene) -> bool {
 }
 
 fn lookup_source() -> String {
-    let own = [crate::shaders::choice_constants::<Output>("OUTPUT").as_str(), crate::shaders::EMITTER_POINTS, include_str!("lookup.wgsl")].join("\n");
+    let own = [crate::shaders::choice_constants::<Output>("OUTPUT").as_str(), crate::shaders::EMITTER_POINTS, GpuLayered::wgsl().as_str(), include_str!("lookup.wgsl")].join("\n");
     crate::shaders::screen_space_source(&own)
 }
 
@@ -185,24 +185,31 @@ fn warn_translucent(scene: &Scene) {
     }
 }
 
-/// `Layered` in lookup.wgsl: one centre view per emitting side (a second for the back of a
-/// two-sided planar light, looking the other way), their maps one after the other in the
-/// buffers.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuLayered {
-    view_from_world: [[f32; 16]; 2],
-    ws_eye: [f32; 3],
-    sides: u32,
-    tan_half: [f32; 2],
-    size: u32,
-    layers: u32,
-    words: u32,
-    points: u32,
-    depth_tolerance: f32,
-    light: u32,
-    /// The emitter's plane (front normal, offset): receivers with plane · (p, 1) < 0 use side 1.
-    ws_side_plane: [f32; 4],
+penumbra_gpu::gpu_struct! {
+    /// `Layered`, lookup.wgsl's map: one centre view per emitting side (a second for the back
+    /// of a two-sided planar light, looking the other way), their maps one after the other in
+    /// the buffers.
+    struct GpuLayered as "Layered" {
+        /// Per side.
+        view_from_world: [[f32; 16]; 2],
+        ws_eye: [f32; 3],
+        sides: u32,
+        /// Per side: tan of half the view's field of view.
+        tan_half: [f32; 2],
+        /// Texels a side.
+        size: u32,
+        /// Most layers a texel holds.
+        layers: u32,
+        /// Mask words a layer sample (⌈N / 32⌉).
+        words: u32,
+        /// Light samples N.
+        points: u32,
+        depth_tolerance: f32,
+        /// The light's index, for its `outside` counters.
+        light: u32,
+        /// The emitter's plane (front normal, offset): receivers with plane · (p, 1) < 0 use side 1.
+        ws_side_plane: [f32; 4],
+    }
 }
 
 impl GpuLayered {
@@ -487,6 +494,11 @@ impl Technique for LayeredAttenuation<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_map_uniform_has_its_wgsl_layout() {
+        assert_eq!(penumbra_gpu::wgsl::check_layout::<GpuLayered>(), Ok(()));
+    }
 
     /// The centre view of area-light's one-sided rect holds everything the light reaches; stood
     /// up and two-sided, its back face lights ground the front view cannot see, which is

@@ -6,19 +6,8 @@
 // surface and a step in depth is an edge), by how its normal agrees, and by how far its S_l is
 // from the centre's relative to the estimate's noise at N samples (σ = 1/√N: at few samples
 // the filter smooths almost everything, at many it keeps what the samples resolved, so its
-// bias falls as N grows). The radius and the weights' scales are in the uniform.
-
-struct Denoise {
-    radius: i32,
-    // Gaussian σ of the screen distance, in pixels.
-    sigma_pixels: f32,
-    // The plane distance, relative to the distance from the camera, that halves a weight.
-    plane_tolerance: f32,
-    // The exponent on max(0, n · n').
-    normal_power: f32,
-    // −1 / (2σ²) of the S_l difference, σ = 1/√N.
-    range_scale: f32,
-};
+// bias falls as N grows). The radius and the weights' scales are in the uniform `Denoise`
+// (declared in mod.rs: `GpuDenoise`, gpu_struct!).
 
 @group(3) @binding(0) var<uniform> denoise: Denoise;
 @group(3) @binding(1) var noisy_visibility: texture_2d<f32>;

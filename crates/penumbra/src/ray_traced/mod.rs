@@ -31,7 +31,7 @@ pub use gpu_bvh::GpuBvh;
 use crate::params::{ParamDesc, ParamKind, Params, words};
 use crate::technique::{FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
 use crate::Error;
-use bytemuck::{Pod, Zeroable};
+use penumbra_gpu::wgsl::GpuStruct;
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::wgsl::{Value, constants};
@@ -117,48 +117,62 @@ fn trace_source(stack_size: u32) -> String {
         ("ONE_BELOW", Value::F32(1.0 - f32::EPSILON / 2.0)),
     ]);
     let kinds = crate::shaders::choice_constants::<TraceKind>("TRACE");
-    let parts = [own, kinds, gpu_bvh::traverse_source(stack_size), include_str!("pcg.wgsl").into(), include_str!("trace.wgsl").into()];
+    let parts = [own, kinds, gpu_bvh::traverse_source(stack_size), include_str!("pcg.wgsl").into(), GpuTraceLight::wgsl(), include_str!("trace.wgsl").into()];
     crate::shaders::screen_space_source(&parts.join("\n"))
 }
 
 fn denoise_source() -> String {
-    crate::shaders::screen_space_source(include_str!("denoise.wgsl"))
+    crate::shaders::screen_space_source(&[GpuDenoise::wgsl().as_str(), include_str!("denoise.wgsl")].join("\n"))
 }
 
-/// `TraceLight` in trace.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable, Default)]
-struct GpuTraceLight {
-    kind: u32,
-    slot: u32,
-    own_mesh: u32,
-    two_sided: u32,
-    center: [f32; 3],
-    radius: f32,
-    normal: [f32; 3],
-    area: f32,
-    u_axis: [f32; 3],
-    first_triangle: u32,
-    v_axis: [f32; 3],
-    triangle_count: u32,
-    seed: [u32; 2],
-    samples: u32,
-    grid: u32,
-    offset_floor: f32,
-    infinity: f32,
-    _pad: [u32; 2],
-}
+penumbra_gpu::gpu_struct! {
+    /// `TraceLight`, trace.wgsl's uniform: one light as the tracer samples it; what a kind does
+    /// not use is zero.
+    #[derive(Default)]
+    struct GpuTraceLight as "TraceLight" {
+        /// `TRACE_*`.
+        kind: u32,
+        /// The light's PCG32 slot: its index + 1 (slot 0 is the camera's).
+        slot: u32,
+        /// The mesh its rays ignore (an analytic emitter's own), NO_MESH for none.
+        own_mesh: u32,
+        two_sided: u32,
+        /// Positional: the position; rect, disk, sphere: the centre.
+        center: [f32; 3],
+        radius: f32,
+        /// Directional: the direction light travels; rect, disk: the emitting normal.
+        normal: [f32; 3],
+        /// Rect, mesh: the emitting area.
+        area: f32,
+        /// Rect: the half axes; disk: its in-plane tangent and bitangent.
+        u_axis: [f32; 3],
+        /// Mesh: its first triangle in emitter_triangles and its cumulative areas in emitter_cdf.
+        first_triangle: u32,
+        v_axis: [f32; 3],
+        triangle_count: u32,
+        /// The frame's seed (low, high), samples per pixel and their grid side ⌊√samples⌋.
+        seed: [u32; 2],
+        samples: u32,
+        grid: u32,
+        /// The ray-offset rule's floor (RayOffset::floor) and +∞ for unbounded rays.
+        offset_floor: f32,
+        infinity: f32,
+        _pad: [u32; 2],
+    }
 
-/// `Denoise` in denoise.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuDenoise {
-    radius: i32,
-    sigma_pixels: f32,
-    plane_tolerance: f32,
-    normal_power: f32,
-    range_scale: f32,
-    _pad: [f32; 3],
+    /// `Denoise`, denoise.wgsl's uniform: the bilateral filter's radius and weights' scales.
+    struct GpuDenoise as "Denoise" {
+        radius: i32,
+        /// Gaussian σ of the screen distance, in pixels.
+        sigma_pixels: f32,
+        /// The plane distance, relative to the distance from the camera, that halves a weight.
+        plane_tolerance: f32,
+        /// The exponent on max(0, n · n').
+        normal_power: f32,
+        /// −1 / (2σ²) of the S_l difference, σ = 1/√N.
+        range_scale: f32,
+        _pad: [f32; 3],
+    }
 }
 
 /// Each light's uniform, and the mesh lights' triangles and cumulative areas (one buffer
@@ -373,5 +387,17 @@ impl Technique for RayTraced {
 
     fn setup_timings(&self) -> Vec<(String, f64)> {
         self.setup_ms.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{GpuDenoise, GpuTraceLight};
+    use penumbra_gpu::wgsl::check_layout;
+
+    #[test]
+    fn the_uniforms_have_their_wgsl_layout() {
+        assert_eq!(check_layout::<GpuTraceLight>(), Ok(()));
+        assert_eq!(check_layout::<GpuDenoise>(), Ok(()));
     }
 }

@@ -4,37 +4,8 @@
 // S = Σ T k / Σ k over them, T each ray's transmittance (0 or 1 through opaque scenes). Needs pcg.wgsl and traverse.wgsl; the TRACE_* kinds and
 // ONE_BELOW (the largest f32 below 1, as 1 − ε/2) come from Rust.
 
-// One light as the tracer samples it (ray_traced::gpu::GpuTraceLight); what a kind does not
-// use is zero.
-struct TraceLight {
-    // TRACE_*.
-    kind: u32,
-    // The light's PCG32 slot: its index + 1 (slot 0 is the camera's).
-    slot: u32,
-    // The mesh its rays ignore (an analytic emitter's own), NO_MESH for none.
-    own_mesh: u32,
-    two_sided: u32,
-    // Positional: the position; rect, disk, sphere: the centre.
-    center: vec3<f32>,
-    radius: f32,
-    // Directional: the direction light travels; rect, disk: the emitting normal.
-    normal: vec3<f32>,
-    // Rect, mesh: the emitting area.
-    area: f32,
-    // Rect: the half axes; disk: its in-plane tangent and bitangent.
-    u_axis: vec3<f32>,
-    // Mesh: its first triangle in emitter_triangles and its cumulative areas in emitter_cdf.
-    first_triangle: u32,
-    v_axis: vec3<f32>,
-    triangle_count: u32,
-    // The frame's seed (low, high), samples per pixel and their grid side ⌊√samples⌋.
-    seed: vec2<u32>,
-    samples: u32,
-    grid: u32,
-    // The ray-offset rule's floor (RayOffset::floor) and +∞ for unbounded rays.
-    offset_floor: f32,
-    infinity: f32,
-};
+// `TraceLight`, the light as the tracer samples it, is declared in mod.rs (`GpuTraceLight`,
+// gpu_struct!) and composed in front of this file.
 
 @group(1) @binding(0) var<uniform> light: Light;
 @group(3) @binding(0) var<uniform> trace: TraceLight;

@@ -5,26 +5,8 @@
 // multiplicity and sides; cs_finish, the two indirect draws. Triangles are appended with
 // atomics, z-pass ones from the start of `stream` upwards and z-fail ones from its end
 // downwards; their order differs from the CPU's, but the wrapping stencil sum does not depend
-// on it, nor on the chunks.
-
-// `GpuVolumeChunk` in gpu_extract.rs: one light, one chunk of one volume set.
-struct VolumeLight {
-    // (L, 1) for a point light, (−direction, 0) for a directional one.
-    ws_light: vec4<f32>,
-    // The stream's capacity in vertices.
-    capacity: u32,
-    // The faces cs_weights weighs, [first_weight_face, first_weight_face + weight_faces): the
-    // volume set's, on its first chunk.
-    weight_faces: u32,
-    // silhouette::Extrusion's far_epsilon (0: to infinity).
-    far_epsilon: f32,
-    first_weight_face: u32,
-    // The chunk: faces [first_face, first_face + chunk_faces), edges likewise.
-    first_face: u32,
-    chunk_faces: u32,
-    first_edge: u32,
-    chunk_edges: u32,
-};
+// on it, nor on the chunks. The uniform `VolumeLight` is declared in gpu_extract.rs
+// (`GpuVolumeChunk`, gpu_struct!) and composed in front of this file.
 
 struct Draws {
     // Two DrawIndirectArgs: z-pass, then z-fail.

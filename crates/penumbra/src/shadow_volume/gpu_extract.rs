@@ -15,7 +15,7 @@ use super::adjacency::{CasterMesh, REVERSED};
 use super::silhouette::{CasterFlags, Extrusion, worst_case_edge_vertices};
 use crate::Error;
 use penumbra_gpu::layout::{self, SCREEN};
-use bytemuck::{Pod, Zeroable};
+use penumbra_gpu::wgsl::GpuStruct;
 use glam::Vec3;
 use std::ops::Range;
 use penumbra_gpu::wgpu::{self, util::DeviceExt};
@@ -34,25 +34,28 @@ pub fn source() -> String {
         ("EDGE_ON_RELATIVE", Value::F32(super::silhouette::EDGE_ON_RELATIVE)),
         ("WORKGROUP", Value::U32(WORKGROUP)),
     ]);
-    [shared.as_str(), include_str!("extract.wgsl")].join("\n")
+    [shared.as_str(), GpuVolumeChunk::wgsl().as_str(), include_str!("extract.wgsl")].join("\n")
 }
 
-/// `VolumeLight` in extract.wgsl: one light, one chunk of one volume set.
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct GpuVolumeChunk {
-    ws_light: [f32; 4],
-    /// The stream's capacity in vertices.
-    capacity: u32,
-    /// The faces whose weights cs_weights finds: the set's on its first chunk, none after.
-    weight_faces: u32,
-    /// silhouette::Extrusion's far_epsilon (0: to infinity).
-    far_epsilon: f32,
-    first_weight_face: u32,
-    first_face: u32,
-    chunk_faces: u32,
-    first_edge: u32,
-    chunk_edges: u32,
+penumbra_gpu::gpu_struct! {
+    /// `VolumeLight`, extract.wgsl's uniform: one light, one chunk of one volume set.
+    struct GpuVolumeChunk as "VolumeLight" {
+        /// (L, 1) for a point light, (−direction, 0) for a directional one.
+        ws_light: [f32; 4],
+        /// The stream's capacity in vertices.
+        capacity: u32,
+        /// The faces whose weights cs_weights finds, [first_weight_face, first_weight_face +
+        /// weight_faces): the set's on its first chunk, none after.
+        weight_faces: u32,
+        /// silhouette::Extrusion's far_epsilon (0: to infinity).
+        far_epsilon: f32,
+        first_weight_face: u32,
+        /// The chunk: faces [first_face, first_face + chunk_faces), edges likewise.
+        first_face: u32,
+        chunk_faces: u32,
+        first_edge: u32,
+        chunk_edges: u32,
+    }
 }
 
 /// Faces and edges whose volume triangles one stream of `capacity` vertices holds.
@@ -376,7 +379,12 @@ impl GpuExtract {
 
 #[cfg(test)]
 mod tests {
-    use super::{Chunk, chunks};
+    use super::{Chunk, GpuVolumeChunk, chunks};
+
+    #[test]
+    fn the_chunk_uniform_has_its_wgsl_layout() {
+        assert_eq!(penumbra_gpu::wgsl::check_layout::<GpuVolumeChunk>(), Ok(()));
+    }
 
     /// Every face and edge in exactly one chunk, in order, each chunk's worst case within the
     /// capacity.
