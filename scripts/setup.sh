@@ -28,7 +28,8 @@ if ! command -v cargo >/dev/null 2>&1; then
   exit 1
 fi
 
-# Mesa complains when XDG_RUNTIME_DIR is unset or not private; give it a private folder.
+# Mesa complains when XDG_RUNTIME_DIR is unset or not private. penumbra makes a private folder
+# of its own when it finds none; this one serves the other programs the scripts start.
 if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
   export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/penumbra-runtime-$(id -u)"
   mkdir -p -m 700 "$XDG_RUNTIME_DIR"

@@ -43,6 +43,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Before any thread starts: a private XDG_RUNTIME_DIR when the environment has no usable
+    // one, so that Mesa does not print its own "error:" lines; removed when main returns.
+    // SAFETY: nothing else runs yet.
+    let _runtime_dir = unsafe { penumbra_gpu::ensure_runtime_dir() };
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
         .format(|buf, record| {
             use std::io::Write;

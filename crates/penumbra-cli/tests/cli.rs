@@ -277,6 +277,38 @@ fn opaque_renders_without_cut_outs_or_translucent_casters() {
     assert!(transmittance(&opaque) == 0 && !opaque.iter().any(|l| l.starts_with("translucent")), "{opaque:?}");
 }
 
+/// With no usable XDG_RUNTIME_DIR (CI, a container, ssh as root) Mesa would print "error:
+/// XDG_RUNTIME_DIR is invalid or not set in the environment." on every device it opens;
+/// penumbra gives it a private folder in the temporary directory instead, and removes it at
+/// exit, on success and on error alike. stderr holds penumbra's own lines only.
+#[test]
+fn without_a_runtime_dir_stderr_holds_penumbra_s_own_lines_only() {
+    let dir = temp_dir("runtime-dir");
+    let (tmp, png) = (dir.join("tmp"), dir.join("out.png"));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let run = |runtime: Option<&str>, scene: &str| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_penumbra"));
+        command.args(["render", "--scene", scene, "--technique", "shadow_map", "--width", "32", "--out", s(&png)]).env("TMPDIR", &tmp);
+        match runtime {
+            Some(runtime) => command.env("XDG_RUNTIME_DIR", runtime),
+            None => command.env_remove("XDG_RUNTIME_DIR"),
+        };
+        let out = command.output().expect("run penumbra");
+        let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+        for line in stderr.lines() {
+            assert!(line.starts_with("warn: ") || line.starts_with("error: ") && !line.contains("XDG_RUNTIME_DIR"), "{runtime:?}: a line not penumbra's: {line:?}\n{stderr}");
+        }
+        let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(left.is_empty(), "{runtime:?}: left behind in the temporary directory: {left:?}");
+        (out.status.success(), stderr)
+    };
+    for runtime in [None, Some("relative/folder"), Some("/nonexistent/runtime")] {
+        assert_eq!(run(runtime, "plane-sphere"), (true, String::new()), "{runtime:?}");
+        let (success, stderr) = run(runtime, s(&dir.join("missing.gltf")));
+        assert!(!success && stderr.starts_with("error: "), "{runtime:?}: {stderr}");
+    }
+}
+
 #[test]
 fn bench_rays_reports_build_time_and_throughput() {
     let dir = temp_dir("bench-rays");

@@ -1,6 +1,7 @@
 //! penumbra-gpu: the wgpu context (headless adapter selection with a clear error when there is
 //! none), texture readback, per-pass timing, and the GPU helpers every pass shares (textures and
-//! buffers, layout entries, full-screen pipelines, WGSL constants generated from Rust).
+//! buffers, layout entries, full-screen pipelines, WGSL constants and structs generated from
+//! Rust), and a private runtime folder for the drivers when the environment has none.
 //! Techniques and the frame live in `penumbra`.
 
 mod context;
@@ -9,6 +10,7 @@ pub mod layout;
 mod profiler;
 mod readback;
 mod resources;
+mod runtime_dir;
 pub mod wgsl;
 
 pub use context::GpuContext;
@@ -16,6 +18,7 @@ pub use fullscreen::{FULLSCREEN_WGSL, Fullscreen, color_attachment, color_pass, 
 pub use profiler::{PassProfiler, PassTime, PassTimestamps, TimingSource};
 pub use readback::{map_read, read_f32_layer, read_texture_layer};
 pub use resources::{TARGET_USAGE, buffer_init, layer_view, render_target, texture_2d, uniform_buffer};
+pub use runtime_dir::{RuntimeDir, ensure_runtime_dir, usable_runtime_dir};
 pub use wgpu;
 
 #[derive(Debug, thiserror::Error)]

@@ -95,14 +95,19 @@ impl<T: WgslType, const N: usize> WgslType for [T; N] {
 /// [`check_layout`] compares the two layouts: a field Rust places where WGSL would not (a
 /// scalar before a vec3, a missing `_pad`) fails it.
 ///
-/// ```ignore
-/// gpu_struct! {
+/// ```
+/// use penumbra_gpu::wgsl::{GpuStruct, check_layout};
+///
+/// penumbra_gpu::gpu_struct! {
 ///     /// `Sun` in sun.wgsl.
 ///     struct GpuSun as "Sun" {
 ///         ws_direction: [f32; 3],
 ///         irradiance: f32,
 ///     }
 /// }
+///
+/// assert!(GpuSun::wgsl().contains("struct Sun {\n    ws_direction: vec3<f32>,\n    irradiance: f32,\n};"));
+/// assert_eq!(check_layout::<GpuSun>(), Ok(()));
 /// ```
 #[macro_export]
 macro_rules! gpu_struct {
