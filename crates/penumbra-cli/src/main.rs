@@ -58,6 +58,7 @@ fn main() -> ExitCode {
     // second one ends the process at once.
     let handler = ctrlc::set_handler(|| {
         if penumbra::cancel::flag().load(std::sync::atomic::Ordering::Relaxed) {
+            penumbra_gpu::remove_made_runtime_dir();
             std::process::exit(130);
         }
         penumbra::cancel::request();

@@ -309,6 +309,36 @@ fn without_a_runtime_dir_stderr_holds_penumbra_s_own_lines_only() {
     }
 }
 
+/// Two Ctrl-Cs end penumbra at once (exit 130), and the private runtime folder goes with it.
+#[cfg(unix)]
+#[test]
+fn a_second_ctrl_c_exits_at_once_and_leaves_no_runtime_folder() {
+    let dir = temp_dir("runtime-dir-ctrl-c");
+    let (tmp, png) = (dir.join("tmp"), dir.join("out.png"));
+    std::fs::create_dir_all(&tmp).unwrap();
+    // Radiosity on spot-room: tens of seconds of CPU work, stopped two seconds in.
+    let child = Command::new(env!("CARGO_BIN_EXE_penumbra"))
+        .args(["render", "--scene", "spot-room", "--technique", "radiosity", "--width", "24", "--out", s(&png)])
+        .env_remove("XDG_RUNTIME_DIR")
+        .env("TMPDIR", &tmp)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run penumbra");
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 1, "the private runtime folder, while it runs");
+    for _ in 0..2 {
+        let sent = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+        assert!(sent.success());
+    }
+    let out = child.wait_with_output().unwrap();
+    // The second signal lands a few milliseconds after the first: it ends the process (130),
+    // unless the first has already stopped the work and main returned ("error: cancelled").
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(130) || out.status.code() == Some(1) && stderr.contains("cancelled"), "{:?}: {stderr}", out.status);
+    let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}
+
 #[test]
 fn bench_rays_reports_build_time_and_throughput() {
     let dir = temp_dir("bench-rays");

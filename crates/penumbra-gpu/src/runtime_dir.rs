@@ -10,6 +10,10 @@
 //! returned guard is dropped at the end of `main`.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// The folder [`ensure_runtime_dir`] made, for [`remove_made_runtime_dir`].
+static MADE: OnceLock<PathBuf> = OnceLock::new();
 
 /// The folder [`ensure_runtime_dir`] made, removed with everything in it when dropped; or
 /// nothing, when the environment's own was kept.
@@ -64,7 +68,16 @@ pub unsafe fn ensure_runtime_dir() -> RuntimeDir {
     let Ok(made) = private_tempdir("penumbra-runtime-") else { return RuntimeDir { made: None } };
     // SAFETY: the caller guarantees that no other thread runs yet.
     unsafe { std::env::set_var("XDG_RUNTIME_DIR", made.path()) };
+    let _ = MADE.set(made.path().to_path_buf());
     RuntimeDir { made: Some(made) }
+}
+
+/// Removes the folder [`ensure_runtime_dir`] made, if any, for a process about to end without
+/// returning from `main` (a second Ctrl-C's `exit`), where the guard is never dropped.
+pub fn remove_made_runtime_dir() {
+    if let Some(path) = MADE.get() {
+        let _ = std::fs::remove_dir_all(path);
+    }
 }
 
 /// A new folder in the temporary directory, created 0700 on Unix (private from the start: no
