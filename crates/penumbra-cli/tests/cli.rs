@@ -327,14 +327,16 @@ fn a_second_ctrl_c_exits_at_once_and_leaves_no_runtime_folder() {
     std::thread::sleep(std::time::Duration::from_secs(2));
     assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 1, "the private runtime folder, while it runs");
     for _ in 0..2 {
-        let sent = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-        assert!(sent.success());
+        // SAFETY: kill has no memory-safety preconditions; the pid is our live child's.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) }, 0);
+        // Two signals pending at once are delivered as one.
+        std::thread::sleep(std::time::Duration::from_millis(50));
     }
     let out = child.wait_with_output().unwrap();
-    // The second signal lands a few milliseconds after the first: it ends the process (130),
-    // unless the first has already stopped the work and main returned ("error: cancelled").
+    // The second signal ends the process (130), unless the first has already stopped the work
+    // and main returned (radiosity shows the solution it has: "stopped by Ctrl-C").
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.code() == Some(130) || out.status.code() == Some(1) && stderr.contains("cancelled"), "{:?}: {stderr}", out.status);
+    assert!(out.status.code() == Some(130) || stderr.contains("Ctrl-C") || stderr.contains("cancelled"), "{:?}: {stderr}", out.status);
     let left: Vec<_> = std::fs::read_dir(&tmp).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }

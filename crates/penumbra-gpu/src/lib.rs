@@ -18,7 +18,7 @@ pub use fullscreen::{FULLSCREEN_WGSL, Fullscreen, color_attachment, color_pass, 
 pub use profiler::{PassProfiler, PassTime, PassTimestamps, TimingSource};
 pub use readback::{map_read, read_f32_layer, read_texture_layer};
 pub use resources::{TARGET_USAGE, buffer_init, layer_view, render_target, texture_2d, uniform_buffer};
-pub use runtime_dir::{RuntimeDir, ensure_runtime_dir, remove_made_runtime_dir, usable_runtime_dir};
+pub use runtime_dir::{RuntimeDir, ensure_runtime_dir, remove_made_runtime_dir};
 pub use wgpu;
 
 #[derive(Debug, thiserror::Error)]

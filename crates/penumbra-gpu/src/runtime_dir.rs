@@ -7,31 +7,29 @@
 //! [`ensure_runtime_dir`]: when the variable does not name a usable runtime folder (an absolute
 //! path to a directory of ours that only we may enter, as the XDG base directory specification
 //! asks), it creates one, private (0700), points the variable at it, and removes it when the
-//! returned guard is dropped at the end of `main`.
+//! returned guard is dropped at the end of `main` (or, for a process that ends without
+//! returning, when [`remove_made_runtime_dir`] is called).
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// The folder [`ensure_runtime_dir`] made, for [`remove_made_runtime_dir`].
+/// The folder [`ensure_runtime_dir`] made, if it made one.
 static MADE: OnceLock<PathBuf> = OnceLock::new();
 
-/// The folder [`ensure_runtime_dir`] made, removed with everything in it when dropped; or
-/// nothing, when the environment's own was kept.
+/// Removes the folder [`ensure_runtime_dir`] made, if any, when dropped.
 #[derive(Debug)]
-pub struct RuntimeDir {
-    made: Option<tempfile::TempDir>,
-}
+#[must_use = "the folder is removed when the guard is dropped"]
+pub struct RuntimeDir(());
 
-impl RuntimeDir {
-    /// The folder penumbra made, if it made one.
-    pub fn made(&self) -> Option<&Path> {
-        self.made.as_ref().map(|dir| dir.path())
+impl Drop for RuntimeDir {
+    fn drop(&mut self) {
+        remove_made_runtime_dir();
     }
 }
 
 /// Whether `path` is a runtime folder the drivers may use: absolute, a directory, and on Unix
 /// owned by this user with mode 0700.
-pub fn usable_runtime_dir(path: &Path) -> bool {
+fn usable_runtime_dir(path: &Path) -> bool {
     if !path.is_absolute() {
         return false;
     }
@@ -51,9 +49,9 @@ pub fn usable_runtime_dir(path: &Path) -> bool {
     true
 }
 
-/// Keeps the environment's `XDG_RUNTIME_DIR` when it is usable ([`usable_runtime_dir`]), else
-/// creates a private folder (`penumbra-runtime-*` in the temporary directory, 0700) and sets the
-/// variable to it; returns the guard that removes it. Nothing is printed either way. When no
+/// Keeps the environment's `XDG_RUNTIME_DIR` when it is usable (absolute, a directory of this
+/// user's, mode 0700), else creates a private folder (`penumbra-runtime-*` in the temporary
+/// directory, 0700) and sets the variable to it; returns the guard that removes it. Nothing is printed either way. When no
 /// folder can be made, the variable is left as it was (the driver's message is the worst case).
 ///
 /// # Safety
@@ -62,18 +60,20 @@ pub fn usable_runtime_dir(path: &Path) -> bool {
 /// behaviour on most platforms.
 pub unsafe fn ensure_runtime_dir() -> RuntimeDir {
     let current = std::env::var_os("XDG_RUNTIME_DIR").map(PathBuf::from);
-    if current.as_deref().is_some_and(usable_runtime_dir) {
-        return RuntimeDir { made: None };
+    if !current.as_deref().is_some_and(usable_runtime_dir)
+        && let Ok(made) = private_tempdir("penumbra-runtime-")
+    {
+        // Kept past the TempDir: MADE owns its removal from here on.
+        let made = made.keep();
+        // SAFETY: the caller guarantees that no other thread runs yet.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &made) };
+        let _ = MADE.set(made);
     }
-    let Ok(made) = private_tempdir("penumbra-runtime-") else { return RuntimeDir { made: None } };
-    // SAFETY: the caller guarantees that no other thread runs yet.
-    unsafe { std::env::set_var("XDG_RUNTIME_DIR", made.path()) };
-    let _ = MADE.set(made.path().to_path_buf());
-    RuntimeDir { made: Some(made) }
+    RuntimeDir(())
 }
 
-/// Removes the folder [`ensure_runtime_dir`] made, if any, for a process about to end without
-/// returning from `main` (a second Ctrl-C's `exit`), where the guard is never dropped.
+/// Removes the folder [`ensure_runtime_dir`] made, if any: what its guard does when dropped,
+/// for a process about to end without returning from `main` (a second Ctrl-C's `exit`).
 pub fn remove_made_runtime_dir() {
     if let Some(path) = MADE.get() {
         let _ = std::fs::remove_dir_all(path);

@@ -207,7 +207,8 @@ penumbra_gpu::gpu_struct! {
         depth_tolerance: f32,
         /// The light's index, for its `outside` counters.
         light: u32,
-        /// The emitter's plane (front normal, offset): receivers with plane · (p, 1) < 0 use side 1.
+        /// The emitter's plane (front normal, offset): receivers with plane · (p, 1) < 0 use
+        /// side 1.
         ws_side_plane: [f32; 4],
     }
 }
