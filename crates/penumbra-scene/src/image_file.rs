@@ -84,7 +84,7 @@ impl ImageKind {
 }
 
 /// A decoded image file.
-pub(crate) struct Decoded {
+pub struct Decoded {
     pub width: u32,
     pub height: u32,
     /// `4 · width · height` bytes, top row first.
@@ -102,8 +102,9 @@ pub(crate) fn check_file_size(size: u64, what: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Decodes `bytes` as `kind`; `what` names the image in errors ("image 2 ('bark.png')").
-pub(crate) fn decode(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decoded, String> {
+/// Decodes `bytes` as `kind`; `what` names the image in errors ("image 2 ('bark.png')"). The
+/// loaders' one way from a file's bytes to texels (public for the `image` fuzz target).
+pub fn decode(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decoded, String> {
     let format = kind.name();
     let mut reader = ImageReader::with_format(Cursor::new(bytes), kind.format());
     // The header is read under the allocation cap alone, so that a too-large size is reported

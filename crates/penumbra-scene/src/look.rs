@@ -25,6 +25,8 @@ pub enum LookError {
     Orthographic(String),
     #[error("{0} is not finite")]
     NotFinite(Vec3),
+    #[error("looking from {0} at {1} is beyond 32-bit floating point: the camera's matrices overflow; move the points nearer the scene")]
+    OutOfRange(Vec3, Vec3),
 }
 
 impl Look {
@@ -59,7 +61,13 @@ impl Look {
             }
         };
         let ws_up = if ws_forward.normalize().cross(Vec3::Y).length() < 1e-4 { -Vec3::Z } else { Vec3::Y };
-        Ok(Camera::look_at(&camera.name, self.ws_eye, self.ws_target, ws_up, projection))
+        let moved = Camera::look_at(&camera.name, self.ws_eye, self.ws_target, ws_up, projection);
+        // Finite points far apart (or far from the scene) can still overflow a length or the
+        // depth range: refused here, naming the look, rather than as an invalid scene later.
+        if !(moved.world_from_camera.is_finite() && moved.clip_from_camera(1.0).is_finite()) {
+            return Err(LookError::OutOfRange(self.ws_eye, self.ws_target));
+        }
+        Ok(moved)
     }
 }
 
@@ -107,6 +115,16 @@ mod tests {
 
     fn bounds() -> Bounds {
         Bounds { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) }
+    }
+
+    /// Found by the `light_look` fuzz target: an eye at 8.9·10²¹ parses as a finite f32, but the
+    /// distance to the target squared overflows and the camera's matrix was NaN.
+    #[test]
+    fn a_look_beyond_f32_is_refused_by_name() {
+        let look = Look { ws_eye: Vec3::new(0.0, 2.0, 8.888_889e21), ws_target: Vec3::ZERO, fov_degrees: Some(45.0) };
+        assert_eq!(look.apply(&camera(), &bounds()), Err(LookError::OutOfRange(look.ws_eye, look.ws_target)));
+        let near = Look { ws_eye: Vec3::new(0.0, 2.0, 1e6), ..look };
+        assert!(near.apply(&camera(), &bounds()).is_ok());
     }
 
     #[test]

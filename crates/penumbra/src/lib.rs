@@ -6,6 +6,7 @@
 
 pub mod alpha_casters;
 pub mod area_subdivision;
+pub mod cpu_stages;
 pub mod depth_pass;
 pub mod frame;
 pub mod gpu_scene;

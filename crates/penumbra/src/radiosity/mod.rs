@@ -149,14 +149,9 @@ pub struct Solved {
     pub timings: Vec<(String, f64)>,
 }
 
-/// Steps 1 to 4 of the module's description.
-pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Params, seed: u64, terminator: Terminator) -> Result<Solved, Error> {
-    let mut timings = Vec::new();
-    let mut clock = Instant::now();
-    let mut lap = |label: &str, timings: &mut Vec<(String, f64)>| {
-        timings.push((format!("radiosity/{label}"), clock.elapsed().as_secs_f64() * 1e3));
-        clock = Instant::now();
-    };
+/// Step 1 of the module's description: the scene meshed into patches and elements at the
+/// parameters' sizes, refused before it is made when it needs more than `max_elements`.
+pub fn mesh_scene(scene: &Scene, params: &Params) -> Result<RadiosityMesh, Error> {
     let (patch_area, element_area) = sizes(params, scene);
     let max_elements = params.int("max_elements") as u64;
     let needed = RadiosityMesh::uniform_count(scene, patch_area, element_area);
@@ -165,10 +160,23 @@ pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Param
             "radiosity: the scene needs {needed} elements of at most {element_area:.3e} m², more than max_elements={max_elements}; raise max_elements to {needed} or element_area"
         )));
     }
-    let mut mesh = RadiosityMesh::new(scene, patch_area, element_area);
+    let mesh = RadiosityMesh::new(scene, patch_area, element_area);
     if mesh.dropped > 0 {
         log::warn!("radiosity: {} triangles without area were left out", mesh.dropped);
     }
+    Ok(mesh)
+}
+
+/// Steps 1 to 4 of the module's description.
+pub fn solve_scene(gpu: &penumbra_gpu::GpuContext, scene: &Scene, params: &Params, seed: u64, terminator: Terminator) -> Result<Solved, Error> {
+    let mut timings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |label: &str, timings: &mut Vec<(String, f64)>| {
+        timings.push((format!("radiosity/{label}"), clock.elapsed().as_secs_f64() * 1e3));
+        clock = Instant::now();
+    };
+    let mut mesh = mesh_scene(scene, params)?;
+    let max_elements = params.int("max_elements") as u64;
     if scene.lights.is_empty() {
         log::warn!("radiosity: the scene has no light, so the solution is black (emissive surfaces show their emission but light nothing, as in the reference)");
     }

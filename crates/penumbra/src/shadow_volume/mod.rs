@@ -345,3 +345,23 @@ impl Technique for ShadowVolume<'_> {
         self.setup_ms.clone()
     }
 }
+
+/// The CPU half of the technique without a device, as `new` and the CPU extraction do it: the
+/// casters (adjacency, welding, cut-outs' polygons), each light's extrusion and flags, and every
+/// light's volumes extracted on the CPU. Returns the volume vertices of all lights (for
+/// `cpu_stages`, which the `setup` fuzz target runs).
+pub fn cpu_setup(scene: &Scene, view: &crate::frame::View, params: &Params) -> usize {
+    let (casters, sets, _) = casters::casters(scene, "shadow_volume", true, params.int("cutout_triangles") as usize);
+    let lights = casters::volume_lights(scene, &casters, view, params.choice("mode"));
+    let (mut stream, mut facings, mut vertices) = (VolumeStream::default(), Vec::new(), 0);
+    for light in &lights {
+        for set in &sets {
+            stream.clear();
+            for (caster, flags) in casters[set.casters.clone()].iter().zip(&light.flags[set.casters.clone()]) {
+                silhouette::extract(&caster.geometry, &caster.ws_positions, light.extrusion, *flags, &mut facings, &mut stream);
+            }
+            vertices += stream.zpass.len() + stream.zfail.len();
+        }
+    }
+    vertices
+}
