@@ -14,6 +14,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-600}"
 shift || true
+# make: cargo-afl builds AFL++ (its fuzzer and the runtime the targets link) with it.
+extra_packages=(make)
 source scripts/setup.sh
 
 if ! cargo afl --version >/dev/null 2>&1; then

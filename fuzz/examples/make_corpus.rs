@@ -113,7 +113,9 @@ fn main() {
         ("point-box", 0b0000_0001, 0b00, &[GROUND, BOX][..]),
         ("sun-spot-cutout", 0b0000_0110, 0b0100, &[GROUND, BOX][..]),
         ("rect-translucent", 0b0000_1000, 0b1000, &[GROUND, BOX][..]),
-        ("disk-sphere-textured-translucent", 0b0011_0000, 0b1100, &[GROUND, BOX, FAN][..]),
+        ("disk-textured-translucent", 0b0001_0000, 0b1100, &[GROUND, BOX, FAN][..]),
+        // Alone: the sphere's tessellated emitter is 2 000 receivers, slow to subdivide.
+        ("sphere", 0b0010_0000, 0b00, &[GROUND][..]),
         ("mesh-emitter", 0b0100_0001, 0b0000, &[BOX, GROUND][..]),
         ("non-manifold", 0b1000_0011, 0b0101_0100, &[GROUND, FAN, REPEATS][..]),
     ] {

@@ -3,7 +3,9 @@
 //! user would: as a file on disk for the loaders (so that their paths, extensions and sibling
 //! files take part), as the text of a command-line flag for the grammars. An `Err` is the
 //! expected answer to bad input; a finding is a panic, an abort, a hang (AFL++'s `-t`), or more
-//! than 2 GiB held at once ([`alloc_cap`]).
+//! than 2 GiB held at once ([`alloc_cap`]). The targets use `afl::fuzz_nohook!`: a panic that
+//! penumbra contains itself (a third-party image decoder's, `image_file::decode`) is not a
+//! finding; one that reaches the harness aborts it all the same.
 
 pub mod alloc_cap;
 

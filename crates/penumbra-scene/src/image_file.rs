@@ -103,8 +103,47 @@ pub(crate) fn check_file_size(size: u64, what: &str) -> Result<(), String> {
 }
 
 /// Decodes `bytes` as `kind`; `what` names the image in errors ("image 2 ('bark.png')"). The
-/// loaders' one way from a file's bytes to texels (public for the `image` fuzz target).
+/// loaders' one way from a file's bytes to texels (public for the `image` fuzz target). A panic
+/// inside the decoders is an error too ([`contained`]).
 pub fn decode(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decoded, String> {
+    let format = kind.name();
+    contained(|| decode_unguarded(bytes, kind, what))
+        .unwrap_or_else(|panic| Err(format!("{what}: its {format} data broke the decoder ({panic}); the file is damaged or uses a form penumbra's decoder mishandles.")))
+}
+
+thread_local! {
+    /// Set while this thread runs a decoder under [`contained`]: its panic is reported as an
+    /// error, not printed.
+    static CONTAINING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `decode`, a third-party decoder, returning its panic's message as an error instead of
+/// unwinding. The `image` fuzz target found zune-jpeg 0.5.15 (image's JPEG decoder) asserting
+/// on some progressive JPEGs with 2 × 2 chroma subsampling (its AVX2 upsampler,
+/// `upsample_hv_avx2`); a file from the internet must not end penumbra with a panic. The panic
+/// hook is wrapped once so that a contained panic prints nothing (stderr holds penumbra's own
+/// lines); every other panic goes to the previous hook as before. (A build with `panic =
+/// "abort"` cannot contain it.)
+fn contained<T>(decode: impl FnOnce() -> T) -> Result<T, String> {
+    static QUIET_HOOK: std::sync::Once = std::sync::Once::new();
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !CONTAINING.with(std::cell::Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+    CONTAINING.with(|c| c.set(true));
+    let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(decode));
+    CONTAINING.with(|c| c.set(false));
+    out.map_err(|payload| {
+        let text = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned());
+        text.map_or_else(|| "a panic".to_string(), |t| sentence(&t).trim_end_matches('.').to_string())
+    })
+}
+
+fn decode_unguarded(bytes: &[u8], kind: ImageKind, what: &str) -> Result<Decoded, String> {
     let format = kind.name();
     let mut reader = ImageReader::with_format(Cursor::new(bytes), kind.format());
     // The header is read under the allocation cap alone, so that a too-large size is reported

@@ -39,6 +39,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
     let bytes = file.strip_prefix(BOM).unwrap_or(&file);
     let parse_error = |message: String| SceneError::Parse { path: path.to_path_buf(), message };
     check_vertices(bytes).map_err(parse_error)?;
+    check_face_indices(bytes).map_err(parse_error)?;
     let base_dir = path.parent().unwrap_or(Path::new("."));
     // An MTL outside the folder is an error, not a grey fallback: remembered past tobj's callback.
     let refused = std::cell::RefCell::new(None);
@@ -50,6 +51,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene> {
         match paths::resolve(base_dir, &name, options.allow_outside_paths, &format!("material library '{name}'")) {
             Ok(file) => {
                 let text = std::fs::read(&file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+                if let Err(message) = check_colours(&text) {
+                    log::warn!("{}: {message}", file.display());
+                    return Err(tobj::LoadError::MaterialParseError);
+                }
                 let loaded = tobj::load_mtl_buf(&mut text.strip_prefix(BOM).unwrap_or(&text))?;
                 libraries.borrow_mut().push((mtl.parent().unwrap_or(Path::new("")).to_path_buf(), loaded.0.len()));
                 Ok(loaded)
@@ -148,6 +153,57 @@ fn check_vertices(bytes: &[u8]) -> Result<(), String> {
         let bad = coordinates.iter().any(|w| w.parse::<f32>().is_ok_and(|x| !x.is_finite()));
         if bad {
             return Err(format!("vertex {vertex} (line {}) has a non-finite position ({}).", line + 1, coordinates.join(", ")));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a face, line or point whose position, texture coordinate or normal index is out of
+/// range: a negative (relative) index reaching before the first of its kind read so far, or a
+/// positive one beyond all of its kind in the file. tobj 4.0 resolves such indices with wrapping
+/// arithmetic and then panics indexing its arrays (found by the `obj_mtl` fuzz target:
+/// `f -3/-2` before any `vt`). Tokens that are not integers are left to tobj's own error.
+fn check_face_indices(bytes: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(bytes);
+    const KINDS: [(&str, &str); 3] = [("v", "position"), ("vt", "texture coordinate"), ("vn", "normal")];
+    let mut totals = [0i64; 3];
+    for content in text.lines() {
+        if let Some(k) = content.split_whitespace().next().and_then(|w| KINDS.iter().position(|(key, _)| *key == w)) {
+            totals[k] += 1;
+        }
+    }
+    let mut so_far = [0i64; 3];
+    for (line, content) in text.lines().enumerate() {
+        let mut words = content.split_whitespace();
+        match words.next() {
+            Some(key) if let Some(k) = KINDS.iter().position(|(kind, _)| *kind == key) => so_far[k] += 1,
+            Some("f" | "l" | "p") => {
+                for vertex in words {
+                    for (k, index) in vertex.split('/').enumerate().take(3) {
+                        let Ok(index) = index.parse::<i64>() else { continue };
+                        if (index < 0 && -index > so_far[k]) || index > totals[k] {
+                            let (count, when) = if index < 0 { (so_far[k], "read so far") } else { (totals[k], "in the file") };
+                            return Err(format!("malformed OBJ: line {}: the {} index {index} is out of range for the {count} {}s {when}.", line + 1, KINDS[k].1, KINDS[k].1));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Refuses an MTL colour (`Ka`, `Kd`, `Ks`, `Ke`) with fewer than three values, which tobj 4.0
+/// unwraps and panics on (found by the `obj_mtl` fuzz target: `Kd 0.`).
+fn check_colours(bytes: &[u8]) -> Result<(), String> {
+    let text = String::from_utf8_lossy(bytes);
+    for (line, content) in text.lines().enumerate() {
+        let mut words = content.split_whitespace();
+        if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next()
+            && words.count() < 3
+        {
+            return Err(format!("line {}: the colour '{key}' needs three numbers, got '{}'", line + 1, content.trim()));
         }
     }
     Ok(())

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::Vec3;
 use ply_rs_bw::parser::Parser;
-use ply_rs_bw::ply::{DefaultElement, Property};
+use ply_rs_bw::ply::{DefaultElement, Encoding, Property, PropertyType, ScalarType};
 
 use crate::model::{Material, Mesh, Scene};
 use crate::{Result, SceneError, shapes};
@@ -46,6 +46,7 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// vertex count.
 pub fn parse(bytes: &[u8], path: &Path) -> Result<PlyMesh> {
     let parse_error = |message: String| SceneError::Parse { path: path.to_path_buf(), message };
+    check_counts(bytes).map_err(parse_error)?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut &bytes[..])
         .map_err(|e| parse_error(format!("malformed PLY: {}", crate::obj_load::sentence(&e.to_string()))))?;
@@ -107,4 +108,42 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<PlyMesh> {
         log::warn!("{}: skipped {small_faces} faces with fewer than 3 vertices.", path.display());
     }
     Ok(PlyMesh { positions, normals, triangles })
+}
+
+/// Refuses a header whose element counts the data after it cannot hold, before the parser
+/// makes room for them: each entry takes at least its fixed binary size (a list at least its
+/// count), or in ASCII a character and a separator a property (a line for an empty element).
+/// Found by the `ply` fuzz target: `element face 66666660` with no properties parsed 66 M
+/// empty faces from no bytes at all, and held gigabytes.
+fn check_counts(bytes: &[u8]) -> Result<(), String> {
+    let Ok(header) = Parser::<DefaultElement>::new().read_ply_header(&mut &bytes[..]) else {
+        // The full parse reports what is wrong with the header.
+        return Ok(());
+    };
+    let end = bytes.windows(10).position(|w| w == b"end_header").map_or(bytes.len(), |at| at + 10);
+    let data = bytes.len().saturating_sub(end) as u128;
+    let size = |t: &ScalarType| match t {
+        ScalarType::Char | ScalarType::UChar => 1,
+        ScalarType::Short | ScalarType::UShort => 2,
+        ScalarType::Int | ScalarType::UInt | ScalarType::Float => 4,
+        ScalarType::Double => 8,
+    };
+    for element in header.elements.values() {
+        let least: u128 = match header.encoding {
+            Encoding::Ascii => (2 * element.properties.len() as u128).max(1),
+            Encoding::BinaryBigEndian | Encoding::BinaryLittleEndian => (element.properties.values())
+                .map(|p| match &p.data_type {
+                    PropertyType::Scalar(t) => size(t),
+                    PropertyType::List(count, _) => size(count),
+                })
+                .sum(),
+        };
+        if element.count as u128 * least.max(1) > data {
+            return Err(format!(
+                "malformed PLY: element '{}' declares {} entries, more than the {data} bytes after the header can hold; the file is truncated or its header is wrong.",
+                element.name, element.count
+            ));
+        }
+    }
+    Ok(())
 }

@@ -76,6 +76,24 @@ fn obj_without_its_mtl_uses_grey_and_bad_faces_are_errors() {
     let obj = b"# five vertices\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 nan 0\nf 1 2 3\nf 3 4 5\n";
     let nan = parse_message(penumbra_scene::load(&write(&dir, "nan.obj", obj)));
     assert!(nan.contains("vertex 5 (line 6) has a non-finite position (2, nan, 0)"), "{nan}");
+    // Found by the `obj_mtl` fuzz target: tobj wrapped these indices round and panicked.
+    let before_any = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3/-2 -2 -1\nvt 0 0\n";
+    let before_any = parse_message(penumbra_scene::load(&write(&dir, "relative.obj", before_any)));
+    assert!(before_any.contains("line 4: the texture coordinate index -2 is out of range for the 0 texture coordinates read so far."), "{before_any}");
+    let beyond = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/9223372036854775807 2/1 3/1\n";
+    let beyond = parse_message(penumbra_scene::load(&write(&dir, "beyond.obj", beyond)));
+    assert!(beyond.contains("line 5: the texture coordinate index 9223372036854775807 is out of range for the 1 texture coordinates in the file."), "{beyond}");
+}
+
+/// Found by the `obj_mtl` fuzz target: a colour with fewer than three values (`Kd 0.`) made
+/// tobj panic; the library is now malformed like any other, and its faces grey.
+#[test]
+fn an_mtl_colour_short_of_three_values_is_a_malformed_library() {
+    let dir = common::temp_dir("mtl_short_colour");
+    write(&dir, "room.mtl", b"newmtl wall\nKd 0.\n 0.7 0\nnewmtl lamp\nKe 1 2\n");
+    let scene = penumbra_scene::load(&write(&dir, "room.obj", OBJ.as_bytes())).unwrap();
+    assert!(scene.meshes.iter().all(|m| scene.materials[m.material].base_color == Vec3::splat(0.8)));
+    assert!(scene.lights.is_empty());
 }
 
 #[test]
@@ -281,6 +299,8 @@ fn malformed_ply_files_are_parse_errors() {
     let no_faces = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n";
     let no_z = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
                 element face 0\nproperty list uchar int vertex_indices\nend_header\n0 0\n";
+    let empty_faces = "ply\nformat binary_big_endian 1.0\nelement vertex 0\nproperty float x\nelement face 66666660\nend_header\n\x01\x01\x01\x01\x01".to_string();
+    let faces_beyond = "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nelement face 4000000000\nproperty list uchar int vertex_indices\nend_header\n".to_string();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("truncated", truncated[..truncated.len() - 6].to_vec(), "malformed PLY"),
         ("not ply", b"solid cube\nfacet normal 0 0 1\n".to_vec(), "malformed PLY"),
@@ -288,6 +308,10 @@ fn malformed_ply_files_are_parse_errors() {
         ("negative index", negative_index, "non-negative integer"),
         ("no faces", no_faces.as_bytes().to_vec(), "no 'face' element"),
         ("no z", no_z.as_bytes().to_vec(), "lacks one of x, y, z"),
+        // Found by the `ply` fuzz target: 66 M faces without properties, from no data at all,
+        // made the parser hold gigabytes.
+        ("empty faces beyond the data", empty_faces.into_bytes(), "element 'face' declares 66666660 entries, more than the 6 bytes"),
+        ("faces beyond the data", faces_beyond.into_bytes(), "element 'face' declares 4000000000 entries"),
     ];
     for (what, bytes, expected) in cases {
         let message = parse_message(penumbra_scene::load(&write(&dir, "bad.ply", &bytes)));

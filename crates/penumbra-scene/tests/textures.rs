@@ -256,6 +256,24 @@ fn damaged_pngs_and_jpegs_are_errors_naming_the_image() {
     assert!(message.contains("image 0 is declared image/png but its bytes are not a PNG file"), "{message}");
 }
 
+/// Found by the `image` fuzz target: a progressive JPEG with 2 × 2 chroma subsampling on which
+/// zune-jpeg 0.5.15's AVX2 upsampler asserts. The panic is contained: an error naming the image
+/// (on machines without AVX2 the scalar path decodes it or refuses it; it never panics).
+#[test]
+fn a_jpeg_that_panics_the_decoder_is_an_error_naming_the_image() {
+    let file = include_bytes!("data/zune-jpeg-upsampler-panic.jpg");
+    let loaded = load_textured("decoder_panic", &[("progressive.jpg", file)], |_| one_texture(json!({ "uri": "progressive.jpg" })));
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    if avx2 {
+        let message = parse_message(loaded);
+        assert!(message.contains("image 0 ('progressive.jpg'): its JPEG data broke the decoder"), "{message}");
+        assert!(!message.contains('\n') && message.ends_with('.'), "one sentence: {message}");
+    }
+}
+
 #[test]
 fn formats_penumbra_does_not_decode_fall_back_to_the_factor() {
     let untextured = |scene: Scene| scene.materials[0].base_color_texture.is_none() && scene.images.is_empty();

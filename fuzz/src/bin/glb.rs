@@ -1,6 +1,6 @@
 //! Fuzz target `glb`: see `penumbra_fuzz::glb`.
 fn main() {
-    afl::fuzz!(|bytes: &[u8]| {
+    afl::fuzz_nohook!(|bytes: &[u8]| {
         let _ = penumbra_fuzz::glb(bytes);
     });
 }

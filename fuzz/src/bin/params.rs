@@ -1,6 +1,6 @@
 //! Fuzz target `params`: see `penumbra_fuzz::params`.
 fn main() {
-    afl::fuzz!(|bytes: &[u8]| {
+    afl::fuzz_nohook!(|bytes: &[u8]| {
         penumbra_fuzz::params(bytes);
     });
 }

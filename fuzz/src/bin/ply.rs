@@ -1,6 +1,6 @@
 //! Fuzz target `ply`: see `penumbra_fuzz::ply`.
 fn main() {
-    afl::fuzz!(|bytes: &[u8]| {
+    afl::fuzz_nohook!(|bytes: &[u8]| {
         let _ = penumbra_fuzz::ply(bytes);
     });
 }

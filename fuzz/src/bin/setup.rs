@@ -1,6 +1,6 @@
 //! Fuzz target `setup`: see `penumbra_fuzz::setup`.
 fn main() {
-    afl::fuzz!(|bytes: &[u8]| {
+    afl::fuzz_nohook!(|bytes: &[u8]| {
         penumbra_fuzz::setup(bytes);
     });
 }
