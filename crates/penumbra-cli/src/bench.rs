@@ -124,7 +124,10 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
     };
     let set = penumbra_trace::bench::shadow_ray_set(&scene, &options)?;
     let r = set.bench(args.seconds);
-    println!("{}: {} triangles, BVH build {:.1} ms (best of 3, {} threads)", args.scene, r.triangles, r.build_ms, r.threads);
+    println!(
+        "{}: {} triangles, BVH build {:.1} ms (best of 3, {} threads), {:.1} bytes/triangle",
+        args.scene, r.triangles, r.build_ms, r.threads, r.bvh_bytes_per_triangle
+    );
     println!("{} shadow rays toward light {} ({} occluded)", r.rays, args.light, r.occluded);
     println!("  CPU 1 thread   {:>8.2} Mrays/s", r.single_thread_rays_per_s * 1e-6);
     println!("  CPU {} threads  {:>8.2} Mrays/s", r.threads, r.multi_thread_rays_per_s * 1e-6);
@@ -145,6 +148,7 @@ fn run_rays(args: RaysArgs) -> anyhow::Result<()> {
             "scene": args.scene,
             "triangles": r.triangles,
             "build_ms": r.build_ms,
+            "bvh_bytes_per_triangle": r.bvh_bytes_per_triangle,
             "rays": r.rays,
             "occluded": r.occluded,
             "single_thread_rays_per_s": r.single_thread_rays_per_s,
@@ -257,6 +261,12 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     for (label, ms) in &build {
         println!("built once: {label:<40} {ms:>10.3} ms");
     }
+    let (resident, gpu_bytes) = (peak_resident_bytes(), gpu.peak_memory_bytes());
+    let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+    match resident {
+        Some(r) => println!("memory: peak resident {:.1} MiB (the whole process), GPU buffers and textures {:.1} MiB at most", mib(r), mib(gpu_bytes)),
+        None => println!("memory: GPU buffers and textures {:.1} MiB at most", mib(gpu_bytes)),
+    }
     if let Some(path) = args.json {
         let report = serde_json::json!({
             "scene": scene_name,
@@ -271,9 +281,20 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
             "passes": passes,
             "frame": frame,
             "build": build.iter().map(|(label, ms)| serde_json::json!({ "label": label, "milliseconds": ms })).collect::<Vec<_>>(),
+            "peak_resident_bytes": resident,
+            "peak_gpu_bytes": gpu_bytes,
         });
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
     }
     Ok(())
+}
+
+/// The process's peak resident set (Linux's VmHWM), in bytes; `None` where /proc has no such
+/// line. On a software GPU (lavapipe) it includes the GPU's buffers and textures.
+pub fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.trim_start_matches("VmHWM:").trim().trim_end_matches("kB").trim().parse().ok()?;
+    Some(kib * 1024)
 }

@@ -92,6 +92,7 @@ fn techniques(json: bool) -> anyhow::Result<()> {
                 serde_json::json!({
                     "name": t.name,
                     "description": t.description,
+                    "quick": t.quick,
                     "params": t.params.iter().map(|p| {
                         let mut row = serde_json::json!({
                             "key": p.key,

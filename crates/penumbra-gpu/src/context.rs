@@ -1,7 +1,8 @@
 //! The wgpu device every pass runs on, chosen headless (no window, no surface).
 
 use crate::GpuError;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Optional features penumbra uses when the adapter has them; nothing here is required.
 const WANTED_FEATURES: wgpu::Features = wgpu::Features::TIMESTAMP_QUERY
@@ -22,6 +23,10 @@ pub struct GpuContext {
     /// and be configured for its adapter.
     instance: wgpu::Instance,
     adapter: wgpu::Adapter,
+    /// Why the device was lost, once it is (its lost callback writes it).
+    lost: Arc<Mutex<Option<String>>>,
+    /// The most GPU memory seen held (see [`GpuContext::peak_memory_bytes`]).
+    peak_memory: AtomicU64,
 }
 
 impl GpuContext {
@@ -29,10 +34,17 @@ impl GpuContext {
     /// `WGPU_ADAPTER_NAME`, a case-insensitive substring of the adapter's name), preferring real
     /// GPUs over software ones and native APIs over GL, and opens a device on it.
     pub fn new() -> Result<Self, GpuError> {
-        pollster::block_on(Self::new_async())
+        pollster::block_on(Self::new_async(None))
     }
 
-    async fn new_async() -> Result<Self, GpuError> {
+    /// [`GpuContext::new`] with the device's limits those of the adapter as `lower` changes them,
+    /// kept at or below the adapter's: a device like a smaller GPU, the tests' way to make a
+    /// technique's requests exceed what the device allows.
+    pub fn with_limits(lower: impl Fn(&mut wgpu::Limits)) -> Result<Self, GpuError> {
+        pollster::block_on(Self::new_async(Some(&lower)))
+    }
+
+    async fn new_async(lower: Option<&dyn Fn(&mut wgpu::Limits)>) -> Result<Self, GpuError> {
         // Native APIs first, GL only when they offer no adapter (or WGPU_BACKEND asks for it):
         // starting GL where it has no driver logs EGL errors on every run.
         let mut descriptor = wgpu::InstanceDescriptor::new_without_display_handle();
@@ -90,7 +102,14 @@ impl GpuContext {
                 required_features: features,
                 // The G-buffer needs more colour-attachment bytes per sample than WebGPU's
                 // default 32; ask for everything the adapter offers.
-                required_limits: adapter.limits(),
+                required_limits: match lower {
+                    Some(lower) => {
+                        let mut limits = adapter.limits();
+                        lower(&mut limits);
+                        limits.or_worse_values_from(&adapter.limits())
+                    }
+                    None => adapter.limits(),
+                },
                 ..Default::default()
             })
             .await
@@ -98,6 +117,15 @@ impl GpuContext {
         // Errors are collected with error scopes around each frame; anything that escapes one
         // is logged instead of aborting the process.
         device.on_uncaptured_error(Arc::new(|e| log::error!("wgpu: {e}")));
+        let lost = Arc::new(Mutex::new(None));
+        let lost_by_callback = Arc::clone(&lost);
+        device.set_device_lost_callback(move |reason, message| {
+            let reason = match reason {
+                wgpu::DeviceLostReason::Destroyed => "destroyed".to_string(),
+                wgpu::DeviceLostReason::Unknown => "the driver lost it".to_string(),
+            };
+            *lost_by_callback.lock().unwrap_or_else(|e| e.into_inner()) = Some(if message.is_empty() { reason } else { format!("{reason}: {message}") });
+        });
         log::info!("GPU: {} ({:?}, {:?})", adapter_info.name, adapter_info.backend, adapter_info.device_type);
         Ok(GpuContext {
             adapter_info,
@@ -106,6 +134,8 @@ impl GpuContext {
             queue,
             instance,
             adapter,
+            lost,
+            peak_memory: AtomicU64::new(0),
         })
     }
 
@@ -136,24 +166,70 @@ impl GpuContext {
 
     /// Runs `f` with validation and out-of-memory errors captured, returning them as errors.
     pub fn scoped<T>(&self, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        self.scoped_as("GPU work", f)
+    }
+
+    /// [`GpuContext::scoped`], its errors naming `what` (a pass, a technique's setup): out of
+    /// memory as [`GpuError::OutOfMemory`], a lost device as [`GpuError::DeviceLost`], anything
+    /// else wgpu refused as [`GpuError::Validation`]. Scopes nest: the innermost names the error.
+    pub fn scoped_as<T>(&self, what: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        self.check_device(what)?;
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let out = f();
         let validation = pollster::block_on(validation.pop());
         let oom = pollster::block_on(oom.pop());
-        match validation.or(oom) {
-            Some(e) => Err(GpuError::Validation(e.to_string())),
-            None => Ok(out),
+        // A lost device fails every call after it: the loss is the error to report. Its
+        // callback runs when the device is polled; a poll that does not wait lets it run here.
+        let _ = self.device.poll(wgpu::PollType::Poll);
+        self.check_device(what)?;
+        self.peak_memory.fetch_max(self.memory_bytes(), Ordering::Relaxed);
+        match (oom, validation) {
+            (Some(e), _) => Err(GpuError::OutOfMemory { what: what.to_string(), message: error_text(&e) }),
+            (None, Some(e)) => Err(GpuError::Validation(format!("{what}: {}", error_text(&e)))),
+            (None, None) => Ok(out),
+        }
+    }
+
+    /// The GPU memory wgpu-hal holds now for buffers and textures, in bytes (what it allocated
+    /// for them, alignment and all; on lavapipe this is host memory, part of the resident set).
+    pub fn memory_bytes(&self) -> u64 {
+        let hal = self.device.get_internal_counters().hal;
+        (hal.buffer_memory.read().max(0) + hal.texture_memory.read().max(0)) as u64
+    }
+
+    /// The most [`GpuContext::memory_bytes`] seen at the end of a scope ([`GpuContext::scoped_as`]:
+    /// every labelled pass, every technique's build), or now if more.
+    pub fn peak_memory_bytes(&self) -> u64 {
+        self.peak_memory.fetch_max(self.memory_bytes(), Ordering::Relaxed).max(self.memory_bytes())
+    }
+
+    /// An error naming `what` when the device has been lost.
+    pub fn check_device(&self, what: &str) -> Result<(), GpuError> {
+        match &*self.lost.lock().unwrap_or_else(|e| e.into_inner()) {
+            Some(reason) => Err(GpuError::DeviceLost { what: what.to_string(), reason: reason.clone() }),
+            None => Ok(()),
         }
     }
 
     /// Blocks until the GPU has finished all submitted work.
     pub fn wait_idle(&self) -> Result<(), GpuError> {
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map(|_| ())
-            .map_err(|e| GpuError::Device(format!("waiting for the GPU: {e}")))
+        self.wait_idle_as("waiting for the GPU")
     }
+
+    /// [`GpuContext::wait_idle`] after `what` (a pass) was submitted: a device lost meanwhile is
+    /// found here, and named after it.
+    pub fn wait_idle_as(&self, what: &str) -> Result<(), GpuError> {
+        let waited = self.device.poll(wgpu::PollType::wait_indefinitely());
+        self.check_device(what)?;
+        waited.map(|_| ()).map_err(|e| GpuError::Device(format!("{what}: {e}")))
+    }
+}
+
+/// An error's text on one line: wgpu's validation errors carry their cause chain on further
+/// lines, which an `error:` line joins.
+fn error_text(e: &wgpu::Error) -> String {
+    e.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// Lower is better: real GPUs first, then software rasterisers; native APIs before GL.

@@ -33,4 +33,10 @@ pub enum GpuError {
     Validation(String),
     #[error("reading back from the GPU failed: {0}")]
     Readback(String),
+    /// A request the device could not meet for want of memory (wgpu's out-of-memory error).
+    #[error("the GPU ran out of memory in {what}: {message}; a smaller image, smaller maps (the technique's resolution or size parameters) or a smaller scene need less")]
+    OutOfMemory { what: String, message: String },
+    /// The device is gone (a driver reset, a removed GPU, `destroy`): nothing more can run.
+    #[error("the GPU device was lost in {what} ({reason}); nothing more can run on it, so penumbra stops here")]
+    DeviceLost { what: String, reason: String },
 }

@@ -94,13 +94,18 @@ impl PassProfiler {
             return Err(GpuError::Validation(format!("profiler capacity {} exceeded at pass '{label}'", self.capacity)));
         }
         self.labels.push(format!("{}{label}", self.prefix));
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
         let start = Instant::now();
         let stamps = self.queries.as_ref().map(|query_set| PassTimestamps { query_set, begin: 2 * index });
-        let out = record(&mut encoder, stamps);
-        ctx.queue.submit([encoder.finish()]);
+        // Its own error scope, so that a failure (out of memory, a lost device) names the pass.
+        let pass = format!("pass '{}{label}'", self.prefix);
+        let out = ctx.scoped_as(&pass, || {
+            let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+            let out = record(&mut encoder, stamps);
+            ctx.queue.submit([encoder.finish()]);
+            out
+        })?;
         if self.queries.is_none() {
-            ctx.wait_idle()?;
+            ctx.wait_idle_as(&pass)?;
             self.wall_ms.push(Some((start.elapsed().as_secs_f64() * 1e3, TimingSource::WallClock)));
         } else {
             self.wall_ms.push(None);

@@ -50,6 +50,7 @@ pub fn read_f32_layer(ctx: &GpuContext, texture: &wgpu::Texture, layer: u32, cha
 
 /// Maps a MAP_READ buffer, waits for it, and copies its bytes out.
 pub fn map_read(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, GpuError> {
+    ctx.check_device("a readback")?;
     let (sender, receiver) = std::sync::mpsc::channel();
     buffer.map_async(wgpu::MapMode::Read, .., move |result| {
         let _ = sender.send(result);

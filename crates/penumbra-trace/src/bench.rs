@@ -49,6 +49,8 @@ pub struct RayBenchReport {
     pub triangles: usize,
     /// Best of three BVH builds, all threads.
     pub build_ms: f64,
+    /// The BVH's bytes ([`crate::bvh::Bvh::bytes`]) per triangle.
+    pub bvh_bytes_per_triangle: f64,
     pub rays: usize,
     /// Rays found occluded.
     pub occluded: usize,
@@ -150,6 +152,7 @@ impl RaySet<'_> {
             scene: self.reference.scene.name.clone(),
             triangles: bvh.triangle_count(),
             build_ms: self.build_ms,
+            bvh_bytes_per_triangle: bvh.bytes() as f64 / bvh.triangle_count().max(1) as f64,
             rays: self.rays.len(),
             occluded: bvh.occluded_batch(&self.rays).iter().filter(|&&o| o).count(),
             single_thread_rays_per_s: shadow_rays_per_second(bvh, &self.rays, false, min_seconds),

@@ -30,7 +30,7 @@ pub fn run(scene: &Scene) -> Vec<Outcome> {
         ("shadow_volume", &|| defaults("shadow_volume").map(|p| crate::shadow_volume::cpu_setup(scene, &view, &p))),
         ("planar_projection", &|| defaults("planar_projection").and_then(|p| planar_projection(scene, &p))),
         ("area_subdivision", &|| defaults("area_subdivision").and_then(|p| area_subdivision(scene, &p))),
-        ("light_map", &|| defaults("light_map").map(|p| light_map(scene, &p))),
+        ("light_map", &|| defaults("light_map").and_then(|p| light_map(scene, &p).map_err(Error::Invalid))),
         ("radiosity", &|| defaults("radiosity").and_then(|p| Ok(crate::radiosity::mesh_scene(scene, &p)?.display_triangles().len()))),
         ("multi_point", &|| defaults("multi_point").map(|p| emitter_points(scene, &p))),
     ];
@@ -76,10 +76,13 @@ fn area_subdivision(scene: &Scene, params: &crate::Params) -> Result<usize, Erro
 
 /// The charts, from the file's TEXCOORD_1 or generated, and the texels they cover
 /// (`light_map`; the bake is the reference's estimator, run by the reference stage).
-fn light_map(scene: &Scene, params: &crate::Params) -> usize {
+fn light_map(scene: &Scene, params: &crate::Params) -> Result<usize, String> {
     let (density, max_size) = (params.float("texels_per_metre") as f32, params.int("max_size") as u32);
-    let atlas = crate::light_map::from_file(scene, density, max_size).unwrap_or_else(|| crate::light_map::atlas(scene, density, max_size));
-    crate::light_map::coverage(&atlas).iter().filter(|&&c| c).count()
+    let atlas = match crate::light_map::from_file(scene, density, max_size) {
+        Some(atlas) => atlas,
+        None => crate::light_map::atlas(scene, density, max_size)?,
+    };
+    Ok(crate::light_map::coverage(&atlas).iter().filter(|&&c| c).count())
 }
 
 /// Every area light's points (`multi_point`, `layered_attenuation`, `reference light_points`).

@@ -23,10 +23,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_are_unique_and_every_default_parses() {
+    fn names_are_unique_and_every_default_and_quick_setting_parses() {
         for (i, t) in REGISTRY.iter().enumerate() {
             assert!(REGISTRY[..i].iter().all(|u| u.name != t.name), "{} is registered twice", t.name);
             t.parse(&[]).unwrap_or_else(|e| panic!("{}: the defaults break a rule: {e}", t.name));
+            t.quick_params().unwrap_or_else(|e| panic!("{}: the quick settings do not parse: {e}", t.name));
             for (j, p) in t.params.iter().enumerate() {
                 assert!(t.params[..j].iter().all(|q| q.key != p.key), "{}.{} is declared twice", t.name, p.key);
             }

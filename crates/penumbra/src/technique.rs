@@ -100,6 +100,10 @@ pub struct TechniqueDesc {
     pub applies: fn(&str, &Params, &Scene) -> bool,
     /// A baseline (`none`) is measured like any technique but never ranked best.
     pub baseline: bool,
+    /// `KEY=VALUE` settings that build it in a fraction of its defaults' time at lower quality,
+    /// through the same code (fewer samples, coarser maps and meshes): what the determinism
+    /// test renders every built-in scene with. Empty where the defaults are quick already.
+    pub quick: &'static [&'static str],
     /// Builds the technique's pipelines (or, for the reference, its BVH) once per scene.
     pub construct: for<'a> fn(&Params, &FrameResources<'a>) -> Result<Box<dyn Technique + 'a>, Error>,
 }
@@ -124,6 +128,17 @@ impl TechniqueDesc {
         Params::parse(self.name, self.params, self.rules, assignments)
     }
 
+    /// The parameters of [`TechniqueDesc::quick`].
+    pub fn quick_params(&self) -> Result<Params, ParamError> {
+        let assignments: Vec<(String, String)> = (self.quick.iter())
+            .map(|kv| {
+                let (key, value) = kv.split_once('=').expect("quick settings are KEY=VALUE");
+                (key.to_string(), value.to_string())
+            })
+            .collect();
+        self.parse(&assignments)
+    }
+
     /// Checks `params` against `scene` (its row's `check_scene`), before any GPU work.
     pub fn check(&self, params: &Params, scene: &Scene) -> Result<(), Error> {
         (self.check_scene)(params, scene).map_err(|e| Error::Invalid(format!("{}: {e}", self.name)))
@@ -133,7 +148,7 @@ impl TechniqueDesc {
     pub fn build<'a>(&'static self, params: Params, renderer: &'a Renderer<'_>) -> Result<BuiltTechnique<'a>, Error> {
         assert_eq!(params.technique(), self.name, "parameters parsed for another technique");
         self.check(&params, renderer.scene)?;
-        let technique = renderer.gpu.scoped(|| (self.construct)(&params, &renderer.resources(self)))??;
+        let technique = renderer.gpu.scoped_as(&format!("building {}", self.name), || (self.construct)(&params, &renderer.resources(self)))??;
         Ok(BuiltTechnique { desc: self, params, technique })
     }
 

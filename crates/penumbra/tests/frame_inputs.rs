@@ -32,6 +32,7 @@ fn desc(name: &'static str, frame_inputs: &'static [FrameInput]) -> TechniqueDes
         check_scene: penumbra::technique::any_scene,
         applies: penumbra::technique::always_applies,
         baseline: false,
+        quick: &[],
         construct,
     }
 }

@@ -256,6 +256,13 @@ impl Bvh {
             .collect()
     }
 
+    /// The bytes the BVH holds: its nodes, its triangle packs and their references (what it
+    /// adds to the scene's own meshes).
+    pub fn bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.nodes.capacity() * size_of::<Node4>() + self.packs.capacity() * size_of::<TrianglePack>() + self.prim_refs.capacity() * size_of::<PrimRef>()
+    }
+
     pub fn stats(&self) -> BvhStats {
         let mut stats = BvhStats { triangles: self.triangle_count, nodes: self.nodes.len(), leaves: 0, max_depth: 0 };
         if self.root != NO_ROOT {

@@ -56,6 +56,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies: |_, _, scene| crate::alpha_casters::has_cutouts(scene),
     baseline: false,
+    quick: &[],
     shaders: || vec![("area_subdivision/polygons", source())],
     construct: |params, setup| Ok(Box::new(AreaSubdivision::new(setup, params.int("cutout_triangles") as usize)?)),
 };

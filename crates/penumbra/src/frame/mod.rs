@@ -190,7 +190,7 @@ impl<'a> Renderer<'a> {
         gpu.check_image_size(settings.width, settings.height)?;
         let camera = scene.cameras.get(settings.camera).ok_or(Error::NoCamera)?;
         let view = View::new(camera, settings.width as f32 / settings.height as f32);
-        gpu.scoped(|| {
+        gpu.scoped_as("uploading the scene and making the frame's targets", || {
             let gpu_scene = GpuScene::upload(gpu, scene);
             let targets = FrameTargets::new(gpu, settings.width, settings.height, scene.lights.len());
             // Uploaded once; group 0 of every pass binds it.
@@ -234,7 +234,7 @@ impl<'a> Renderer<'a> {
         let layers = if self.translucent.is_some() { translucent::MAX_LAYERS * (3 + per_frame) + 1 } else { 0 };
         let mut profiler = PassProfiler::new(gpu, 4 + per_frame + 8 + layers);
         let cpu_gbuffer = OnceCell::new();
-        let result: Result<Option<ReplacedOutputs>, Error> = gpu.scoped(|| {
+        let result: Result<Option<ReplacedOutputs>, Error> = gpu.scoped_as(&format!("a frame of {}", technique.desc.name), || {
             profiler.gpu_pass(gpu, "gbuffer", |encoder, stamps| self.gbuffer.record(encoder, &self.gpu_scene, &self.targets, stamps))?;
             if lights == 0 {
                 // Keep the shading inputs defined even with nothing to shade.
@@ -319,7 +319,7 @@ impl<'a> Renderer<'a> {
         let mut profiler = PassProfiler::new(gpu, 8 + 8 * self.scene.lights.len() as u32 + technique.technique.extra_timed_passes());
         let cpu_gbuffer = OnceCell::new();
         let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer);
-        gpu.scoped(|| technique.technique.render_debug_aovs(&mut ctx, names))?
+        gpu.scoped_as(&format!("{}'s debug AOVs", technique.desc.name), || technique.technique.render_debug_aovs(&mut ctx, names))?
     }
 
     /// Reads the frame's buffers back: S_l per light (with its local term), radiance,

@@ -67,6 +67,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene,
     applies,
     baseline: false,
+    quick: &["samples=8", "size=128"],
     shaders: || vec![("layered_attenuation/lookup", lookup_source()), ("layered_attenuation/depth", build::depth_source())],
     construct: |params, setup| Ok(Box::new(LayeredAttenuation::new(params, setup)?)),
 };

@@ -126,18 +126,42 @@ pub fn from_file(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Option<
     Some(atlas)
 }
 
+/// The smallest chart's side: one texel and its padding on either side.
+const MIN_CHART: u32 = 2 * PADDING + 1;
+
+/// Generated charts for `triangles` triangles fit `max_size`, or why not: however low the
+/// density, each triangle's chart covers at least MIN_CHART² texels, so the atlas's side is at
+/// least √(triangles · MIN_CHART²). `max_size` is also the bake's memory budget (its buffers
+/// grow with the atlas's texels), so this refuses before anything is allocated.
+pub fn check_fits(triangles: usize, max_size: u32) -> Result<(), String> {
+    let least = ((triangles as f64).sqrt() * MIN_CHART as f64).ceil();
+    if least <= max_size as f64 {
+        return Ok(());
+    }
+    Err(format!(
+        "the scene's {triangles} triangles, one generated chart each of at least {MIN_CHART} × {MIN_CHART} texels (its padding included), need an atlas at least {least} texels on a side, more than max_size={max_size} (the budget of the bake's memory, about 40 bytes per texel and light); raise max_size (at most {}, where {} triangles fit) or give the meshes light-map coordinates (TEXCOORD_1) whose charts span many triangles",
+        crate::technique::MAX_TEXTURE_TEXELS,
+        (crate::technique::MAX_TEXTURE_TEXELS as u64 / MIN_CHART as u64).pow(2),
+    ))
+}
+
 /// The atlas at `texels_per_metre`, or at the highest density whose atlas side is at most
-/// `max_size`.
-pub fn atlas(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Atlas {
+/// `max_size`; an error (see [`check_fits`]) when even the lowest density does not fit.
+pub fn atlas(scene: &Scene, texels_per_metre: f32, max_size: u32) -> Result<Atlas, String> {
+    check_fits(scene.triangle_count(), max_size)?;
     let mut density = texels_per_metre;
     loop {
         let atlas = pack(scene, density);
         let side = atlas.width.max(atlas.height);
-        if side <= max_size || density < 1e-3 {
+        if side <= max_size {
             if density < texels_per_metre {
                 log::warn!("light_map: {texels_per_metre} texels per metre needs an atlas over max_size = {max_size}; baking at {density:.2}");
             }
-            return atlas;
+            return Ok(atlas);
+        }
+        if density < 1e-3 {
+            // Shelf packing wastes a little: the least side was within max_size, this is not.
+            return Err(format!("the generated charts pack into a {side}-texel atlas even at the lowest density, more than max_size={max_size}; raise max_size"));
         }
         density *= 0.97 * max_size as f32 / side as f32;
     }
@@ -150,7 +174,7 @@ mod tests {
     #[test]
     fn charts_keep_the_true_scale_and_never_overlap() {
         let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
-        let atlas = atlas(&scene, 8.0, 4096);
+        let atlas = atlas(&scene, 8.0, 4096).unwrap();
         // Scale: each chart's edge lengths are the triangle's times the density.
         for (m, mesh) in scene.meshes.iter().enumerate() {
             for (t, tri) in mesh.triangles.iter().enumerate().take(50) {
@@ -188,7 +212,18 @@ mod tests {
     #[test]
     fn a_dense_atlas_is_capped_at_max_size() {
         let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
-        let atlas = atlas(&scene, 1000.0, 512);
+        let atlas = atlas(&scene, 1000.0, 512).unwrap();
         assert!(atlas.width.max(atlas.height) <= 512 && atlas.texels_per_metre < 1000.0);
+    }
+
+    #[test]
+    fn more_triangles_than_max_size_holds_charts_for_are_refused_by_the_budget() {
+        // 200 × 200 texels hold 40² charts of 5 × 5 texels at most: 1600 triangles.
+        assert!(check_fits(1600, 200).is_ok());
+        let refused = check_fits(1601, 200).unwrap_err();
+        assert!(refused.contains("1601 triangles") && refused.contains("max_size=200") && refused.contains("raise max_size"), "{refused}");
+        let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
+        let Err(refused) = atlas(&scene, 8.0, 64) else { panic!("plane-sphere's charts fit 64²") };
+        assert!(refused.contains("max_size=64"), "{refused}");
     }
 }

@@ -107,12 +107,15 @@ pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, set
     let done = AtomicUsize::new(0);
     let rays = AtomicUsize::new(0);
     let per_ray = scene.lights.iter().map(|l| if l.is_punctual() { 1 } else { settings.light_samples as usize }).sum::<usize>();
-    let values: Vec<Option<Vec<(f32, Vec3)>>> = (0..texels)
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|texel| {
+    // One flat buffer, texel-major (S_l and irradiance of every light at a texel together, so
+    // each texel is one chunk a thread fills): 16 bytes per texel and light, NaN where no point
+    // covers the texel. A Vec per texel would cost three times that at a large atlas.
+    let mut flat = vec![[f32::NAN; 4]; texels * lights];
+    let covered = AtomicUsize::new(0);
+    if lights > 0 {
+        flat.par_chunks_mut(lights).with_min_len(64).enumerate().for_each(|(texel, out)| {
             if cancel::flag().load(Ordering::Relaxed) {
-                return None;
+                return;
             }
             let (tx, ty) = ((texel as u32) % w, (texel as u32) / w);
             let mut sums = vec![(0.0f32, Vec3::ZERO); lights];
@@ -148,28 +151,34 @@ pub fn bake(reference: &ReferenceScene<'_>, atlas: &Atlas, supersample: u32, set
                     count += 1;
                 }
             }
+            if count > 0 {
+                covered.fetch_add(1, Ordering::Relaxed);
+                for (o, (s, e)) in out.iter_mut().zip(sums) {
+                    let (s, e) = (s / count as f32, e / count as f32);
+                    *o = [s, e.x, e.y, e.z];
+                }
+            }
             rays.fetch_add(count as usize * per_ray, Ordering::Relaxed);
             let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
             if finished % 4096 == 0 {
                 progress(Progress { done: finished, total: texels });
             }
-            Some(if count == 0 { Vec::new() } else { sums.into_iter().map(|(s, e)| (s / count as f32, e / count as f32)).collect() })
-        })
-        .collect();
+        });
+    }
     bar.finish_and_clear();
+    drop(owners);
     if cancel::flag().load(Ordering::Relaxed) {
         return Err(penumbra_trace::TraceError::Cancelled.into());
     }
-    let values: Vec<Vec<(f32, Vec3)>> = values.into_iter().map(|v| v.unwrap_or_default()).collect();
-    let covered = values.iter().filter(|v| !v.is_empty()).count();
     let mut baked = Baked {
         width: w,
         height: h,
-        visibility: (0..lights).map(|l| values.iter().map(|v| v.get(l).map_or(f32::NAN, |x| x.0)).collect()).collect(),
-        irradiance: (0..lights).map(|l| values.iter().map(|v| v.get(l).map_or(Vec3::NAN, |x| x.1)).collect()).collect(),
-        covered,
+        visibility: (0..lights).map(|l| (0..texels).map(|t| flat[t * lights + l][0]).collect()).collect(),
+        irradiance: (0..lights).map(|l| (0..texels).map(|t| Vec3::from_slice(&flat[t * lights + l][1..])).collect()).collect(),
+        covered: covered.into_inner(),
         rays: rays.load(Ordering::Relaxed) as u64,
     };
+    drop(flat);
     for l in 0..lights {
         if dilate {
             dilate_into_padding(&mut baked.visibility[l], &mut baked.irradiance[l], w, h, 2 * super::atlas::PADDING + 1);
@@ -243,7 +252,7 @@ mod tests {
     fn seam_steps(dilate: bool) -> (f32, usize) {
         let scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
         let reference = ReferenceScene::new(&scene).unwrap();
-        let atlas = super::super::atlas(&scene, 16.0, 4096);
+        let atlas = super::super::atlas(&scene, 16.0, 4096).unwrap();
         let settings = ReferenceSettings { light_samples: 1, seed: 0 };
         let baked = bake(&reference, &atlas, 1, &settings, Terminator::Raw, dilate).unwrap();
         let m = scene.meshes.iter().position(|m| m.name == "ground").unwrap();

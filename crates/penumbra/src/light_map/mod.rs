@@ -12,7 +12,7 @@ mod atlas;
 mod bake;
 pub mod cache;
 
-pub use atlas::{Atlas, PADDING, atlas, from_file};
+pub use atlas::{Atlas, PADDING, atlas, check_fits, from_file};
 pub use bake::{Baked, bake, coverage};
 
 use crate::params::{ParamDesc, ParamKind, Params};
@@ -53,12 +53,22 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
         cutouts: "baked by the reference's estimator, which honours them (exact at the texels)",
         translucent: "baked by the reference's estimator, which multiplies 1 − alpha (exact at the texels)",
     },
-    check_scene: crate::technique::any_scene,
+    check_scene,
     applies,
     baseline: false,
+    quick: &["texels_per_metre=8", "supersample=1", "light_samples=4"],
     shaders: || vec![("light_map/lookup", source())],
     construct: |params, setup| Ok(Box::new(LightMap::new(params, setup)?)),
 };
+
+/// Generated charts (one a triangle) must fit `max_size`: refused before anything is built.
+/// Scenes whose every mesh brings TEXCOORD_1 are checked when their atlas is read.
+fn check_scene(params: &Params, scene: &penumbra_scene::Scene) -> Result<(), String> {
+    if !scene.meshes.is_empty() && scene.meshes.iter().all(|m| m.lightmap_uvs.is_some()) {
+        return Ok(());
+    }
+    atlas::check_fits(scene.triangle_count(), params.int("max_size") as u32)
+}
 
 fn applies(key: &str, _: &Params, scene: &penumbra_scene::Scene) -> bool {
     key != "light_samples" || scene.lights.iter().any(|l| !l.is_punctual())
@@ -109,7 +119,7 @@ impl LightMap {
                 log::info!("light_map: using the scene's own light-map coordinates (TEXCOORD_1)");
                 atlas
             }
-            None => atlas::atlas(scene, density, max_size),
+            None => atlas::atlas(scene, density, max_size).map_err(|e| Error::Invalid(format!("light_map: {e}")))?,
         };
         let charts_ms = start.elapsed().as_secs_f64() * 1e3;
         let start = Instant::now();

@@ -49,6 +49,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene,
     applies,
     baseline: false,
+    quick: &["samples=4", "size=64"],
     shaders: || vec![("multi_point/combine", source())],
     construct: |params, setup| Ok(Box::new(MultiPoint::new(params, setup)?)),
 };

@@ -21,6 +21,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: true,
+    quick: &[],
     shaders: Vec::new,
     construct: |_, _| Ok(Box::new(NoShadows)),
 };

@@ -77,6 +77,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: false,
+    quick: &[],
     shaders: || vec![("planar_projection", source())],
     construct: |params, setup| Ok(Box::new(PlanarProjection::new(params, setup)?)),
 };

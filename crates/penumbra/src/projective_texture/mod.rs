@@ -75,6 +75,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies: crate::technique::always_applies,
     baseline: false,
+    quick: &["size=256"],
     shaders: || vec![("projective_texture/lookup", source()), ("projective_texture/ids", ids_source())],
     construct: |params, setup| Ok(Box::new(ProjectiveTexture::new(params, setup)?)),
 };

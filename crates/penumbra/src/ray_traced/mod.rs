@@ -71,6 +71,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,
+    quick: &["samples=4"],
     shaders: || vec![("ray_traced/trace", trace_source(24)), ("ray_traced/denoise", denoise_source()), ("ray_traced/rays", batch::source(24))],
     construct: |params, setup| Ok(Box::new(RayTraced::new(params, setup)?)),
 };

@@ -98,6 +98,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,
+    quick: &["light_samples=4"],
     shaders: Vec::new,
     construct: |params, setup| Ok(Box::new(Reference::new(params, setup)?)),
 };

@@ -130,6 +130,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: atlas::check_scene,
     applies: lights::applies,
     baseline: false,
+    quick: &["size=512"],
     shaders: || vec![("shadow_map/lookup", lookup_source()), ("shadow_map/caster", caster_source()), ("shadow_map/moments", moments::source())],
     construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
 };

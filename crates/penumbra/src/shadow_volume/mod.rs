@@ -95,6 +95,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,
+    quick: &[],
     shaders: || {
         vec![
             ("shadow_volume/volume", passes::volume_source()),
