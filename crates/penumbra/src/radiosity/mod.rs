@@ -82,7 +82,7 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     check_scene: crate::technique::any_scene,
     applies,
     baseline: false,
-    quick: &["subdivision_levels=1", "tolerance=0.01", "light_samples=4"],
+    quick: &["subdivision_levels=0", "tolerance=0.02", "light_samples=4"],
     shaders: || vec![("radiosity/display", display_source()), ("radiosity/hemicube", hemicube::source())],
     construct: |params, setup| Ok(Box::new(Radiosity::new(params, setup)?)),
 };
