@@ -84,51 +84,9 @@ fn main() -> ExitCode {
 }
 
 fn techniques(json: bool) -> anyhow::Result<()> {
-    use penumbra::{ParamKind, REGISTRY};
+    use penumbra::REGISTRY;
     if json {
-        let rows: Vec<_> = REGISTRY
-            .iter()
-            .map(|t| {
-                serde_json::json!({
-                    "name": t.name,
-                    "description": t.description,
-                    "quick": t.quick,
-                    "params": t.params.iter().map(|p| {
-                        let mut row = serde_json::json!({
-                            "key": p.key,
-                            "type": match p.kind {
-                                ParamKind::Int { .. } => "int",
-                                ParamKind::Float { .. } => "float",
-                                ParamKind::Bool => "bool",
-                                ParamKind::Choice(_) => "choice",
-                                ParamKind::Text => "text",
-                            },
-                            "accepts": p.kind.to_string(),
-                            "default": p.default,
-                            "doc": p.doc,
-                        });
-                        match p.kind {
-                            ParamKind::Int { min, max } => {
-                                row["min"] = min.into();
-                                row["max"] = max.into();
-                            }
-                            ParamKind::Float { min, max } => {
-                                row["min"] = min.into();
-                                row["max"] = max.into();
-                            }
-                            ParamKind::Choice(words) => row["choices"] = words.into(),
-                            ParamKind::Bool | ParamKind::Text => {}
-                        }
-                        row
-                    }).collect::<Vec<_>>(),
-                    "rules": t.rules.iter().map(|r| serde_json::json!({ "keys": r.keys, "doc": r.doc })).collect::<Vec<_>>(),
-                    "frame_inputs": t.frame_inputs.iter().map(|f| f.name()).collect::<Vec<_>>(),
-                    "materials": { "cutouts": t.materials.cutouts, "translucent": t.materials.translucent },
-                    "debug_aovs": t.debug_aovs.iter().map(|a| serde_json::json!({ "name": a.name, "doc": a.doc })).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        println!("{}", serde_json::to_string_pretty(&penumbra_study::catalog::techniques_json())?);
         return Ok(());
     }
     for t in REGISTRY {

@@ -2,8 +2,9 @@
 //! file may name, and the loading they drive.
 
 use clap::Args;
-use penumbra_scene::look::{self, Look};
-use penumbra_scene::{Camera, Light, LoadOptions, Projection, Scene};
+pub use penumbra_study::LookRequest;
+use penumbra_scene::look;
+use penumbra_scene::{LoadOptions, Scene};
 
 #[derive(Args, Clone, Debug, Default)]
 pub struct SceneOptions {
@@ -69,20 +70,9 @@ impl From<TerminatorArg> for penumbra::frame::Terminator {
 }
 
 impl ViewOptions {
-    /// Sets the scene's ambient term from `--ambient`, when given.
-    pub fn apply(&self, scene: &mut Scene) -> anyhow::Result<()> {
-        if let Some(ambient) = self.ambient {
-            if !(ambient.is_finite() && ambient >= 0.0) {
-                anyhow::bail!("--ambient must be a finite radiance ≥ 0, got {ambient}");
-            }
-            scene.ambient = glam::Vec3::splat(ambient);
-        }
-        Ok(())
-    }
-
-    /// `--look-from`, `--look-at` and `--fov` as one [`Look`], checked; `None` when none is given.
-    /// The numbers are parsed here rather than by clap so that a bad one is an `error:` line
-    /// with exit status 1, like every other bad input.
+    /// `--look-from`, `--look-at` and `--fov` as one request, checked; `None` when none is
+    /// given. The numbers are parsed here rather than by clap so that a bad one is an `error:`
+    /// line with exit status 1, like every other bad input.
     pub fn look(&self) -> anyhow::Result<Option<LookRequest>> {
         let point = |flag: &str, text: &Option<String>| -> anyhow::Result<Option<glam::Vec3>> {
             text.as_deref().map(|t| look::parse_point(t).map_err(|e| anyhow::anyhow!("{flag}: {e}"))).transpose()
@@ -96,41 +86,7 @@ impl ViewOptions {
                 _ => anyhow::bail!("--fov: '{text}' is not a number of degrees in (0, 180)"),
             },
         };
-        match (ws_eye, ws_target) {
-            (None, None) if fov_degrees.is_none() => Ok(None),
-            (None, None) => Ok(Some(LookRequest::Fov(fov_degrees.expect("checked above")))),
-            (Some(ws_eye), Some(ws_target)) => Ok(Some(LookRequest::Look(Look { ws_eye, ws_target, fov_degrees }))),
-            (Some(_), None) => anyhow::bail!("--look-from needs --look-at (the point the camera looks at)"),
-            (None, Some(_)) => anyhow::bail!("--look-at needs --look-from (the point the camera looks from)"),
-        }
-    }
-}
-
-/// What `--look-from`/`--look-at`/`--fov` ask of the camera.
-#[derive(Clone, Copy, Debug)]
-pub enum LookRequest {
-    /// Move it (and maybe change its field of view).
-    Look(Look),
-    /// Only change its field of view.
-    Fov(f32),
-}
-
-impl LookRequest {
-    /// `camera` with this request applied, for a scene with bounds `ws_bounds`.
-    pub fn apply(&self, camera: &Camera, ws_bounds: &penumbra_scene::Bounds) -> anyhow::Result<Camera> {
-        let look = match *self {
-            LookRequest::Look(look) => look,
-            // The camera keeps its pose (its roll too) and depth range.
-            LookRequest::Fov(fov) => {
-                let mut kept = camera.clone();
-                match &mut kept.projection {
-                    Projection::Perspective { yfov, .. } => *yfov = fov.to_radians(),
-                    Projection::Orthographic { .. } => anyhow::bail!("--fov: {}", look::LookError::Orthographic(camera.name.clone())),
-                }
-                return Ok(kept);
-            }
-        };
-        look.apply(camera, ws_bounds).map_err(|e| anyhow::anyhow!("--look-from/--look-at/--fov: {e}"))
+        penumbra_study::look_request(ws_eye, ws_target, fov_degrees)
     }
 }
 
@@ -140,41 +96,12 @@ impl SceneOptions {
     }
 }
 
-/// Loads a built-in scene by name or a file, and makes it renderable from camera `camera`: an
-/// automatic framing when it has no camera, the `--light`s added to its own lights, a
-/// default sun (with a warning) when it then has none (placed from the camera before
-/// `--look-from` moves it, so moving the camera never moves that light), and the camera moved
-/// by `--look-from`/`--look-at`/`--fov`.
+/// Loads a built-in scene by name or a file and makes it renderable from camera `--camera`
+/// ([`penumbra_study::prepare`], as the Python `Renderer` does): an automatic framing when it
+/// has no camera, `--ambient`, the `--light`s after its own, a default sun when it then has
+/// none, and the camera moved by `--look-from`/`--look-at`/`--fov`.
 pub fn load_scene(name_or_path: &str, options: &SceneOptions, view: &ViewOptions) -> anyhow::Result<Scene> {
-    let camera = view.camera;
-    let look = view.look()?;
-    let mut scene = penumbra_scene::load_named_or_path_with(name_or_path, &options.load_options())?;
-    if options.opaque {
-        scene.make_opaque();
-    }
-    if scene.cameras.is_empty() {
-        log::info!("{name_or_path} has no camera; framing it automatically");
-        let auto = penumbra_scene::builtin::auto_camera(&scene);
-        scene.cameras.push(auto);
-    }
-    let Some(eye) = scene.cameras.get(camera).cloned() else {
-        anyhow::bail!("--camera {camera}: the scene has {} camera(s)", scene.cameras.len());
-    };
-    view.apply(&mut scene)?;
-    for (i, spec) in options.lights.iter().enumerate() {
-        let kind = penumbra_scene::light_spec::parse(spec).map_err(|e| anyhow::anyhow!("--light {spec}: {e}"))?;
-        scene.lights.push(Light { name: format!("--light {i}"), kind });
-    }
-    if scene.lights.is_empty() {
-        log::warn!(
-            "{name_or_path} has no lights: lighting it with a default sun from above and behind the camera \
-             (add lights with --light, see --help)"
-        );
-        scene.lights.push(penumbra_scene::light_spec::default_light(&eye));
-    }
-    if let Some(request) = look {
-        let bounds = scene.bounds();
-        scene.cameras[camera] = request.apply(&scene.cameras[camera], &bounds)?;
-    }
-    Ok(penumbra_scene::validate::validate(scene)?)
+    let request = penumbra_study::Prepare { camera: view.camera, ambient: view.ambient, lights: options.lights.clone(), look: view.look()? };
+    let scene = penumbra_study::load(name_or_path, &options.load_options(), options.opaque)?;
+    penumbra_study::prepare(scene, name_or_path, &request)
 }

@@ -1,7 +1,8 @@
 //! `penumbra scene list | export | info`.
 
 use clap::Subcommand;
-use penumbra_scene::{AlphaMode, LightKind, LoadOptions, Material, Scene, builtin};
+use penumbra_scene::{AlphaMode, LoadOptions, Material, Scene, builtin};
+use penumbra_study::catalog::{light_kind, mode_name, round};
 use std::path::PathBuf;
 
 #[derive(Subcommand)]
@@ -65,28 +66,11 @@ pub fn run(command: SceneCommand) -> anyhow::Result<()> {
 
 fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
     let scene = penumbra_scene::load_named_or_path_with(path, options)?;
-    let bounds = scene.bounds();
-    let kind = |k: &LightKind| match k {
-        LightKind::Directional { .. } => "directional",
-        LightKind::Point { .. } => "point",
-        LightKind::Spot { .. } => "spot",
-        LightKind::Area(_) => "area",
-    };
     if json {
-        let value = serde_json::json!({
-            "name": scene.name,
-            "meshes": scene.meshes.len(),
-            "triangles": scene.triangle_count(),
-            "materials": scene.materials.len(),
-            "material_details": scene.materials.iter().map(|m| material_json(&scene, m)).collect::<Vec<_>>(),
-            "images": scene.images.iter().map(|i| serde_json::json!({"name": i.name, "width": i.width, "height": i.height})).collect::<Vec<_>>(),
-            "lights": scene.lights.iter().map(|l| serde_json::json!({"name": l.name, "kind": kind(&l.kind)})).collect::<Vec<_>>(),
-            "cameras": scene.cameras.len(),
-            "bounds": {"min": bounds.min.to_array().map(round), "max": bounds.max.to_array().map(round)},
-        });
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        println!("{}", serde_json::to_string_pretty(&penumbra_study::catalog::scene_info_json(&scene))?);
         return Ok(());
     }
+    let bounds = scene.bounds();
     println!("scene      {}", scene.name);
     println!("meshes     {}", scene.meshes.len());
     println!("triangles  {}", scene.triangle_count());
@@ -100,20 +84,11 @@ fn info(path: &str, json: bool, options: &LoadOptions) -> anyhow::Result<()> {
     }
     println!("lights     {}", scene.lights.len());
     for light in &scene.lights {
-        println!("  {:<12} {}", kind(&light.kind), light.name);
+        println!("  {:<12} {}", light_kind(&light.kind), light.name);
     }
     println!("cameras    {}", scene.cameras.len());
     println!("bounds     min {} max {}", short(bounds.min), short(bounds.max));
     Ok(())
-}
-
-/// glTF's name of an alpha mode.
-fn mode_name(mode: AlphaMode) -> &'static str {
-    match mode {
-        AlphaMode::Opaque => "OPAQUE",
-        AlphaMode::Mask => "MASK",
-        AlphaMode::Blend => "BLEND",
-    }
 }
 
 /// `MASK   leaves  alpha 1 cutoff 0.5 texture 'leaf' (TEXCOORD_0)`: what decides its coverage.
@@ -130,30 +105,6 @@ fn material_line(scene: &Scene, material: &Material) -> String {
         line += ")";
     }
     line
-}
-
-fn material_json(scene: &Scene, material: &Material) -> serde_json::Value {
-    let texture = material.base_color_texture.as_ref().map(|t| {
-        serde_json::json!({
-            "image": t.image,
-            "image_name": scene.images[t.image].name,
-            "tex_coord": t.tex_coord,
-            "transformed": t.transform != glam::Affine2::IDENTITY,
-        })
-    });
-    serde_json::json!({
-        "name": material.name,
-        "alpha_mode": mode_name(material.alpha_mode),
-        "alpha_cutoff": round(material.alpha_cutoff),
-        "alpha": round(material.alpha),
-        "double_sided": material.double_sided,
-        "texture": texture,
-    })
-}
-
-/// A coordinate rounded to 6 significant digits, so that f32 noise (0.30000001) does not show.
-fn round(x: f32) -> f64 {
-    format!("{x:.6e}").parse().expect("a number formats and parses")
 }
 
 /// (x, y, z) with each coordinate at 6 significant digits.

@@ -106,6 +106,20 @@ impl<'a> Comparer<'a> {
         Ok(Evaluation { metrics: Metrics { visibility: VisibilityReport::new(per_light), image }, flip_map })
     }
 
+    /// The names [`Comparer::write_reference_images`] gives its files, without writing them (a
+    /// report kept in memory, Python's `penumbra.compare` without `out`).
+    pub fn reference_image_names(&self, stem: &str) -> ReferenceImages {
+        render_image_names(&file_stem(stem), self.reference.visibility.len())
+    }
+
+    /// The names [`Comparer::write_technique_images`] gives its files, without writing them.
+    pub fn technique_image_names(&self, stem: &str) -> TechniqueImages {
+        let stem = file_stem(stem);
+        let rendered = render_image_names(&stem, self.reference.visibility.len());
+        let difference = (0..self.reference.visibility.len()).map(|l| format!("{stem}-difference-light{l}.png")).collect();
+        TechniqueImages { image: rendered.image, visibility: rendered.visibility, difference, flip: format!("{stem}-flip.png") }
+    }
+
     /// Writes the reference's image and S_l PNGs into `dir` as `<stem>-image.png` and
     /// `<stem>-visibility-light<l>.png` (`stem` made file-safe by [`file_stem`]).
     pub fn write_reference_images(&self, dir: &Path, stem: &str) -> Result<ReferenceImages, Error> {
@@ -123,17 +137,13 @@ impl<'a> Comparer<'a> {
     ) -> Result<TechniqueImages, Error> {
         self.check_matches(&technique)?;
         let (w, h) = (self.reference.width, self.reference.height);
-        let stem = file_stem(stem);
-        let rendered = write_render_images(dir, &stem, &technique, self.options.exposure)?;
-        let mut difference = Vec::with_capacity(technique.visibility.len());
-        for (l, (r, t)) in self.reference.visibility.iter().zip(technique.visibility).enumerate() {
-            let name = format!("{stem}-difference-light{l}.png");
-            write_difference_png(&dir.join(&name), r, t, self.background, w, h)?;
-            difference.push(name);
+        let names = self.technique_image_names(stem);
+        write_render_images(dir, &file_stem(stem), &technique, self.options.exposure)?;
+        for ((r, t), name) in self.reference.visibility.iter().zip(technique.visibility).zip(&names.difference) {
+            write_difference_png(&dir.join(name), r, t, self.background, w, h)?;
         }
-        let flip = format!("{stem}-flip.png");
-        write_flip_png(&dir.join(&flip), &evaluation.flip_map, w, h)?;
-        Ok(TechniqueImages { image: rendered.image, visibility: rendered.visibility, difference, flip })
+        write_flip_png(&dir.join(&names.flip), &evaluation.flip_map, w, h)?;
+        Ok(names)
     }
 
     fn check_matches(&self, technique: &Buffers<'_>) -> Result<(), Error> {
@@ -150,16 +160,18 @@ impl<'a> Comparer<'a> {
     }
 }
 
+/// `<stem>-image.png` and `<stem>-visibility-light<l>.png` for `lights` lights.
+fn render_image_names(stem: &str, lights: usize) -> ReferenceImages {
+    ReferenceImages { image: format!("{stem}-image.png"), visibility: (0..lights).map(|l| format!("{stem}-visibility-light{l}.png")).collect() }
+}
+
 fn write_render_images(dir: &Path, stem: &str, buffers: &Buffers<'_>, exposure: f32) -> Result<ReferenceImages, Error> {
     std::fs::create_dir_all(dir).map_err(|e| Error::Output { path: dir.to_path_buf(), message: e.to_string() })?;
     let (w, h) = (buffers.width, buffers.height);
-    let image = format!("{stem}-image.png");
-    write_radiance_png(&dir.join(&image), buffers.radiance, w, h, exposure)?;
-    let mut visibility = Vec::with_capacity(buffers.visibility.len());
-    for (l, s) in buffers.visibility.iter().enumerate() {
-        let name = format!("{stem}-visibility-light{l}.png");
-        write_visibility_png(&dir.join(&name), s, w, h)?;
-        visibility.push(name);
+    let names = render_image_names(stem, buffers.visibility.len());
+    write_radiance_png(&dir.join(&names.image), buffers.radiance, w, h, exposure)?;
+    for (s, name) in buffers.visibility.iter().zip(&names.visibility) {
+        write_visibility_png(&dir.join(name), s, w, h)?;
     }
-    Ok(ReferenceImages { image, visibility })
+    Ok(names)
 }

@@ -69,6 +69,12 @@ pub mod cancel {
     pub fn request() {
         REQUESTED.store(true, Ordering::Relaxed);
     }
+
+    /// Lowers the flag once the cancelled work has stopped, for a process that goes on (the
+    /// Python module after a KeyboardInterrupt); the CLI ends instead.
+    pub fn clear() {
+        REQUESTED.store(false, Ordering::Relaxed);
+    }
 }
 
 /// WGSL composition: screen-space passes share the frame bindings and the light code; camera

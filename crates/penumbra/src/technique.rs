@@ -183,7 +183,7 @@ pub struct FrameResources<'a> {
     pub gpu_scene: &'a GpuScene,
     pub targets: &'a FrameTargets,
     pub bindings: &'a FrameBindings,
-    pub(crate) light_sets: &'a typed_arena::Arena<crate::frame::LightSet>,
+    pub(crate) light_sets: &'a elsa::sync::FrozenVec<Box<crate::frame::LightSet>>,
     pub(crate) desc: &'static TechniqueDesc,
 }
 
@@ -262,7 +262,9 @@ pub struct Surfaces {
     pub depth: Vec<f32>,
 }
 
-pub trait Technique {
+/// Send: a technique built over a renderer may render from another thread than the one that
+/// built it (the Python module renders on a worker thread, away from the GIL).
+pub trait Technique: Send {
     /// Work shared by all lights, after the G-buffer and before the per-light calls.
     fn begin_frame(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
         Ok(())

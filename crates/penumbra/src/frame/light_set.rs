@@ -40,7 +40,7 @@ impl<'a> FrameResources<'a> {
             let bindings = FrameBindings::new(gpu, &gpu_scene, &targets, &frame_uniform, LightBinding::Storage);
             LightSet { scene, gpu_scene, targets, bindings }
         })?;
-        let set: &'a LightSet = self.light_sets.alloc(set);
+        let set: &'a LightSet = self.light_sets.push_get(Box::new(set));
         Ok(FrameResources { scene: &set.scene, gpu_scene: &set.gpu_scene, targets: &set.targets, bindings: &set.bindings, desc, ..*self })
     }
 }

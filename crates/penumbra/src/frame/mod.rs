@@ -182,7 +182,7 @@ pub struct Renderer<'a> {
     translucent: Option<translucent::TranslucentPass>,
     /// Light sets techniques made over this frame ([`FrameResources::with_lights`]), kept for
     /// as long as the renderer so that the techniques built over them can borrow them.
-    light_sets: typed_arena::Arena<LightSet>,
+    light_sets: elsa::sync::FrozenVec<Box<LightSet>>,
 }
 
 impl<'a> Renderer<'a> {
@@ -201,7 +201,7 @@ impl<'a> Renderer<'a> {
             let translucent = translucent::TranslucentPass::new(gpu, &gpu_scene, &gbuffer, &targets, &bindings);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
-            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: typed_arena::Arena::new() }
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: elsa::sync::FrozenVec::new() }
         })
         .map_err(Error::from)
     }
