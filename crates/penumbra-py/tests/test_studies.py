@@ -90,3 +90,11 @@ def test_sweep_on_a_local_ray_cluster_gives_the_same_rows(local_rows):
     finally:
         ray.shutdown()
     assert without_times(rows) == without_times(local_rows)
+
+
+def test_sweep_frame_is_the_rows_as_a_data_frame(local_rows):
+    import pandas  # the [pandas] extra; CI installs it
+
+    frame = penumbra.sweep_frame(GRID)
+    assert isinstance(frame, pandas.DataFrame) and len(frame) == len(local_rows)
+    assert list(frame["visibility_rmse"].isna()) == [r["error"] is not None for r in local_rows]
