@@ -18,10 +18,10 @@
 //! weight). A path passes at most [`MAX_LAYERS`] surfaces on one bounce and ends there. Next-
 //! event rays are the light estimator's, through the transmittance of what lies between.
 
+use crate::ambient_occlusion::cosine_direction;
 use crate::lights::ShadingPoint;
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use crate::rng::Pcg32;
-use crate::sampling::concentric_disk;
 use crate::traced::{MAX_LAYERS, SurfacePoint, blend_alpha, primary_hit, ray_beyond};
 use crate::Ray;
 use glam::{Vec2, Vec3};
@@ -40,14 +40,6 @@ pub struct IndirectSettings {
     pub bounces: u32,
     /// Paths per point.
     pub samples: u32,
-}
-
-/// A cosine-weighted direction around the unit normal `n` (Malley's method).
-fn cosine_direction(n: Vec3, u: Vec2) -> Vec3 {
-    let d = concentric_disk(u);
-    let z = (1.0 - d.length_squared()).max(0.0).sqrt();
-    let (t, b) = n.any_orthonormal_pair();
-    (d.x * t + d.y * b + z * n).normalize_or(n)
 }
 
 /// L_indirect at `point` (albedo `albedo`) for pixel `pixel`.

@@ -15,11 +15,14 @@
 //! - Two modes: [`gbuffer_lighting`] at the G-buffer's points, [`render_traced`] from a camera
 //!   (which sees through cut-outs' holes and composites translucent surfaces over the first
 //!   opaque one, where S_l is measured); [`indirect`] light for either.
+//! - [`ambient_occlusion`]: the fraction of a uniform sky a point sees (cosine-weighted, within
+//!   an optional radius, through translucent casters), the truth of the ambient light's S.
 //! - [`mod@bench`]: BVH build and shadow-ray throughput, and the ray dump `bench/embree` reads.
 //!
 //! Every random number comes from a stream keyed by (seed, pixel, light, sample) ([`rng`]):
 //! results are bit-identical for any thread count.
 
+pub mod ambient_occlusion;
 pub mod bench;
 pub mod bvh;
 pub mod emitter_points;
