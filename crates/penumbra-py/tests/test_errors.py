@@ -124,6 +124,10 @@ def test_ctrl_c_cancels_the_reference_and_the_renderer_works_after(renderer):
 
 def test_the_gil_is_released_while_rendering():
     r = slow_reference()
+    # A render of about half a second on this machine, whatever its speed.
+    started = time.monotonic()
+    r.render("reference", {"light_samples": 16})
+    samples = int(min(4096, max(16, 16 * 0.5 / max(time.monotonic() - started, 1e-3))))
     ticks = []
     stop = threading.Event()
 
@@ -135,11 +139,11 @@ def test_the_gil_is_released_while_rendering():
     counter = threading.Thread(target=count)
     counter.start()
     started = time.monotonic()
-    r.render("reference", {"light_samples": 64})
+    r.render("reference", {"light_samples": samples})
     took = time.monotonic() - started
     stop.set()
     counter.join()
     during = [t for t in ticks if started < t < started + took]
     # A thread that ticks every 5 ms kept ticking through the render (at least a quarter of the
-    # ticks a free interpreter would give it).
-    assert took > 0.2 and len(during) > took / 0.005 / 4, (took, len(during))
+    # ticks a free interpreter would give it; holding the GIL, it would get none).
+    assert len(during) > took / 0.005 / 4, (took, samples, len(during))
