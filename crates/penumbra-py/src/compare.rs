@@ -1,10 +1,10 @@
 //! `penumbra.compare`: `penumbra compare` in-process, its report as a dict with the images as
 //! arrays.
 
-use crate::frame::array;
+use crate::frame::{array, interleave, rgb};
 use crate::scene::Scene;
 use penumbra::FrameImages;
-use penumbra::frame::{Terminator, image_size};
+use penumbra::frame::image_size;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -56,18 +56,17 @@ fn entry_images<'py>(py: Python<'py>, images: &FrameImages, against: Option<(&Fr
     let (w, h) = (images.width, images.height);
     let pixels = (w * h) as usize;
     let lights = images.visibility.len();
-    let planes = |planes: &[Vec<f32>]| -> Vec<f32> { (0..pixels).flat_map(|i| planes.iter().map(move |p| p[i])).collect() };
     let dict = PyDict::new(py);
-    dict.set_item("image", array(py, images.radiance.iter().flat_map(|v| v.to_array()).collect(), h, w, Some(3))?)?;
-    dict.set_item("visibility", array(py, planes(&images.visibility), h, w, Some(lights))?)?;
+    dict.set_item("image", array(py, rgb(&images.radiance), h, w, Some(3))?)?;
+    dict.set_item("visibility", array(py, interleave(&images.visibility, pixels), h, w, Some(lights))?)?;
     match against {
         Some((reference, flip)) => {
             let difference: Vec<Vec<f32>> = images.visibility.iter().zip(&reference.visibility).map(|(t, r)| t.iter().zip(r).map(|(t, r)| t - r).collect()).collect();
-            dict.set_item("difference", array(py, planes(&difference), h, w, Some(lights))?)?;
+            dict.set_item("difference", array(py, interleave(&difference, pixels), h, w, Some(lights))?)?;
             dict.set_item("flip", array(py, flip.to_vec(), h, w, None)?)?;
         }
         None => {
-            let background: Vec<bool> = images.ws_position.iter().map(Option::is_none).collect();
+            let background = penumbra_study::compare::background(images);
             dict.set_item("background", numpy::PyArray1::from_vec(py, background).reshape([h as usize, w as usize])?)?;
         }
     }
@@ -118,11 +117,7 @@ pub fn compare<'py>(
     if spp == 0 {
         return Err(PyValueError::new_err("spp must be at least 1"));
     }
-    let terminator = match terminator {
-        "offset" => Terminator::Offset,
-        "raw" => Terminator::Raw,
-        other => return Err(PyValueError::new_err(format!("terminator must be 'offset' or 'raw', got '{other}'"))),
-    };
+    let terminator = crate::renderer::parse_terminator(terminator)?;
     let scene: Bound<'py, Scene> = match scene.cast::<Scene>() {
         Ok(scene) => scene.clone(),
         Err(_) => Bound::new(py, Scene::open(py, &scene.extract::<String>().map_err(|_| PyValueError::new_err("scene must be a penumbra.Scene, a built-in name or a path"))?, &[])?)?,

@@ -2,7 +2,7 @@
 //! values), its pass timings, and its debug AOVs on request.
 
 use crate::renderer::{PyRenderer, Rendered};
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyWeakrefMethods, PyWeakrefReference};
@@ -34,8 +34,6 @@ pub struct Frame {
     render_ms: f64,
     params: Vec<(String, String)>,
     exposure: f32,
-    /// Linear radiance, kept for `png()`.
-    linear: Vec<glam::Vec3>,
     /// The renderer, weakly: a frame kept in a list must not keep a device's scene alive.
     renderer: Py<PyWeakrefReference>,
     generation: u64,
@@ -52,12 +50,12 @@ pub fn array<'py>(py: Python<'py>, values: Vec<f32>, height: u32, width: u32, ch
     Ok(shaped.unbind())
 }
 
-fn rgb(values: &[glam::Vec3]) -> Vec<f32> {
+pub fn rgb(values: &[glam::Vec3]) -> Vec<f32> {
     values.iter().flat_map(|v| v.to_array()).collect()
 }
 
 /// Planes (one Vec per channel) interleaved per pixel.
-fn interleave(planes: &[Vec<f32>], pixels: usize) -> Vec<f32> {
+pub fn interleave(planes: &[Vec<f32>], pixels: usize) -> Vec<f32> {
     let mut out = Vec::with_capacity(planes.len() * pixels);
     for i in 0..pixels {
         out.extend(planes.iter().map(|p| p[i]));
@@ -82,7 +80,6 @@ impl Frame {
             render_ms,
             params,
             exposure,
-            linear: images.radiance,
             renderer: PyWeakrefReference::new(renderer)?.unbind(),
             generation,
             debug: Mutex::new(HashMap::new()),
@@ -148,7 +145,9 @@ impl Frame {
 
     /// The frame as a PNG file's bytes: radiance × the renderer's exposure, sRGB-encoded.
     fn png<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-        let srgb8 = penumbra_metrics::tonemap_srgb8(&self.linear, self.exposure);
+        let radiance = self.radiance.bind(py).cast::<PyArray3<f32>>()?.readonly();
+        let linear: &[glam::Vec3] = bytemuck::cast_slice(radiance.as_slice()?);
+        let srgb8 = penumbra_metrics::tonemap_srgb8(linear, self.exposure);
         let mut bytes = Vec::new();
         let encoder = image::codecs::png::PngEncoder::new(&mut bytes);
         image::ImageEncoder::write_image(encoder, &srgb8, self.width, self.height, image::ExtendedColorType::Rgb8)

@@ -234,7 +234,7 @@ impl PyRenderer {
     }
 }
 
-fn parse_terminator(text: &str) -> PyResult<Terminator> {
+pub fn parse_terminator(text: &str) -> PyResult<Terminator> {
     match text {
         "offset" => Ok(Terminator::Offset),
         "raw" => Ok(Terminator::Raw),
