@@ -89,11 +89,10 @@ def _in_process(g):
     for label, source in g["scenes"]:
         try:
             renderer = _renderer(source, g)
+            reference = _reference(source, g, renderer)
         except (ValueError, RuntimeError, OSError) as e:
-            for technique in g["techniques"]:
-                rows += _failed_rows(label, technique, g["params"][technique], str(e))
-            continue
-        reference = _reference(source, g, renderer)
+            # Every group of the scene fails with it, as on Ray (where the reference task fails).
+            renderer, reference = None, str(e)
         for technique in g["techniques"]:
             rows += _group((label, source), technique, g, reference, renderer)
     return rows
