@@ -62,9 +62,11 @@ pub struct FrameBenchArgs {
     /// Technique name (see `penumbra techniques`); `none` renders without shadows.
     #[arg(long, default_value = "none")]
     pub technique: String,
-    /// A technique parameter, KEY=VALUE; repeatable.
+    /// A technique parameter, KEY=VALUE, or the --ao method's, ao.KEY=VALUE; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    #[command(flatten)]
+    pub ao: crate::scene_args::AoOptions,
     /// Frame width in pixels.
     #[arg(long, default_value_t = 1920)]
     pub width: u32,
@@ -207,7 +209,9 @@ fn gpu_rays(set: &penumbra_trace::bench::RaySet<'_>, seconds: f64) -> anyhow::Re
 
 fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let scene_name = args.scene.clone().unwrap_or_default();
-    let sets = crate::parse_sets(&args.sets)?;
+    let all_sets = crate::parse_sets(&args.sets)?;
+    let ao = args.ao.request(&all_sets)?;
+    let (sets, _) = penumbra::ambient_occlusion::split_sets(&all_sets);
     if let Some(path) = &args.json {
         crate::outputs::check_writable("--json", path)?;
     }
@@ -219,11 +223,12 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: args.view.camera, spp: 1, seed: 0, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
+    ao.apply(&renderer)?;
     let mut technique = desc.build(params, &renderer)?;
 
     let progress = indicatif::ProgressBar::new((args.warmup + args.frames) as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames").expect("valid template"))
-        .with_message(format!("bench {} on {scene_name}", args.technique));
+        .with_message(format!("bench {} (ao {}) on {scene_name}", args.technique, args.ao.method));
     let mut per_pass: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut order: Vec<String> = Vec::new();
     let mut frame_ms = Vec::new();
@@ -251,7 +256,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
         Some(penumbra_gpu::TimingSource::Gpu) => "gpu-timestamps",
         _ => "wall-clock",
     };
-    println!("{scene_name} / {} at {width}x{height}, {} frames after {} warm-up, {source}, {}", args.technique, args.frames, args.warmup, gpu.describe());
+    println!("{scene_name} / {} (ao {}) at {width}x{height}, {} frames after {} warm-up, {source}, {}", args.technique, args.ao.method, args.frames, args.warmup, gpu.describe());
     println!("{:<28} {:>10} {:>10} {:>10} {:>10} {:>10}", "pass", "median ms", "min", "p10", "p90", "max");
     for s in passes.iter().chain(std::iter::once(&frame)) {
         println!("{:<28} {:>10.3} {:>10.3} {:>10.3} {:>10.3} {:>10.3}", s.label, s.median_ms, s.min_ms, s.p10_ms, s.p90_ms, s.max_ms);
@@ -272,6 +277,8 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
             "scene": scene_name,
             "technique": args.technique,
             "params": technique.params.describe().into_iter().collect::<BTreeMap<_, _>>(),
+            "ao": args.ao.method,
+            "ao_params": renderer.ambient_occlusion().1.describe().into_iter().collect::<BTreeMap<_, _>>(),
             "width": width,
             "height": height,
             "frames": args.frames,

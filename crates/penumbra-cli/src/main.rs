@@ -29,6 +29,9 @@ enum Command {
         /// Print the table as JSON.
         #[arg(long)]
         json: bool,
+        /// The ambient-occlusion methods (--ao METHOD) instead of the shadow techniques.
+        #[arg(long)]
+        ao: bool,
     },
     /// Built-in scenes and scene files: list, export, info.
     #[command(subcommand)]
@@ -68,7 +71,7 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Render(args) => render::run(args),
-        Command::Techniques { json } => techniques(json),
+        Command::Techniques { json, ao } => techniques(json, ao),
         Command::Scene(command) => scene_cmd::run(command),
         Command::Compare(args) => compare::run(args),
         Command::Bench(args) => bench::run(args),
@@ -83,10 +86,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn techniques(json: bool) -> anyhow::Result<()> {
+fn techniques(json: bool, ao: bool) -> anyhow::Result<()> {
     use penumbra::REGISTRY;
     if json {
-        println!("{}", serde_json::to_string_pretty(&penumbra_study::catalog::techniques_json())?);
+        let table = if ao { penumbra_study::catalog::ao_methods_json() } else { penumbra_study::catalog::techniques_json() };
+        println!("{}", serde_json::to_string_pretty(&table)?);
+        return Ok(());
+    }
+    if ao {
+        ao_methods();
         return Ok(());
     }
     for t in REGISTRY {
@@ -105,7 +113,26 @@ fn techniques(json: bool) -> anyhow::Result<()> {
         }
         println!("    cut-outs: {}\n    translucent casters: {}", t.materials.cutouts, t.materials.translucent);
     }
+    println!();
+    ao_methods();
     Ok(())
+}
+
+/// The ambient-occlusion methods, apart from the techniques: `--ao METHOD`, `--set ao.KEY=VALUE`.
+fn ao_methods() {
+    println!("Ambient occlusion methods (--ao METHOD; parameters --set ao.KEY=VALUE; the AOV ambient_occlusion):");
+    for m in penumbra::ambient_occlusion::AO_REGISTRY {
+        println!("{:<20} {}", m.name, m.description);
+        if m.params.is_empty() {
+            println!("    (no parameters)");
+        }
+        for p in m.params {
+            println!("    --set ao.{}=<{}>  (default {})\n        {}", p.key, p.kind, p.default, p.doc);
+        }
+        for r in m.rules {
+            println!("    rule on {}: {}", r.keys.iter().map(|k| format!("ao.{k}")).collect::<Vec<_>>().join(", "), r.doc);
+        }
+    }
 }
 
 /// Parses repeated `--set KEY=VALUE` flags.

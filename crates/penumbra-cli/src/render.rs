@@ -12,6 +12,7 @@ pub const AOV_KINDS: &[(&str, &str)] = &[
     ("radiance", "linear RGB radiance"),
     ("depth", "camera distance, channel Z (+inf for background)"),
     ("normal", "world-space unit normal in R, G, B"),
+    ("ambient_occlusion", "AO, the fraction of the ambient sky each point sees, channel ao (1 where no --ao method is chosen, and at the background)"),
 ];
 
 #[derive(Args)]
@@ -24,9 +25,11 @@ pub struct RenderArgs {
     /// Technique name (see `penumbra techniques`); `none` renders without shadows.
     #[arg(long, default_value = "none")]
     pub technique: String,
-    /// A technique parameter, KEY=VALUE; repeatable.
+    /// A technique parameter, KEY=VALUE, or the --ao method's, ao.KEY=VALUE; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    #[command(flatten)]
+    pub ao: crate::scene_args::AoOptions,
     #[command(flatten)]
     pub image: crate::image_args::ImageArgs,
     #[command(flatten)]
@@ -34,8 +37,9 @@ pub struct RenderArgs {
     /// Output image: .png (tone-mapped sRGB) or .exr (linear float RGB radiance).
     #[arg(long)]
     pub out: PathBuf,
-    /// An extra output, KIND=FILE.exr; KIND is visibility, radiance, depth or normal, or one
-    /// of the technique's debug AOVs (see `penumbra techniques`). Repeatable.
+    /// An extra output, KIND=FILE.exr; KIND is visibility, radiance, depth, normal or
+    /// ambient_occlusion, or one of the technique's debug AOVs (see `penumbra techniques`).
+    /// Repeatable.
     #[arg(long = "aov", value_name = "KIND=FILE")]
     pub aovs: Vec<String>,
 }
@@ -77,7 +81,9 @@ fn parse_outputs(args: &RenderArgs) -> anyhow::Result<Outputs> {
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     args.image.check()?;
     let outputs = parse_outputs(&args)?;
-    let sets = crate::parse_sets(&args.sets)?;
+    let all_sets = crate::parse_sets(&args.sets)?;
+    let ao = args.ao.request(&all_sets)?;
+    let (sets, _) = penumbra::ambient_occlusion::split_sets(&all_sets);
     let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &args.view)?;
     let (width, height) = image_size(&scene.cameras[args.view.camera], args.image.width, args.image.height);
     // Parameters (and the AOVs they allow) are checked before touching the GPU, so a typo fails
@@ -90,6 +96,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
+    ao.apply(&renderer)?;
     let mut technique = desc.build(params, &renderer)?;
     let frame = renderer.render(&mut technique)?;
     let total: f64 = frame.timings.iter().map(|t| t.milliseconds).sum();
@@ -102,7 +109,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             penumbra::frame::images::write_exr(path, w, h, image.channels.clone())?;
         }
     }
-    log::info!("{} {}x{} with {}: {total:.2} ms on {}", scene.name, width, height, args.technique, gpu.describe());
+    log::info!("{} {}x{} with {} (ao {}): {total:.2} ms on {}", scene.name, width, height, args.technique, args.ao.method, gpu.describe());
     Ok(())
 }
 
@@ -135,6 +142,7 @@ fn write_outputs(images: &FrameImages, outputs: &Outputs, exposure: f32) -> anyh
             "radiance" => images.write_radiance_exr(path)?,
             "depth" => images.write_depth_exr(path)?,
             "normal" => images.write_normal_exr(path)?,
+            "ambient_occlusion" => images.write_ambient_occlusion_exr(path)?,
             // A technique's debug AOV, written by `run`.
             _ => {}
         }

@@ -52,6 +52,23 @@ pub struct ViewOptions {
     pub fov: Option<String>,
 }
 
+/// The ambient-occlusion method `render`, `bench` and `view` run (`compare` takes a list).
+#[derive(Args, Clone, Debug)]
+pub struct AoOptions {
+    /// Ambient occlusion: how the frame finds the fraction of the uniform ambient sky
+    /// (--ambient) each point sees, AO, which shades the ambient term ρ·ambient·AO. A method
+    /// of `penumbra techniques --ao` (none: AO = 1); its parameters are --set ao.KEY=VALUE.
+    #[arg(long = "ao", value_name = "METHOD", default_value = "none")]
+    pub method: String,
+}
+
+impl AoOptions {
+    /// The method with the `ao.` assignments of `sets`, checked before any device opens.
+    pub fn request(&self, sets: &[(String, String)]) -> anyhow::Result<penumbra_study::AoRequest> {
+        penumbra_study::AoRequest::parse(&self.method, sets)
+    }
+}
+
 /// `--terminator`'s words.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TerminatorArg {

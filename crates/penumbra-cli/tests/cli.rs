@@ -478,6 +478,46 @@ fn bad_arguments_are_clear_errors() {
     fails(&["scene", "export", "plane-sphere", "--out", s(&dir.join("x.gltf"))]);
 }
 
+/// Ambient occlusion's bad input: one `error:` line each, before any GPU work; a method without
+/// an ambient term to shadow renders with a warning; the AOV is written with channel `ao`.
+#[test]
+fn ambient_occlusion_flags_are_checked_and_its_aov_written() {
+    let dir = temp_dir("ao");
+    let png = dir.join("x.png");
+    let render = |extra: &[&str]| {
+        let mut args = vec!["render", "--scene", "plane-sphere", "--width", "24", "--out", s(&png)];
+        args.extend_from_slice(extra);
+        args.into_iter().map(str::to_string).collect::<Vec<_>>()
+    };
+    let fails_with = |extra: &[&str], needle: &str| {
+        let args = render(extra);
+        let message = fails(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(message.contains(needle) && message.lines().filter(|l| l.starts_with("error:")).count() == 1, "{extra:?}: {message}");
+    };
+    fails_with(&["--ao", "hemisphere"], "known methods: none, reference");
+    fails_with(&["--ao", "reference", "--set", "ao.radius=0"], "radius");
+    fails_with(&["--ao", "reference", "--set", "ao.radius=-2"], "radius");
+    fails_with(&["--ao", "reference", "--set", "ao.radius=nan"], "ao.radius");
+    fails_with(&["--ao", "reference", "--set", "ao.samples=0"], "ao.samples");
+    fails_with(&["--ao", "reference", "--set", "ao.sample=4"], "known keys: ao.samples, ao.radius");
+    fails_with(&["--set", "ao.samples=4"], "'none' takes no parameters");
+    let args = render(&["--ao", "reference", "--set", "ao.samples=4"]);
+    let out = ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("warn: ambient occlusion 'reference': the scene has no ambient light"), "{out:?}");
+    let exr = dir.join("ao.exr");
+    let aov = format!("ambient_occlusion={}", s(&exr));
+    ok(&render(&["--ambient", "0.5", "--ao", "reference", "--set", "ao.samples=4", "--aov", &aov]).iter().map(String::as_str).collect::<Vec<_>>());
+    let (_, _, channels) = penumbra::frame::images::read_exr(&exr).unwrap();
+    let ao = channel(&channels, "ao");
+    assert!(ao.iter().all(|a| (0.0..=1.0).contains(a)) && ao.iter().any(|&a| a < 0.9), "AO in [0, 1], occluded under the sphere");
+    let text = String::from_utf8(ok(&["techniques", "--ao"]).stdout).unwrap();
+    assert!(text.contains("--set ao.samples=<integer in [1, 65536]>") && !text.contains("shadow_map"), "{text}");
+    let json: serde_json::Value = serde_json::from_slice(&ok(&["techniques", "--ao", "--json"]).stdout).unwrap();
+    let names: Vec<&str> = json.as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
+    let registry: Vec<&str> = penumbra::ambient_occlusion::AO_REGISTRY.iter().map(|m| m.name).collect();
+    assert_eq!(names, registry);
+}
+
 #[test]
 fn no_gpu_adapter_is_a_clear_error() {
     let dir = temp_dir("no-adapter");

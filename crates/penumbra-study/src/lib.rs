@@ -11,4 +11,4 @@ pub mod catalog;
 pub mod compare;
 pub mod setup;
 
-pub use setup::{LookRequest, Prepare, load, look_request, prepare};
+pub use setup::{AoRequest, LookRequest, Prepare, load, look_request, prepare};

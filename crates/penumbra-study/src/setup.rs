@@ -93,9 +93,36 @@ pub fn push_lights(scene: &mut Scene, specs: &[String]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// An ambient-occlusion method by name with its parameters (`ao.` keys, prefix removed),
+/// checked before any device opens; [`AoRequest::build`] makes it for a renderer.
+#[derive(Clone, Debug)]
+pub struct AoRequest {
+    pub desc: &'static penumbra::ambient_occlusion::AoDesc,
+    pub sets: Vec<(String, String)>,
+}
+
+impl AoRequest {
+    /// `--ao NAME` with the `ao.KEY=VALUE` assignments of `sets` (other keys are ignored: the
+    /// technique's), checked. Messages name the flags.
+    pub fn parse(name: &str, sets: &[(String, String)]) -> anyhow::Result<AoRequest> {
+        let desc = penumbra::ambient_occlusion::find(name).map_err(|e| anyhow::anyhow!("--ao {name}: {e}"))?;
+        let (_, sets) = penumbra::ambient_occlusion::split_sets(sets);
+        desc.parse(&sets)?;
+        Ok(AoRequest { desc, sets })
+    }
+
+    /// Builds it for `renderer` and makes the renderer's frames run it.
+    pub fn apply(&self, renderer: &penumbra::Renderer<'_>) -> anyhow::Result<()> {
+        let ao = renderer.build_ambient_occlusion(self.desc.name, &self.sets)?;
+        renderer.set_ambient_occlusion(ao);
+        Ok(())
+    }
+}
+
 /// Makes `scene` (loaded as `name_or_path`, which messages name) renderable from camera
 /// `request.camera`: an automatic framing when it has no camera, the ambient term, the extra
-/// lights after its own, a default sun (with a warning) when it then has none (placed from the
+/// lights after its own, a default sun (with a warning) when it then has neither a light nor
+/// an ambient term (the ambient sky counts as light; the sun is placed from the
 /// camera before the look moves it, so moving the camera never moves that light), the camera
 /// moved, and the whole validated.
 pub fn prepare(mut scene: Scene, name_or_path: &str, request: &Prepare) -> anyhow::Result<Scene> {
@@ -115,7 +142,7 @@ pub fn prepare(mut scene: Scene, name_or_path: &str, request: &Prepare) -> anyho
         scene.ambient = glam::Vec3::splat(ambient);
     }
     push_lights(&mut scene, &request.lights)?;
-    if scene.lights.is_empty() {
+    if scene.lights.is_empty() && scene.ambient == glam::Vec3::ZERO {
         log::warn!(
             "{name_or_path} has no lights: lighting it with a default sun from above and behind the camera \
              (add lights with --light, see --help)"
@@ -159,5 +186,20 @@ mod tests {
         assert!(e.starts_with("--camera 7: the scene has"), "{e}");
         let e = prepare(scene, "plane-sphere", &Prepare { lights: vec!["lamp:1".into()], ..Default::default() }).unwrap_err().to_string();
         assert!(e.starts_with("--light lamp:1: "), "{e}");
+    }
+
+    #[test]
+    fn the_ambient_sky_counts_as_light_and_ao_requests_are_checked() {
+        let mut scene = load("plane-sphere", &LoadOptions::default(), false).unwrap();
+        scene.lights.clear();
+        let lit = |ambient| prepare(scene.clone(), "plane-sphere", &Prepare { ambient, ..Default::default() }).unwrap().lights.len();
+        assert_eq!(lit(None), 1, "a default sun without any light");
+        assert_eq!(lit(Some(0.5)), 0, "no sun under an ambient sky");
+        let sets = |k: &str, v: &str| vec![(k.to_string(), v.to_string()), ("bias".to_string(), "0.1".to_string())];
+        assert_eq!(AoRequest::parse("reference", &sets("ao.samples", "16")).unwrap().sets, vec![("samples".to_string(), "16".to_string())]);
+        for (name, k, v) in [("hemisphere", "ao.samples", "1"), ("reference", "ao.samples", "0"), ("reference", "ao.radius", "-1"), ("reference", "ao.radius", "nan"), ("none", "ao.samples", "4")] {
+            let e = AoRequest::parse(name, &sets(k, v)).unwrap_err().to_string();
+            assert!(e.contains("ao") && !e.contains('\n'), "{name} {k}={v}: {e}");
+        }
     }
 }

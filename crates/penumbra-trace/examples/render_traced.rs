@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let build_ms = start.elapsed().as_secs_f64() * 1e3;
     let camera = scene.cameras.first().cloned().unwrap_or_else(|| penumbra_scene::builtin::auto_camera(&scene));
     let camera = PixelCamera::from_camera(&camera, size, size);
-    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples, seed }, terminator };
+    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples, seed }, terminator, ambient_occlusion: None };
     let mut times = Vec::new();
     let mut image = None;
     for _ in 0..repeat {

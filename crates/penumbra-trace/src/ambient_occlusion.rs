@@ -12,10 +12,11 @@
 //! from the stream (seed, pixel, AO_SLOT, sample): bit-identical for any thread count.
 
 use crate::lights::ShadingPoint;
-use crate::reference::ReferenceScene;
+use crate::reference::{Progress, ReferenceScene, TraceError, run_chunked};
 use crate::rng::Pcg32;
 use crate::sampling::{concentric_disk, permute, stratified_2d};
 use glam::{Vec2, Vec3};
+use std::sync::atomic::AtomicBool;
 
 /// The stream slot of ambient-occlusion directions (light l uses l + 1, bounces u64::MAX).
 pub const AO_SLOT: u64 = u64::MAX - 1;
@@ -47,6 +48,12 @@ pub fn cosine_direction(n: Vec3, u: Vec2) -> Vec3 {
 
 /// AO at `point` for pixel `pixel` (its stream key), in [0, 1].
 pub fn ambient_occlusion(reference: &ReferenceScene, point: &ShadingPoint, pixel: u64, settings: &AoSettings) -> f32 {
+    ambient_occlusion_from(reference, point, pixel, 0, settings)
+}
+
+/// [`ambient_occlusion`] from the stream's samples `first .. first + samples`: a path's bounce
+/// points (indirect.rs) and traced mode's camera samples each take their own.
+pub fn ambient_occlusion_from(reference: &ReferenceScene, point: &ShadingPoint, pixel: u64, first: u64, settings: &AoSettings) -> f32 {
     let samples = settings.samples.max(1);
     let n = point.ws_normal;
     let ws_origin = reference.offset().origin(point.ws_shadow_point, n);
@@ -55,10 +62,28 @@ pub fn ambient_occlusion(reference: &ReferenceScene, point: &ShadingPoint, pixel
     let key = (pixel as u32) ^ ((pixel >> 32) as u32) ^ 0x9e37_79b9;
     let mut seen = 0.0f64;
     for sample in 0..samples {
-        let mut rng = Pcg32::for_key(settings.seed, pixel, AO_SLOT, sample as u64);
+        let mut rng = Pcg32::for_key(settings.seed, pixel, AO_SLOT, first + sample as u64);
         let u = stratified_2d(permute(sample, samples, key), samples, &mut rng);
         let ws_direction = cosine_direction(n, u);
         seen += occluders.transmittance(ws_origin, ws_direction, settings.radius, None) as f64;
     }
     (seen / samples as f64) as f32
+}
+
+/// AO at every G-buffer point (`None`: background, 1), in parallel with progress and
+/// cancellation; pixel i is stream key i, its normal normalised as the light estimator's is.
+pub fn gbuffer_ambient_occlusion(
+    reference: &ReferenceScene,
+    points: &[Option<ShadingPoint>],
+    settings: &AoSettings,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Vec<f32>, TraceError> {
+    run_chunked(points.len(), 64, progress, cancel, |i| match points[i] {
+        None => 1.0,
+        Some(point) => {
+            let point = ShadingPoint { ws_normal: point.ws_normal.normalize_or_zero(), ..point };
+            ambient_occlusion(reference, &point, i as u64, settings)
+        }
+    })
 }

@@ -17,8 +17,12 @@
 //! L(beyond), traced mode's compositing, without weights (the choice's probability is the
 //! weight). A path passes at most [`MAX_LAYERS`] surfaces on one bounce and ends there. Next-
 //! event rays are the light estimator's, through the transmittance of what lies between.
+//!
+//! The ambient sky: with ambient occlusion (`IndirectSettings::sky`) each bounce point adds
+//! ρ' · A · AO(x'), AO estimated by one cosine-weighted ray (an unbiased estimate, its own
+//! stream sample), the sky's next-event estimate; without, ρ' · A as the frame shades.
 
-use crate::ambient_occlusion::cosine_direction;
+use crate::ambient_occlusion::{AoSettings, ambient_occlusion_from, cosine_direction};
 use crate::lights::ShadingPoint;
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
 use crate::rng::Pcg32;
@@ -35,11 +39,23 @@ const BOUNCE_SLOT: u64 = u64::MAX;
 const BOUNCE_SAMPLE_BASE: u64 = 1 << 40;
 
 /// How many bounces and paths.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IndirectSettings {
     pub bounces: u32,
     /// Paths per point.
     pub samples: u32,
+    /// The ambient as a sky with ambient occlusion (the frame has a method): a bounce point
+    /// reflects ρ' · A · AO(x'), AO by one cosine-weighted ray of these settings' radius from
+    /// the point's own stream samples, instead of the unshadowed ρ' · A. `None`: AO = 1, as
+    /// the frame without a method.
+    pub sky: Option<AoSettings>,
+}
+
+impl IndirectSettings {
+    /// `bounces` bounces of `samples` paths with the ambient unshadowed.
+    pub fn new(bounces: u32, samples: u32) -> IndirectSettings {
+        IndirectSettings { bounces, samples, sky: None }
+    }
 }
 
 /// L_indirect at `point` (albedo `albedo`) for pixel `pixel`.
@@ -76,7 +92,15 @@ pub fn indirect_radiance(
             };
             let key = BOUNCE_SAMPLE_BASE + sample * indirect.bounces as u64 + bounce;
             let direct: Vec3 = (0..reference.light_count()).map(|l| reference.estimate_light(l, &next, pixel, key, settings).irradiance).sum();
-            total += throughput * (rho * (direct / std::f32::consts::PI + scene.ambient));
+            let ambient = match &indirect.sky {
+                None => scene.ambient,
+                Some(sky) if scene.ambient != Vec3::ZERO => {
+                    let one = AoSettings { samples: 1, seed: settings.seed, ..*sky };
+                    scene.ambient * ambient_occlusion_from(reference, &next, pixel, key, &one)
+                }
+                Some(_) => Vec3::ZERO,
+            };
+            total += throughput * (rho * (direct / std::f32::consts::PI + ambient));
             throughput *= rho;
             if throughput == Vec3::ZERO {
                 break;

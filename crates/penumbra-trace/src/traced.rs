@@ -8,6 +8,7 @@
 //! layers. The comparison's outputs (S_l, visible area, position, normal, depth) stay those of
 //! the first opaque surface, the one the G-buffer holds.
 
+use crate::ambient_occlusion::{AoSettings, ambient_occlusion_from};
 use crate::bvh::{Hit, PrimRef, Ray};
 use crate::lights::{LightEstimate, ShadingPoint};
 use crate::reference::{Progress, ReferenceScene, ReferenceSettings, TraceError, run_chunked};
@@ -75,7 +76,7 @@ pub const MAX_LAYERS: u32 = 16;
 const LAYER_SAMPLE_BASE: u64 = 1 << 39;
 
 /// Traced-mode settings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TracedSettings {
     /// Camera samples per pixel: 1 samples the pixel centre (as the rasterizer does), more
     /// are stratified over the pixel (box filter).
@@ -83,6 +84,10 @@ pub struct TracedSettings {
     pub reference: ReferenceSettings,
     /// Where shadow rays start: the hit, or the point its triangle's vertex normals describe.
     pub terminator: Terminator,
+    /// The ambient as a sky with ambient occlusion: each surface reflects ρ · A · AO, AO from
+    /// ⌈samples / spp⌉ directions per camera sample (the pixel's `samples` spread over its
+    /// camera samples); `None`: AO = 1 (ρ · A).
+    pub ambient_occlusion: Option<AoSettings>,
 }
 
 /// Traced-mode output, row-major from the top row.
@@ -106,6 +111,9 @@ pub struct TracedImage {
     pub ws_normal: Vec<Vec3>,
     /// That surface's point; 0 if none.
     pub ws_position: Vec<Vec3>,
+    /// AO at the first opaque surface averaged like `visibility` (1 without ambient occlusion
+    /// and where a sample reaches no surface).
+    pub ambient_occlusion: Vec<f32>,
 }
 
 /// The surface a camera ray sees.
@@ -216,8 +224,10 @@ pub fn render_traced(
         depth: Vec::with_capacity(pixels.len()),
         ws_normal: Vec::with_capacity(pixels.len()),
         ws_position: Vec::with_capacity(pixels.len()),
+        ambient_occlusion: Vec::with_capacity(pixels.len()),
     };
     for p in pixels {
+        image.ambient_occlusion.push(p.ambient_occlusion);
         image.radiance.push(p.radiance);
         image.depth.push(p.depth);
         image.ws_normal.push(p.ws_normal);
@@ -235,6 +245,7 @@ struct PixelResult {
     depth: f32,
     ws_normal: Vec3,
     ws_position: Vec3,
+    ambient_occlusion: f32,
 }
 
 fn render_pixel(
@@ -254,6 +265,7 @@ fn render_pixel(
         depth: f32::INFINITY,
         ws_normal: Vec3::ZERO,
         ws_position: Vec3::ZERO,
+        ambient_occlusion: 0.0,
     };
     for s in 0..settings.spp {
         let jitter = if settings.spp == 1 { Vec2::splat(0.5) } else { stratified_2d(s, settings.spp, &mut jitter_rng) };
@@ -264,7 +276,21 @@ fn render_pixel(
     out.radiance *= inv;
     out.visibility.iter_mut().for_each(|v| *v *= inv);
     out.visible_area.iter_mut().for_each(|v| *v *= inv);
+    out.ambient_occlusion *= inv;
     out
+}
+
+/// AO at `point` for camera sample `key` of pixel `index` (its own ⌈samples / spp⌉ stream
+/// samples), 1 without ambient occlusion.
+fn sample_ambient_occlusion(reference: &ReferenceScene, settings: &TracedSettings, point: &ShadingPoint, index: usize, key: u64) -> f32 {
+    match &settings.ambient_occlusion {
+        Some(ao) => {
+            let per_sample = ao.samples.div_ceil(settings.spp.max(1)).max(1);
+            let ao = AoSettings { samples: per_sample, seed: settings.reference.seed, ..*ao };
+            ambient_occlusion_from(reference, point, index as u64, key * per_sample as u64, &ao)
+        }
+        None => 1.0,
+    }
 }
 
 /// The radiance along camera sample `s`'s ray: the translucent (BLEND) surfaces it meets
@@ -292,7 +318,8 @@ fn render_sample(
                 break;
             }
             let key = LAYER_SAMPLE_BASE + s as u64 * MAX_LAYERS as u64 + layer as u64;
-            let lit = shade(reference, &surface, |l| reference.estimate_light(l, &point, index as u64, key, &settings.reference));
+            let ao = sample_ambient_occlusion(reference, settings, &point, index, key);
+            let lit = shade(reference, &surface, ao, |l| reference.estimate_light(l, &point, index as u64, key, &settings.reference));
             radiance += behind * alpha * lit;
             behind *= 1.0 - alpha;
             ray = ray_beyond(reference, &surface, &ray);
@@ -308,7 +335,9 @@ fn render_sample(
             out.ws_normal = surface.ws_normal;
             out.ws_position = surface.ws_position;
         }
-        let lit = shade(reference, &surface, |l| {
+        let ao = sample_ambient_occlusion(reference, settings, &point, index, s as u64);
+        out.ambient_occlusion += ao;
+        let lit = shade(reference, &surface, ao, |l| {
             let e = reference.estimate_light_in_pixel(l, &point, index as u64, s, settings.spp, &settings.reference);
             out.visibility[l] += e.visibility;
             out.visible_area[l] += e.visible_area;
@@ -318,6 +347,7 @@ fn render_sample(
     }
     out.visibility.iter_mut().for_each(|v| *v += 1.0);
     out.visible_area.iter_mut().for_each(|v| *v += 1.0);
+    out.ambient_occlusion += 1.0;
     radiance
 }
 
@@ -332,15 +362,15 @@ fn shading_point(surface: &SurfacePoint, terminator: Terminator) -> ShadingPoint
     ShadingPoint { ws_position: surface.ws_position, ws_normal: surface.ws_normal.normalize_or_zero(), ws_shadow_point }
 }
 
-/// The radiance a surface sends back along the ray: emission + ρ · ambient + Σ_l ρ/π E_l, with
-/// ρ its textured reflectance ([`penumbra_scene::Scene::base_color_at`]) and E_l from
-/// `estimate(l)`.
-fn shade(reference: &ReferenceScene, surface: &SurfacePoint, mut estimate: impl FnMut(usize) -> LightEstimate) -> Vec3 {
+/// The radiance a surface sends back along the ray: emission + ρ · ambient · AO + Σ_l ρ/π E_l,
+/// with ρ its textured reflectance ([`penumbra_scene::Scene::base_color_at`]), AO = `ao` and
+/// E_l from `estimate(l)`.
+fn shade(reference: &ReferenceScene, surface: &SurfacePoint, ao: f32, mut estimate: impl FnMut(usize) -> LightEstimate) -> Vec3 {
     let scene = reference.scene;
     let (mesh, b) = (surface.hit.mesh as usize, surface.hit.barycentrics);
     let material = &scene.materials[scene.meshes[mesh].material];
     let rho = scene.base_color_at(mesh, surface.hit.triangle as usize, b.x, b.y);
-    let mut radiance = material.emission + rho * scene.ambient;
+    let mut radiance = material.emission + rho * (scene.ambient * ao);
     for l in 0..reference.light_count() {
         radiance += lambertian_radiance(rho, estimate(l).irradiance);
     }

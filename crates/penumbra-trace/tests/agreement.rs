@@ -17,7 +17,7 @@ const SIZE: (u32, u32) = (40, 30);
 fn traced(reference: &ReferenceScene, spp: u32, seed: u64) -> TracedImage {
     let camera = PixelCamera::from_camera(&reference.scene.cameras[0], SIZE.0, SIZE.1);
     // Raw: the G-buffer mode these are compared with starts shadow rays at its own points.
-    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples: 9, seed }, terminator: penumbra_scene::terminator::Terminator::Raw };
+    let settings = TracedSettings { spp, reference: ReferenceSettings { light_samples: 9, seed }, terminator: penumbra_scene::terminator::Terminator::Raw, ambient_occlusion: None };
     render_traced(reference, &camera, &settings, &no_progress, &AtomicBool::new(false)).expect("not cancelled")
 }
 

@@ -19,7 +19,7 @@ use std::sync::atomic::AtomicBool;
 /// 16² pixels looking straight down from y = 5 at [−0.75, 0.75]², orthographic, near plane 0.1.
 fn top_view(reference: &ReferenceScene) -> TracedImage {
     let camera = Camera::look_at("top", Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO, -Vec3::Z, Projection::Orthographic { xmag: 0.75, ymag: 0.75, znear: 0.1, zfar: 10.0 });
-    let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 1, seed: 0 }, terminator: Terminator::Raw };
+    let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 1, seed: 0 }, terminator: Terminator::Raw, ambient_occlusion: None };
     render_traced(reference, &PixelCamera::from_camera(&camera, 16, 16), &settings, &no_progress, &AtomicBool::new(false)).expect("not cancelled")
 }
 
@@ -100,7 +100,7 @@ fn a_bounce_through_a_translucent_sheet_is_the_mixture_in_expectation() {
     let reference = ReferenceScene::new(&s).expect("a small scene");
     let pixels = 6000;
     let points = vec![Some(ShadingPoint::at(Vec3::ZERO, Vec3::Y)); pixels];
-    let indirect = IndirectSettings { bounces: 1, samples: 1 };
+    let indirect = IndirectSettings::new(1, 1);
     let settings = ReferenceSettings { light_samples: 1, seed: 9 };
     let radiance = gbuffer_indirect(&reference, &points, &vec![Vec3::ONE; pixels], &indirect, &settings, Terminator::Raw, &no_progress, &AtomicBool::new(false)).expect("not cancelled");
     let values: Vec<f64> = radiance.iter().map(|l| l.x as f64).collect();

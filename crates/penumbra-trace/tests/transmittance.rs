@@ -359,7 +359,7 @@ fn opaque_scenes_answer_the_same_through_the_transmittance_walk() {
         let reference = ReferenceScene::new(&scene).expect("a small scene");
         assert!(Casters::new(&scene).expect("valid").all_opaque(), "{name} is opaque");
         let camera = PixelCamera::from_camera(&scene.cameras[0], 40, 30);
-        let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 9, seed: 2 }, terminator: penumbra_scene::terminator::Terminator::Raw };
+        let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 9, seed: 2 }, terminator: penumbra_scene::terminator::Terminator::Raw, ambient_occlusion: None };
         let image = render_traced(&reference, &camera, &settings, &no_progress, &AtomicBool::new(false)).expect("not cancelled");
         let points: Vec<Option<ShadingPoint>> =
             (0..image.depth.len()).map(|i| image.depth[i].is_finite().then(|| ShadingPoint::at(image.ws_position[i], image.ws_normal[i]))).collect();

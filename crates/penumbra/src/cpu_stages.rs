@@ -47,7 +47,7 @@ pub fn run(scene: &Scene) -> Vec<Outcome> {
 /// `ray_traced` uploads).
 fn reference(scene: &Scene, camera: &penumbra_scene::Camera) -> Result<usize, Error> {
     let reference = ReferenceScene::new(scene).map_err(|e| Error::Invalid(e.to_string()))?;
-    let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 4, seed: 0 }, terminator: Default::default() };
+    let settings = TracedSettings { spp: 1, reference: ReferenceSettings { light_samples: 4, seed: 0 }, terminator: Default::default(), ambient_occlusion: None };
     let camera = PixelCamera::from_camera(camera, REFERENCE_SIZE, REFERENCE_SIZE);
     let image = penumbra_trace::render_traced(&reference, &camera, &settings, &|_| {}, &AtomicBool::new(false)).map_err(|e| Error::Invalid(e.to_string()))?;
     Ok(image.radiance.len())

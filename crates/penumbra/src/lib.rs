@@ -5,6 +5,7 @@
 //! docs/ARCHITECTURE.md for the frame and how to add a technique.
 
 pub mod alpha_casters;
+pub mod ambient_occlusion;
 pub mod area_subdivision;
 pub mod cpu_stages;
 pub mod depth_pass;
@@ -127,6 +128,7 @@ pub mod shaders {
     /// technique's (validated by naga in a test).
     pub fn all() -> Vec<(&'static str, String)> {
         let mut all = crate::frame::shaders();
+        all.extend(crate::ambient_occlusion::shaders());
         all.extend(crate::REGISTRY.iter().flat_map(|t| (t.shaders)()));
         all
     }

@@ -257,7 +257,8 @@ fn parse_value(technique: &str, desc: &ParamDesc, text: &str) -> Result<Value, P
         }
         ParamKind::Float { min, max } => {
             let v: f64 = text.parse().map_err(|_| bad())?;
-            if !v.is_finite() || v < min || v > max {
+            // Infinity only where the range is open to it (ao.radius=inf: unbounded).
+            if v.is_nan() || v < min || v > max || (v.is_infinite() && v != max && v != min) {
                 return Err(bad());
             }
             Ok(Value::Float(v))

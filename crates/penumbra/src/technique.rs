@@ -155,6 +155,11 @@ impl TechniqueDesc {
     pub fn debug_aov(&self, name: &str) -> Option<&'static DebugAov> {
         self.debug_aovs.iter().find(|a| a.name == name)
     }
+
+    /// This technique as the user of the frame's resources.
+    pub(crate) fn user(&'static self) -> FrameUser {
+        FrameUser { what: "technique", name: self.name, frame_inputs: self.frame_inputs }
+    }
 }
 
 /// A technique built for one renderer, with the row and the parameters it was built from.
@@ -184,18 +189,39 @@ pub struct FrameResources<'a> {
     pub targets: &'a FrameTargets,
     pub bindings: &'a FrameBindings,
     pub(crate) light_sets: &'a elsa::sync::FrozenVec<Box<crate::frame::LightSet>>,
-    pub(crate) desc: &'static TechniqueDesc,
+    pub(crate) user: FrameUser,
+}
+
+/// Who renders with a [`FrameResources`]: a technique or an ambient-occlusion method, by name,
+/// with the frame inputs it declared (what the accessors below check, and name in errors).
+#[derive(Clone, Copy, Debug)]
+pub struct FrameUser {
+    /// "technique" or "ambient occlusion method".
+    pub(crate) what: &'static str,
+    pub(crate) name: &'static str,
+    pub(crate) frame_inputs: &'static [FrameInput],
+}
+
+impl FrameUser {
+    fn reads(&self, input: FrameInput) -> Result<(), Error> {
+        if self.frame_inputs.contains(&input) {
+            Ok(())
+        } else {
+            let read = match input {
+                FrameInput::CameraDepthStencil => "the camera depth-stencil",
+                FrameInput::CpuGbuffer => "the G-buffer on the CPU",
+            };
+            Err(Error::Invalid(format!("{} '{}' reads {read} without declaring it in its frame_inputs", self.what, self.name)))
+        }
+    }
 }
 
 impl<'a> FrameResources<'a> {
     /// The frame's camera depth-stencil, for a technique that declares
     /// [`FrameInput::CameraDepthStencil`].
     pub fn camera_depth_stencil(&self) -> Result<&'a CameraDepthStencil, Error> {
-        if self.desc.frame_inputs.contains(&FrameInput::CameraDepthStencil) {
-            Ok(&self.targets.depth_stencil)
-        } else {
-            Err(Error::Invalid(format!("technique '{}' reads the camera depth-stencil without declaring it in its frame_inputs", self.desc.name)))
-        }
+        self.user.reads(FrameInput::CameraDepthStencil)?;
+        Ok(&self.targets.depth_stencil)
     }
 }
 
@@ -208,21 +234,52 @@ pub struct FrameContext<'a> {
     pub frame: FrameResources<'a>,
     pub profiler: &'a mut PassProfiler,
     pub(crate) cpu_gbuffer: &'a OnceCell<CpuGbuffer>,
+    /// This frame's ambient occlusion; `None` when no method ran (AO = 1 everywhere).
+    pub(crate) ambient_occlusion: Option<FrameAo<'a>>,
+}
+
+/// A frame's ambient occlusion as a technique sees it.
+#[derive(Clone, Copy)]
+pub(crate) struct FrameAo<'a> {
+    /// AO at the G-buffer's points on the CPU, read back on first use.
+    pub values: &'a OnceCell<Vec<f32>>,
+    /// The traced truth of the same quantity (the method's radius): what a technique that
+    /// finds its own surfaces traces there.
+    pub truth: penumbra_trace::ambient_occlusion::AoSettings,
 }
 
 impl FrameContext<'_> {
     /// The G-buffer on the CPU, read back once per frame on first use (timed as its own section).
     pub fn cpu_gbuffer(&mut self) -> Result<&CpuGbuffer, Error> {
         let frame = self.frame;
-        if !frame.desc.frame_inputs.contains(&FrameInput::CpuGbuffer) {
-            return Err(Error::Invalid(format!("technique '{}' reads the G-buffer on the CPU without declaring it in its frame_inputs", frame.desc.name)));
-        }
+        frame.user.reads(FrameInput::CpuGbuffer)?;
         if self.cpu_gbuffer.get().is_none() {
             let (gpu, targets) = (frame.gpu, frame.targets);
             let gbuffer = self.profiler.cpu_section(gpu, "gbuffer/readback", || CpuGbuffer::read(gpu, targets))?;
             let _ = self.cpu_gbuffer.set(gbuffer);
         }
         Ok(self.cpu_gbuffer.get().expect("set above"))
+    }
+
+    /// The frame's ambient occlusion AO(x) at the G-buffer's points (row-major, 1 at the
+    /// background), read back once per frame on first use; `None` when no method ran, where AO
+    /// is 1 everywhere. The reference's own radiance reads it (ρ · A · AO).
+    pub fn ambient_occlusion(&mut self) -> Result<Option<&[f32]>, Error> {
+        let Some(FrameAo { values: cell, .. }) = self.ambient_occlusion else { return Ok(None) };
+        if cell.get().is_none() {
+            let (gpu, targets) = (self.frame.gpu, self.frame.targets);
+            let values = self.profiler.cpu_section(gpu, "ambient_occlusion/readback", || {
+                Ok::<_, Error>(penumbra_gpu::read_f32_layer(gpu, &targets.ambient_occlusion, 0, 1)?)
+            })?;
+            let _ = cell.set(values);
+        }
+        Ok(cell.get().map(Vec::as_slice))
+    }
+
+    /// The traced AO settings of the frame's method (its radius; its samples where it traces,
+    /// else 256), for a technique that traces its own surfaces; `None` without a method.
+    pub fn ambient_occlusion_truth(&self) -> Option<penumbra_trace::ambient_occlusion::AoSettings> {
+        self.ambient_occlusion.map(|ao| ao.truth)
     }
 
     /// Uploads S_l for one light from the CPU (row-major, top row first, one f32 per pixel).
@@ -260,6 +317,8 @@ pub struct Surfaces {
     pub ws_position: Vec<Option<Vec3>>,
     pub ws_normal: Vec<Vec3>,
     pub depth: Vec<f32>,
+    /// AO at these surfaces, when the frame has an ambient-occlusion method.
+    pub ambient_occlusion: Option<Vec<f32>>,
 }
 
 /// Send: a technique built over a renderer may render from another thread than the one that

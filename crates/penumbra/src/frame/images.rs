@@ -21,6 +21,9 @@ pub struct FrameImages {
     pub ws_normal: Vec<Vec3>,
     /// Camera distance (+inf for background).
     pub depth: Vec<f32>,
+    /// AO(x) per pixel, the frame's ambient-occlusion method's (1 at the background and where
+    /// no method ran).
+    pub ambient_occlusion: Vec<f32>,
 }
 
 /// The G-buffer read back to the CPU, for CPU techniques. Rows run top to bottom.
@@ -61,8 +64,9 @@ impl CpuGbuffer {
 }
 
 impl FrameImages {
-    /// The frame's buffers, with `visibility` (S_l per light) read by the caller.
-    pub(super) fn read(gpu: &GpuContext, targets: &FrameTargets, view: &View, visibility: Vec<Vec<f32>>) -> Result<FrameImages, Error> {
+    /// The frame's buffers, with `visibility` (S_l per light) and `ambient_occlusion` (`None`:
+    /// no method ran, AO = 1) read by the caller.
+    pub(super) fn read(gpu: &GpuContext, targets: &FrameTargets, view: &View, visibility: Vec<Vec<f32>>, ambient_occlusion: Option<Vec<f32>>) -> Result<FrameImages, Error> {
         let gbuffer = CpuGbuffer::read(gpu, targets)?;
         let depth = gbuffer.ws_position.iter().map(|p| p.map_or(f32::INFINITY, |p| view.distance(p))).collect();
         Ok(FrameImages {
@@ -71,6 +75,7 @@ impl FrameImages {
             radiance: rgb(read_f32_layer(gpu, &targets.radiance, 0, 4)?),
             visibility,
             ws_normal: gbuffer.ws_normal,
+            ambient_occlusion: ambient_occlusion.unwrap_or_else(|| vec![1.0; gbuffer.ws_position.len()]),
             ws_position: gbuffer.ws_position,
             depth,
         })
@@ -97,6 +102,11 @@ impl FrameImages {
 
     pub fn write_depth_exr(&self, path: &Path) -> Result<(), Error> {
         write_exr(path, self.width, self.height, vec![("Z".into(), self.depth.clone())])
+    }
+
+    /// AO(x) in one channel, `ao` (the AOV `ambient_occlusion`).
+    pub fn write_ambient_occlusion_exr(&self, path: &Path) -> Result<(), Error> {
+        write_exr(path, self.width, self.height, vec![("ao".into(), self.ambient_occlusion.clone())])
     }
 
     /// One channel per light, `light0`, `light1`, …, holding S_l.

@@ -41,6 +41,6 @@ impl<'a> FrameResources<'a> {
             LightSet { scene, gpu_scene, targets, bindings }
         })?;
         let set: &'a LightSet = self.light_sets.push_get(Box::new(set));
-        Ok(FrameResources { scene: &set.scene, gpu_scene: &set.gpu_scene, targets: &set.targets, bindings: &set.bindings, desc, ..*self })
+        Ok(FrameResources { scene: &set.scene, gpu_scene: &set.gpu_scene, targets: &set.targets, bindings: &set.bindings, user: desc.user(), ..*self })
     }
 }

@@ -3,8 +3,9 @@
 //!
 //! ```text
 //! scene ─► gbuffer pass (position, normal, albedo + mesh id, emission; camera depth-stencil)
+//!       ─► ambient occlusion: AO(x), the S of the ambient sky (the frame's AO method; 1 without)
 //!       ─► for each light l: technique.visibility ─► S_l (layer l of an R32Float array)
-//!       ─► shade pass: L = emission + Σ_l S_l · ρ/π · E_l + ρ · ambient
+//!       ─► shade pass: L = emission + Σ_l S_l · ρ/π · E_l + ρ · A · AO
 //!       ─► readback: S_l with its local term (facing.rs), radiance, positions, normals, depth
 //! ```
 
@@ -25,14 +26,16 @@ pub use penumbra_scene::terminator::Terminator;
 pub use targets::{CameraDepthStencil, FrameBindings, FrameTargets, LightBinding};
 
 use crate::Error;
+use crate::ambient_occlusion::{AO_TIMED_PASSES, BuiltAo};
 use crate::gpu_scene::GpuScene;
-use crate::technique::{BuiltTechnique, DebugImage, FrameContext, FrameResources, ReplacedOutputs, TechniqueDesc};
+use crate::technique::{BuiltTechnique, DebugImage, FrameAo, FrameContext, FrameResources, FrameUser, ReplacedOutputs, TechniqueDesc};
 use bytemuck::{Pod, Zeroable};
 use penumbra_gpu::layout::pipeline_layout;
 use penumbra_gpu::wgpu;
 use penumbra_gpu::{GpuContext, PassProfiler, PassTime};
 use penumbra_scene::Scene;
 use std::cell::OnceCell;
+use std::sync::{Mutex, MutexGuard};
 
 pub const GBUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -183,6 +186,10 @@ pub struct Renderer<'a> {
     /// Light sets techniques made over this frame ([`FrameResources::with_lights`]), kept for
     /// as long as the renderer so that the techniques built over them can borrow them.
     light_sets: elsa::sync::FrozenVec<Box<LightSet>>,
+    /// The ambient-occlusion method every frame runs ([`Renderer::set_ambient_occlusion`]),
+    /// `none` until one is set. Behind a lock so that it can change while techniques built
+    /// over this renderer borrow it (the viewer's and Python's method pickers).
+    ambient_occlusion: Mutex<BuiltAo<'a>>,
 }
 
 impl<'a> Renderer<'a> {
@@ -201,13 +208,68 @@ impl<'a> Renderer<'a> {
             let translucent = translucent::TranslucentPass::new(gpu, &gpu_scene, &gbuffer, &targets, &bindings);
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
-            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: elsa::sync::FrozenVec::new() }
+            clear_ambient_occlusion(gpu, &targets);
+            let ambient_occlusion = Mutex::new(BuiltAo::none());
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: elsa::sync::FrozenVec::new(), ambient_occlusion }
         })
         .map_err(Error::from)
     }
 
+    /// Builds ambient-occlusion method `name` with `assignments` (keys without `ao.`) for this
+    /// renderer; [`Renderer::set_ambient_occlusion`] makes the frames use it.
+    pub fn build_ambient_occlusion(&self, name: &str, assignments: &[(String, String)]) -> Result<BuiltAo<'a>, Error> {
+        let desc = crate::ambient_occlusion::find(name)?;
+        let params = desc.parse(assignments)?;
+        let method = match desc.construct {
+            None => None,
+            Some(construct) => {
+                let setup = self.resources_for(desc.user());
+                Some(self.gpu.scoped_as(&format!("building ambient occlusion {name}"), || construct(&params, &setup, self.scene))??)
+            }
+        };
+        Ok(BuiltAo { desc, params, method })
+    }
+
+    /// Makes every following frame run `ao`; the AO target holds 1 again when it is `none`. A
+    /// method without an ambient term to shadow warns (its AOV still shows AO).
+    pub fn set_ambient_occlusion(&self, ao: BuiltAo<'a>) {
+        if ao.is_active() && self.scene.ambient == glam::Vec3::ZERO {
+            log::warn!("ambient occlusion '{}': the scene has no ambient light (--ambient), so AO shadows nothing; it is still computed for its AOV", ao.desc.name);
+        }
+        if !ao.is_active() {
+            clear_ambient_occlusion(self.gpu, &self.targets);
+        }
+        *self.ao_lock() = ao;
+    }
+
+    /// The ambient-occlusion method the frames run: its name and parameters.
+    pub fn ambient_occlusion(&self) -> (&'static crate::ambient_occlusion::AoDesc, crate::Params) {
+        let ao = self.ao_lock();
+        (ao.desc, ao.params.clone())
+    }
+
+    fn ao_lock(&self) -> MutexGuard<'_, BuiltAo<'a>> {
+        // A panic while a method ran leaves it as it was: still a whole method.
+        self.ambient_occlusion.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Runs the ambient-occlusion method (if any) over the G-buffer as it is now (the opaque
+    /// frame or a translucent layer); returns whether one ran.
+    fn run_ambient_occlusion(&self, ao: &mut BuiltAo<'a>, profiler: &mut PassProfiler, cpu_gbuffer: &OnceCell<CpuGbuffer>) -> Result<bool, Error> {
+        let desc = ao.desc;
+        let Some(method) = ao.method.as_mut() else { return Ok(false) };
+        let mut ctx = FrameContext { frame: self.resources_for(desc.user()), profiler, cpu_gbuffer, ambient_occlusion: None };
+        method.occlusion(&mut ctx)?;
+        Ok(true)
+    }
+
     /// What technique `desc` sees of this renderer.
     pub(crate) fn resources(&self, desc: &'static TechniqueDesc) -> FrameResources<'_> {
+        self.resources_for(desc.user())
+    }
+
+    /// What `user` (a technique or an ambient-occlusion method) sees of this renderer.
+    fn resources_for(&self, user: FrameUser) -> FrameResources<'_> {
         FrameResources {
             gpu: self.gpu,
             scene: self.scene,
@@ -217,23 +279,32 @@ impl<'a> Renderer<'a> {
             targets: &self.targets,
             bindings: &self.bindings,
             light_sets: &self.light_sets,
-            desc,
+            user,
         }
     }
 
     /// What technique `desc` sees of this renderer during one frame.
-    fn context<'b>(&'b self, desc: &'static TechniqueDesc, profiler: &'b mut PassProfiler, cpu_gbuffer: &'b OnceCell<CpuGbuffer>) -> FrameContext<'b> {
-        FrameContext { frame: self.resources(desc), profiler, cpu_gbuffer }
+    fn context<'b>(
+        &'b self,
+        desc: &'static TechniqueDesc,
+        profiler: &'b mut PassProfiler,
+        cpu_gbuffer: &'b OnceCell<CpuGbuffer>,
+        ambient_occlusion: Option<FrameAo<'b>>,
+    ) -> FrameContext<'b> {
+        FrameContext { frame: self.resources(desc), profiler, cpu_gbuffer, ambient_occlusion }
     }
 
     /// Renders one frame with `technique`.
     pub fn render(&self, technique: &mut BuiltTechnique<'_>) -> Result<RenderedFrame, Error> {
         let gpu = self.gpu;
         let lights = self.scene.lights.len();
-        let per_frame = 8 * lights as u32 + technique.technique.extra_timed_passes();
+        let mut ao = self.ao_lock();
+        let ao_passes = ao.method.as_ref().map_or(0, |m| AO_TIMED_PASSES + m.extra_timed_passes());
+        let per_frame = 8 * lights as u32 + technique.technique.extra_timed_passes() + ao_passes;
         let layers = if self.translucent.is_some() { translucent::MAX_LAYERS * (3 + per_frame) + 1 } else { 0 };
         let mut profiler = PassProfiler::new(gpu, 4 + per_frame + 8 + layers);
         let cpu_gbuffer = OnceCell::new();
+        let ao_values = OnceCell::new();
         let result: Result<Option<ReplacedOutputs>, Error> = gpu.scoped_as(&format!("a frame of {}", technique.desc.name), || {
             profiler.gpu_pass(gpu, "gbuffer", |encoder, stamps| self.gbuffer.record(encoder, &self.gpu_scene, &self.targets, stamps))?;
             if lights == 0 {
@@ -242,7 +313,9 @@ impl<'a> Renderer<'a> {
                     penumbra_gpu::color_pass(encoder, "clear S_l", &self.targets.visibility_layers[0], wgpu::Color::WHITE, stamps);
                 })?;
             }
-            let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer);
+            let ran = self.run_ambient_occlusion(&mut ao, &mut profiler, &cpu_gbuffer)?;
+            let frame_ao = ran.then(|| FrameAo { values: &ao_values, truth: ao.truth(self.settings.seed) });
+            let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer, frame_ao);
             technique.technique.begin_frame(&mut ctx)?;
             for light_index in 0..lights {
                 technique.technique.visibility(&mut ctx, light_index)?;
@@ -252,7 +325,7 @@ impl<'a> Renderer<'a> {
             if let Some(pass) = &self.translucent
                 && !technique.technique.traces_own_surfaces()
             {
-                let layers = self.render_translucent(pass, technique, &mut profiler)?;
+                let layers = self.render_translucent(pass, technique, &mut ao, &mut profiler)?;
                 // A radiance of the technique's own (the reference's, radiosity's) goes under
                 // the layers here, on the CPU.
                 if let Some(replaced) = replaced.as_mut()
@@ -272,7 +345,7 @@ impl<'a> Renderer<'a> {
     /// Peels, shadows, shades and composites the translucent layers over the shaded opaque
     /// frame (translucent.rs), then puts the opaque frame's buffers back; returns how many
     /// layers held a surface.
-    fn render_translucent(&self, pass: &translucent::TranslucentPass, technique: &mut BuiltTechnique<'_>, profiler: &mut PassProfiler) -> Result<u32, Error> {
+    fn render_translucent(&self, pass: &translucent::TranslucentPass, technique: &mut BuiltTechnique<'_>, ao: &mut BuiltAo<'a>, profiler: &mut PassProfiler) -> Result<u32, Error> {
         let gpu = self.gpu;
         let mut layers = 0;
         while layers < translucent::MAX_LAYERS {
@@ -288,7 +361,10 @@ impl<'a> Renderer<'a> {
             }
             profiler.set_prefix(&format!("translucent{layer}/"));
             let cpu_gbuffer = OnceCell::new();
-            let mut ctx = self.context(technique.desc, profiler, &cpu_gbuffer);
+            let ao_values = OnceCell::new();
+            let ran = self.run_ambient_occlusion(ao, profiler, &cpu_gbuffer)?;
+            let frame_ao = ran.then(|| FrameAo { values: &ao_values, truth: ao.truth(self.settings.seed) });
+            let mut ctx = self.context(technique.desc, profiler, &cpu_gbuffer, frame_ao);
             technique.technique.begin_translucent_layer(&mut ctx)?;
             // The lights back and forth, layer after layer (the opaque frame went forward): a
             // technique that keeps the last light's maps (shadow_map's one atlas) starts each
@@ -318,7 +394,7 @@ impl<'a> Renderer<'a> {
         let gpu = self.gpu;
         let mut profiler = PassProfiler::new(gpu, 8 + 8 * self.scene.lights.len() as u32 + technique.technique.extra_timed_passes());
         let cpu_gbuffer = OnceCell::new();
-        let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer);
+        let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer, None);
         gpu.scoped_as(&format!("{}'s debug AOVs", technique.desc.name), || technique.technique.render_debug_aovs(&mut ctx, names))?
     }
 
@@ -334,13 +410,17 @@ impl<'a> Renderer<'a> {
         } else {
             facing::read_visibility(self.gpu, &self.targets, &self.bindings, lights)?
         };
-        let mut images = FrameImages::read(self.gpu, &self.targets, &self.view, visibility)?;
+        let ambient_occlusion = if self.ao_lock().is_active() { Some(penumbra_gpu::read_f32_layer(self.gpu, &self.targets.ambient_occlusion, 0, 1)?) } else { None };
+        let mut images = FrameImages::read(self.gpu, &self.targets, &self.view, visibility, ambient_occlusion)?;
         if let Some(replaced) = frame.replaced {
             images.radiance = replaced.radiance;
             if let Some(surfaces) = replaced.surfaces {
                 images.ws_position = surfaces.ws_position;
                 images.ws_normal = surfaces.ws_normal;
                 images.depth = surfaces.depth;
+                if let Some(ao) = surfaces.ambient_occlusion {
+                    images.ambient_occlusion = ao;
+                }
             }
         }
         Ok(images)
@@ -360,6 +440,13 @@ impl RenderedFrame {
     pub fn replaced_radiance(&self) -> Option<&[glam::Vec3]> {
         self.replaced.as_ref().map(|r| r.radiance.as_slice())
     }
+}
+
+/// Fills the AO target with 1: the frame without an ambient-occlusion method.
+fn clear_ambient_occlusion(gpu: &GpuContext, targets: &FrameTargets) {
+    let mut encoder = gpu.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("clear AO") });
+    penumbra_gpu::color_pass(&mut encoder, "clear AO", &targets.ambient_occlusion_view, wgpu::Color::WHITE, None);
+    gpu.queue.submit([encoder.finish()]);
 }
 
 /// The composed WGSL of the frame's own passes, for validation.

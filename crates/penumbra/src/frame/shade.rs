@@ -1,4 +1,5 @@
-//! The shading pass: sums every light's unshadowed Lambertian contribution weighted by S_l.
+//! The shading pass: sums every light's unshadowed Lambertian contribution weighted by S_l, and
+//! the ambient sky's weighted by AO.
 
 use super::{FrameBindings, FrameTargets, RADIANCE_FORMAT};
 use penumbra_gpu::layout::{self, SCREEN};
@@ -18,9 +19,11 @@ pub struct ShadePass {
 impl ShadePass {
     pub fn new(gpu: &GpuContext, scene: &penumbra_scene::Scene, gpu_scene: &crate::gpu_scene::GpuScene, bindings: &FrameBindings, targets: &FrameTargets) -> ShadePass {
         let device = &gpu.device;
-        let layout = layout::bind_group_layout(device, "shade group 1: S_l", &[layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array)]);
+        let entries = [layout::float_texture(0, SCREEN, wgpu::TextureViewDimension::D2Array), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)];
+        let layout = layout::bind_group_layout(device, "shade group 1: S_l and AO", &entries);
         let view = targets.visibility.create_view(&wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() });
-        let visibility_group = layout::bind_group(device, "shade group 1: S_l", &layout, &[wgpu::BindingResource::TextureView(&view)]);
+        let resources = [wgpu::BindingResource::TextureView(&view), wgpu::BindingResource::TextureView(&targets.ambient_occlusion_view)];
+        let visibility_group = layout::bind_group(device, "shade group 1: S_l and AO", &layout, &resources);
         let module = penumbra_gpu::shader_module(device, "shade", &source());
         let pipeline = penumbra_gpu::fullscreen_pipeline(
             device,

@@ -74,6 +74,11 @@ pub struct FrameTargets {
     pub visibility: wgpu::Texture,
     /// Light l's layer.
     pub visibility_layers: Vec<wgpu::TextureView>,
+    /// AO(x), the cosine-weighted fraction of the uniform sky (`--ambient`) each G-buffer point
+    /// sees (R32Float, 1 at the background and where no method runs): the S of the ambient
+    /// light, written by the frame's ambient-occlusion method, read by the shade pass.
+    pub ambient_occlusion: wgpu::Texture,
+    pub ambient_occlusion_view: wgpu::TextureView,
     pub radiance: wgpu::Texture,
 }
 
@@ -81,7 +86,7 @@ const SCREEN_USAGE: wgpu::TextureUsages = wgpu::TextureUsages::RENDER_ATTACHMENT
     .union(wgpu::TextureUsages::TEXTURE_BINDING)
     .union(wgpu::TextureUsages::COPY_SRC)
     .union(wgpu::TextureUsages::COPY_DST);
-/// S_l layers are also written by compute passes (ray_traced) as storage textures.
+/// S_l layers (and AO) are also written by compute passes (ray_traced) as storage textures.
 const VISIBILITY_USAGE: wgpu::TextureUsages = SCREEN_USAGE.union(wgpu::TextureUsages::STORAGE_BINDING);
 
 impl FrameTargets {
@@ -94,7 +99,10 @@ impl FrameTargets {
         let layers = lights.max(1) as u32;
         let visibility = texture_2d(device, "visibility S_l", size, layers, VISIBILITY_FORMAT, VISIBILITY_USAGE);
         let visibility_layers = (0..layers).map(|layer| penumbra_gpu::layer_view(&visibility, layer)).collect();
+        let ambient_occlusion = texture_2d(device, "ambient occlusion", size, 1, VISIBILITY_FORMAT, VISIBILITY_USAGE);
         FrameTargets {
+            ambient_occlusion_view: ambient_occlusion.create_view(&Default::default()),
+            ambient_occlusion,
             width,
             height,
             gbuffer_views,
@@ -124,6 +132,8 @@ impl FrameTargets {
             depth_stencil: self.depth_stencil.clone(),
             visibility_layers: (0..lights.max(1)).map(|l| slot_views[l % slots as usize].clone()).collect(),
             visibility,
+            ambient_occlusion: self.ambient_occlusion.clone(),
+            ambient_occlusion_view: self.ambient_occlusion_view.clone(),
             radiance: self.radiance.clone(),
         }
     }

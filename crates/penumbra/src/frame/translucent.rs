@@ -64,6 +64,7 @@ struct SavedFrame {
     gbuffer: [wgpu::Texture; 4],
     depth: wgpu::Texture,
     visibility: wgpu::Texture,
+    ambient_occlusion: wgpu::Texture,
     radiance: wgpu::Texture,
 }
 
@@ -119,6 +120,7 @@ impl TranslucentPass {
             gbuffer: [0, 1, 2, 3].map(|i| copy_of(gpu, "saved gbuffer", &targets.gbuffer[i])),
             depth: copy_of(gpu, "saved camera depth", &targets.depth_stencil.texture),
             visibility: copy_of(gpu, "saved S_l", &targets.visibility),
+            ambient_occlusion: copy_of(gpu, "saved AO", &targets.ambient_occlusion),
             radiance: copy_of(gpu, "saved radiance", &targets.radiance),
         };
         let previous_depth = copy_of(gpu, "previous layer depth", &targets.depth_stencil.texture);
@@ -180,6 +182,7 @@ impl TranslucentPass {
         }
         copy(encoder, &targets.depth_stencil.texture, &self.saved.depth);
         copy(encoder, &targets.visibility, &self.saved.visibility);
+        copy(encoder, &targets.ambient_occlusion, &self.saved.ambient_occlusion);
         copy(encoder, &targets.radiance, &self.saved.radiance);
         // (C, T) = (0, 1): nothing in front yet.
         let clear = wgpu::Color { r: 0.0, g: 0.0, b: 0.0, a: 1.0 };
@@ -231,7 +234,7 @@ impl TranslucentPass {
     }
 
     /// The radiance target = C + T · the opaque radiance, after `layers` layers; then the
-    /// opaque frame's G-buffer, depth-stencil and S_l are put back.
+    /// opaque frame's G-buffer, depth-stencil, S_l and AO are put back.
     pub fn record_finish(&self, encoder: &mut wgpu::CommandEncoder, bindings: &FrameBindings, targets: &FrameTargets, layers: u32, stamps: Option<PassTimestamps<'_>>) {
         let a = &self.accumulation;
         let groups = [Some(&bindings.frame_group), Some(&a.finish_groups[(layers % 2) as usize])];
@@ -241,6 +244,7 @@ impl TranslucentPass {
         }
         copy(encoder, &self.saved.depth, &targets.depth_stencil.texture);
         copy(encoder, &self.saved.visibility, &targets.visibility);
+        copy(encoder, &self.saved.ambient_occlusion, &targets.ambient_occlusion);
     }
 
     /// The accumulated (C, T) after `layers` layers, read back: for a technique whose radiance

@@ -308,7 +308,7 @@ impl<'a> MultiPoint<'a> {
         let gpu = ctx.frame.gpu;
         let mut profiler = PassProfiler::new(gpu, 16 * SLOTS_MAX + 16);
         let cpu_gbuffer = OnceCell::new();
-        let mut inner = FrameContext { frame: self.points, profiler: &mut profiler, cpu_gbuffer: &cpu_gbuffer };
+        let mut inner = FrameContext { frame: self.points, profiler: &mut profiler, cpu_gbuffer: &cpu_gbuffer, ambient_occlusion: None };
         work(self.base.as_mut(), &mut inner)?;
         let times = profiler.finish(gpu)?;
         // The frame's table gets one line; the base's own passes are there with RUST_LOG=debug.
@@ -354,7 +354,7 @@ impl Technique for MultiPoint<'_> {
         let result = (|| {
             for (b, pass) in passes.iter().enumerate() {
                 let lights = pass.lights.clone();
-                let label = format!("multi_point/{}/light{light_index}/batch{b}", self.points.desc.name);
+                let label = format!("multi_point/{}/light{light_index}/batch{b}", self.points.user.name);
                 self.run_base(ctx, &label, |base, inner| lights.clone().try_for_each(|l| base.visibility(inner, l)))?;
                 let (pipeline, target) = if pass.resolve {
                     (&self.resolve, &ctx.frame.targets.visibility_layers[light_index])

@@ -4,13 +4,18 @@
 // H for the radiance pass, S_l for a light's pass, the element's id for the debug view.
 
 struct Display {
-    // Incident radiance added everywhere: the solver's ambient term (while it converges) plus
-    // the scene's own ambient.
+    // Incident radiance added everywhere: the solver's ambient term (while it converges), plus
+    // the scene's own ambient when the frame has no ambient-occlusion method.
     ambient: vec3<f32>,
     _pad: f32,
+    // The scene's ambient sky when the frame has an ambient-occlusion method, weighted by AO
+    // (0 otherwise, so that the sum keeps its bits).
+    sky: vec3<f32>,
+    _pad2: f32,
 };
 
 @group(2) @binding(0) var<uniform> display: Display;
+@group(2) @binding(1) var ambient_occlusion: texture_2d<f32>;
 
 struct Corner {
     @builtin(position) @invariant clip: vec4<f32>,
@@ -42,7 +47,7 @@ fn drawn_here(c: Corner, pixel: vec2<u32>) -> bool {
     return surface_on_plane(surface, pixel, c.mesh, c.plane) && (c.two_sided == 0u || dot(surface.ws_normal, c.plane.xyz) > 0.0);
 }
 
-// L = emission + ρ (H + ambient), with ρ and the emission the G-buffer's at this pixel.
+// L = emission + ρ (H + ambient + A · AO), with ρ and the emission the G-buffer's at this pixel.
 @fragment
 fn fs_radiance(c: Corner) -> @location(0) vec4<f32> {
     let pixel = vec2<u32>(c.clip.xy);
@@ -51,7 +56,8 @@ fn fs_radiance(c: Corner) -> @location(0) vec4<f32> {
     }
     let albedo = textureLoad(gbuffer_albedo, pixel, 0).rgb;
     let emission = textureLoad(gbuffer_emission, pixel, 0).rgb;
-    return vec4<f32>(emission + albedo * (c.value.rgb + display.ambient), 1.0);
+    let sky = display.sky * textureLoad(ambient_occlusion, pixel, 0).r;
+    return vec4<f32>(emission + albedo * (c.value.rgb + display.ambient + sky), 1.0);
 }
 
 @fragment

@@ -282,6 +282,17 @@ struct DisplayCorner {
 struct GpuDisplay {
     ambient: [f32; 3],
     _pad: f32,
+    sky: [f32; 3],
+    _pad2: f32,
+}
+
+impl GpuDisplay {
+    /// The solver's ambient term `solver` with the scene's `sky`: added to it without an
+    /// ambient-occlusion method, weighted by AO in the shader with one.
+    fn new(solver: Vec3, sky: Vec3, occluded: bool) -> GpuDisplay {
+        let (ambient, sky) = if occluded { (solver, sky) } else { (solver + sky, Vec3::ZERO) };
+        GpuDisplay { ambient: ambient.to_array(), _pad: 0.0, sky: sky.to_array(), _pad2: 0.0 }
+    }
 }
 
 struct Radiosity {
@@ -295,6 +306,9 @@ struct Radiosity {
     visibility_values: Vec<wgpu::Buffer>,
     element_values: wgpu::Buffer,
     group: wgpu::BindGroup,
+    display: wgpu::Buffer,
+    /// The solver's ambient term and the scene's (`GpuDisplay::new`).
+    ambient: (Vec3, Vec3),
     radiance: Option<Vec<Vec3>>,
     setup_ms: Vec<(String, f64)>,
 }
@@ -343,10 +357,12 @@ impl Radiosity {
         let element_values = penumbra_gpu::buffer_init(device, "radiosity: elements", &elements, vertex);
         let visibility_values = visibility.iter().map(|s| penumbra_gpu::buffer_init(device, "radiosity: S_l", s, vertex)).collect();
 
-        let ambient = if params.flag("ambient") { solution.ambient } else { Vec3::ZERO } + scene.ambient;
-        let uniform = penumbra_gpu::uniform_buffer(device, "radiosity: display", &GpuDisplay { ambient: ambient.to_array(), _pad: 0.0 });
-        let group_layout = layout::bind_group_layout(device, "radiosity group 2", &[layout::uniform(0, SCREEN)]);
-        let group = layout::bind_group(device, "radiosity group 2", &group_layout, &[uniform.as_entire_binding()]);
+        let ambient = (if params.flag("ambient") { solution.ambient } else { Vec3::ZERO }, scene.ambient);
+        let uniform = penumbra_gpu::uniform_buffer(device, "radiosity: display", &GpuDisplay::new(ambient.0, ambient.1, false));
+        let entries = [layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)];
+        let group_layout = layout::bind_group_layout(device, "radiosity group 2", &entries);
+        let resources = [uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&setup.targets.ambient_occlusion_view)];
+        let group = layout::bind_group(device, "radiosity group 2", &group_layout, &resources);
         let module = penumbra_gpu::shader_module(device, "radiosity/display", &display_source());
         let corner_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4, 2 => Uint32, 3 => Float32x3, 5 => Uint32];
         let value_attributes = wgpu::vertex_attr_array![4 => Float32x4];
@@ -370,6 +386,8 @@ impl Radiosity {
             visibility_values,
             element_values,
             group,
+            display: uniform,
+            ambient,
             radiance: None,
             setup_ms,
         })
@@ -405,6 +423,8 @@ impl Radiosity {
 
 impl Technique for Radiosity {
     fn begin_frame(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
+        let display = GpuDisplay::new(self.ambient.0, self.ambient.1, ctx.ambient_occlusion_truth().is_some());
+        ctx.frame.gpu.queue.write_buffer(&self.display, 0, bytemuck::bytes_of(&display));
         let pixels = self.draw_and_read(ctx, "radiosity/radiance", &self.radiance_pipeline, &self.radiance_values)?;
         self.radiance = Some(pixels.chunks_exact(4).map(|p| Vec3::new(p[0], p[1], p[2])).collect());
         Ok(())

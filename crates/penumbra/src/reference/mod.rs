@@ -3,9 +3,11 @@
 //!
 //! - `points=gbuffer` (default): S_l at exactly the G-buffer points the GPU techniques shade,
 //!   so a comparison is per pixel and exact; the radiance is the unbiased estimate
-//!   emission + Σ_l ρ/π E_l + ρ·ambient with E_l the traced, shadowed irradiance.
+//!   emission + Σ_l ρ/π E_l + ρ·A·AO with E_l the traced, shadowed irradiance and AO the
+//!   frame's ambient-occlusion method's (1 without one).
 //! - `points=traced`: primary rays too (`--spp` samples over each pixel, box filter), so the
-//!   reference can be compared with an independent renderer.
+//!   reference can be compared with an independent renderer. With an ambient-occlusion method
+//!   it traces the truth of the method's quantity at its own surfaces.
 //!
 //! Punctual lights give S_l ∈ {0,1} with one shadow ray; area lights take `light_samples`
 //! stratified emitter samples per surface point (per pixel, or per camera sample when traced),
@@ -157,7 +159,7 @@ impl<'a> Reference<'a> {
             camera: PixelCamera::from_camera(&setup.scene.cameras[s.camera], s.width, s.height),
             frame: None,
             visible_area: Vec::new(),
-            indirect: penumbra_trace::indirect::IndirectSettings { bounces: params.int("bounces") as u32, samples: params.int("bounce_samples") as u32 },
+            indirect: penumbra_trace::indirect::IndirectSettings::new(params.int("bounces") as u32, params.int("bounce_samples") as u32),
         })
     }
 }
@@ -185,15 +187,7 @@ pub(crate) fn progress_bar(total: usize, what: &str) -> (indicatif::ProgressBar,
     (bar, move |p: Progress| feed.set_position(p.done as u64))
 }
 
-/// The G-buffer's surface points, shadows decided at each one's shadow point.
-fn gbuffer_points(gbuffer: &crate::frame::CpuGbuffer) -> Vec<Option<ShadingPoint>> {
-    (0..gbuffer.ws_position.len())
-        .map(|i| {
-            let (n, h) = (gbuffer.ws_normal[i], gbuffer.shadow_offset[i]);
-            gbuffer.ws_position[i].map(|p| ShadingPoint { ws_position: p, ws_normal: n, ws_shadow_point: p + h * n })
-        })
-        .collect()
-}
+use crate::ambient_occlusion::gbuffer_points;
 
 impl Reference<'_> {
     /// Every light at `points`, with a progress bar, timed as `reference/trace`.
@@ -207,10 +201,11 @@ impl Reference<'_> {
     }
 }
 
-/// emission + Σ_l ρ/π E_l + ρ·ambient at one G-buffer pixel.
-fn gbuffer_radiance(scene: &Scene, albedo: Vec3, emission: Vec3, irradiance: impl Iterator<Item = Vec3>) -> Vec3 {
+/// emission + Σ_l ρ/π E_l + ρ·A·AO at one G-buffer pixel.
+fn gbuffer_radiance(scene: &Scene, albedo: Vec3, emission: Vec3, ao: f32, irradiance: impl Iterator<Item = Vec3>) -> Vec3 {
     let reflected: Vec3 = irradiance.sum();
-    emission + albedo * (reflected / std::f32::consts::PI + scene.ambient)
+    // A · 1 is A exactly: without an AO method the radiance keeps its bits.
+    emission + albedo * (reflected / std::f32::consts::PI + scene.ambient * ao)
 }
 
 impl Technique for Reference<'_> {
@@ -221,12 +216,18 @@ impl Technique for Reference<'_> {
                 let gbuffer = ctx.cpu_gbuffer()?.clone();
                 let points = gbuffer_points(&gbuffer);
                 let lit = self.trace_points(ctx, &points)?;
+                let ao = ctx.ambient_occlusion()?;
                 let mut radiance: Vec<Vec3> = (0..points.len())
                     .map(|i| match points[i] {
                         None => Vec3::ZERO,
-                        Some(_) => gbuffer_radiance(scene, gbuffer.albedo[i], gbuffer.emission[i], lit.irradiance.iter().map(|e| e[i])),
+                        Some(_) => {
+                            let ao = ao.map_or(1.0, |ao| ao[i]);
+                            gbuffer_radiance(scene, gbuffer.albedo[i], gbuffer.emission[i], ao, lit.irradiance.iter().map(|e| e[i]))
+                        }
                     })
                     .collect();
+                // With ambient occlusion the sky is lit at the bounces' points too.
+                self.indirect.sky = ctx.ambient_occlusion_truth();
                 if self.indirect.bounces > 0 {
                     let (bar, progress) = progress_bar(points.len(), "reference (indirect)");
                     let indirect = ctx.profiler.cpu_section(gpu, "reference/indirect", || {
@@ -240,7 +241,7 @@ impl Technique for Reference<'_> {
                 (lit.visibility, ReplacedOutputs { radiance, surfaces: None })
             }
             Points::Traced => {
-                let settings = TracedSettings { spp: self.spp, reference: self.settings, terminator: self.terminator };
+                let settings = TracedSettings { spp: self.spp, reference: self.settings, terminator: self.terminator, ambient_occlusion: ctx.ambient_occlusion_truth() };
                 let total = (self.camera.width * self.camera.height) as usize;
                 let (bar, progress) = progress_bar(total, "reference (traced)");
                 let image = ctx.profiler.cpu_section(gpu, "reference/trace", || {
@@ -252,6 +253,7 @@ impl Technique for Reference<'_> {
                     ws_position: image.ws_position.iter().zip(&image.depth).map(|(p, d)| d.is_finite().then_some(*p)).collect(),
                     ws_normal: image.ws_normal,
                     depth: image.depth,
+                    ambient_occlusion: settings.ambient_occlusion.is_some().then_some(image.ambient_occlusion),
                 };
                 self.visible_area = image.visible_area;
                 (image.visibility, ReplacedOutputs { radiance: image.radiance, surfaces: Some(surfaces) })

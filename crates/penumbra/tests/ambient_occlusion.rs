@@ -1,0 +1,113 @@
+//! Ambient occlusion in the frame (issue 28): the AO target, the shading ρ · A · AO, the
+//! reference technique's own radiance with it, and `none`'s bits. The estimator itself is tested
+//! against closed forms in penumbra-trace (tests/ambient_occlusion.rs).
+
+mod common;
+
+use common::{Frame, renderer, sets};
+use glam::Vec3;
+use penumbra::{FrameImages, Renderer};
+use penumbra_gpu::GpuContext;
+use penumbra_scene::Scene;
+use penumbra_trace::ambient_occlusion::{AoSettings, gbuffer_ambient_occlusion};
+
+fn gpu() -> GpuContext {
+    GpuContext::new().expect("a GPU adapter (lavapipe in CI)")
+}
+
+fn builtin(name: &str, ambient: f32) -> Scene {
+    let mut scene = penumbra_scene::builtin::by_name(name).unwrap();
+    scene.ambient = Vec3::splat(ambient);
+    scene
+}
+
+/// One frame of `technique` under AO method `ao` with `ao.` keys `ao_sets`.
+fn render(renderer: &Renderer<'_>, technique: &str, technique_sets: &[(&str, &str)], ao: &str, ao_sets: &[(&str, &str)]) -> FrameImages {
+    renderer.set_ambient_occlusion(renderer.build_ambient_occlusion(ao, &sets(ao_sets)).unwrap());
+    common::render_on(renderer, technique, technique_sets)
+}
+
+/// `none` keeps the image's bits, and so does a method whose AO is 1 everywhere (a radius too
+/// short to reach any occluder): A · 1 is A, in the shade pass and in the reference's radiance.
+#[test]
+fn ao_of_one_keeps_every_bit_of_the_frame() {
+    let gpu = gpu();
+    let scene = builtin("plane-sphere", 0.7);
+    let r = renderer(&gpu, &scene, Frame::square(48, 0));
+    for technique in ["none", "shadow_map", "reference"] {
+        let pairs: &[(&str, &str)] = if technique == "reference" { &[("light_samples", "4")] } else { &[] };
+        let before = common::render_on(&r, technique, pairs);
+        let one = render(&r, technique, pairs, "reference", &[("samples", "4"), ("radius", "1e-9")]);
+        assert!(one.ambient_occlusion.iter().all(|&a| a == 1.0), "{technique}: a radius of 1e-9 m sees no occluder");
+        assert_eq!(before.radiance, one.radiance, "{technique}: AO = 1 changed the radiance's bits");
+        let back = render(&r, technique, pairs, "none", &[]);
+        assert_eq!(before.radiance, back.radiance, "{technique}: back to none");
+        assert!(back.ambient_occlusion.iter().all(|&a| a == 1.0), "none's AOV is 1");
+    }
+}
+
+/// Under an ambient sky alone (no light: the sky counts as light), the shade pass's
+/// ρ · A · AO is the reference technique's own CPU radiance from the same AO, and the AO
+/// darkens where the sphere meets the ground.
+#[test]
+fn the_shade_pass_and_the_reference_agree_on_the_ambient_sky() {
+    let gpu = gpu();
+    let mut scene = builtin("plane-sphere", 2.0);
+    scene.lights.clear();
+    let r = renderer(&gpu, &scene, Frame::square(40, 3));
+    let gpu_shaded = render(&r, "none", &[], "reference", &[("samples", "16")]);
+    let cpu_shaded = render(&r, "reference", &[], "reference", &[("samples", "16")]);
+    assert_eq!(gpu_shaded.ambient_occlusion, cpu_shaded.ambient_occlusion, "one method, one seed, one AO");
+    let mut darkest: f32 = 1.0;
+    for i in 0..gpu_shaded.radiance.len() {
+        let (g, c) = (gpu_shaded.radiance[i], cpu_shaded.radiance[i]);
+        assert!((g - c).abs().max_element() <= 1e-6 * (1.0 + c.max_element()), "pixel {i}: shade {g} against reference {c}");
+        if gpu_shaded.ws_position[i].is_some() {
+            darkest = darkest.min(gpu_shaded.ambient_occlusion[i]);
+        } else {
+            assert_eq!(gpu_shaded.ambient_occlusion[i], 1.0, "the background's AO is 1");
+        }
+    }
+    assert!(darkest < 0.5, "the contact between the sphere and the ground is occluded: min AO {darkest}");
+}
+
+/// The AOV is the tracer's estimate at the G-buffer's points, exactly, with the frame's seed;
+/// translucent layers (foliage's) leave the opaque frame's AO in place.
+#[test]
+fn the_aov_is_the_tracer_s_ao_at_the_gbuffer_points() {
+    let gpu = gpu();
+    for name in ["columns", "foliage"] {
+        let scene = builtin(name, 1.0);
+        let r = renderer(&gpu, &scene, Frame::square(32, 5));
+        let frame = render(&r, "none", &[], "reference", &[("samples", "9"), ("radius", "2.5")]);
+        let reference = penumbra_trace::ReferenceScene::new(&scene).unwrap();
+        let mut technique = penumbra::build_technique("reference", &sets(&[("light_samples", "1")]), &r).unwrap();
+        r.render(&mut technique).unwrap();
+        // The G-buffer's points as the frame's reference method reads them.
+        let points = penumbra::ambient_occlusion::gbuffer_points(&penumbra::frame::CpuGbuffer::read(r.gpu, &r.targets).unwrap());
+        let settings = AoSettings { samples: 9, radius: 2.5, seed: 5 };
+        let expected = gbuffer_ambient_occlusion(&reference, &points, &settings, &|_| {}, &Default::default()).unwrap();
+        assert_eq!(frame.ambient_occlusion, expected, "{name}");
+    }
+}
+
+/// The reference with `points=traced` traces AO at its own surfaces: at one sample per pixel
+/// those are the G-buffer's, so its AOV is close to the G-buffer method's (other streams).
+#[test]
+fn traced_mode_traces_ao_at_its_own_surfaces() {
+    let gpu = gpu();
+    let scene = builtin("columns", 1.0);
+    let r = renderer(&gpu, &scene, Frame::square(32, 1));
+    let gbuffer = render(&r, "none", &[], "reference", &[("samples", "64")]);
+    let traced = render(&r, "reference", &[("points", "traced"), ("light_samples", "1")], "reference", &[("samples", "64")]);
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..gbuffer.ambient_occlusion.len() {
+        if gbuffer.ws_position[i].is_some() && traced.ws_position[i].is_some() {
+            sum += (gbuffer.ambient_occlusion[i] - traced.ambient_occlusion[i]).abs();
+            n += 1;
+        }
+    }
+    let mean = sum / n as f32;
+    assert!(n > 100 && mean < 0.05, "mean |AO difference| {mean} over {n} pixels");
+    assert!(traced.ambient_occlusion.iter().any(|&a| a < 0.9), "traced mode computed AO");
+}
