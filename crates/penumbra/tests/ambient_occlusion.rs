@@ -111,3 +111,35 @@ fn traced_mode_traces_ao_at_its_own_surfaces() {
     assert!(n > 100 && mean < 0.05, "mean |AO difference| {mean} over {n} pixels");
     assert!(traced.ambient_occlusion.iter().any(|&a| a < 0.9), "traced mode computed AO");
 }
+
+/// `ray_traced` traces the reference's rays: at the same samples and seed its AO is the
+/// reference's but for the few rays whose direction the GPU's sin and cos move across an edge
+/// (through cut-outs and translucent surfaces too, foliage); more samples lower its error
+/// against a 1 024-sample truth, and the bilateral filter lowers it at few samples.
+#[test]
+fn ray_traced_ao_traces_the_reference_s_rays() {
+    let gpu = gpu();
+    for (name, n) in [("columns", 16), ("foliage", 9), ("cornell", 64)] {
+        let scene = builtin(name, 1.0);
+        let r = renderer(&gpu, &scene, Frame::square(48, 7));
+        let samples = n.to_string();
+        let cpu = render(&r, "none", &[], "reference", &[("samples", &samples), ("radius", "3")]);
+        let gpu_ao = render(&r, "none", &[], "ray_traced", &[("samples", &samples), ("radius", "3")]);
+        let off = (0..cpu.ambient_occlusion.len()).filter(|&i| (cpu.ambient_occlusion[i] - gpu_ao.ambient_occlusion[i]).abs() > 1.01 / n as f32).count();
+        let occluded = cpu.ambient_occlusion.iter().filter(|&&a| a < 1.0).count();
+        let close = (0..cpu.ambient_occlusion.len()).filter(|&i| (cpu.ambient_occlusion[i] - gpu_ao.ambient_occlusion[i]).abs() <= 1e-5).count();
+        eprintln!("{name}: {occluded} occluded, {off} off, {close} close of {}", cpu.ambient_occlusion.len());
+        assert!(occluded > 150, "{name}: only {occluded} occluded pixels: the comparison would prove little");
+        assert!(off as f32 <= 0.001 * cpu.ambient_occlusion.len() as f32, "{name}: {off} pixels off by more than one sample's 1/{n}");
+        assert!(close as f32 >= 0.995 * cpu.ambient_occlusion.len() as f32, "{name}: only {close} pixels agree to 1e-5");
+    }
+    let scene = builtin("columns", 1.0);
+    let r = renderer(&gpu, &scene, Frame::square(48, 2));
+    let truth = render(&r, "none", &[], "reference", &[("samples", "1024"), ("radius", "3")]).ambient_occlusion;
+    let rmse = |ao: &[f32]| (ao.iter().zip(&truth).map(|(a, t)| (a - t) * (a - t)).sum::<f32>() / truth.len() as f32).sqrt();
+    let at = |samples: &str, denoise: &str| rmse(&render(&r, "none", &[], "ray_traced", &[("samples", samples), ("radius", "3"), ("denoise", denoise)]).ambient_occlusion);
+    let (four, sixty_four, filtered) = (at("4", "none"), at("64", "none"), at("4", "bilateral"));
+    eprintln!("RMSE 4: {four}, 64: {sixty_four}, 4 filtered: {filtered}");
+    assert!(sixty_four < 0.5 * four, "RMSE at 64 samples {sixty_four} against {four} at 4");
+    assert!(filtered < 0.8 * four, "the filter: RMSE {filtered} against {four}");
+}

@@ -15,7 +15,10 @@
 //! - `none`: no pass, AO = 1 (the images of before, bit for bit).
 //! - `reference`: the CPU tracer's estimator (penumbra_trace::ambient_occlusion), the truth the
 //!   others are measured against.
+//! - `ray_traced`: the same rays on the GPU (the reference's streams and BVH), optionally
+//!   denoised.
 
+mod ray_traced;
 mod reference;
 
 use crate::frame::CpuGbuffer;
@@ -49,7 +52,7 @@ impl std::fmt::Debug for AoDesc {
 }
 
 /// Every ambient-occlusion method, by name; `none` first (the default).
-pub static AO_REGISTRY: &[AoDesc] = &[NONE, reference::DESC];
+pub static AO_REGISTRY: &[AoDesc] = &[NONE, reference::DESC, ray_traced::DESC];
 
 /// `none`: AO = 1, no pass.
 const NONE: AoDesc = AoDesc {

@@ -27,6 +27,7 @@ mod surfaces;
 
 pub use batch::{RayBatch, UploadedRays};
 pub use gpu_bvh::GpuBvh;
+pub(crate) use gpu_bvh::traverse_source;
 
 use crate::params::{ParamDesc, ParamKind, Params, words};
 use crate::technique::{FrameContext, FrameResources, MaterialHandling, Technique, TechniqueDesc};
@@ -111,18 +112,42 @@ enum TraceKind {
 }
 
 fn trace_source(stack_size: u32) -> String {
+    let kinds = crate::shaders::choice_constants::<TraceKind>("TRACE");
+    let parts = [kinds, gpu_bvh::traverse_source(stack_size), sampling_source(), GpuTraceLight::wgsl(), include_str!("trace.wgsl").into()];
+    crate::shaders::screen_space_source(&parts.join("\n"))
+}
+
+/// pcg.wgsl and sampling.wgsl with the constants they read (after the BVH's traversal, which
+/// declares F32_MAX): the reference's random streams, stratified samples and ray offsets.
+pub(crate) fn sampling_source() -> String {
     let own = constants(&[
         ("OFFSET_RELATIVE", Value::F32(penumbra_trace::offset::OFFSET_RELATIVE)),
         // sampling.rs clamps samples below 1 to this.
         ("ONE_BELOW", Value::F32(1.0 - f32::EPSILON / 2.0)),
     ]);
-    let kinds = crate::shaders::choice_constants::<TraceKind>("TRACE");
-    let parts = [own, kinds, gpu_bvh::traverse_source(stack_size), include_str!("pcg.wgsl").into(), GpuTraceLight::wgsl(), include_str!("trace.wgsl").into()];
-    crate::shaders::screen_space_source(&parts.join("\n"))
+    [own, include_str!("pcg.wgsl").into(), include_str!("sampling.wgsl").into()].join("\n")
 }
 
-fn denoise_source() -> String {
+/// `reference`'s BVH (the reference's builder) uploaded with `scene`'s surface table: the BVH
+/// and whether any surface lets light through (traverse.wgsl's `TRANSLUCENT`).
+pub(crate) fn upload_bvh(gpu: &penumbra_gpu::GpuContext, scene: &Scene, reference: &ReferenceScene) -> Result<(GpuBvh, bool), Error> {
+    let flat = reference.bvh.flatten();
+    let surfaces = surfaces::SurfaceTable::new(scene, &flat);
+    let bvh = GpuBvh::new(gpu, &flat, &surfaces.words)?;
+    log::info!("BVH on the GPU: {} triangles, {} nodes, {:.1} bytes per triangle, stack {}", flat.triangles, flat.nodes.len(), bvh.bytes_per_triangle(), bvh.stack_entries);
+    Ok((bvh, surfaces.translucent))
+}
+
+pub(crate) fn denoise_source() -> String {
     crate::shaders::screen_space_source(&[GpuDenoise::wgsl().as_str(), include_str!("denoise.wgsl")].join("\n"))
+}
+
+/// denoise.wgsl's uniform for a half-width of `radius` pixels over an estimate of `samples`
+/// samples a pixel.
+pub(crate) fn denoise_uniform(radius: i32, samples: u32) -> GpuDenoise {
+    // The range term's σ = 1/√N: about twice a Bernoulli estimate's largest deviation.
+    let range_scale = -0.5 * samples as f32;
+    GpuDenoise { radius, sigma_pixels: 0.5 * radius as f32 + 0.5, plane_tolerance: 0.01, normal_power: 32.0, range_scale, _pad: [0.0; 3] }
 }
 
 penumbra_gpu::gpu_struct! {
@@ -161,7 +186,7 @@ penumbra_gpu::gpu_struct! {
     }
 
     /// `Denoise`, denoise.wgsl's uniform: the bilateral filter's radius and weights' scales.
-    struct GpuDenoise as "Denoise" {
+    pub(crate) struct GpuDenoise as "Denoise" {
         radius: i32,
         /// Gaussian σ of the screen distance, in pixels.
         sigma_pixels: f32,
@@ -246,18 +271,9 @@ impl RayTraced {
         let device = &gpu.device;
         let build_start = Instant::now();
         let reference = ReferenceScene::new(setup.scene)?;
-        let flat = reference.bvh.flatten();
         let build_ms = build_start.elapsed().as_secs_f64() * 1e3;
         let upload_start = Instant::now();
-        let surfaces = surfaces::SurfaceTable::new(setup.scene, &flat);
-        let bvh = GpuBvh::new(gpu, &flat, &surfaces.words)?;
-        log::info!(
-            "ray_traced: BVH of {} triangles, {} nodes, {:.1} bytes per triangle, stack {}",
-            flat.triangles,
-            flat.nodes.len(),
-            bvh.bytes_per_triangle(),
-            bvh.stack_entries
-        );
+        let (bvh, translucent) = upload_bvh(gpu, setup.scene, &reference)?;
 
         let samples = params.int("samples") as u32;
         let (lights, triangles, cdf) = trace_lights(&reference, samples, setup.settings.seed);
@@ -297,7 +313,7 @@ impl RayTraced {
             &trace_source(bvh.stack_entries),
             "cs_trace",
             &[Some(&b.frame_layout), Some(&b.light_layout), Some(&bvh.layout), Some(&trace_layout)],
-            &[light_kinds, ("TRANSLUCENT", surfaces.translucent as u32 as f64)],
+            &[light_kinds, ("TRANSLUCENT", translucent as u32 as f64)],
         );
 
         let denoising = params.choice::<Denoise>("denoise") == Denoise::Bilateral;
@@ -332,10 +348,7 @@ impl RayTraced {
                 &[layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2), storage_out(2)],
             );
             let filter = pipeline("ray_traced/denoise", &denoise_source(), "cs_bilateral", &[Some(&b.frame_layout), None, None, Some(&denoise_layout)], &[light_kinds]);
-            let radius = params.int("denoise_radius") as i32;
-            // The range term's σ = 1/√N: about twice a Bernoulli estimate's largest deviation.
-            let range_scale = -0.5 * samples as f32;
-            let uniform = GpuDenoise { radius, sigma_pixels: 0.5 * radius as f32 + 0.5, plane_tolerance: 0.01, normal_power: 32.0, range_scale, _pad: [0.0; 3] };
+            let uniform = denoise_uniform(params.int("denoise_radius") as i32, samples);
             let uniform = penumbra_gpu::uniform_buffer(device, "ray_traced: denoise", &uniform);
             let groups = (0..lights.len())
                 .map(|l| {

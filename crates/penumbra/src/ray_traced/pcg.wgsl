@@ -75,9 +75,14 @@ fn pcg_new(seed: vec2<u32>, stream: vec2<u32>) -> Pcg32 {
 
 // rng::Pcg32::for_key for a pixel index and slot below 2^32.
 fn pcg_for_key(seed: vec2<u32>, pixel: u32, slot: u32, sample: u32) -> Pcg32 {
+    return pcg_for_wide_key(seed, pixel, vec2<u32>(slot, 0u), sample);
+}
+
+// rng::Pcg32::for_key for a pixel index below 2^32 and any 64-bit slot (ambient occlusion's).
+fn pcg_for_wide_key(seed: vec2<u32>, pixel: u32, slot: vec2<u32>, sample: u32) -> Pcg32 {
     var h = mix64(seed ^ vec2<u32>(0x7f4a7c15u, 0x9e3779b9u));
     h = mix64(h ^ vec2<u32>(pixel, 0u));
-    h = mix64(h ^ u64_mul(vec2<u32>(slot, 0u), vec2<u32>(0xd9b4e019u, 0x632be59bu)));
+    h = mix64(h ^ u64_mul(slot, vec2<u32>(0xd9b4e019u, 0x632be59bu)));
     h = mix64(h ^ u64_mul(vec2<u32>(sample, 0u), vec2<u32>(0x6659fd93u, 0xd6e8feb8u)));
     return pcg_new(h, mix64(h ^ vec2<u32>(0xe4dd58b5u, 0xda942042u)));
 }

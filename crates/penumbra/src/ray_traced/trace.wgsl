@@ -1,7 +1,7 @@
 // Technique ray_traced: S_l at every G-buffer point by shadow rays on the GPU, the estimator
 // of penumbra_trace::lights (see there) ray for ray: the same origins and ends
 // (penumbra_trace::offset), the same emitter samples from the same PCG32 streams (pcg.wgsl),
-// S = Σ T k / Σ k over them, T each ray's transmittance (0 or 1 through opaque scenes). Needs pcg.wgsl and traverse.wgsl; the TRACE_* kinds and
+// S = Σ T k / Σ k over them, T each ray's transmittance (0 or 1 through opaque scenes). Needs pcg.wgsl, sampling.wgsl and traverse.wgsl; the TRACE_* kinds and
 // ONE_BELOW (the largest f32 below 1, as 1 − ε/2) come from Rust.
 
 // `TraceLight`, the light as the tracer samples it, is declared in mod.rs (`GpuTraceLight`,
@@ -14,10 +14,9 @@
 @group(3) @binding(2) var<storage, read> emitter_triangles: array<vec4<f32>>;
 @group(3) @binding(3) var<storage, read> emitter_cdf: array<f32>;
 
-// ε(p) of RayOffset::epsilon.
+// ε(p) of RayOffset::epsilon with this scene's floor.
 fn offset_epsilon(p: vec3<f32>) -> f32 {
-    let a = abs(p);
-    return max(OFFSET_RELATIVE * max(max(a.x, a.y), a.z), trace.offset_floor);
+    return offset_epsilon_with(p, trace.offset_floor);
 }
 
 // The transmittance of the segment from `origin` to just before `ray_end`
@@ -32,43 +31,9 @@ fn segment_transmittance(origin: vec3<f32>, ray_end: vec3<f32>, skip_mesh: u32) 
     return 1.0;
 }
 
-// glam's normalize_or_zero.
-fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
-    let rcp = 1.0 / sqrt(dot(v, v));
-    if abs(rcp) <= F32_MAX && rcp > 0.0 {
-        return v * rcp;
-    }
-    return vec3<f32>(0.0);
-}
-
 // sampling::stratified_2d: sample `index` of trace.samples in [0, 1)².
 fn stratified_2d(index: u32, rng: ptr<function, Pcg32>) -> vec2<f32> {
-    let jitter_x = pcg_next_f32(rng);
-    let jitter = vec2<f32>(jitter_x, pcg_next_f32(rng));
-    let m = trace.grid;
-    if index < m * m {
-        let cell = vec2<f32>(f32(index % m), f32(index / m));
-        return min((cell + jitter) / f32(m), vec2<f32>(ONE_BELOW));
-    }
-    return jitter;
-}
-
-// sampling::concentric_disk (Shirley & Chiu 97).
-fn concentric_disk(u: vec2<f32>) -> vec2<f32> {
-    let o = 2.0 * u - vec2<f32>(1.0);
-    if o.x == 0.0 && o.y == 0.0 {
-        return vec2<f32>(0.0);
-    }
-    var r: f32;
-    var theta: f32;
-    if abs(o.x) > abs(o.y) {
-        r = o.x;
-        theta = (0.25 * PI) * (o.y / o.x);
-    } else {
-        r = o.y;
-        theta = 0.5 * PI - (0.25 * PI) * (o.x / o.y);
-    }
-    return r * vec2<f32>(cos(theta), sin(theta));
+    return stratified_2d_grid(index, trace.grid, rng);
 }
 
 // One emitter sample as lights::EmitterSample: the point, its unit normal, whether its
