@@ -143,3 +143,86 @@ fn ray_traced_ao_traces_the_reference_s_rays() {
     assert!(sixty_four < 0.5 * four, "RMSE at 64 samples {sixty_four} against {four} at 4");
     assert!(filtered < 0.8 * four, "the filter: RMSE {filtered} against {four}");
 }
+
+/// One row of ao_bounds.txt.
+struct Bound {
+    scene: String,
+    method: String,
+    sets: Vec<(String, String)>,
+    rmse: f32,
+}
+
+fn bounds() -> Vec<Bound> {
+    include_str!("ao_bounds.txt")
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .map(|line| {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            assert_eq!(words.len(), 5, "ao_bounds.txt: '{line}' is not scene method sets rmse measured");
+            let sets = if words[2] == "-" { Vec::new() } else { words[2].split(',').map(|kv| penumbra::params::split_assignment(kv).unwrap()).collect() };
+            Bound { scene: words[0].into(), method: words[1].into(), sets, rmse: words[3].parse().unwrap() }
+        })
+        .collect()
+}
+
+/// RMSE of `ao` against `truth` over the surface pixels of `frame`.
+fn rmse(ao: &[f32], truth: &[f32], frame: &FrameImages) -> f32 {
+    let foreground: Vec<usize> = (0..ao.len()).filter(|&i| frame.ws_position[i].is_some()).collect();
+    (foreground.iter().map(|&i| (ao[i] - truth[i]).powi(2)).sum::<f32>() / foreground.len() as f32).sqrt()
+}
+
+/// Every method of ao_bounds.txt against the reference at the same radius; GTAO beats SSAO on
+/// every scene, as the issue asks; every method gives an open plane's far points AO ≈ 1.
+#[test]
+fn methods_are_within_their_bounds_of_the_reference() {
+    let gpu = gpu();
+    let rows = bounds();
+    let mut scenes: Vec<&str> = rows.iter().map(|b| b.scene.as_str()).collect();
+    scenes.dedup();
+    let mut failures = Vec::new();
+    for name in scenes {
+        let scene = builtin(name, 1.0);
+        let r = renderer(&gpu, &scene, Frame::square(96, 0));
+        let truth = render(&r, "none", &[], "reference", &[("samples", "256"), ("radius", "0.5")]);
+        let mut measured = std::collections::BTreeMap::new();
+        for row in rows.iter().filter(|b| b.scene == name) {
+            let mut sets = row.sets.clone();
+            sets.push(("radius".into(), "0.5".into()));
+            r.set_ambient_occlusion(r.build_ambient_occlusion(&row.method, &sets).unwrap());
+            let frame = common::render_on(&r, "none", &[]);
+            let error = rmse(&frame.ambient_occlusion, &truth.ambient_occlusion, &truth);
+            let label = format!("{name} {} {:?}", row.method, row.sets);
+            eprintln!("{label}: RMSE {error:.4} (bound {})", row.rmse);
+            if !(error <= row.rmse) {
+                failures.push(format!("{label}: RMSE {error:.4} over {}", row.rmse));
+            }
+            if row.sets.is_empty() {
+                measured.insert(row.method.clone(), error);
+            }
+        }
+        if let (Some(gtao), Some(ssao)) = (measured.get("gtao"), measured.get("ssao")) {
+            assert!(gtao < ssao, "{name}: gtao's RMSE {gtao} does not beat ssao's {ssao}");
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// An open plane sees the whole sky: every method gives AO ≈ 1 on a ground plane alone (the
+/// screen-space ones up to their noise, which the filter averages).
+#[test]
+fn an_open_plane_is_unoccluded_for_every_method() {
+    let gpu = gpu();
+    let mut scene = builtin("plane-sphere", 1.0);
+    let ground = scene.meshes.iter().position(|m| m.name.contains("ground") || m.name.contains("plane")).expect("plane-sphere has a ground");
+    scene.meshes = vec![scene.meshes[ground].clone()];
+    let r = renderer(&gpu, &scene, Frame::square(64, 0));
+    for method in penumbra::ambient_occlusion::AO_REGISTRY.iter().map(|m| m.name) {
+        let sets: &[(&str, &str)] = if method == "none" { &[] } else { &[("radius", "0.5")] };
+        let frame = render(&r, "none", &[], method, sets);
+        let surface: Vec<f32> = (0..frame.ambient_occlusion.len()).filter(|&i| frame.ws_position[i].is_some()).map(|i| frame.ambient_occlusion[i]).collect();
+        assert!(surface.len() > 1000, "the plane fills the frame");
+        let mean = surface.iter().sum::<f32>() / surface.len() as f32;
+        let lowest = surface.iter().copied().fold(1.0, f32::min);
+        assert!(mean >= 0.995 && lowest >= 0.95, "{method}: mean AO {mean}, lowest {lowest} on an open plane");
+    }
+}

@@ -17,9 +17,12 @@
 //!   others are measured against.
 //! - `ray_traced`: the same rays on the GPU (the reference's streams and BVH), optionally
 //!   denoised.
+//! - `ssao`, `hbao`, `gtao`: screen-space estimates from the G-buffer within a radius
+//!   (screen_space/), at full or half resolution, filtered edge-aware.
 
 mod ray_traced;
 mod reference;
+mod screen_space;
 
 use crate::frame::CpuGbuffer;
 use crate::params::{ParamDesc, ParamError, Params, Rule};
@@ -52,7 +55,7 @@ impl std::fmt::Debug for AoDesc {
 }
 
 /// Every ambient-occlusion method, by name; `none` first (the default).
-pub static AO_REGISTRY: &[AoDesc] = &[NONE, reference::DESC, ray_traced::DESC];
+pub static AO_REGISTRY: &[AoDesc] = &[NONE, reference::DESC, ray_traced::DESC, screen_space::SSAO, screen_space::HBAO, screen_space::GTAO];
 
 /// `none`: AO = 1, no pass.
 const NONE: AoDesc = AoDesc {

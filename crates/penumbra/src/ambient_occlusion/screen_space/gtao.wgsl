@@ -1,0 +1,128 @@
+// Ground-truth ambient occlusion (Jimenez, Wu, Pesce & Jarabo 2016, "Practical Realtime
+// Strategies for Accurate Indirect Occlusion"). The hemisphere around the normal is cut into
+// `directions` slices, planes through the view vector v at screen angles φ; in each, the two
+// horizons h₁ ≤ 0 ≤ h₂ (angles from v, toward either side of the slice) are the highest
+// occluders that `steps` samples of the depth buffer find within the radius on that side, and
+// the slice's cosine-weighted visible arc has the closed form
+//     â = ¼(−cos(2h₁ − γ) + cos γ + 2h₁ sin γ) + ¼(−cos(2h₂ − γ) + cos γ + 2h₂ sin γ),
+// γ the angle of the normal projected onto the slice. AO = mean over slices of |n_proj| · â:
+// the same cosine-weighted visibility (1/π) ∫ V cos θ dω as the reference's, under the
+// assumption that everything below a horizon is occluded (a height field seen from the camera).
+//
+// With BITMASK (Therrien, Levesque & Gilet 2023, "Screen Space Indirect Lighting with Visibility
+// Bitmask"), each slice keeps 32 sectors of the half circle around the normal instead of two
+// horizons; a sample occludes only the sectors between its front and its back (the front pushed
+// away from the camera by ao.thickness · radius), so light passes behind thin occluders, and
+// the visible weight is the sum of the free sectors' shares of â.
+
+override BITMASK: bool = false;
+
+// The visible arc from v to θ (θ > 0) or from θ to v (θ < 0), signed by θ's side: the
+// antiderivative of the slice integral's weight, so a sector [a, b] holds G(b) − G(a).
+fn arc_share(theta: f32, gamma: f32) -> f32 {
+    let a = 0.25 * (-cos(2.0 * theta - gamma) + cos(gamma) + 2.0 * theta * sin(gamma));
+    return select(-a, a, theta >= 0.0);
+}
+
+// The sectors (of 32 over [γ − π/2, γ + π/2]) between angles lo ≤ hi, as bits.
+fn sector_bits(lo: f32, hi: f32, gamma: f32) -> u32 {
+    let first = clamp((lo - (gamma - 0.5 * PI)) / PI, 0.0, 1.0);
+    let last = clamp((hi - (gamma - 0.5 * PI)) / PI, 0.0, 1.0);
+    let a = u32(floor(first * 32.0));
+    let b = u32(ceil(last * 32.0));
+    if b <= a {
+        return 0u;
+    }
+    let count = b - a;
+    let ones = select((1u << count) - 1u, 0xffffffffu, count >= 32u);
+    return ones << a;
+}
+
+@fragment
+fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let pixel = ao_pixel(frag.xy);
+    let surface = load_surface(pixel);
+    if !surface.valid {
+        return vec4<f32>(1.0);
+    }
+    let p = surface.ws_position;
+    let n = normalize(surface.ws_normal);
+    let v = view_vector(p);
+    let centre = ws_to_pixel(p).xy;
+    let radius_px = radius_pixels(p);
+    if !(radius_px >= 1.0) {
+        // The radius covers less than a pixel: the depth buffer holds nothing nearer.
+        return vec4<f32>(1.0);
+    }
+    let slice_noise = pixel_noise(pixel, 0.0);
+    let step_noise = pixel_noise(pixel, 1.0);
+    var visibility = 0.0;
+    for (var slice = 0u; slice < ao.directions; slice++) {
+        let phi = (f32(slice) + slice_noise) * PI / f32(ao.directions);
+        let screen = vec2<f32>(cos(phi), sin(phi));
+        // The slice plane holds v and `side`, the screen direction made perpendicular to v.
+        let d = screen_direction(screen);
+        let side = normalize(d - dot(d, v) * v);
+        // A pixel along `screen` is this far along d at p's depth.
+        let metres_per_pixel = ao.radius / radius_px;
+        let axis = cross(v, side);
+        let projected = n - axis * dot(n, axis);
+        let projected_length = length(projected);
+        if projected_length <= 1e-6 {
+            continue;
+        }
+        let cos_gamma = clamp(dot(projected, v) / projected_length, -1.0, 1.0);
+        let gamma = select(-1.0, 1.0, dot(projected, side) >= 0.0) * acos(cos_gamma);
+        // The lowest horizons: the tangent plane on either side.
+        var horizon_cos = array<f32, 2>(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        var occluded = 0u;
+        for (var step = 0u; step < ao.steps; step++) {
+            // Denser near the point, where occluders matter most (t², as XeGTAO), at least a
+            // pixel out.
+            let t = (f32(step) + step_noise) / f32(ao.steps);
+            let offset = max(t * t * radius_px, 1.0);
+            for (var k = 0u; k < 2u; k++) {
+                let towards = select(-1.0, 1.0, k == 0u);
+                let q = surface_along(centre + towards * offset * screen, p + (towards * offset * metres_per_pixel) * d);
+                if q.w == 0.0 {
+                    continue;
+                }
+                let delta = q.xyz - p;
+                let distance = length(delta);
+                if distance <= 0.0 {
+                    continue;
+                }
+                if BITMASK {
+                    if distance >= ao.radius {
+                        continue;
+                    }
+                    let back = q.xyz - view_vector(q.xyz) * (ao.thickness * ao.radius) - p;
+                    let front_angle = towards * acos(clamp(dot(delta / distance, v), -1.0, 1.0));
+                    let back_angle = towards * acos(clamp(dot(normalize(back), v), -1.0, 1.0));
+                    occluded |= sector_bits(min(front_angle, back_angle), max(front_angle, back_angle), gamma);
+                } else {
+                    let c = mix(horizon_cos[k], dot(delta / distance, v), falloff_weight(distance));
+                    horizon_cos[k] = max(horizon_cos[k], c);
+                }
+            }
+        }
+        var arc = 0.0;
+        if BITMASK {
+            for (var s = 0u; s < 32u; s++) {
+                if (occluded & (1u << s)) == 0u {
+                    let a = gamma - 0.5 * PI + f32(s) * (PI / 32.0);
+                    arc += arc_share(a + PI / 32.0, gamma) - arc_share(a, gamma);
+                }
+            }
+        } else {
+            // h₂ on the slice's positive side, h₁ on its negative side, within the hemisphere.
+            let h2 = gamma + min(acos(clamp(horizon_cos[0], -1.0, 1.0)) - gamma, 0.5 * PI);
+            let h1 = gamma + max(-acos(clamp(horizon_cos[1], -1.0, 1.0)) - gamma, -0.5 * PI);
+            arc = arc_share(h2, gamma) - arc_share(h1, gamma);
+        }
+        visibility += projected_length * arc;
+    }
+    // Each slice's |n_proj| · â is not 1 on an open plane (only their mean over φ is), so a
+    // pixel's estimate may exceed 1; clamping it before the filter would bias AO down.
+    return vec4<f32>(output_ao(visibility / f32(ao.directions)));
+}

@@ -1,0 +1,61 @@
+// Horizon-based ambient occlusion (Bavoil, Sainz & Dimitrov 2008, "Image-Space Horizon-Based
+// Ambient Occlusion"). Around the point, `directions` screen directions (rotated per pixel); along
+// each, `steps` samples of the depth buffer (jittered) raise the horizon: its elevation h above
+// the plane facing the camera, from the surface's tangent elevation t (plus ao.bias, the paper's
+// angle bias against flat-surface self-occlusion). Each rise adds its sine's growth weighted by the
+// attenuation W(r) = 1 − r²/R² of the sample that caused it (the paper's per-sample attenuation),
+// and AO = 1 − the mean over directions: 1 − (1/2π) ∫ (sin h − sin t) W dθ. Its weight is the
+// paper's, not the cosine's of the reference, so at the same radius it differs by more than its
+// noise where occluders stand off the normal.
+
+@fragment
+fn fs_hbao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let pixel = ao_pixel(frag.xy);
+    let surface = load_surface(pixel);
+    if !surface.valid {
+        return vec4<f32>(1.0);
+    }
+    let p = surface.ws_position;
+    let n = normalize(surface.ws_normal);
+    let v = view_vector(p);
+    let centre = ws_to_pixel(p).xy;
+    let radius_px = radius_pixels(p);
+    if !(radius_px >= 1.0) {
+        return vec4<f32>(1.0);
+    }
+    let rotation = pixel_noise(pixel, 0.0);
+    let jitter = pixel_noise(pixel, 1.0);
+    var occlusion = 0.0;
+    for (var i = 0u; i < ao.directions; i++) {
+        let phi = (f32(i) + rotation) * 2.0 * PI / f32(ao.directions);
+        let screen = vec2<f32>(cos(phi), sin(phi));
+        let d = screen_direction(screen);
+        let side = normalize(d - dot(d, v) * v);
+        let metres_per_pixel = ao.radius / radius_px;
+        // The surface's tangent in this direction's slice, and its elevation toward the camera.
+        let tangent = side * dot(v, n) - v * dot(side, n);
+        let sin_t = dot(tangent, v) / max(length(tangent), 1e-12);
+        var sin_horizon = sin(clamp(asin(clamp(sin_t, -1.0, 1.0)) + ao.bias, -0.5 * PI, 0.5 * PI));
+        var direction_occlusion = 0.0;
+        for (var step = 0u; step < ao.steps; step++) {
+            let offset = max((f32(step) + jitter) / f32(ao.steps) * radius_px, 1.0);
+            let q = surface_along(centre + offset * screen, p + (offset * metres_per_pixel) * d);
+            if q.w == 0.0 {
+                continue;
+            }
+            let delta = q.xyz - p;
+            let r = length(delta);
+            if r <= 0.0 || r >= ao.radius {
+                continue;
+            }
+            let sin_h = dot(delta, v) / r;
+            if sin_h > sin_horizon {
+                let w = 1.0 - (r * r) / (ao.radius * ao.radius);
+                direction_occlusion += w * (sin_h - sin_horizon);
+                sin_horizon = sin_h;
+            }
+        }
+        occlusion += direction_occlusion;
+    }
+    return vec4<f32>(clamp(1.0 - occlusion / f32(ao.directions), 0.0, 1.0));
+}
