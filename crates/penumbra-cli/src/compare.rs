@@ -20,7 +20,9 @@ pub struct CompareArgs {
     /// Comma-separated technique names, or `all` (every technique but the reference).
     #[arg(long, default_value = "all")]
     pub techniques: String,
-    /// A parameter of one technique, TECH.KEY=VALUE (e.g. reference.light_samples=64); repeatable.
+    /// A parameter of one technique, TECH.KEY=VALUE (e.g. reference.light_samples=64), or of the
+    /// --ao methods: ao.KEY=VALUE (every listed method that has KEY, e.g. ao.radius=0.5),
+    /// ao.METHOD.KEY=VALUE (one method's; ao.reference.samples=1024 for the truth); repeatable.
     #[arg(long = "set", value_name = "TECH.KEY=VALUE")]
     pub sets: Vec<String>,
     /// One more entry: a technique with parameters of its own (over its TECH.KEY=VALUE sets),
@@ -33,6 +35,12 @@ pub struct CompareArgs {
     /// Compared after the --variant entries.
     #[arg(long = "sweep", value_name = "\"TECH KEY=V1,V2,... [KEY=VALUE ...]\"")]
     pub sweeps: Vec<String>,
+    /// Ambient-occlusion methods to measure against the reference's AO at the same radius,
+    /// comma-separated, each optionally with its own KEY=VALUE words, e.g. --ao
+    /// "gtao,gtao resolution=half,hbao,ssao,ray_traced" (see `penumbra techniques --ao`): MAE,
+    /// RMSE, bias, heat maps and frame times in the report's own section and chart.
+    #[arg(long = "ao", value_name = "METHOD[ KEY=VALUE...],...", default_value = "")]
+    pub ao: String,
     #[command(flatten)]
     pub image: crate::image_args::ImageArgs,
     /// Output directory (created if missing).
@@ -44,7 +52,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     args.image.check()?;
     let sets: Vec<(String, String)> = crate::parse_sets(&args.sets)?;
     // Every entry's parameters are parsed and checked, once, before any rendering starts.
-    let plan = Plan::new(&args.techniques, &sets, &args.variants, &args.sweeps)?;
+    let plan = Plan::new(&args.techniques, &sets, &args.variants, &args.sweeps)?.with_ambient_occlusion(&args.ao, &sets)?;
     let scene = crate::scene_args::load_scene(&args.scene, &args.scene_options, &args.view)?;
     let (width, height) = image_size(&scene.cameras[args.view.camera], args.image.width, args.image.height);
     plan.check(&scene)?;
@@ -67,6 +75,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
             t.metrics.image.flip_mean,
             t.timings.total_ms()
         );
+    }
+    for m in comparison.ambient_occlusion.iter().flat_map(|ao| &ao.methods) {
+        println!("  ao {:<33} MAE {:.4}  RMSE {:.4}  bias {:+.4}  AO {:>9.2} ms  frame {:>9.2} ms", m.label, m.metrics.mae, m.metrics.rmse, m.metrics.bias, m.ao_ms, m.timings.total_ms());
     }
     Ok(())
 }

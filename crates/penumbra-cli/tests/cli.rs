@@ -971,3 +971,51 @@ fn scene_info_lists_images_and_each_materials_alpha_and_texture() {
     let stderr = succeeds_with_warnings(&["scene", "info", s(&webp)]);
     assert!(stderr.contains("image 0 ('a.webp')") && stderr.contains("baseColorFactor (1, 1, 1, 1)"), "{stderr}");
 }
+
+/// `compare --ao`: each method against the reference's AO at its radius, in report.json's
+/// `ambient_occlusion` and the page's own section and chart; bad lists fail before rendering.
+#[test]
+fn compare_measures_ambient_occlusion_methods_against_the_reference() {
+    let dir = temp_dir("compare-ao");
+    let out = dir.join("report");
+    ok(&[
+        "compare", "--scene", "columns", "--width", "48", "--techniques", "none", "--ambient", "1", "--ao", "gtao,gtao resolution=half,ssao,ray_traced samples=4",
+        "--set", "ao.radius=0.5", "--set", "ao.ssao.radius=0.25", "--set", "ao.reference.samples=16", "--out", s(&out),
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let ao = &json["ambient_occlusion"];
+    let methods = ao["methods"].as_array().unwrap();
+    let labels: Vec<&str> = methods.iter().map(|m| m["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["gtao", "gtao resolution=half", "ssao", "ray_traced samples=4"]);
+    // Two radii, two truths: ssao's 0.25 and everyone else's 0.5.
+    let references = ao["references"].as_array().unwrap();
+    assert_eq!(references.iter().map(|r| r["radius"].as_f64().unwrap()).collect::<Vec<_>>(), [0.5, 0.25]);
+    assert_eq!(methods.iter().map(|m| m["reference"].as_u64().unwrap()).collect::<Vec<_>>(), [0, 0, 1, 0]);
+    for m in methods {
+        let metrics = &m["metrics"];
+        assert!(metrics["pixels"].as_u64().unwrap() > 500 && (0.0..0.2).contains(&metrics["rmse"].as_f64().unwrap()), "{m}");
+        assert!(m["ao_ms"].as_f64().unwrap() > 0.0 && m["timings"]["total_ms"].as_f64().unwrap() >= m["ao_ms"].as_f64().unwrap());
+        for file in [m["images"]["ao"].as_str().unwrap(), m["images"]["difference"].as_str().unwrap()] {
+            assert!(out.join(file).is_file(), "{file}");
+        }
+    }
+    assert_eq!(json["ao_error_vs_time"]["points"].as_array().unwrap().len(), 4);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("id=\"ambient-occlusion\"") && html.contains("id=\"ao-error-vs-time\"") && html.matches("class=\"ao-row\"").count() == 4);
+    // Without --ao the report has no such section.
+    let plain = dir.join("plain");
+    ok(&["compare", "--scene", "columns", "--width", "24", "--techniques", "none", "--out", s(&plain)]);
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(plain.join("report.json")).unwrap()).unwrap();
+    assert!(json["ambient_occlusion"].is_null() && json["ao_error_vs_time"].is_null());
+    let compare_fails = |extra: &[&str], needle: &str| {
+        let mut args = vec!["compare", "--scene", "columns", "--width", "24", "--techniques", "none", "--out", s(&plain)];
+        args.extend_from_slice(extra);
+        let message = fails(&args);
+        assert!(message.contains(needle), "{extra:?}: {message}");
+    };
+    compare_fails(&["--ao", "reference"], "always rendered as the truth");
+    compare_fails(&["--ao", "gtao,gtao"], "listed twice");
+    compare_fails(&["--ao", "gtao", "--set", "ao.hbao.steps=4"], "not among the --ao methods");
+    compare_fails(&["--ao", "gtao wobble=3"], "ao.wobble");
+    compare_fails(&["--ao", "gtao", "--set", "ao.gtao.radius=0"], "radius");
+}

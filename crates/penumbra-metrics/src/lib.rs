@@ -28,6 +28,7 @@
 //! # Ok(()) }
 //! ```
 
+mod ambient_occlusion;
 mod buffers;
 mod colormap;
 mod compare;
@@ -36,6 +37,7 @@ mod png;
 mod report;
 mod visibility;
 
+pub use ambient_occlusion::{AoComparison, AoEntry, AoImages, AoMetrics, AoReference, ao_image_names, ao_metrics, ao_reference_image_name, write_ao_images, write_ao_reference_image};
 pub use buffers::{Buffers, linear_to_srgb8, tonemap_srgb8};
 pub use colormap::{diverging, magma};
 pub use compare::{Comparer, Evaluation, Metrics, MetricsOptions};

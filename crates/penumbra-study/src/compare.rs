@@ -28,6 +28,17 @@ impl Entry {
 /// Every entry of a comparison, the reference first, parsed and checked.
 pub struct Plan {
     pub entries: Vec<Entry>,
+    /// The ambient-occlusion methods to measure against the reference's AO ([`Plan::with_ambient_occlusion`]).
+    pub ambient_occlusion: Vec<AoPlanEntry>,
+    /// `ao.reference.KEY=VALUE`: the truth's own parameters (its samples).
+    pub ao_reference_sets: Vec<(String, String)>,
+}
+
+/// One ambient-occlusion method to measure: its row, label and `ao.` parameters (prefix removed).
+pub struct AoPlanEntry {
+    pub desc: &'static penumbra::ambient_occlusion::AoDesc,
+    pub label: String,
+    pub sets: Vec<(String, String)>,
 }
 
 fn split_all(words: &[String]) -> anyhow::Result<Vec<(String, String)>> {
@@ -41,6 +52,9 @@ impl Plan {
     /// CLI's flags (`--techniques`, `--set`, `--variant`, `--sweep`).
     pub fn new(techniques: &str, sets: &[(String, String)], variants: &[String], sweeps: &[String]) -> anyhow::Result<Plan> {
         let names = chosen_techniques(techniques, variants.len() + sweeps.len())?;
+        // `ao.…` sets are the ambient-occlusion methods' (with_ambient_occlusion).
+        let sets: Vec<(String, String)> = sets.iter().filter(|(k, _)| !k.starts_with(penumbra::ambient_occlusion::KEY_PREFIX)).cloned().collect();
+        let sets = &sets[..];
         for (key, _) in sets {
             let (technique, _) = key.split_once('.').with_context(|| format!("--set {key}: expected TECH.KEY=VALUE"))?;
             let variant_names: Vec<&str> = variants.iter().chain(sweeps).filter_map(|v| v.split_whitespace().next()).collect();
@@ -59,7 +73,65 @@ impl Plan {
         for spec in sweeps {
             entries.extend(sweep(spec, sets)?);
         }
-        Ok(Plan { entries })
+        Ok(Plan { entries, ambient_occlusion: Vec::new(), ao_reference_sets: Vec::new() })
+    }
+
+    /// Adds the ambient-occlusion methods of `list` (`--ao`): comma-separated items, each a
+    /// method's name and optionally its own `KEY=VALUE` words (`gtao resolution=half`), with the
+    /// `ao.KEY=VALUE` sets of `sets` (every listed method that has KEY) and `ao.METHOD.KEY=VALUE`
+    /// (that method's) under them; `ao.reference.KEY=VALUE` sets the truth's. Each is checked here.
+    pub fn with_ambient_occlusion(mut self, list: &str, sets: &[(String, String)]) -> anyhow::Result<Plan> {
+        use penumbra::ambient_occlusion::{KEY_PREFIX, find};
+        let (_, ao_sets) = penumbra::ambient_occlusion::split_sets(sets);
+        let items: Vec<&str> = list.split(',').map(str::trim).filter(|i| !i.is_empty()).collect();
+        let mut labels: Vec<String> = Vec::new();
+        for item in &items {
+            let mut words = item.split_whitespace();
+            let name = words.next().expect("a non-empty item has a word");
+            let desc = find(name).map_err(|e| anyhow::anyhow!("--ao: {e}"))?;
+            if desc.name == REFERENCE {
+                bail!("--ao: the reference's AO is always rendered as the truth; set its parameters with --set ao.reference.KEY=VALUE");
+            }
+            if desc.name == "none" {
+                bail!("--ao: none is the baseline every method's frame is compared with; list the methods to measure");
+            }
+            let own = split_all(&words.map(str::to_string).collect::<Vec<_>>()).with_context(|| format!("--ao {item:?}"))?;
+            let declares = |key: &str| desc.params.iter().any(|p| p.key == key);
+            let mut merged: Vec<(String, String)> = Vec::new();
+            let mut put = |key: &str, value: &str| {
+                merged.retain(|(k, _)| k != key);
+                merged.push((key.to_string(), value.to_string()));
+            };
+            for (key, value) in &ao_sets {
+                match key.split_once('.') {
+                    None if declares(key) => put(key, value),
+                    Some((method, key)) if method == desc.name => put(key, value),
+                    _ => {}
+                }
+            }
+            for (key, value) in &own {
+                put(key, value);
+            }
+            desc.parse(&merged).with_context(|| format!("--ao {item:?}"))?;
+            let label = item.split_whitespace().collect::<Vec<_>>().join(" ");
+            if labels.contains(&label) {
+                bail!("--ao: '{label}' is listed twice");
+            }
+            labels.push(label.clone());
+            self.ambient_occlusion.push(AoPlanEntry { desc, label, sets: merged });
+        }
+        for (key, _) in &ao_sets {
+            if let Some((method, _)) = key.split_once('.')
+                && method != REFERENCE
+                && !self.ambient_occlusion.iter().any(|e| e.desc.name == method)
+            {
+                bail!("--set {KEY_PREFIX}{key}: '{method}' is not among the --ao methods");
+            }
+        }
+        self.ao_reference_sets = ao_sets.iter().filter_map(|(k, v)| k.strip_prefix("reference.").map(|k| (k.to_string(), v.clone()))).collect();
+        // The truth's parameters are checked once here, at any radius.
+        find(REFERENCE)?.parse(&self.ao_reference_sets).context("--set ao.reference.KEY=VALUE")?;
+        Ok(self)
     }
 
     /// Checks every entry against the scene (each technique's `check_scene`), before any GPU work.
@@ -231,6 +303,10 @@ pub struct Outcome {
     pub reference: FrameImages,
     /// Each technique entry's frame and evaluation (its FLIP map), in the report's order.
     pub techniques: Vec<(FrameImages, Evaluation)>,
+    /// Each ambient-occlusion method's AO per pixel, in the report's order, and each truth's
+    /// (`references`, indexed by the methods' `reference`).
+    pub ambient_occlusion: Vec<Vec<f32>>,
+    pub ao_references: Vec<Vec<f32>>,
 }
 
 /// Renders every entry of `plan` on `scene` (a timed frame after an untimed one, but for the
@@ -238,7 +314,7 @@ pub struct Outcome {
 /// given (the caller writes the report itself, [`penumbra_metrics::write_report`]).
 pub fn run(plan: Plan, gpu: &penumbra_gpu::GpuContext, scene: &penumbra_scene::Scene, settings: &FrameSettings, exposure: f32, out: Option<&Path>) -> anyhow::Result<Outcome> {
     let renderer = Renderer::new(gpu, scene, settings)?;
-    let progress = indicatif::ProgressBar::new(plan.entries.len() as u64)
+    let progress = indicatif::ProgressBar::new((plan.entries.len() + plan.ambient_occlusion.len()) as u64)
         .with_style(indicatif::ProgressStyle::with_template("{msg:30} {bar:30} {pos}/{len} techniques").expect("valid template"));
     struct Run {
         name: String,
@@ -250,6 +326,7 @@ pub fn run(plan: Plan, gpu: &penumbra_gpu::GpuContext, scene: &penumbra_scene::S
         timings: Timings,
     }
     let mut runs = Vec::new();
+    let (ao_plan, ao_reference_sets) = (plan.ambient_occlusion, plan.ao_reference_sets);
     for entry in plan.entries {
         progress.set_message(format!("compare: {}", entry.label));
         let mut technique = entry.desc.build(entry.params, &renderer)?;
@@ -272,6 +349,7 @@ pub fn run(plan: Plan, gpu: &penumbra_gpu::GpuContext, scene: &penumbra_scene::S
         });
         progress.inc(1);
     }
+    let ao = if ao_plan.is_empty() { None } else { Some(run_ambient_occlusion(&renderer, &ao_plan, &ao_reference_sets, &progress)?) };
     progress.finish_and_clear();
 
     let reference = runs.remove(0);
@@ -313,6 +391,41 @@ pub fn run(plan: Plan, gpu: &penumbra_gpu::GpuContext, scene: &penumbra_scene::S
         });
         frames.push((run.images, evaluation));
     }
+    let (ambient_occlusion, ao_values, ao_references) = match ao {
+        None => (None, Vec::new(), Vec::new()),
+        Some(ao) => {
+            let (w, h) = (settings.width, settings.height);
+            let mut references = Vec::new();
+            for (i, truth) in ao.references.iter().enumerate() {
+                let image = match out {
+                    Some(dir) => penumbra_metrics::write_ao_reference_image(dir, i, &truth.values, w, h)?,
+                    None => penumbra_metrics::ao_reference_image_name(i),
+                };
+                references.push(penumbra_metrics::AoReference { params: truth.params.clone(), radius: truth.radius, image, timings: truth.timings.clone() });
+            }
+            let mut methods = Vec::new();
+            for (i, run) in ao.methods.iter().enumerate() {
+                let truth = &ao.references[run.reference].values;
+                let images = match out {
+                    Some(dir) => penumbra_metrics::write_ao_images(dir, i, &run.name, truth, &run.values, &background, w, h)?,
+                    None => penumbra_metrics::ao_image_names(i, &run.name),
+                };
+                methods.push(penumbra_metrics::AoEntry {
+                    name: run.name.clone(),
+                    label: run.label.clone(),
+                    params: run.params.clone(),
+                    radius: ao.references[run.reference].radius,
+                    reference: run.reference,
+                    images,
+                    metrics: penumbra_metrics::ao_metrics(truth, &run.values, &background)?,
+                    timings: run.timings.clone(),
+                    ao_ms: run.ao_ms,
+                });
+            }
+            let comparison = penumbra_metrics::AoComparison { references, methods, baseline_frame_ms: ao.baseline_frame_ms };
+            (Some(comparison), ao.methods.into_iter().map(|m| m.values).collect(), ao.references.into_iter().map(|r| r.values).collect())
+        }
+    };
     let comparison = Comparison {
         scene: scene.name.clone(),
         width: settings.width,
@@ -322,7 +435,82 @@ pub fn run(plan: Plan, gpu: &penumbra_gpu::GpuContext, scene: &penumbra_scene::S
         reference: reference_entry,
         techniques: entries,
         nothing_to_measure: nothing,
+        ambient_occlusion,
     };
     drop(comparer);
-    Ok(Outcome { comparison, reference: reference.images, techniques: frames })
+    Ok(Outcome { comparison, reference: reference.images, techniques: frames, ambient_occlusion: ao_values, ao_references })
+}
+
+/// One ambient-occlusion frame's result.
+struct AoRun {
+    name: String,
+    label: String,
+    params: Vec<Param>,
+    reference: usize,
+    values: Vec<f32>,
+    timings: Timings,
+    ao_ms: f64,
+}
+
+/// The truth at one radius.
+struct AoTruth {
+    radius: Option<f64>,
+    params: Vec<Param>,
+    values: Vec<f32>,
+    timings: Timings,
+}
+
+struct AoRuns {
+    methods: Vec<AoRun>,
+    references: Vec<AoTruth>,
+    baseline_frame_ms: f64,
+}
+
+/// The AO methods' frames (technique `none` with each method, an untimed frame first), the
+/// frame without AO, and the reference's AO at every radius they use; the renderer is left
+/// without a method.
+fn run_ambient_occlusion<'s>(renderer: &Renderer<'s>, plan: &[AoPlanEntry], reference_sets: &[(String, String)], progress: &indicatif::ProgressBar) -> anyhow::Result<AoRuns> {
+    let none = penumbra::registry::find("none")?;
+    let mut technique = none.build(none.parse(&[])?, renderer)?;
+    let mut frame = |ao: penumbra::ambient_occlusion::BuiltAo<'s>, warm: bool| -> anyhow::Result<(Vec<f32>, Timings)> {
+        renderer.set_ambient_occlusion(ao);
+        if warm {
+            renderer.render(&mut technique)?;
+        }
+        let rendered = renderer.render(&mut technique)?;
+        let timings = timings(&rendered.timings);
+        Ok((renderer.read_images(rendered)?.ambient_occlusion, timings))
+    };
+    let (_, baseline) = frame(penumbra::ambient_occlusion::BuiltAo::none(), true)?;
+    let mut methods = Vec::new();
+    let mut radii: Vec<f32> = Vec::new();
+    for entry in plan {
+        progress.set_message(format!("compare: ao {}", entry.label));
+        let built = renderer.build_ambient_occlusion(entry.desc.name, &entry.sets)?;
+        let radius = built.truth(renderer.settings.seed).radius;
+        let params = built.params.entries().into_iter().map(|(k, v, set)| if set { Param::new(k, v) } else { Param::default_value(k, v) }).collect();
+        let (values, timings) = frame(built, true)?;
+        let ao_ms = timings.passes().iter().filter(|p| p.label.starts_with("ambient_occlusion/")).map(|p| p.milliseconds).sum();
+        let reference = match radii.iter().position(|r| r.to_bits() == radius.to_bits()) {
+            Some(i) => i,
+            None => {
+                radii.push(radius);
+                radii.len() - 1
+            }
+        };
+        methods.push(AoRun { name: entry.desc.name.to_string(), label: entry.label.clone(), params, reference, values, timings, ao_ms });
+        progress.inc(1);
+    }
+    let mut references = Vec::new();
+    for &radius in &radii {
+        progress.set_message(format!("compare: ao reference, radius {radius}"));
+        let mut sets: Vec<(String, String)> = reference_sets.iter().filter(|(k, _)| k != "radius").cloned().collect();
+        sets.push(("radius".into(), if radius.is_finite() { radius.to_string() } else { "inf".into() }));
+        let built = renderer.build_ambient_occlusion(REFERENCE, &sets)?;
+        let params = built.params.entries().into_iter().map(|(k, v, set)| if set { Param::new(k, v) } else { Param::default_value(k, v) }).collect();
+        let (values, timings) = frame(built, false)?;
+        references.push(AoTruth { radius: radius.is_finite().then_some(radius as f64), params, values, timings });
+    }
+    renderer.set_ambient_occlusion(penumbra::ambient_occlusion::BuiltAo::none());
+    Ok(AoRuns { methods, references, baseline_frame_ms: baseline.total_ms() })
 }

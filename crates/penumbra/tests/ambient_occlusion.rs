@@ -34,15 +34,29 @@ fn ao_of_one_keeps_every_bit_of_the_frame() {
     let gpu = gpu();
     let scene = builtin("plane-sphere", 0.7);
     let r = renderer(&gpu, &scene, Frame::square(48, 0));
-    for technique in ["none", "shadow_map", "reference"] {
-        let pairs: &[(&str, &str)] = if technique == "reference" { &[("light_samples", "4")] } else { &[] };
+    for technique in ["none", "shadow_map", "reference", "radiosity"] {
+        let pairs: &[(&str, &str)] = match technique {
+            "reference" => &[("light_samples", "4")],
+            "radiosity" => &[("subdivision_levels", "0"), ("tolerance", "0.02"), ("light_samples", "4")],
+            _ => &[],
+        };
         let before = common::render_on(&r, technique, pairs);
         let one = render(&r, technique, pairs, "reference", &[("samples", "4"), ("radius", "1e-9")]);
         assert!(one.ambient_occlusion.iter().all(|&a| a == 1.0), "{technique}: a radius of 1e-9 m sees no occluder");
-        assert_eq!(before.radiance, one.radiance, "{technique}: AO = 1 changed the radiance's bits");
+        // Radiosity's display sums its solver's ambient and the sky's in another order with a
+        // method (ρ (H + a + A · AO) rather than ρ (H + (a + A))): equal to rounding, not bits.
+        let tolerance = if technique == "radiosity" { 1e-6 } else { 0.0 };
+        let differing = |a: &FrameImages, b: &FrameImages| (0..a.radiance.len()).filter(|&i| (a.radiance[i] - b.radiance[i]).abs().max_element() > tolerance * b.radiance[i].max_element()).count();
+        assert_eq!(differing(&one, &before), 0, "{technique}: AO = 1 changed the radiance beyond {tolerance} relative");
         let back = render(&r, technique, pairs, "none", &[]);
-        assert_eq!(before.radiance, back.radiance, "{technique}: back to none");
+        assert!(before.radiance == back.radiance, "{technique}: back to none, the radiance's bits changed in {} pixels", differing(&back, &before));
         assert!(back.ambient_occlusion.iter().all(|&a| a == 1.0), "none's AOV is 1");
+        // And a method that occludes darkens the ambient term, in every technique's shading.
+        let occluded = render(&r, technique, pairs, "ray_traced", &[("samples", "16")]);
+        let darker = (0..before.radiance.len()).filter(|&i| occluded.ambient_occlusion[i] < 0.9 && occluded.radiance[i].max_element() < before.radiance[i].max_element()).count();
+        let occluded_pixels = occluded.ambient_occlusion.iter().filter(|&&a| a < 0.9).count();
+        assert!(occluded_pixels > 50 && darker == occluded_pixels, "{technique}: {darker} of {occluded_pixels} occluded pixels darker");
+        r.set_ambient_occlusion(penumbra::ambient_occlusion::BuiltAo::none());
     }
 }
 

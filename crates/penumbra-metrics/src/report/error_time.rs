@@ -75,6 +75,33 @@ impl ErrorVsTime {
     }
 }
 
+impl ErrorVsTime {
+    /// The ambient-occlusion methods' chart data: one point per method at (frame time, AO
+    /// RMSE) in `visibility_rmse` and (frame time, AO MAE) in `flip_mean`, the frame without
+    /// ambient occlusion as the baseline.
+    pub fn for_ambient_occlusion(ao: &crate::AoComparison) -> ErrorVsTime {
+        let front = |error: fn(&crate::AoEntry) -> f64| pareto_front(&ao.methods.iter().map(|m| (m.timings.total_ms(), error(m))).collect::<Vec<_>>());
+        let (rmse_front, mae_front) = (front(|m| m.metrics.rmse), front(|m| m.metrics.mae));
+        let points = ao
+            .methods
+            .iter()
+            .enumerate()
+            .map(|(entry, m)| ErrorTimePoint {
+                entry,
+                label: m.label.clone(),
+                technique: m.name.clone(),
+                frame_ms: m.timings.total_ms(),
+                visibility_rmse: m.metrics.rmse,
+                flip_mean: m.metrics.mae,
+                pareto_rmse: rmse_front[entry],
+                pareto_flip: mae_front[entry],
+            })
+            .collect();
+        let baselines = vec![BaselineFrame { entry: ao.methods.len(), label: "no AO".into(), technique: "none".into(), frame_ms: ao.baseline_frame_ms }];
+        ErrorVsTime { points, baselines }
+    }
+}
+
 /// For each (time, error) point, whether no other point dominates it: is at most as slow and at
 /// most as far off, and strictly better in one of the two. Equal points do not dominate each
 /// other, so both stay on the front; a point with a non-finite value is never on it.

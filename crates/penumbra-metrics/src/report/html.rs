@@ -67,6 +67,9 @@ pub fn report_html(comparison: &Comparison) -> String {
     for (i, t) in c.techniques.iter().enumerate() {
         page += &technique_section(c, i, t);
     }
+    if let Some(ao) = &c.ambient_occlusion {
+        page += &ambient_occlusion_section(c, ao);
+    }
     page += &footer(c);
     page += "</main>\n";
     page += ONLOAD_SCRIPT;
@@ -218,7 +221,7 @@ fn summary(c: &Comparison) -> String {
     }
     // The front names winners, so like the verdict it is not drawn when there is nothing to measure.
     if c.nothing_to_measure.is_none() {
-        s += &error_time_figure(&ErrorVsTime::new(&c.techniques));
+        s += &error_time_figure(&ErrorVsTime::new(&c.techniques), &super::scatter::SHADOWS);
     }
     s += "</section>\n";
     s
@@ -304,6 +307,53 @@ fn technique_section(c: &Comparison, i: usize, t: &TechniqueEntry) -> String {
     s += &timings_table(&t.timings);
     s += "</div>\n</section>\n";
     s
+}
+
+/// The ambient-occlusion methods (`compare --ao`): their table, their error-versus-time chart,
+/// and each one's AO beside the truth at its radius with the signed difference.
+fn ambient_occlusion_section(c: &Comparison, ao: &crate::AoComparison) -> String {
+    let radius = |r: Option<f64>| r.map_or("unbounded".to_string(), |r| format!("{r} m"));
+    let mut s = String::from(
+        "<section class=\"entry\" id=\"ambient-occlusion\">\n<h2>Ambient occlusion</h2>\n\
+         <p class=\"params-line\">AO, the cosine-weighted fraction of the ambient sky each surface point sees, of \
+         each method against the reference's at the same radius (occluders farther away do not count), over the \
+         surface pixels; the frame is technique <code>none</code>'s with the method.</p>\n\
+         <table class=\"summary\" id=\"ao-summary\">\n<thead><tr><th>method</th><th class=\"params\">parameters</th>\
+         <th>radius</th><th title=\"mean |ΔAO|\">AO MAE</th><th title=\"root mean square ΔAO\">AO RMSE</th>\
+         <th title=\"mean ΔAO: below 0 too occluded\">bias</th><th>AO passes</th><th>frame</th></tr></thead>\n<tbody>\n",
+    );
+    let best_rmse = fixed4(ao.methods.iter().map(|m| m.metrics.rmse).fold(f64::INFINITY, f64::min));
+    for (i, m) in ao.methods.iter().enumerate() {
+        let best = if fixed4(m.metrics.rmse) == best_rmse { " class=\"best\"" } else { "" };
+        s += &format!(
+            "<tr class=\"ao-row\" data-method=\"{name}\"><td class=\"name\">{swatch}<a href=\"#ao-{i}\">{label}</a></td>\
+             <td class=\"params\">{params}</td><td>{radius}</td><td>{mae}</td><td{best}>{rmse}</td><td>{bias:+.4}</td><td>{ao_ms}</td><td>{frame}</td></tr>\n",
+            name = escape(&m.name),
+            label = escape(&m.label),
+            swatch = swatch(i),
+            params = params_inline(&m.params, None),
+            radius = radius(m.radius),
+            mae = fixed4(m.metrics.mae),
+            rmse = fixed4(m.metrics.rmse),
+            bias = m.metrics.bias,
+            ao_ms = milliseconds(m.ao_ms),
+            frame = milliseconds(m.timings.total_ms()),
+        );
+    }
+    s += &format!("</tbody>\n</table>\n<p class=\"params-line\">The frame without ambient occlusion: {}.</p>\n", milliseconds(ao.baseline_frame_ms));
+    s += &error_time_figure(&ErrorVsTime::for_ambient_occlusion(ao), &super::scatter::AMBIENT_OCCLUSION);
+    for (i, m) in ao.methods.iter().enumerate() {
+        let truth = &ao.references[m.reference];
+        s += &format!("<h3 id=\"ao-{i}\">{}{}</h3>\n<div class=\"gallery\">\n", swatch(i), escape(&m.label));
+        s += &figure(&truth.image, &format!("reference AO, radius {}", radius(truth.radius)), c);
+        s += &figure(&m.images.ao, &format!("AO, RMSE {}", fixed4(m.metrics.rmse)), c);
+        let ramp = legend(diverging, -1.0, "−1 too occluded", "+1 too open");
+        s += &figure_with_legend(&m.images.difference, "ΔAO = method − reference", &format!("{ramp}{}", no_surface_swatch()), c);
+        s += "</div>\n<div class=\"tables\">\n";
+        s += &timings_table(&m.timings);
+        s += "</div>\n";
+    }
+    s + "</section>\n"
 }
 
 fn visibility_table(t: &TechniqueEntry) -> String {

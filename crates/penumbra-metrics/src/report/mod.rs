@@ -32,7 +32,18 @@
 //!                   "visibility_rmse": num, "flip_mean": num,
 //!                   "pareto_rmse": bool, "pareto_flip": bool } ],
 //!     "baselines": [ { "entry": int, "label": str, "technique": str, "frame_ms": num } ]
-//!   }
+//!   },
+//!   "ambient_occlusion": null | {
+//!     "references": [ { "params": [Param], "radius": num|null, "image": file, "timings": Timings } ],
+//!     "methods": [ { "name": str, "label": str, "params": [Param], "radius": num|null,
+//!                    "reference": int, "images": { "ao": file, "difference": file },
+//!                    "metrics": { "pixels": int, "mae": num, "rmse": num, "bias": num },
+//!                    "timings": Timings, "ao_ms": num } ],
+//!     "baseline_frame_ms": num
+//!   },
+//!   "ao_error_vs_time": null | { "points": [ { "entry": int, "label": str, "technique": str,
+//!     "frame_ms": num, "visibility_rmse": num (the AO RMSE), "flip_mean": num (the AO MAE),
+//!     "pareto_rmse": bool, "pareto_flip": bool } ], "baselines": [ ... ] }
 //! }
 //! Visibility = { "pixels": int, "mae": num, "rmse": num,
 //!                "misclassified": int, "misclassified_fraction": num,
@@ -43,7 +54,11 @@
 //!                              "source": "gpu-timestamps" | "wall-clock" } ],
 //!                "total_ms": num }
 //! ```
-//! `file` is a PNG file name in the report's directory.
+//! `file` is a PNG file name in the report's directory. `ambient_occlusion` (`compare --ao`) holds
+//! each ambient-occlusion method's AO against the reference's at its radius (`reference` indexes
+//! `references`; a `null` radius is unbounded), over the surface pixels; its frame is technique
+//! `none`'s with the method, `ao_ms` the method's own passes; `ao_error_vs_time` is its chart's
+//! data in `error_vs_time`'s shape, the frame without AO as the baseline.
 //!
 //! `error_vs_time` repeats, for choosing a technique, what the entries already hold: one point
 //! per non-baseline entry of `techniques` (`entry` is its index there) with its total frame time
@@ -86,6 +101,8 @@ pub struct Comparison {
     /// and every technique agrees with the reference), or `None` when there is something to
     /// measure.
     pub nothing_to_measure: Option<String>,
+    /// The ambient-occlusion methods measured (`compare --ao`), `None` without.
+    pub ambient_occlusion: Option<crate::AoComparison>,
 }
 
 /// The ground truth: how it was made and its images.
@@ -223,9 +240,11 @@ pub fn report_json(comparison: &Comparison) -> Result<String, Error> {
         #[serde(flatten)]
         comparison: &'a Comparison,
         error_vs_time: ErrorVsTime,
+        ao_error_vs_time: Option<ErrorVsTime>,
     }
     let error_vs_time = ErrorVsTime::new(&comparison.techniques);
-    serde_json::to_string_pretty(&Document { schema: SCHEMA, comparison, error_vs_time })
+    let ao_error_vs_time = comparison.ambient_occlusion.as_ref().map(ErrorVsTime::for_ambient_occlusion);
+    serde_json::to_string_pretty(&Document { schema: SCHEMA, comparison, error_vs_time, ao_error_vs_time })
         .map_err(|e| Error::Report(format!("cannot serialize report.json: {e}")))
 }
 
@@ -267,6 +286,18 @@ fn check(dir: &Path, comparison: &Comparison) -> Result<(), Error> {
         files.extend(images.visibility.iter().chain(&images.difference).map(String::as_str));
         files.extend([images.image.as_str(), images.flip.as_str()]);
         timings.push((&t.name, &t.timings));
+    }
+    if let Some(ao) = &comparison.ambient_occlusion {
+        for m in &ao.methods {
+            if m.reference >= ao.references.len() {
+                return Err(Error::Report(format!("ambient occlusion '{}' names reference {} of {}", m.label, m.reference, ao.references.len())));
+            }
+            files.extend([m.images.ao.as_str(), m.images.difference.as_str()]);
+            timings.push((&m.name, &m.timings));
+        }
+        // The truths are shared by the methods of their radius: each file once.
+        files.extend(ao.references.iter().map(|r| r.image.as_str()));
+        timings.extend(ao.references.iter().map(|r| (&comparison.reference.name, &r.timings)));
     }
     for (name, timing) in timings {
         if let Some(p) = timing.passes.iter().find(|p| !(p.milliseconds.is_finite() && p.milliseconds >= 0.0)) {

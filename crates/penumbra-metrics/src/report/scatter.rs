@@ -1,6 +1,8 @@
-//! The error-versus-time chart: two panels (S_l RMSE, mean FLIP) of one point per ranked entry
-//! at (frame time, error) on log axes, the Pareto front as a step line, and the baselines'
-//! frame times as dashed lines.
+//! The error-versus-time charts: two panels of one point per ranked entry at (frame time, error)
+//! on log axes, the Pareto front as a step line, and the baselines' frame times as dashed lines.
+//! The techniques' chart has S_l RMSE and mean FLIP ([`SHADOWS`]); the ambient-occlusion
+//! methods' has AO RMSE and MAE ([`AMBIENT_OCCLUSION`]), their points carried in the same
+//! [`ErrorTimePoint`] fields (its first error in `visibility_rmse`, its second in `flip_mean`).
 
 use super::error_time::{ErrorTimePoint, ErrorVsTime};
 use super::html::{PALETTE, escape, fixed4, milliseconds};
@@ -37,15 +39,40 @@ struct Panel {
     on_front: fn(&ErrorTimePoint) -> bool,
 }
 
-const PANELS: [Panel; 2] = [
-    Panel {
-        title: "S<tspan baseline-shift=\"sub\" font-size=\"10\">l</tspan> RMSE against frame time",
-        metric: "S_l RMSE",
-        error: |p| p.visibility_rmse,
-        on_front: |p| p.pareto_rmse,
-    },
-    Panel { title: "mean FLIP against frame time", metric: "mean FLIP", error: |p| p.flip_mean, on_front: |p| p.pareto_flip },
-];
+/// One chart: its SVG id, what a screen reader hears, its two panels and what its baselines are.
+pub(super) struct Chart {
+    id: &'static str,
+    aria: &'static str,
+    panels: [Panel; 2],
+    baseline: &'static str,
+}
+
+/// The techniques' chart.
+pub(super) const SHADOWS: Chart = Chart {
+    id: "error-vs-time",
+    aria: "error against frame time per technique, log axes, lower left is better",
+    panels: [
+        Panel {
+            title: "S<tspan baseline-shift=\"sub\" font-size=\"10\">l</tspan> RMSE against frame time",
+            metric: "S_l RMSE",
+            error: |p| p.visibility_rmse,
+            on_front: |p| p.pareto_rmse,
+        },
+        Panel { title: "mean FLIP against frame time", metric: "mean FLIP", error: |p| p.flip_mean, on_front: |p| p.pareto_flip },
+    ],
+    baseline: "Dashed: the frame of a baseline, which casts no shadows.",
+};
+
+/// The ambient-occlusion methods' chart.
+pub(super) const AMBIENT_OCCLUSION: Chart = Chart {
+    id: "ao-error-vs-time",
+    aria: "ambient-occlusion error against frame time per method, log axes, lower left is better",
+    panels: [
+        Panel { title: "AO RMSE against frame time", metric: "AO RMSE", error: |p| p.visibility_rmse, on_front: |p| p.pareto_rmse },
+        Panel { title: "AO MAE against frame time", metric: "AO MAE", error: |p| p.flip_mean, on_front: |p| p.pareto_flip },
+    ],
+    baseline: "Dashed: the frame without ambient occlusion.",
+};
 
 /// What every panel shares: the points, their drawn labels and the time axis.
 struct Frame<'a> {
@@ -55,34 +82,35 @@ struct Frame<'a> {
 }
 
 /// The chart with its caption as a `<figure>`, or nothing without a ranked entry.
-pub(super) fn error_time_figure(data: &ErrorVsTime) -> String {
+pub(super) fn error_time_figure(data: &ErrorVsTime, chart: &Chart) -> String {
     let times = data.points.iter().map(|p| p.frame_ms).chain(data.baselines.iter().map(|b| b.frame_ms));
     let Some(time) = LogAxis::covering(times.map(|t| t.max(TIME_FLOOR_MS))) else {
         return String::new();
     };
     let (labels, common) = point_labels(&data.points);
     let frame = Frame { data, labels, time };
-    let width = PANELS.len() as f64 * (LEFT + PLOT_WIDTH + PANEL_GAP);
+    let width = chart.panels.len() as f64 * (LEFT + PLOT_WIDTH + PANEL_GAP);
     let height = TOP + PLOT_HEIGHT + BOTTOM;
     let mut svg = format!(
-        "<svg id=\"error-vs-time\" data-chart=\"error-vs-time\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" \
-         height=\"{height}\" viewBox=\"0 0 {width} {height}\" role=\"img\" \
-         aria-label=\"error against frame time per technique, log axes, lower left is better\">\n"
+        "<svg id=\"{id}\" data-chart=\"{id}\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" \
+         height=\"{height}\" viewBox=\"0 0 {width} {height}\" role=\"img\" aria-label=\"{aria}\">\n",
+        id = chart.id,
+        aria = chart.aria,
     );
-    for (k, panel) in PANELS.iter().enumerate() {
+    for (k, panel) in chart.panels.iter().enumerate() {
         svg += &panel_svg(&frame, panel, k as f64 * (LEFT + PLOT_WIDTH + PANEL_GAP));
     }
     svg += "</svg>\n";
-    format!("<figure class=\"chart\" id=\"error-vs-time-figure\">\n{svg}<figcaption>{}</figcaption>\n</figure>\n", caption(data, &common))
+    format!("<figure class=\"chart\" id=\"{}-figure\">\n{svg}<figcaption>{}</figcaption>\n</figure>\n", chart.id, caption(data, &common, chart))
 }
 
-fn caption(data: &ErrorVsTime, common: &[&str]) -> String {
+fn caption(data: &ErrorVsTime, common: &[&str], chart: &Chart) -> String {
     let mut s = String::from(
         "Error against frame time (the total of the timed passes, as in the table), on log axes: lower left is \
          better. The black step line is each panel's Pareto front through the ringed entries, those that no \
          other entry beats in time or error while matching or beating them in the other.",
     );
-    let floored = data.points.iter().any(|p| PANELS.iter().any(|panel| (panel.error)(p) < ERROR_FLOOR));
+    let floored = data.points.iter().any(|p| chart.panels.iter().any(|panel| (panel.error)(p) < ERROR_FLOOR));
     if floored {
         s += &format!(" Errors below {ERROR_FLOOR_TEXT} (an exact technique scores 0) are drawn at {ERROR_FLOOR_TEXT}.");
     }
@@ -90,7 +118,8 @@ fn caption(data: &ErrorVsTime, common: &[&str]) -> String {
         s += &format!(" Frame times below {} are drawn at it.", milliseconds(TIME_FLOOR_MS));
     }
     if !data.baselines.is_empty() {
-        s += " Dashed: the frame of a baseline, which casts no shadows.";
+        s += " ";
+        s += chart.baseline;
     }
     if !common.is_empty() {
         s += &format!(" Every point is <code>{}</code>; the labels show the rest.", escape(&common.join(" ")));
@@ -341,7 +370,7 @@ mod tests {
     #[test]
     fn zero_errors_sit_on_the_floor_and_the_caption_says_so() {
         let points = vec![point(0, "shadow_volume", 4.0, 0.0, true), point(2, "shadow_map", 1.0, 0.2, true)];
-        let figure = error_time_figure(&ErrorVsTime { points, baselines: Vec::new() });
+        let figure = error_time_figure(&ErrorVsTime { points, baselines: Vec::new() }, &SHADOWS);
         assert_eq!(figure.matches("<circle class=\"point").count(), 4, "one point per entry and panel");
         assert!(figure.contains("drawn at 10<sup>−4</sup>") && !figure.contains("NaN") && !figure.contains("inf"), "{figure}");
         // The floor is the error axis's lowest decade, at the bottom of the plot (inset).

@@ -101,5 +101,6 @@ pub fn write_fake_comparison(dir: &std::path::Path) -> Comparison {
         reference: reference_entry,
         techniques,
         nothing_to_measure: None,
+        ambient_occlusion: None,
     }
 }

@@ -358,7 +358,9 @@ impl Radiosity {
         let visibility_values = visibility.iter().map(|s| penumbra_gpu::buffer_init(device, "radiosity: S_l", s, vertex)).collect();
 
         let ambient = (if params.flag("ambient") { solution.ambient } else { Vec3::ZERO }, scene.ambient);
-        let uniform = penumbra_gpu::uniform_buffer(device, "radiosity: display", &GpuDisplay::new(ambient.0, ambient.1, false));
+        // Written again each frame: whether the frame has an ambient-occlusion method.
+        let usage = wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST;
+        let uniform = penumbra_gpu::buffer_init(device, "radiosity: display", &[GpuDisplay::new(ambient.0, ambient.1, false)], usage);
         let entries = [layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)];
         let group_layout = layout::bind_group_layout(device, "radiosity group 2", &entries);
         let resources = [uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&setup.targets.ambient_occlusion_view)];
