@@ -223,7 +223,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: args.view.camera, spp: 1, seed: 0, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
-    ao.apply(&renderer)?;
+    let mut ao = ao.build(&renderer)?;
     let mut technique = desc.build(params, &renderer)?;
 
     let progress = indicatif::ProgressBar::new((args.warmup + args.frames) as u64)
@@ -234,7 +234,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
     let mut frame_ms = Vec::new();
     let mut source = None;
     for frame in 0..args.warmup + args.frames {
-        let times = renderer.render(&mut technique)?.timings;
+        let times = renderer.render_with(&mut technique, &mut ao)?.timings;
         progress.inc(1);
         if frame < args.warmup {
             continue;
@@ -278,7 +278,7 @@ fn run_frames(args: FrameBenchArgs) -> anyhow::Result<()> {
             "technique": args.technique,
             "params": technique.params.describe().into_iter().collect::<BTreeMap<_, _>>(),
             "ao": args.ao.method,
-            "ao_params": renderer.ambient_occlusion().1.describe().into_iter().collect::<BTreeMap<_, _>>(),
+            "ao_params": ao.params.describe().into_iter().collect::<BTreeMap<_, _>>(),
             "width": width,
             "height": height,
             "frames": args.frames,

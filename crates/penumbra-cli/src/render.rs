@@ -96,9 +96,9 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let gpu = penumbra_gpu::GpuContext::new()?;
     let settings = FrameSettings { width, height, camera: args.view.camera, spp: args.image.spp, seed: args.image.seed, terminator: args.view.terminator.into() };
     let renderer = Renderer::new(&gpu, &scene, &settings)?;
-    ao.apply(&renderer)?;
+    let mut ao = ao.build(&renderer)?;
     let mut technique = desc.build(params, &renderer)?;
-    let frame = renderer.render(&mut technique)?;
+    let frame = renderer.render_with(&mut technique, &mut ao)?;
     let total: f64 = frame.timings.iter().map(|t| t.milliseconds).sum();
     let images = renderer.read_images(frame)?;
     let debug_images = if debug_kinds.is_empty() { Vec::new() } else { renderer.debug_aovs(&mut technique, &debug_kinds)? };

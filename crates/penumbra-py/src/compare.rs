@@ -82,9 +82,33 @@ use numpy::PyArrayMethods;
 /// the reference's has `background` (H × W, where no surface is seen). `variants` are
 /// "TECH KEY=VALUE ..." strings or (technique, dict) pairs, `sweeps` "TECH KEY=V1,V2,..."
 /// strings, `params` {technique: {key: value}} (the CLI's --set TECH.KEY=VALUE). With
-/// `out=DIR` the report (report.html, report.json, PNGs) is also written there.
+/// `out=DIR` the report (report.html, report.json, PNGs) is also written there. `ao` lists
+/// ambient-occlusion methods to measure against the reference's AO (the CLI's --ao: names or
+/// "METHOD KEY=VALUE ..." strings), `ao_params` {key: value} for all of them or {method: {key:
+/// value}} for one ("reference" for the truth); `report["ambient_occlusion"]["methods"][i]` then
+/// holds `ao` and `difference` arrays and each of its `references` an `ao` array.
+/// `ao_params` as `ao.KEY=VALUE` / `ao.METHOD.KEY=VALUE` assignments.
+fn ao_sets(params: Option<&Bound<'_, PyDict>>) -> anyhow::Result<Vec<(String, String)>> {
+    let mut sets = Vec::new();
+    let Some(params) = params else { return Ok(sets) };
+    let text = |owner: &str, key: &str, value: &Bound<'_, PyAny>| crate::renderer::param_text(owner, key, value).map_err(|e| anyhow::anyhow!("{e}"));
+    for (key, value) in params.iter() {
+        let key: String = key.extract().map_err(|_| anyhow::anyhow!("ao_params: keys are strings, got {key}"))?;
+        match value.cast::<PyDict>() {
+            Ok(inner) => {
+                for (k, v) in inner.iter() {
+                    let k: String = k.extract().map_err(|_| anyhow::anyhow!("ao_params[{key:?}]: keys are strings, got {k}"))?;
+                    sets.push((format!("ao.{key}.{k}"), text(&key, &k, &v)?));
+                }
+            }
+            Err(_) => sets.push((format!("ao.{key}"), text("ao", &key, &value)?)),
+        }
+    }
+    Ok(sets)
+}
+
 #[pyfunction]
-#[pyo3(signature = (scene, techniques = None, variants = None, sweeps = None, params = None, width = Some(512), height = None, camera = 0, terminator = "offset", exposure = 1.0, ambient = None, spp = 1, seed = 0, out = None))]
+#[pyo3(signature = (scene, techniques = None, variants = None, sweeps = None, params = None, width = Some(512), height = None, camera = 0, terminator = "offset", exposure = 1.0, ambient = None, spp = 1, seed = 0, out = None, ao = None, ao_params = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
@@ -102,6 +126,8 @@ pub fn compare<'py>(
     spp: u32,
     seed: u64,
     out: Option<std::path::PathBuf>,
+    ao: Option<Vec<String>>,
+    ao_params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use crate::errors::IntoPy;
     let techniques = match techniques {
@@ -123,7 +149,8 @@ pub fn compare<'py>(
         Err(_) => Bound::new(py, Scene::open(py, &scene.extract::<String>().map_err(|_| PyValueError::new_err("scene must be a penumbra.Scene, a built-in name or a path"))?, &[])?)?,
     };
     let scene = scene.get();
-    let plan = penumbra_study::compare::Plan::new(&techniques, &sets, &variants, &sweeps).py_err()?;
+    let ao_list = ao.unwrap_or_default().join(",");
+    let plan = penumbra_study::compare::Plan::new(&techniques, &sets, &variants, &sweeps).and_then(|p| p.with_ambient_occlusion(&ao_list, &ao_sets(ao_params)?)).py_err()?;
     let request = penumbra_study::Prepare { camera, ambient, lights: scene.light_specs(), look: None };
     let (loaded, name_or_path) = (scene.loaded.clone(), scene.name_or_path.clone());
     let outcome = crate::worker::run(py, || {
@@ -147,6 +174,18 @@ pub fn compare<'py>(
     let entries = entries.cast::<PyList>()?;
     for (entry, (images, evaluation)) in entries.iter().zip(&outcome.techniques) {
         entry.set_item("images", entry_images(py, images, Some((&outcome.reference, &evaluation.flip_map)))?)?;
+    }
+    if let Some(ao) = &outcome.comparison.ambient_occlusion {
+        let (w, h) = (outcome.reference.width, outcome.reference.height);
+        let section = report.get_item("ambient_occlusion")?;
+        for (entry, values) in section.get_item("references")?.cast::<PyList>()?.iter().zip(&outcome.ao_references) {
+            entry.set_item("ao", crate::frame::array(py, values.clone(), h, w, None)?)?;
+        }
+        for ((entry, values), m) in section.get_item("methods")?.cast::<PyList>()?.iter().zip(&outcome.ambient_occlusion).zip(&ao.methods) {
+            let truth = &outcome.ao_references[m.reference];
+            entry.set_item("ao", crate::frame::array(py, values.clone(), h, w, None)?)?;
+            entry.set_item("difference", crate::frame::array(py, values.iter().zip(truth).map(|(a, t)| a - t).collect(), h, w, None)?)?;
+        }
     }
     Ok(report)
 }

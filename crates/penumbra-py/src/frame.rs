@@ -11,7 +11,8 @@ use std::sync::Mutex;
 
 /// The buffers of one frame, as `penumbra render` writes them: `radiance` (H × W × 3, the
 /// `--out x.exr` image), `visibility` (H × W × L, S_l per light), `depth` (H × W, camera
-/// distance, +inf on background), `normal` (H × W × 3, world space).
+/// distance, +inf on background), `normal` (H × W × 3, world space), `ambient_occlusion`
+/// (H × W, AO of the frame's method, 1 without one and at the background).
 #[pyclass(module = "penumbra", frozen)]
 pub struct Frame {
     #[pyo3(get)]
@@ -28,6 +29,8 @@ pub struct Frame {
     depth: Py<PyAny>,
     #[pyo3(get)]
     normal: Py<PyAny>,
+    #[pyo3(get)]
+    ambient_occlusion: Py<PyAny>,
     timings: Vec<(String, f64)>,
     /// Wall-clock milliseconds of the native frame and readback, without Python's part.
     #[pyo3(get)]
@@ -76,6 +79,7 @@ impl Frame {
             visibility: array(py, interleave(&images.visibility, pixels), h, w, Some(images.visibility.len()))?,
             depth: array(py, images.depth, h, w, None)?,
             normal: array(py, rgb(&images.ws_normal), h, w, Some(3))?,
+            ambient_occlusion: array(py, images.ambient_occlusion, h, w, None)?,
             timings,
             render_ms,
             params,
@@ -110,7 +114,8 @@ impl Frame {
         Ok(dict)
     }
 
-    /// An AOV by the name `render --aov` takes: visibility, radiance, depth, normal, or one of
+    /// An AOV by the name `render --aov` takes: visibility, radiance, depth, normal,
+    /// ambient_occlusion, or one of
     /// the technique's debug AOVs (`penumbra.techniques()`), H × W × C. A debug AOV is drawn
     /// from the renderer's state, so it can only be asked while this is its last frame.
     fn aov(&self, py: Python<'_>, name: &str) -> PyResult<Py<PyAny>> {
@@ -119,6 +124,7 @@ impl Frame {
             "radiance" => return Ok(self.radiance.clone_ref(py)),
             "depth" => return Ok(self.depth.clone_ref(py)),
             "normal" => return Ok(self.normal.clone_ref(py)),
+            "ambient_occlusion" => return Ok(self.ambient_occlusion.clone_ref(py)),
             _ => {}
         }
         if let Some(kept) = self.debug.lock().expect("no panics while held").get(name) {
@@ -126,7 +132,7 @@ impl Frame {
         }
         let desc = penumbra::registry::find(self.technique).expect("a rendered technique is registered");
         if desc.debug_aov(name).is_none() {
-            let known: Vec<&str> = ["visibility", "radiance", "depth", "normal"].into_iter().chain(desc.debug_aovs.iter().map(|a| a.name)).collect();
+            let known: Vec<&str> = ["visibility", "radiance", "depth", "normal", "ambient_occlusion"].into_iter().chain(desc.debug_aovs.iter().map(|a| a.name)).collect();
             return Err(PyValueError::new_err(format!("unknown AOV kind '{name}'; known kinds for {}: {}", desc.name, known.join(", "))));
         }
         let Some(renderer) = self.renderer.bind(py).upgrade_as::<PyRenderer>()? else {

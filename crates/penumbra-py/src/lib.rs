@@ -29,6 +29,13 @@ fn techniques(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
     json_to_py(py, &penumbra_study::catalog::techniques_json())
 }
 
+/// Every ambient-occlusion method with its parameters: `penumbra techniques --ao --json`
+/// (parameter keys as `Renderer.render(ao_params=...)` takes them, without `ao.`).
+#[pyfunction]
+fn ao_methods(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    json_to_py(py, &penumbra_study::catalog::ao_methods_json())
+}
+
 /// The built-in scene names (`penumbra scene list`), without the families (sphere-box-N, …).
 #[pyfunction]
 fn builtin_scenes() -> Vec<&'static str> {
@@ -67,6 +74,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_remove_runtime_dir, m)?)?;
     m.py().import("atexit")?.call_method1("register", (m.getattr("_remove_runtime_dir")?,))?;
     m.add_function(wrap_pyfunction!(techniques, m)?)?;
+    m.add_function(wrap_pyfunction!(ao_methods, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(read_exr, m)?)?;
     m.add_class::<scene::Scene>()?;

@@ -32,8 +32,13 @@ self_cell::self_cell!(
     }
 );
 
-/// Techniques built over one frame renderer, the most recently rendered last.
-pub type Built<'a> = Vec<BuiltTechnique<'a>>;
+/// What is built over one frame renderer: the techniques, the most recently rendered last, and
+/// the ambient-occlusion method the last frame ran with its request (name and parameters), so
+/// that the same request does not rebuild it.
+pub struct Built<'a> {
+    techniques: Vec<BuiltTechnique<'a>>,
+    ao: Option<((&'static str, Vec<(String, String)>), penumbra::ambient_occlusion::BuiltAo<'a>)>,
+}
 
 self_cell::self_cell!(
     /// A frame renderer and the techniques built over it (they borrow it).
@@ -70,6 +75,8 @@ pub struct Request {
     pub params: Params,
     pub spp: u32,
     pub seed: u64,
+    /// The ambient-occlusion method and its parameters (`ao.` keys without the prefix).
+    pub ao: penumbra_study::AoRequest,
 }
 
 /// One rendered frame as the CPU has it, with what a [`Frame`] reports about it.
@@ -129,22 +136,17 @@ impl Inner {
         Ok(self.gpu.clone().expect("set above"))
     }
 
-    /// The technique parameters from a Python dict of str, bool, int or float values.
-    pub fn request(&self, technique: &str, params: Option<&Bound<'_, PyDict>>, spp: u32, seed: u64) -> PyResult<Request> {
+    /// The technique parameters from a Python dict of str, bool, int or float values, and the
+    /// ambient-occlusion method `ao` with its `ao_params` (keys without `ao.`).
+    pub fn request(&self, technique: &str, params: Option<&Bound<'_, PyDict>>, spp: u32, seed: u64, ao: &str, ao_params: Option<&Bound<'_, PyDict>>) -> PyResult<Request> {
         if spp == 0 {
             return Err(PyValueError::new_err("spp must be at least 1"));
         }
         let desc = penumbra::registry::find(technique).py_err()?;
-        let mut sets = Vec::new();
-        if let Some(params) = params {
-            for (key, value) in params.iter() {
-                let key: String = key.extract().map_err(|_| PyValueError::new_err(format!("{technique}: parameter names are strings, got {key}")))?;
-                sets.push((key.clone(), param_text(technique, &key, &value)?));
-            }
-        }
-        let params = desc.parse(&sets).py_err()?;
+        let params = desc.parse(&dict_sets(technique, params, "")?).py_err()?;
         desc.check(&params, &self.prepared).py_err()?;
-        Ok(Request { desc, params, spp, seed })
+        let ao = penumbra_study::AoRequest::parse(ao, &dict_sets(ao, ao_params, penumbra::ambient_occlusion::KEY_PREFIX)?).py_err()?;
+        Ok(Request { desc, params, spp, seed, ao })
     }
 
     /// Renders one frame of `request` (building the frame renderer and the technique unless
@@ -161,13 +163,20 @@ impl Inner {
             self.live = None;
             let stage = Stage { gpu: self.gpu()?, scene: self.prepared.clone(), settings };
             let renderer = LiveRenderer::try_new(stage, |stage| Renderer::new(&stage.gpu, &stage.scene, &stage.settings))?;
-            self.live = Some(Live::new(renderer, |_| Vec::new()));
+            self.live = Some(Live::new(renderer, |_| Built { techniques: Vec::new(), ao: None }));
         }
         self.generation += 1;
         let generation = self.generation;
         let live = self.live.as_mut().expect("made above");
+        let ao_key = (request.ao.desc.name, request.ao.sets.clone());
         live.with_dependent_mut(|owner, built| {
             let renderer = owner.borrow_dependent();
+            if built.ao.as_ref().map(|(key, _)| key) != Some(&ao_key) {
+                built.ao = None;
+                built.ao = Some((ao_key, request.ao.build(renderer)?));
+            }
+            let Built { techniques: built, ao } = built;
+            let (_, ao) = ao.as_mut().expect("built above");
             match built.iter().position(|t| t.desc.name == request.desc.name && t.params == request.params) {
                 Some(i) => {
                     let kept = built.remove(i);
@@ -179,13 +188,13 @@ impl Inner {
                     }
                     built.push(request.desc.build(request.params, renderer)?);
                     if warm_up {
-                        renderer.render(built.last_mut().expect("pushed above"))?;
+                        renderer.render_with(built.last_mut().expect("pushed above"), ao)?;
                     }
                 }
             }
             let technique = built.last_mut().expect("pushed above");
             let started = std::time::Instant::now();
-            let frame = renderer.render(technique)?;
+            let frame = renderer.render_with(technique, ao)?;
             let timings = frame.timings.iter().map(|t| (t.label.clone(), t.milliseconds)).collect();
             let images = renderer.read_images(frame)?;
             let render_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -200,13 +209,25 @@ impl Inner {
         };
         let (width, height) = (self.width, self.height);
         live.with_dependent_mut(|owner, built| {
-            let technique = built.last_mut().expect("a frame was rendered");
+            let technique = built.techniques.last_mut().expect("a frame was rendered");
             let mut images = owner.borrow_dependent().debug_aovs(technique, &[name])?;
             let image = images.pop().expect("one image per name");
             let (w, h) = image.size.unwrap_or((width, height));
             Ok((w, h, image.channels))
         })
     }
+}
+
+/// A dict of parameters as `KEY=VALUE` assignments, each key with `prefix` before it.
+pub fn dict_sets(owner: &str, params: Option<&Bound<'_, PyDict>>, prefix: &str) -> PyResult<Vec<(String, String)>> {
+    let mut sets = Vec::new();
+    if let Some(params) = params {
+        for (key, value) in params.iter() {
+            let key: String = key.extract().map_err(|_| PyValueError::new_err(format!("{owner}: parameter names are strings, got {key}")))?;
+            sets.push((format!("{prefix}{key}"), param_text(owner, &key, &value)?));
+        }
+    }
+    Ok(sets)
 }
 
 /// A parameter's value as the CLI's `KEY=VALUE` text: bools as true/false, numbers as Python
@@ -306,14 +327,17 @@ impl PyRenderer {
     }
 
     /// Renders one frame with `technique` (see `penumbra.techniques()`) and its `params`
-    /// (a dict, the CLI's --set KEY=VALUE); `spp` and `seed` for techniques that sample.
-    #[pyo3(signature = (technique = "none", params = None, spp = 1, seed = 0))]
-    fn render(slf: &Bound<'_, PyRenderer>, technique: &str, params: Option<&Bound<'_, PyDict>>, spp: u32, seed: u64) -> PyResult<Frame> {
+    /// (a dict, the CLI's --set KEY=VALUE); `spp` and `seed` for techniques that sample; `ao`
+    /// the ambient-occlusion method (see `penumbra.ao_methods()`, the CLI's --ao) and
+    /// `ao_params` its parameters (the CLI's --set ao.KEY=VALUE, keys without `ao.`).
+    #[pyo3(signature = (technique = "none", params = None, spp = 1, seed = 0, ao = "none", ao_params = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn render(slf: &Bound<'_, PyRenderer>, technique: &str, params: Option<&Bound<'_, PyDict>>, spp: u32, seed: u64, ao: &str, ao_params: Option<&Bound<'_, PyDict>>) -> PyResult<Frame> {
         let py = slf.py();
         let this = slf.get();
         let mut guard = this.lock()?;
         let inner = &mut *guard;
-        let request = inner.request(technique, params, spp, seed)?;
+        let request = inner.request(technique, params, spp, seed, ao, ao_params)?;
         let name = request.desc.name;
         let rendered = crate::worker::run(py, || inner.render(request, false))?;
         let exposure = inner.exposure;

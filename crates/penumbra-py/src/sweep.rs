@@ -88,7 +88,7 @@ pub fn _restore_reference(width: u32, height: u32, lights: usize, visibility: &[
 pub fn sweep_reference(py: Python<'_>, renderer: &Bound<'_, PyRenderer>, params: Option<&Bound<'_, PyDict>>, spp: u32, seed: u64) -> PyResult<Reference> {
     let mut guard = renderer.get().lock()?;
     let inner = &mut *guard;
-    let request = inner.request(penumbra_study::compare::REFERENCE, params, spp, seed)?;
+    let request = inner.request(penumbra_study::compare::REFERENCE, params, spp, seed, "none", None)?;
     let images = crate::worker::run(py, || inner.render(request, false))?.images;
     Ok(Reference {
         width: images.width,
@@ -125,7 +125,7 @@ pub fn sweep_cells<'py>(
         row.set_item("scene", scene)?;
         row.set_item("technique", technique)?;
         row.set_item("params", params.copy()?)?;
-        let measured = inner.request(technique, Some(&params), spp, seed).and_then(|request| {
+        let measured = inner.request(technique, Some(&params), spp, seed, "none", None).and_then(|request| {
             crate::worker::run(py, || {
                 let rendered = inner.render(request, true)?;
                 let evaluation = comparer.evaluate(penumbra_study::compare::buffers(&rendered.images))?;

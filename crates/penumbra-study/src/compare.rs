@@ -467,17 +467,15 @@ struct AoRuns {
 }
 
 /// The AO methods' frames (technique `none` with each method, an untimed frame first), the
-/// frame without AO, and the reference's AO at every radius they use; the renderer is left
-/// without a method.
+/// frame without AO, and the reference's AO at every radius they use.
 fn run_ambient_occlusion<'s>(renderer: &Renderer<'s>, plan: &[AoPlanEntry], reference_sets: &[(String, String)], progress: &indicatif::ProgressBar) -> anyhow::Result<AoRuns> {
     let none = penumbra::registry::find("none")?;
     let mut technique = none.build(none.parse(&[])?, renderer)?;
-    let mut frame = |ao: penumbra::ambient_occlusion::BuiltAo<'s>, warm: bool| -> anyhow::Result<(Vec<f32>, Timings)> {
-        renderer.set_ambient_occlusion(ao);
+    let mut frame = |mut ao: penumbra::ambient_occlusion::BuiltAo<'s>, warm: bool| -> anyhow::Result<(Vec<f32>, Timings)> {
         if warm {
-            renderer.render(&mut technique)?;
+            renderer.render_with(&mut technique, &mut ao)?;
         }
-        let rendered = renderer.render(&mut technique)?;
+        let rendered = renderer.render_with(&mut technique, &mut ao)?;
         let timings = timings(&rendered.timings);
         Ok((renderer.read_images(rendered)?.ambient_occlusion, timings))
     };
@@ -511,6 +509,5 @@ fn run_ambient_occlusion<'s>(renderer: &Renderer<'s>, plan: &[AoPlanEntry], refe
         let (values, timings) = frame(built, false)?;
         references.push(AoTruth { radius: radius.is_finite().then_some(radius as f64), params, values, timings });
     }
-    renderer.set_ambient_occlusion(penumbra::ambient_occlusion::BuiltAo::none());
     Ok(AoRuns { methods, references, baseline_frame_ms: baseline.total_ms() })
 }

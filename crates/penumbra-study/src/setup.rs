@@ -111,11 +111,9 @@ impl AoRequest {
         Ok(AoRequest { desc, sets })
     }
 
-    /// Builds it for `renderer` and makes the renderer's frames run it.
-    pub fn apply(&self, renderer: &penumbra::Renderer<'_>) -> anyhow::Result<()> {
-        let ao = renderer.build_ambient_occlusion(self.desc.name, &self.sets)?;
-        renderer.set_ambient_occlusion(ao);
-        Ok(())
+    /// Builds it for `renderer`, for its `render_with`.
+    pub fn build<'a>(&self, renderer: &penumbra::Renderer<'a>) -> anyhow::Result<penumbra::ambient_occlusion::BuiltAo<'a>> {
+        Ok(renderer.build_ambient_occlusion(self.desc.name, &self.sets)?)
     }
 }
 

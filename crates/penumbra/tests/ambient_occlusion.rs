@@ -23,8 +23,10 @@ fn builtin(name: &str, ambient: f32) -> Scene {
 
 /// One frame of `technique` under AO method `ao` with `ao.` keys `ao_sets`.
 fn render(renderer: &Renderer<'_>, technique: &str, technique_sets: &[(&str, &str)], ao: &str, ao_sets: &[(&str, &str)]) -> FrameImages {
-    renderer.set_ambient_occlusion(renderer.build_ambient_occlusion(ao, &sets(ao_sets)).unwrap());
-    common::render_on(renderer, technique, technique_sets)
+    let mut ao = renderer.build_ambient_occlusion(ao, &sets(ao_sets)).unwrap();
+    let mut technique = penumbra::build_technique(technique, &sets(technique_sets), renderer).unwrap();
+    let frame = renderer.render_with(&mut technique, &mut ao).unwrap();
+    renderer.read_images(frame).unwrap()
 }
 
 /// `none` keeps the image's bits, and so does a method whose AO is 1 everywhere (a radius too
@@ -56,7 +58,6 @@ fn ao_of_one_keeps_every_bit_of_the_frame() {
         let darker = (0..before.radiance.len()).filter(|&i| occluded.ambient_occlusion[i] < 0.9 && occluded.radiance[i].max_element() < before.radiance[i].max_element()).count();
         let occluded_pixels = occluded.ambient_occlusion.iter().filter(|&&a| a < 0.9).count();
         assert!(occluded_pixels > 50 && darker == occluded_pixels, "{technique}: {darker} of {occluded_pixels} occluded pixels darker");
-        r.set_ambient_occlusion(penumbra::ambient_occlusion::BuiltAo::none());
     }
 }
 
@@ -202,8 +203,9 @@ fn methods_are_within_their_bounds_of_the_reference() {
         for row in rows.iter().filter(|b| b.scene == name) {
             let mut sets = row.sets.clone();
             sets.push(("radius".into(), "0.5".into()));
-            r.set_ambient_occlusion(r.build_ambient_occlusion(&row.method, &sets).unwrap());
-            let frame = common::render_on(&r, "none", &[]);
+            let mut ao = r.build_ambient_occlusion(&row.method, &sets).unwrap();
+            let mut none = penumbra::build_technique("none", &[], &r).unwrap();
+            let frame = r.read_images(r.render_with(&mut none, &mut ao).unwrap()).unwrap();
             let error = rmse(&frame.ambient_occlusion, &truth.ambient_occlusion, &truth);
             let label = format!("{name} {} {:?}", row.method, row.sets);
             eprintln!("{label}: RMSE {error:.4} (bound {})", row.rmse);

@@ -35,7 +35,7 @@ use penumbra_gpu::wgpu;
 use penumbra_gpu::{GpuContext, PassProfiler, PassTime};
 use penumbra_scene::Scene;
 use std::cell::OnceCell;
-use std::sync::{Mutex, MutexGuard};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 pub const GBUFFER_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 pub const VISIBILITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
@@ -186,10 +186,12 @@ pub struct Renderer<'a> {
     /// Light sets techniques made over this frame ([`FrameResources::with_lights`]), kept for
     /// as long as the renderer so that the techniques built over them can borrow them.
     light_sets: elsa::sync::FrozenVec<Box<LightSet>>,
-    /// The ambient-occlusion method every frame runs ([`Renderer::set_ambient_occlusion`]),
-    /// `none` until one is set. Behind a lock so that it can change while techniques built
-    /// over this renderer borrow it (the viewer's and Python's method pickers).
-    ambient_occlusion: Mutex<BuiltAo<'a>>,
+    /// Whether the AO target holds a method's AO rather than 1: a frame without a method
+    /// clears it first. (The methods themselves live beside the techniques, as
+    /// [`BuiltAo`]s handed to [`Renderer::render_with`]: held here, behind a lock, they would
+    /// make the renderer invariant in its lifetime, which the Python module's self-referential
+    /// cells cannot hold.)
+    ambient_occlusion_written: AtomicBool,
 }
 
 impl<'a> Renderer<'a> {
@@ -209,20 +211,24 @@ impl<'a> Renderer<'a> {
             // What the frame honours, which techniques read: the G-buffer may fall back to raw.
             let settings = FrameSettings { terminator: gbuffer.terminator, ..settings.clone() };
             clear_ambient_occlusion(gpu, &targets);
-            let ambient_occlusion = Mutex::new(BuiltAo::none());
-            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: elsa::sync::FrozenVec::new(), ambient_occlusion }
+            let ambient_occlusion_written = AtomicBool::new(false);
+            Renderer { gpu, scene, settings, view, gpu_scene, targets, bindings, gbuffer, shade, translucent, light_sets: elsa::sync::FrozenVec::new(), ambient_occlusion_written }
         })
         .map_err(Error::from)
     }
 
     /// Builds ambient-occlusion method `name` with `assignments` (keys without `ao.`) for this
-    /// renderer; [`Renderer::set_ambient_occlusion`] makes the frames use it.
+    /// renderer, for [`Renderer::render_with`]. A method without an ambient term to shadow
+    /// warns (its AOV still shows AO).
     pub fn build_ambient_occlusion(&self, name: &str, assignments: &[(String, String)]) -> Result<BuiltAo<'a>, Error> {
         let desc = crate::ambient_occlusion::find(name)?;
         let params = desc.parse(assignments)?;
         let method = match desc.construct {
             None => None,
             Some(construct) => {
+                if self.scene.ambient == glam::Vec3::ZERO {
+                    log::warn!("ambient occlusion '{name}': the scene has no ambient light (--ambient), so AO shadows nothing; it is still computed for its AOV");
+                }
                 let setup = self.resources_for(desc.user());
                 Some(self.gpu.scoped_as(&format!("building ambient occlusion {name}"), || construct(&params, &setup, self.scene))??)
             }
@@ -230,32 +236,9 @@ impl<'a> Renderer<'a> {
         Ok(BuiltAo { desc, params, method })
     }
 
-    /// Makes every following frame run `ao`; the AO target holds 1 again when it is `none`. A
-    /// method without an ambient term to shadow warns (its AOV still shows AO).
-    pub fn set_ambient_occlusion(&self, ao: BuiltAo<'a>) {
-        if ao.is_active() && self.scene.ambient == glam::Vec3::ZERO {
-            log::warn!("ambient occlusion '{}': the scene has no ambient light (--ambient), so AO shadows nothing; it is still computed for its AOV", ao.desc.name);
-        }
-        if !ao.is_active() {
-            clear_ambient_occlusion(self.gpu, &self.targets);
-        }
-        *self.ao_lock() = ao;
-    }
-
-    /// The ambient-occlusion method the frames run: its name and parameters.
-    pub fn ambient_occlusion(&self) -> (&'static crate::ambient_occlusion::AoDesc, crate::Params) {
-        let ao = self.ao_lock();
-        (ao.desc, ao.params.clone())
-    }
-
-    fn ao_lock(&self) -> MutexGuard<'_, BuiltAo<'a>> {
-        // A panic while a method ran leaves it as it was: still a whole method.
-        self.ambient_occlusion.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-    }
-
     /// Runs the ambient-occlusion method (if any) over the G-buffer as it is now (the opaque
     /// frame or a translucent layer); returns whether one ran.
-    fn run_ambient_occlusion(&self, ao: &mut BuiltAo<'a>, profiler: &mut PassProfiler, cpu_gbuffer: &OnceCell<CpuGbuffer>) -> Result<bool, Error> {
+    fn run_ambient_occlusion(&self, ao: &mut BuiltAo<'_>, profiler: &mut PassProfiler, cpu_gbuffer: &OnceCell<CpuGbuffer>) -> Result<bool, Error> {
         let desc = ao.desc;
         let Some(method) = ao.method.as_mut() else { return Ok(false) };
         let mut ctx = FrameContext { frame: self.resources_for(desc.user()), profiler, cpu_gbuffer, ambient_occlusion: None };
@@ -294,11 +277,19 @@ impl<'a> Renderer<'a> {
         FrameContext { frame: self.resources(desc), profiler, cpu_gbuffer, ambient_occlusion }
     }
 
-    /// Renders one frame with `technique`.
+    /// Renders one frame with `technique`, without ambient occlusion (AO = 1).
     pub fn render(&self, technique: &mut BuiltTechnique<'_>) -> Result<RenderedFrame, Error> {
+        self.render_with(technique, &mut BuiltAo::none())
+    }
+
+    /// Renders one frame with `technique` and ambient-occlusion method `ao` (built by
+    /// [`Renderer::build_ambient_occlusion`] for this renderer).
+    pub fn render_with(&self, technique: &mut BuiltTechnique<'_>, ao: &mut BuiltAo<'_>) -> Result<RenderedFrame, Error> {
         let gpu = self.gpu;
         let lights = self.scene.lights.len();
-        let mut ao = self.ao_lock();
+        if !ao.is_active() && self.ambient_occlusion_written.swap(false, Ordering::Relaxed) {
+            clear_ambient_occlusion(gpu, &self.targets);
+        }
         let ao_passes = ao.method.as_ref().map_or(0, |m| AO_TIMED_PASSES + m.extra_timed_passes());
         let per_frame = 8 * lights as u32 + technique.technique.extra_timed_passes() + ao_passes;
         let layers = if self.translucent.is_some() { translucent::MAX_LAYERS * (3 + per_frame) + 1 } else { 0 };
@@ -313,7 +304,8 @@ impl<'a> Renderer<'a> {
                     penumbra_gpu::color_pass(encoder, "clear S_l", &self.targets.visibility_layers[0], wgpu::Color::WHITE, stamps);
                 })?;
             }
-            let ran = self.run_ambient_occlusion(&mut ao, &mut profiler, &cpu_gbuffer)?;
+            let ran = self.run_ambient_occlusion(ao, &mut profiler, &cpu_gbuffer)?;
+            self.ambient_occlusion_written.fetch_or(ran, Ordering::Relaxed);
             let frame_ao = ran.then(|| FrameAo { values: &ao_values, truth: ao.truth(self.settings.seed) });
             let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer, frame_ao);
             technique.technique.begin_frame(&mut ctx)?;
@@ -325,7 +317,7 @@ impl<'a> Renderer<'a> {
             if let Some(pass) = &self.translucent
                 && !technique.technique.traces_own_surfaces()
             {
-                let layers = self.render_translucent(pass, technique, &mut ao, &mut profiler)?;
+                let layers = self.render_translucent(pass, technique, ao, &mut profiler)?;
                 // A radiance of the technique's own (the reference's, radiosity's) goes under
                 // the layers here, on the CPU.
                 if let Some(replaced) = replaced.as_mut()
@@ -339,13 +331,13 @@ impl<'a> Renderer<'a> {
             Ok(replaced)
         })?;
         let replaced = result?;
-        Ok(RenderedFrame { timings: profiler.finish(gpu)?, replaced })
+        Ok(RenderedFrame { timings: profiler.finish(gpu)?, replaced, ambient_occlusion: ao.is_active() })
     }
 
     /// Peels, shadows, shades and composites the translucent layers over the shaded opaque
     /// frame (translucent.rs), then puts the opaque frame's buffers back; returns how many
     /// layers held a surface.
-    fn render_translucent(&self, pass: &translucent::TranslucentPass, technique: &mut BuiltTechnique<'_>, ao: &mut BuiltAo<'a>, profiler: &mut PassProfiler) -> Result<u32, Error> {
+    fn render_translucent(&self, pass: &translucent::TranslucentPass, technique: &mut BuiltTechnique<'_>, ao: &mut BuiltAo<'_>, profiler: &mut PassProfiler) -> Result<u32, Error> {
         let gpu = self.gpu;
         let mut layers = 0;
         while layers < translucent::MAX_LAYERS {
@@ -410,7 +402,7 @@ impl<'a> Renderer<'a> {
         } else {
             facing::read_visibility(self.gpu, &self.targets, &self.bindings, lights)?
         };
-        let ambient_occlusion = if self.ao_lock().is_active() { Some(penumbra_gpu::read_f32_layer(self.gpu, &self.targets.ambient_occlusion, 0, 1)?) } else { None };
+        let ambient_occlusion = if frame.ambient_occlusion { Some(penumbra_gpu::read_f32_layer(self.gpu, &self.targets.ambient_occlusion, 0, 1)?) } else { None };
         let mut images = FrameImages::read(self.gpu, &self.targets, &self.view, visibility, ambient_occlusion)?;
         if let Some(replaced) = frame.replaced {
             images.radiance = replaced.radiance;
@@ -432,6 +424,8 @@ pub struct RenderedFrame {
     /// Every pass's time, in order.
     pub timings: Vec<PassTime>,
     replaced: Option<ReplacedOutputs>,
+    /// Whether an ambient-occlusion method wrote the AO target.
+    ambient_occlusion: bool,
 }
 
 impl RenderedFrame {

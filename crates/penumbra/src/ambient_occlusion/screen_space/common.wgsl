@@ -38,11 +38,19 @@ fn camera_depth(ws_point: vec3<f32>) -> f32 {
     return dot(ws_point - frame.ws_camera, ao.ws_forward);
 }
 
-// The world-space radius ao.radius at `ws_point`, in pixels on the screen.
+// The world-space radius ao.radius at `ws_point`, in pixels on the screen: a length parallel
+// to the image plane at the point's depth along the camera's axis (perspective) or anywhere
+// (orthographic) covers ao.pixels_per_metre pixels per metre at unit depth.
 fn radius_pixels(ws_point: vec3<f32>) -> f32 {
-    let a = ws_to_pixel(ws_point);
-    let b = ws_to_pixel(ws_point + ao.radius * ao.ws_right);
-    return length(b.xy - a.xy);
+    if frame.perspective == 1u {
+        return ao.radius * ao.pixels_per_metre / max(dot(ws_point - frame.ws_camera, ao.ws_forward), 1e-30);
+    }
+    return ao.radius * ao.pixels_per_metre;
+}
+
+// The centre of a frame pixel in pixel coordinates (where its G-buffer point projects).
+fn pixel_centre(pixel: vec2<u32>) -> vec2<f32> {
+    return vec2<f32>(pixel) + vec2<f32>(0.5);
 }
 
 // The world direction that moves a point on the screen along `screen` (pixels, y down).

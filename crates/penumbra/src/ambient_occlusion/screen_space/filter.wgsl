@@ -1,46 +1,103 @@
-// The screen-space methods' spatial filter and upsampling in one pass: each full-resolution pixel
-// averages the noisy AO of the (2·ao.blur + 1)² texels around it in the method's target (at 1/ao.scale
-// the frame's size), each weighted by how near its G-buffer point lies to this pixel's tangent
-// plane (relative to the camera distance, so that depth steps are edges) and how its normal
-// agrees: an edge-aware box that removes the per-pixel rotation pattern (4×4) without bleeding
-// occlusion across silhouettes. At half resolution a texel's point is its block's top-left pixel.
+// The screen-space methods' spatial filter and upsampling: a separable edge-aware blur at the
+// method's resolution (fs_blur_x then fs_blur_y, (2·ao.blur + 1) texels each way), then at half
+// resolution an edge-aware bilinear upsample to the frame (fs_upsample). A texel counts by how
+// near its G-buffer point (its block's top-left pixel's) lies to the centre's tangent plane,
+// relative to the centre's distance from the camera, so that depth steps and creases are edges:
+// it removes the per-pixel rotation pattern (interleaved gradient noise) without bleeding
+// occlusion across silhouettes. Each tap reads one position; only the centre reads its normal.
+// The pass that writes the frame's AO target clamps to [0, 1] (the methods' noisy estimates may
+// leave it, and clamping before averaging would bias the mean).
 
 @group(1) @binding(1) var noisy_ao: texture_2d<f32>;
 
-@fragment
-fn fs_filter(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let pixel = vec2<u32>(frag.xy);
+// The centre's tangent plane and how fast a distance from it weighs down a neighbour.
+struct Plane {
+    point: vec3<f32>,
+    normal: vec3<f32>,
+    scale: f32,
+};
+
+fn centre_plane(pixel: vec2<u32>) -> Plane {
     let surface = load_surface(pixel);
-    if !surface.valid {
-        return vec4<f32>(1.0);
+    let scale = 1.0 / (0.01 * max(camera_depth(surface.ws_position), 1e-6));
+    return Plane(surface.ws_position, normalize(surface.ws_normal), scale);
+}
+
+// The weight of AO texel `t` (inside the texture) seen from `plane`; 0 at the background.
+fn texel_weight(plane: Plane, t: vec2<i32>) -> f32 {
+    let q_pixel = min(vec2<u32>(t) * ao.scale, vec2<u32>(frame.width - 1u, frame.height - 1u));
+    let q = textureLoad(gbuffer_position, q_pixel, 0);
+    if q.w < 0.5 {
+        return 0.0;
     }
+    let d = dot(q.xyz - plane.point, plane.normal) * plane.scale;
+    return 1.0 / (1.0 + d * d);
+}
+
+fn blur(frag: vec2<f32>, axis: vec2<i32>, clamped: bool) -> f32 {
+    let t = vec2<i32>(frag);
+    let pixel = min(vec2<u32>(t) * ao.scale, vec2<u32>(frame.width - 1u, frame.height - 1u));
+    let centre = textureLoad(noisy_ao, vec2<u32>(t), 0).r;
+    if textureLoad(gbuffer_position, pixel, 0).w < 0.5 {
+        return 1.0;
+    }
+    let plane = centre_plane(pixel);
     let size = vec2<i32>(textureDimensions(noisy_ao));
-    let centre = vec2<i32>(pixel / ao.scale);
-    let n = normalize(surface.ws_normal);
-    let plane_scale = 1.0 / (0.01 * max(camera_depth(surface.ws_position), 1e-6));
-    var sum = 0.0;
-    var weights = 0.0;
-    let reach = i32(ao.blur);
-    for (var dy = -reach; dy <= reach; dy++) {
-        for (var dx = -reach; dx <= reach; dx++) {
-            let t = centre + vec2<i32>(dx, dy);
-            if any(t < vec2<i32>(0)) || any(t >= size) {
+    var sum = centre;
+    var weights = 1.0;
+    for (var k = 1; k <= i32(ao.blur); k++) {
+        for (var side = -1; side <= 1; side += 2) {
+            let q = t + side * k * axis;
+            if any(q < vec2<i32>(0)) || any(q >= size) {
                 continue;
             }
-            let q_pixel = min(vec2<u32>(t) * ao.scale, vec2<u32>(frame.width - 1u, frame.height - 1u));
-            let q = load_surface(q_pixel);
-            if !q.valid {
-                continue;
-            }
-            let plane = abs(dot(q.ws_position - surface.ws_position, n)) * plane_scale;
-            let w = max(dot(n, normalize(q.ws_normal)), 0.0);
-            let weight = pow(w, 8.0) / (1.0 + plane * plane);
-            sum += weight * textureLoad(noisy_ao, vec2<u32>(t), 0).r;
-            weights += weight;
+            let w = texel_weight(plane, q);
+            sum += w * textureLoad(noisy_ao, vec2<u32>(q), 0).r;
+            weights += w;
         }
     }
+    let value = sum / weights;
+    return select(value, clamp(value, 0.0, 1.0), clamped);
+}
+
+@fragment
+fn fs_blur_x(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    return vec4<f32>(blur(frag.xy, vec2<i32>(1, 0), false));
+}
+
+@fragment
+fn fs_blur_y(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    // At full resolution this pass writes the frame's AO target.
+    return vec4<f32>(blur(frag.xy, vec2<i32>(0, 1), ao.scale == 1u));
+}
+
+// Full resolution from the 2×2 AO texels around the pixel: bilinear weights times the
+// geometric ones, the nearest texel where none is on this surface.
+@fragment
+fn fs_upsample(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let pixel = vec2<u32>(frag.xy);
+    if textureLoad(gbuffer_position, pixel, 0).w < 0.5 {
+        return vec4<f32>(1.0);
+    }
+    let plane = centre_plane(pixel);
+    let size = vec2<i32>(textureDimensions(noisy_ao));
+    // The pixel's centre in texel coordinates, texel t covering pixels [t·scale, (t+1)·scale).
+    let at = (vec2<f32>(pixel) + 0.5) / f32(ao.scale) - 0.5;
+    let base = vec2<i32>(floor(at));
+    let f = at - vec2<f32>(base);
+    var sum = 0.0;
+    var weights = 0.0;
+    for (var k = 0; k < 4; k++) {
+        let offset = vec2<i32>(k & 1, k >> 1u);
+        let t = clamp(base + offset, vec2<i32>(0), size - 1);
+        let bilinear = select(1.0 - f.x, f.x, offset.x == 1) * select(1.0 - f.y, f.y, offset.y == 1);
+        let w = (bilinear + 1e-3) * texel_weight(plane, t);
+        sum += w * textureLoad(noisy_ao, vec2<u32>(t), 0).r;
+        weights += w;
+    }
     if weights <= 0.0 {
-        return vec4<f32>(clamp(textureLoad(noisy_ao, vec2<u32>(clamp(centre, vec2<i32>(0), size - 1)), 0).r, 0.0, 1.0));
+        let nearest = clamp(vec2<i32>(round(at)), vec2<i32>(0), size - 1);
+        return vec4<f32>(clamp(textureLoad(noisy_ao, vec2<u32>(nearest), 0).r, 0.0, 1.0));
     }
     return vec4<f32>(clamp(sum / weights, 0.0, 1.0));
 }

@@ -18,10 +18,29 @@
 override BITMASK: bool = false;
 
 // The visible arc from v to θ (θ > 0) or from θ to v (θ < 0), signed by θ's side: the
-// antiderivative of the slice integral's weight, so a sector [a, b] holds G(b) − G(a).
-fn arc_share(theta: f32, gamma: f32) -> f32 {
-    let a = 0.25 * (-cos(2.0 * theta - gamma) + cos(gamma) + 2.0 * theta * sin(gamma));
+// antiderivative of the slice integral's weight, so a sector [a, b] holds G(b) − G(a). With
+// cos(2θ − γ) given (`cos_2h_minus_gamma`), from the horizon's cosine rather than from θ.
+fn arc_share_with(theta: f32, cos_2h_minus_gamma: f32, cos_gamma: f32, sin_gamma: f32) -> f32 {
+    let a = 0.25 * (-cos_2h_minus_gamma + cos_gamma + 2.0 * theta * sin_gamma);
     return select(-a, a, theta >= 0.0);
+}
+
+fn arc_share(theta: f32, cos_gamma: f32, sin_gamma: f32, gamma: f32) -> f32 {
+    return arc_share_with(theta, cos(2.0 * theta - gamma), cos_gamma, sin_gamma);
+}
+
+// The share of a horizon on the side `towards` (+1: h ≥ 0, −1: h ≤ 0) whose cosine is c,
+// clamped to the hemisphere around the normal: cos(2h − γ) from c by the double-angle
+// identities (one acos for h itself), −cos γ where the tangent plane clamps it (2h − γ = γ ± π).
+fn horizon_share(c: f32, towards: f32, gamma: f32, cos_gamma: f32, sin_gamma: f32) -> f32 {
+    let h = towards * acos(clamp(c, -1.0, 1.0));
+    if towards * (h - gamma) >= 0.5 * PI {
+        return arc_share_with(gamma + towards * 0.5 * PI, -cos_gamma, cos_gamma, sin_gamma);
+    }
+    let sin_h = towards * sqrt(max(1.0 - c * c, 0.0));
+    let cos_2h = 2.0 * c * c - 1.0;
+    let sin_2h = 2.0 * sin_h * c;
+    return arc_share_with(h, cos_2h * cos_gamma + sin_2h * sin_gamma, cos_gamma, sin_gamma);
 }
 
 // The sectors (of 32 over [γ − π/2, γ + π/2]) between angles lo ≤ hi, as bits.
@@ -48,23 +67,27 @@ fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let p = surface.ws_position;
     let n = normalize(surface.ws_normal);
     let v = view_vector(p);
-    let centre = ws_to_pixel(p).xy;
+    let centre = pixel_centre(pixel);
     let radius_px = radius_pixels(p);
     if !(radius_px >= 1.0) {
         // The radius covers less than a pixel: the depth buffer holds nothing nearer.
         return vec4<f32>(1.0);
     }
-    let slice_noise = pixel_noise(pixel, 0.0);
+    // A pixel along a screen direction is this far along its world direction at p's depth.
+    let metres_per_pixel = ao.radius / radius_px;
     let step_noise = pixel_noise(pixel, 1.0);
+    // The slices' screen directions, φ_k = (k + noise) π / directions, by rotation.
+    let phi = pixel_noise(pixel, 0.0) * PI / f32(ao.directions);
+    var screen = vec2<f32>(cos(phi), sin(phi));
+    let turn = vec2<f32>(cos(PI / f32(ao.directions)), sin(PI / f32(ao.directions)));
     var visibility = 0.0;
     for (var slice = 0u; slice < ao.directions; slice++) {
-        let phi = (f32(slice) + slice_noise) * PI / f32(ao.directions);
-        let screen = vec2<f32>(cos(phi), sin(phi));
+        if slice > 0u {
+            screen = vec2<f32>(screen.x * turn.x - screen.y * turn.y, screen.x * turn.y + screen.y * turn.x);
+        }
         // The slice plane holds v and `side`, the screen direction made perpendicular to v.
         let d = screen_direction(screen);
         let side = normalize(d - dot(d, v) * v);
-        // A pixel along `screen` is this far along d at p's depth.
-        let metres_per_pixel = ao.radius / radius_px;
         let axis = cross(v, side);
         let projected = n - axis * dot(n, axis);
         let projected_length = length(projected);
@@ -72,9 +95,11 @@ fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             continue;
         }
         let cos_gamma = clamp(dot(projected, v) / projected_length, -1.0, 1.0);
-        let gamma = select(-1.0, 1.0, dot(projected, side) >= 0.0) * acos(cos_gamma);
-        // The lowest horizons: the tangent plane on either side.
-        var horizon_cos = array<f32, 2>(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        let gamma_sign = select(-1.0, 1.0, dot(projected, side) >= 0.0);
+        let gamma = gamma_sign * acos(cos_gamma);
+        let sin_gamma = gamma_sign * sqrt(max(1.0 - cos_gamma * cos_gamma, 0.0));
+        // The lowest horizons: the tangent plane on either side, cos(γ ± π/2) = ∓ sin γ.
+        var horizon_cos = array<f32, 2>(-sin_gamma, sin_gamma);
         var occluded = 0u;
         for (var step = 0u; step < ao.steps; step++) {
             // Denser near the point, where occluders matter most (t², as XeGTAO), at least a
@@ -108,17 +133,18 @@ fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         }
         var arc = 0.0;
         if BITMASK {
+            // The free sectors' shares, each boundary's G evaluated once.
+            var low = arc_share(gamma - 0.5 * PI, cos_gamma, sin_gamma, gamma);
             for (var s = 0u; s < 32u; s++) {
+                let high = arc_share(gamma - 0.5 * PI + f32(s + 1u) * (PI / 32.0), cos_gamma, sin_gamma, gamma);
                 if (occluded & (1u << s)) == 0u {
-                    let a = gamma - 0.5 * PI + f32(s) * (PI / 32.0);
-                    arc += arc_share(a + PI / 32.0, gamma) - arc_share(a, gamma);
+                    arc += high - low;
                 }
+                low = high;
             }
         } else {
             // h₂ on the slice's positive side, h₁ on its negative side, within the hemisphere.
-            let h2 = gamma + min(acos(clamp(horizon_cos[0], -1.0, 1.0)) - gamma, 0.5 * PI);
-            let h1 = gamma + max(-acos(clamp(horizon_cos[1], -1.0, 1.0)) - gamma, -0.5 * PI);
-            arc = arc_share(h2, gamma) - arc_share(h1, gamma);
+            arc = horizon_share(horizon_cos[0], 1.0, gamma, cos_gamma, sin_gamma) - horizon_share(horizon_cos[1], -1.0, gamma, cos_gamma, sin_gamma);
         }
         visibility += projected_length * arc;
     }

@@ -18,24 +18,30 @@ fn fs_hbao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let p = surface.ws_position;
     let n = normalize(surface.ws_normal);
     let v = view_vector(p);
-    let centre = ws_to_pixel(p).xy;
+    let centre = pixel_centre(pixel);
     let radius_px = radius_pixels(p);
     if !(radius_px >= 1.0) {
         return vec4<f32>(1.0);
     }
-    let rotation = pixel_noise(pixel, 0.0);
+    let metres_per_pixel = ao.radius / radius_px;
     let jitter = pixel_noise(pixel, 1.0);
+    let phi = pixel_noise(pixel, 0.0) * 2.0 * PI / f32(ao.directions);
+    var screen = vec2<f32>(cos(phi), sin(phi));
+    let turn = vec2<f32>(cos(2.0 * PI / f32(ao.directions)), sin(2.0 * PI / f32(ao.directions)));
+    let cos_bias = cos(ao.bias);
+    let sin_bias = sin(ao.bias);
     var occlusion = 0.0;
     for (var i = 0u; i < ao.directions; i++) {
-        let phi = (f32(i) + rotation) * 2.0 * PI / f32(ao.directions);
-        let screen = vec2<f32>(cos(phi), sin(phi));
+        if i > 0u {
+            screen = vec2<f32>(screen.x * turn.x - screen.y * turn.y, screen.x * turn.y + screen.y * turn.x);
+        }
         let d = screen_direction(screen);
         let side = normalize(d - dot(d, v) * v);
-        let metres_per_pixel = ao.radius / radius_px;
-        // The surface's tangent in this direction's slice, and its elevation toward the camera.
+        // The surface's tangent in this direction's slice, and its elevation toward the camera;
+        // the horizon starts at sin(t + bias), 1 past the zenith.
         let tangent = side * dot(v, n) - v * dot(side, n);
-        let sin_t = dot(tangent, v) / max(length(tangent), 1e-12);
-        var sin_horizon = sin(clamp(asin(clamp(sin_t, -1.0, 1.0)) + ao.bias, -0.5 * PI, 0.5 * PI));
+        let sin_t = clamp(dot(tangent, v) / max(length(tangent), 1e-12), -1.0, 1.0);
+        var sin_horizon = select(sin_t * cos_bias + sqrt(1.0 - sin_t * sin_t) * sin_bias, 1.0, sin_t >= cos_bias);
         var direction_occlusion = 0.0;
         for (var step = 0u; step < ao.steps; step++) {
             let offset = max((f32(step) + jitter) / f32(ao.steps) * radius_px, 1.0);

@@ -5,10 +5,11 @@
 //! same radius).
 //!
 //! Each is one full-screen pass into an R32Float target at full or half resolution
-//! (`ao.resolution`), and one edge-aware filter pass (filter.wgsl) that averages
-//! (2·`ao.blur` + 1)² texels of it into the frame's AO target, upsampling at half resolution; with
-//! `ao.blur=0` at full resolution the method writes the AO target itself. The per-pixel rotation
-//! of the sample pattern (interleaved gradient noise) is what the filter averages out.
+//! (`ao.resolution`), then the edge-aware filter (filter.wgsl): a separable blur of
+//! 2·`ao.blur` + 1 texels each way at that resolution, and at half resolution an edge-aware
+//! bilinear upsample into the frame's AO target; with `ao.blur=0` at full resolution the method
+//! writes the AO target itself. The per-pixel rotation of the sample pattern (interleaved
+//! gradient noise) is what the blur averages out.
 
 use super::{AoDesc, AoMethod, RADIUS_RULE};
 use crate::Error;
@@ -69,7 +70,7 @@ const BLUR: ParamDesc = ParamDesc {
     key: "blur",
     kind: ParamKind::Int { min: 0, max: 4 },
     default: "2",
-    doc: "the edge-aware filter's half-width in AO texels (2: 5×5, which averages the 4×4 rotation pattern); 0: none (at half resolution, nearest upsampling)",
+    doc: "the edge-aware separable blur's half-width in AO texels (2: 5 each way, which averages the rotation pattern); 0: none (at half resolution the edge-aware upsample alone)",
 };
 
 pub const SSAO: AoDesc = AoDesc {
@@ -158,7 +159,10 @@ penumbra_gpu::gpu_struct! {
         thickness: f32,
         /// The filter's half-width in AO texels.
         blur: u32,
-        _pad: [u32; 2],
+        /// Pixels a metre parallel to the image plane covers at unit depth along the camera's
+        /// axis (perspective), or anywhere (orthographic).
+        pixels_per_metre: f32,
+        _pad: u32,
     }
 }
 
@@ -190,8 +194,16 @@ struct ScreenSpaceAo {
     group: wgpu::BindGroup,
     /// Where the method's pass writes: the AO target itself, or the filter's input.
     target: wgpu::TextureView,
-    /// The filter's pipeline and group 1, unless the method writes the AO target itself.
-    filter: Option<(wgpu::RenderPipeline, wgpu::BindGroup)>,
+    /// The filter's passes in order (none where the method writes the AO target itself).
+    filter: Vec<FilterPass>,
+}
+
+/// One pass of filter.wgsl: its entry point's pipeline, its input (group 1) and its target.
+struct FilterPass {
+    label: &'static str,
+    pipeline: wgpu::RenderPipeline,
+    group: wgpu::BindGroup,
+    target: wgpu::TextureView,
 }
 
 impl ScreenSpaceAo {
@@ -222,7 +234,8 @@ impl ScreenSpaceAo {
             scale,
             thickness: float("thickness"),
             blur,
-            _pad: [0; 2],
+            pixels_per_metre: pixels_per_metre(setup.view, targets.height),
+            _pad: 0,
         };
         let uniform = penumbra_gpu::uniform_buffer(device, "screen-space AO", &uniform);
         let b = setup.bindings;
@@ -249,28 +262,56 @@ impl ScreenSpaceAo {
         let group = layout::bind_group(device, "screen-space AO group 1", &method_layout, &[uniform.as_entire_binding()]);
         let direct = scale == 1 && blur == 0;
         let (target, filter) = if direct {
-            (targets.ambient_occlusion_view.clone(), None)
+            (targets.ambient_occlusion_view.clone(), Vec::new())
         } else {
             let size = [targets.width.div_ceil(scale), targets.height.div_ceil(scale)];
             let noisy = penumbra_gpu::render_target(device, "screen-space AO: noisy", size, ao_format);
             let filter_layout = layout::bind_group_layout(device, "AO filter group 1", &[layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)]);
             let filter_module = penumbra_gpu::shader_module(device, "ambient_occlusion/filter", &filter_source());
-            let filter = penumbra_gpu::fullscreen_pipeline(
-                device,
-                &penumbra_gpu::Fullscreen {
-                    label: "ambient_occlusion/filter",
-                    module: &filter_module,
-                    fragment: "fs_filter",
-                    groups: &[Some(&b.frame_layout), Some(&filter_layout)],
-                    targets: &[Some(ao_format.into())],
-                    constants: &[light_kinds],
-                },
-            );
-            let filter_group = layout::bind_group(device, "AO filter group 1", &filter_layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&noisy)]);
-            (noisy, Some((filter, filter_group)))
+            let pass = |label: &'static str, fragment: &str, input: &wgpu::TextureView, target: &wgpu::TextureView| FilterPass {
+                label,
+                pipeline: penumbra_gpu::fullscreen_pipeline(
+                    device,
+                    &penumbra_gpu::Fullscreen {
+                        label,
+                        module: &filter_module,
+                        fragment,
+                        groups: &[Some(&b.frame_layout), Some(&filter_layout)],
+                        targets: &[Some(ao_format.into())],
+                        constants: &[light_kinds],
+                    },
+                ),
+                group: layout::bind_group(device, label, &filter_layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(input)]),
+                target: target.clone(),
+            };
+            let ao_target = &targets.ambient_occlusion_view;
+            let mut passes = Vec::new();
+            if blur > 0 {
+                let across = penumbra_gpu::render_target(device, "screen-space AO: blurred across", size, ao_format);
+                passes.push(pass("ambient_occlusion/blur_x", "fs_blur_x", &noisy, &across));
+                // At half resolution the blurred AO goes back into the noisy target for the upsample.
+                passes.push(pass("ambient_occlusion/blur_y", "fs_blur_y", &across, if scale == 1 { ao_target } else { &noisy }));
+            }
+            if scale > 1 {
+                passes.push(pass("ambient_occlusion/upsample", "fs_upsample", &noisy, ao_target));
+            }
+            (noisy, passes)
         };
         Ok(ScreenSpaceAo { kind, pipeline, group, target, filter })
     }
+}
+
+/// The screen's pixels per metre at unit depth along the camera's axis (perspective) or at any
+/// depth (orthographic), measured through the frame's projection: the vertical pixel distance
+/// between two points a metre apart along the camera's up axis.
+fn pixels_per_metre(view: &crate::frame::View, height: u32) -> f32 {
+    let world_from_camera = view.camera_from_world.inverse();
+    let at = |camera_point: glam::Vec3| {
+        let clip = view.clip_from_world * world_from_camera.transform_point3(camera_point).extend(1.0);
+        0.5 * (clip.y / clip.w) * height as f32
+    };
+    // One metre in front of the eye (the camera looks along −z).
+    (at(glam::Vec3::new(0.0, 1.0, -1.0)) - at(glam::Vec3::new(0.0, 0.0, -1.0))).abs()
 }
 
 /// Whether `params` (one method's) declare `key`.
@@ -285,9 +326,9 @@ impl AoMethod for ScreenSpaceAo {
         ctx.profiler.gpu_pass(frame.gpu, &label, |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, &label, &self.target, &self.pipeline, &[Some(&frame.bindings.frame_group), Some(&self.group)], stamps);
         })?;
-        if let Some((filter, group)) = &self.filter {
-            ctx.profiler.gpu_pass(frame.gpu, "ambient_occlusion/filter", |encoder, stamps| {
-                penumbra_gpu::draw_fullscreen(encoder, "ambient_occlusion/filter", &frame.targets.ambient_occlusion_view, filter, &[Some(&frame.bindings.frame_group), Some(group)], stamps);
+        for pass in &self.filter {
+            ctx.profiler.gpu_pass(frame.gpu, pass.label, |encoder, stamps| {
+                penumbra_gpu::draw_fullscreen(encoder, pass.label, &pass.target, &pass.pipeline, &[Some(&frame.bindings.frame_group), Some(&pass.group)], stamps);
             })?;
         }
         Ok(())
