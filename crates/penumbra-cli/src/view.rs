@@ -17,9 +17,11 @@ pub struct ViewArgs {
     /// Technique name (see `penumbra techniques`); the window's picker changes it.
     #[arg(long, default_value = "none")]
     pub technique: String,
-    /// A technique parameter, KEY=VALUE; repeatable.
+    /// A technique parameter, KEY=VALUE, or the --ao method's, ao.KEY=VALUE; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    #[command(flatten)]
+    pub ao: crate::scene_args::AoOptions,
     /// The viewport's size in pixels (the window adds the controls panel); default 960 wide,
     /// the height from the camera's aspect.
     #[command(flatten)]
@@ -46,7 +48,9 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
     if args.screenshot.is_some() && args.frames.is_none() {
         anyhow::bail!("--screenshot needs --frames N (the frame to write); in the window, press P");
     }
-    let sets = crate::parse_sets(&args.sets)?;
+    let all_sets = crate::parse_sets(&args.sets)?;
+    let ao = args.ao.request(&all_sets)?;
+    let (sets, _) = penumbra::ambient_occlusion::split_sets(&all_sets);
     let look = args.view.look()?;
     // The scene as `render` loads it, but with its own camera: the viewer starts from the
     // look and applies every later one to that camera, as `render --look-from` does.
@@ -69,6 +73,8 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
         scene_arg: args.scene.clone(),
         technique: args.technique.clone(),
         sets,
+        ao: ao.desc.name.to_string(),
+        ao_sets: ao.sets,
         viewport: [width, height],
         settings,
         exposure: args.image.exposure,
@@ -82,7 +88,8 @@ pub fn run(args: ViewArgs) -> anyhow::Result<()> {
 }
 
 /// The flags of this command line that `penumbra render` needs to render the same frame, other
-/// than those the viewer writes itself (technique, parameters, size, camera look, exposure).
+/// than those the viewer writes itself (technique, parameters, size, camera look, exposure,
+/// ambient and ambient occlusion).
 fn reproduce_flags(args: &ViewArgs) -> Vec<String> {
     let mut flags = Vec::new();
     for light in &args.scene_options.lights {
@@ -93,9 +100,6 @@ fn reproduce_flags(args: &ViewArgs) -> Vec<String> {
     }
     if args.view.camera != 0 {
         flags.extend(["--camera".to_string(), args.view.camera.to_string()]);
-    }
-    if let Some(ambient) = args.view.ambient {
-        flags.extend(["--ambient".to_string(), ambient.to_string()]);
     }
     if args.view.terminator == TerminatorArg::Raw {
         flags.extend(["--terminator".to_string(), "raw".to_string()]);

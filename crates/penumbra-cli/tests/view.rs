@@ -122,6 +122,8 @@ fn the_viewport_screenshot_is_the_render_of_the_same_view() {
         ("area-light", "shadow_map", vec!["--set", "filter=pcss"]),
         // A technique whose radiance is its own, computed on the CPU and uploaded.
         ("cornell", "reference", vec!["--set", "light_samples=16"]),
+        // Under an ambient sky with ambient occlusion: the printed command carries both.
+        ("columns", "none", vec!["--ambient", "0.7", "--ao", "gtao", "--set", "ao.radius=0.5"]),
     ] {
         let shot = dir.join(format!("{scene}-{technique}-view.png"));
         let mut args = vec!["view", "--scene", scene, "--technique", technique, "--width", "160", "--height", "120", "--frames", "3", "--screenshot", s(&shot)];

@@ -7,9 +7,10 @@ use crate::lights::LightEdits;
 use crate::reference_error::{FrameKey, Job};
 use crate::split::{self, Split};
 use crate::timings::TimingChart;
-use crate::widgets::{ParamValues, parameter_widgets};
+use crate::widgets::{AoValues, ParamValues, parameter_widgets};
 use crate::window::Window;
 use crate::{ViewConfig, shell_word};
+use penumbra::ambient_occlusion::BuiltAo;
 use penumbra::{BuiltTechnique, FrameSettings, REGISTRY, Renderer};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::GpuContext;
@@ -31,6 +32,8 @@ pub enum View {
     DebugAov(&'static str),
     /// ΔS against the reference for one light, traced in the background.
     Error(usize),
+    /// AO of the ambient sky, as grey (1 without an ambient-occlusion method).
+    AmbientOcclusion,
 }
 
 /// The viewer's state that outlives renderers: what the user chose.
@@ -45,6 +48,11 @@ struct Model {
     values: ParamValues,
     /// The parameters the technique on screen was built from.
     built: Option<ParamValues>,
+    /// The ambient-occlusion method chosen, and the one on screen was built from.
+    ao: AoValues,
+    ao_built: Option<AoValues>,
+    /// The uniform sky's radiance (`--ambient`); a change makes a new renderer.
+    ambient: f32,
     error: Option<String>,
     message: Option<String>,
     exposure: f32,
@@ -66,6 +74,7 @@ struct Model {
 #[derive(Default)]
 struct Requests {
     rebuild_technique: bool,
+    rebuild_ao: bool,
     rerender: bool,
     screenshot: bool,
     load: Option<PathBuf>,
@@ -142,13 +151,17 @@ pub fn run(mut config: ViewConfig) -> anyhow::Result<()> {
     // The config keeps the rest; the scene is the loop's, replaced by dropped files.
     let mut scene = std::mem::take(&mut config.scene);
     let camera_index = config.settings.camera;
+    let ao_desc = penumbra::ambient_occlusion::find(&config.ao)?;
+    ao_desc.parse(&config.ao_sets)?;
     let values = ParamValues::new(desc, &config.sets);
     let mut model = Model::new(&scene, camera_index, config.scene_arg.clone(), values, config.initial_look, config.exposure, config.viewport);
+    model.ao = AoValues::new(ao_desc, &config.ao_sets);
     let mut stats = Stats::default();
     let mut fitted = false;
     loop {
         scene.cameras[camera_index] = model.frame_camera();
         scene.lights = model.lights.lights();
+        scene.ambient = glam::Vec3::splat(model.ambient);
         match frames(&mut window, &gpu, &scene, &mut model, &config, &mut stats, &mut fitted)? {
             Next::Quit => break,
             Next::Rebuild => {}
@@ -191,6 +204,9 @@ impl Model {
             lights: LightEdits::new(&scene.lights),
             values,
             built: None,
+            ao: AoValues::new(&penumbra::ambient_occlusion::AO_REGISTRY[0], &[]),
+            ao_built: None,
+            ambient: scene.ambient.max_element(),
             error: None,
             message: None,
             exposure,
@@ -214,6 +230,7 @@ impl Model {
         self.camera = ViewerCamera::new(&self.base_camera, self.ws_bounds, None);
         self.scene_arg = scene_arg;
         self.built = None;
+        self.ao_built = None;
         if let View::Visibility(l) | View::Error(l) = self.view
             && l >= self.light_count
         {
@@ -259,6 +276,22 @@ impl Model {
         }
     }
 
+    /// Builds the chosen ambient-occlusion method over `renderer`, or shows why not and
+    /// renders without one.
+    fn build_ao<'a>(&mut self, renderer: &Renderer<'a>) -> BuiltAo<'a> {
+        match renderer.build_ambient_occlusion(self.ao.desc.name, &self.ao.assignments()) {
+            Ok(ao) => {
+                self.ao_built = Some(self.ao.clone());
+                ao
+            }
+            Err(e) => {
+                self.error = Some(format!("error: {e}"));
+                self.ao_built = None;
+                BuiltAo::none()
+            }
+        }
+    }
+
     /// `penumbra render` of the frame on screen (the technique as it was built, the
     /// renderer's camera `look`), written to `out`.
     fn render_command(&self, config: &ViewConfig, look: Option<Look>, out: &Path) -> String {
@@ -266,6 +299,15 @@ impl Model {
         let mut words: Vec<String> = ["penumbra", "render", "--scene", &self.scene_arg, "--technique", values.desc.name].map(String::from).to_vec();
         for (key, value) in values.assignments() {
             words.extend(["--set".to_string(), format!("{key}={value}")]);
+        }
+        if self.ambient != 0.0 {
+            words.extend(["--ambient".to_string(), self.ambient.to_string()]);
+        }
+        if let Some(ao) = self.ao_built.as_ref().filter(|ao| ao.desc.construct.is_some()) {
+            words.extend(["--ao".to_string(), ao.desc.name.to_string()]);
+            for (key, value) in ao.assignments() {
+                words.extend(["--set".to_string(), format!("ao.{key}={value}")]);
+            }
         }
         words.extend(config.reproduce.iter().cloned());
         if self.exposure != 1.0 {
@@ -327,7 +369,7 @@ impl Shown {
         }
         let (view, kind) = match view {
             View::Radiance => (self.replaced.as_ref().unwrap_or(&self.radiance), SourceKind::Radiance),
-            View::Visibility(_) => (self.visibility.as_ref()?, SourceKind::Grey),
+            View::Visibility(_) | View::AmbientOcclusion => (self.visibility.as_ref()?, SourceKind::Grey),
             View::DebugAov(_) => (self.aov.as_ref()?, SourceKind::Grey),
             // The live frame until the reference is traced.
             View::Error(l) => match &self.error {
@@ -360,6 +402,8 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         }
     };
     let mut technique = renderer.as_ref().and_then(|r| model.build(r));
+    let mut ao = renderer.as_ref().map_or_else(BuiltAo::none, |r| model.build_ao(r));
+    let frame_ambient = model.ambient.to_bits();
     stats.rebuild_ms.push(building.elapsed().as_secs_f64() * 1000.0);
     let mut right_technique: Option<BuiltTechnique<'_>> = None;
     let mut shown = renderer.as_ref().map(Shown::new);
@@ -394,6 +438,14 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             technique = Some(rebuilt);
             dirty = true;
         }
+        if std::mem::take(&mut model.requests.rebuild_ao)
+            && let Some(renderer) = &renderer
+        {
+            // The old method's targets go before the new one's are made.
+            drop(std::mem::replace(&mut ao, BuiltAo::none()));
+            ao = model.build_ao(renderer);
+            dirty = true;
+        }
         match (&mut model.split, &renderer) {
             (None, _) => right_technique = None,
             (Some(split), Some(renderer)) if split.rebuild || right_technique.is_none() && split.error.is_none() => {
@@ -415,7 +467,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
             && (dirty || model.continuous)
         {
             let start = Instant::now();
-            match render(gpu, renderer, built, right_technique.as_mut(), model, shown) {
+            match render(gpu, renderer, built, right_technique.as_mut(), &mut ao, model, shown) {
                 Ok(()) => {
                     bare_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
                     stats.rendered += 1;
@@ -465,7 +517,7 @@ fn frames(window: &mut Window, gpu: &GpuContext, scene: &Scene, model: &mut Mode
         }
         let next = if let Some(path) = model.requests.load.take() {
             Some(Next::Load(path))
-        } else if model.camera.look() != frame_look || model.lights.version != frame_lights || model.viewport_size != size {
+        } else if model.camera.look() != frame_look || model.lights.version != frame_lights || model.viewport_size != size || model.ambient.to_bits() != frame_ambient {
             Some(Next::Rebuild)
         } else {
             None
@@ -518,8 +570,8 @@ fn screenshots(
 
 /// Renders one frame and uploads what the viewport needs beyond the frame's own targets.
 /// `right`, the split view's second technique, renders after the first's radiance is kept.
-fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, right: Option<&mut BuiltTechnique<'_>>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
-    let frame = renderer.render(technique)?;
+fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechnique<'_>, right: Option<&mut BuiltTechnique<'_>>, ao: &mut BuiltAo<'_>, model: &mut Model, shown: &mut Shown) -> anyhow::Result<()> {
+    let frame = renderer.render_with(technique, ao)?;
     model.timings.record(&frame.timings);
     let size = [renderer.targets.width, renderer.targets.height];
     let upload = |radiance: &[glam::Vec3]| {
@@ -528,11 +580,15 @@ fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechni
     };
     shown.replaced = frame.replaced_radiance().map(upload);
     shown.visibility = None;
-    if let View::Visibility(l) = model.view {
+    if let View::Visibility(_) | View::AmbientOcclusion = model.view {
         let images = renderer.read_images(frame)?;
-        if let Some(s) = images.visibility.get(l) {
+        let grey = match model.view {
+            View::Visibility(l) => images.visibility.get(l),
+            _ => Some(&images.ambient_occlusion),
+        };
+        if let Some(s) = grey {
             let rgba: Vec<f32> = s.iter().flat_map(|&v| [v, v, v, 1.0]).collect();
-            shown.visibility = Some(upload_rgba32f(gpu, "S_l", size, &rgba).create_view(&Default::default()));
+            shown.visibility = Some(upload_rgba32f(gpu, "S_l or AO", size, &rgba).create_view(&Default::default()));
         }
     }
     shown.left_view = None;
@@ -542,7 +598,7 @@ fn render(gpu: &GpuContext, renderer: &Renderer<'_>, technique: &mut BuiltTechni
             Some(view) => view.clone(),
             None => split::keep_left(gpu, renderer, &mut shown.left),
         });
-        match renderer.render(right) {
+        match renderer.render_with(right, ao) {
             Ok(frame) => shown.replaced_right = frame.replaced_radiance().map(upload),
             Err(e) => {
                 split.error = Some(format!("error: {e}"));

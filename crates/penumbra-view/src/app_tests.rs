@@ -74,7 +74,8 @@ fn viewport<'r>(gpu: &GpuContext, renderer: &'r Renderer<'_>, model: &mut Model,
         *technique = Some(built);
     }
     let mut shown = Shown::new(renderer);
-    render(gpu, renderer, technique.as_mut().expect("a technique"), None, model, &mut shown).unwrap();
+    let mut ao = model.build_ao(renderer);
+    render(gpu, renderer, technique.as_mut().expect("a technique"), None, &mut ao, model, &mut shown).unwrap();
     let source = shown.source(model.view, model.exposure, None).expect("a source");
     display.screenshot(gpu, &source, SIZE).unwrap()
 }
@@ -141,6 +142,34 @@ fn switching_technique_parameter_and_view_changes_the_viewport() {
     assert!(changed(&visibility, &aov) > 100);
 }
 
+/// The ambient-occlusion picker and view: gtao darkens the sphere's contact with the ground
+/// under the ambient sky, and the AO view is the frame's AO in grey.
+#[test]
+fn the_ambient_occlusion_picker_and_view() {
+    let gpu = GpuContext::new().expect("a GPU adapter (lavapipe)");
+    let mut scene = penumbra_scene::load_named_or_path("plane-sphere").unwrap();
+    scene.ambient = glam::Vec3::splat(1.0);
+    let settings = FrameSettings { width: SIZE[0], height: SIZE[1], camera: 0, spp: 1, seed: 0, terminator: Default::default() };
+    let renderer = Renderer::new(&gpu, &scene, &settings).unwrap();
+    let display = Display::new(&gpu, wgpu::TextureFormat::Rgba8Unorm);
+    let mut script = Script::new(&scene, "none");
+    assert_eq!(script.model.ambient, 1.0, "the slider starts at the scene's ambient");
+    let mut technique = None;
+    let open = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    script.click("none", Some("ambient occlusion"));
+    script.click("gtao", None);
+    assert_eq!(script.model.ao.desc.name, "gtao");
+    let occluded = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    assert!(changed(&open, &occluded) > 20, "gtao darkened only {} pixels", changed(&open, &occluded));
+    assert!(script.model.error.is_none(), "{:?}", script.model.error);
+    script.click("radiance", None);
+    script.click("AO of the ambient sky", None);
+    assert_eq!(script.model.view, View::AmbientOcclusion);
+    let ao_view = viewport(&gpu, &renderer, &mut script.model, &mut technique, &display);
+    assert!(ao_view.chunks_exact(4).all(|p| p[0] == p[1] && p[1] == p[2]), "AO is grey");
+    assert!(ao_view.chunks_exact(4).any(|p| p[0] < 200), "some pixels are occluded");
+}
+
 #[test]
 fn the_split_view_shows_each_technique_on_its_side_of_the_divider() {
     let gpu = GpuContext::new().expect("a GPU adapter (lavapipe)");
@@ -160,7 +189,7 @@ fn the_split_view_shows_each_technique_on_its_side_of_the_divider() {
     let mut right = split.build(&renderer).expect("none builds");
     script.model.split = Some(split);
     let mut shown = Shown::new(&renderer);
-    render(&gpu, &renderer, left.as_mut().unwrap(), Some(&mut right), &mut script.model, &mut shown).unwrap();
+    render(&gpu, &renderer, left.as_mut().unwrap(), Some(&mut right), &mut BuiltAo::none(), &mut script.model, &mut shown).unwrap();
     let column = script.model.split.as_ref().unwrap().column(SIZE[0]);
     let source = shown.source(View::Radiance, 1.0, Some(column)).unwrap();
     let both = display.screenshot(&gpu, &source, SIZE).unwrap();

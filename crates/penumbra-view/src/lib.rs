@@ -39,6 +39,10 @@ pub struct ViewConfig {
     pub scene_arg: String,
     pub technique: String,
     pub sets: Vec<(String, String)>,
+    /// The ambient-occlusion method (`--ao`) and its parameters (`--set ao.KEY=VALUE`, keys
+    /// without the prefix); the panel's picker changes them.
+    pub ao: String,
+    pub ao_sets: Vec<(String, String)>,
     /// The viewport's size in pixels (the window adds the panel).
     pub viewport: [u32; 2],
     /// Everything but the size, which is the viewport's.

@@ -89,6 +89,26 @@ fn controls(ui: &mut egui::Ui, model: &mut Model) {
             }
         });
     }
+    ui.separator();
+    // The ambient sky and its occlusion: the S of the ambient light.
+    let ambient = ui.add(egui::Slider::new(&mut model.ambient, 0.0..=10.0).text("ambient sky").clamping(egui::SliderClamping::Always));
+    ambient.on_hover_text("the uniform sky's radiance (--ambient): every point reflects ρ · ambient · AO");
+    let ao = model.ao.desc;
+    egui::ComboBox::from_label("ambient occlusion").selected_text(ao.name).show_ui(ui, |ui| {
+        for desc in penumbra::ambient_occlusion::AO_REGISTRY {
+            if ui.selectable_label(desc.name == ao.name, desc.name).on_hover_text(desc.description).clicked() && desc.name != ao.name {
+                model.ao = crate::widgets::AoValues::new(desc, &[]);
+                model.requests.rebuild_ao = true;
+            }
+        }
+    });
+    if !ao.params.is_empty() {
+        egui::CollapsingHeader::new("ambient occlusion parameters").default_open(false).show(ui, |ui| {
+            if crate::widgets::ao_widgets(ui, &mut model.ao) {
+                model.requests.rebuild_ao = true;
+            }
+        });
+    }
     if let Some(error) = &model.error {
         ui.colored_label(egui::Color32::from_rgb(255, 110, 110), error);
     }
@@ -104,6 +124,7 @@ fn controls(ui: &mut egui::Ui, model: &mut Model) {
             for l in 0..model.light_count {
                 ui.selectable_value(&mut view, View::Visibility(l), view_name(View::Visibility(l)));
             }
+            ui.selectable_value(&mut view, View::AmbientOcclusion, view_name(View::AmbientOcclusion)).on_hover_text("AO of the ambient sky: white sees the whole sky");
             for aov in current.debug_aovs {
                 ui.selectable_value(&mut view, View::DebugAov(aov.name), view_name(View::DebugAov(aov.name))).on_hover_text(aov.doc);
             }
@@ -175,6 +196,7 @@ pub(super) fn view_name(view: View) -> String {
         View::Visibility(l) => format!("S_l, light {l}"),
         View::DebugAov(name) => format!("debug: {name}"),
         View::Error(l) => format!("ΔS vs reference, light {l}"),
+        View::AmbientOcclusion => "AO of the ambient sky".into(),
     }
 }
 

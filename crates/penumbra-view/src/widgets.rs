@@ -6,6 +6,7 @@
 //! Values are kept as the text the command line takes (`KEY=VALUE`), so they go through the
 //! same [`TechniqueDesc::parse`] as `--set`, with the same errors.
 
+use penumbra::ambient_occlusion::AoDesc;
 use penumbra::{ParamDesc, ParamKind, TechniqueDesc};
 
 /// The widget a parameter kind is shown as.
@@ -78,6 +79,42 @@ pub fn parameter_widgets(ui: &mut egui::Ui, values: &mut ParamValues) -> (bool, 
         }
     });
     (changed, drawn)
+}
+
+/// The ambient-occlusion method's parameter values as text (`--set ao.KEY=VALUE` without the
+/// prefix), in its declaration order.
+#[derive(Clone)]
+pub struct AoValues {
+    pub desc: &'static AoDesc,
+    values: Vec<String>,
+}
+
+impl AoValues {
+    pub fn new(desc: &'static AoDesc, sets: &[(String, String)]) -> AoValues {
+        let values = desc.params.iter().map(|p| sets.iter().rev().find(|(k, _)| k == p.key).map_or_else(|| p.default.to_string(), |(_, v)| v.clone())).collect();
+        AoValues { desc, values }
+    }
+
+    /// The parameters that differ from their defaults, keys without `ao.`.
+    pub fn assignments(&self) -> Vec<(String, String)> {
+        self.desc.params.iter().zip(&self.values).filter(|(p, v)| p.default != v.as_str()).map(|(p, v)| (p.key.to_string(), v.clone())).collect()
+    }
+}
+
+/// Draws every parameter of the ambient-occlusion method; returns whether a value changed.
+pub fn ao_widgets(ui: &mut egui::Ui, values: &mut AoValues) -> bool {
+    let mut changed = false;
+    let desc = values.desc;
+    egui::Grid::new(("ao params", desc.name)).num_columns(2).striped(true).show(ui, |ui| {
+        for (param, value) in desc.params.iter().zip(values.values.iter_mut()) {
+            ui.label(param.key).on_hover_text(param.doc);
+            let response = parameter_widget(ui, param, value);
+            changed |= response.changed();
+            response.on_hover_text(format!("{}\n{}", param.kind, param.doc));
+            ui.end_row();
+        }
+    });
+    changed
 }
 
 fn parameter_widget(ui: &mut egui::Ui, param: &ParamDesc, value: &mut String) -> egui::Response {
@@ -156,6 +193,21 @@ mod tests {
             }
             // Untouched widgets leave the defaults, which parse.
             assert!(values.assignments().is_empty(), "{}: {:?}", desc.name, values.assignments());
+            desc.parse(&values.assignments()).unwrap_or_else(|e| panic!("{}: {e}", desc.name));
+        }
+    }
+
+    /// Every ambient-occlusion method's panel draws, and untouched its defaults parse.
+    #[test]
+    fn every_ambient_occlusion_method_has_its_widgets() {
+        let ctx = egui::Context::default();
+        for desc in penumbra::ambient_occlusion::AO_REGISTRY {
+            let mut values = AoValues::new(desc, &[]);
+            let mut output = ctx.run_ui(egui::RawInput::default(), |ui| {
+                assert!(!ao_widgets(ui, &mut values));
+            });
+            output.textures_delta.clear();
+            assert!(values.assignments().is_empty());
             desc.parse(&values.assignments()).unwrap_or_else(|e| panic!("{}: {e}", desc.name));
         }
     }
