@@ -7,10 +7,17 @@ penumbra's analytic rect lights (the node extras `penumbra_area_light`) as a `re
 one-sided `area` emitter of the material's radiance facing u_half x v_half, and the glTF camera as
 a `perspective` sensor (same eye, direction, up, vertical fov, near/far; aspect from the film).
 Pixels are box-filtered (`box` rfilter, radius 0.5: the pixel's square), as penumbra's
-`points=traced`. There is no ambient (penumbra's scene ambient must be 0).
+`points=traced`. The scene's own ambient must be 0.
+
+With `--constant A` the scene is lit by a `constant` emitter of radiance A and nothing else (a
+scene with lights is refused: strip them first with strip_lights.py). A Lambertian point then
+reflects rho * A * (the cosine-weighted fraction of the sky it sees), which is what penumbra's
+`--ambient A --ao reference` computes. The emitter is hidden from camera rays
+(`hide_emitters`), so that the background is black as in penumbra, and the film is RGBA: its
+alpha is the fraction of the pixel's camera samples that hit a surface.
 
   python render.py GLB --out F.exr --size N --spp N [--seed S] [--emitter-samples K]
-                   [--bsdf-samples K] [--sampler NAME] [--repeat R]
+                   [--bsdf-samples K] [--sampler NAME] [--repeat R] [--constant A]
 
 Prints one JSON line: the settings, the thread count and each repeat's render time in ms. The
 first render (same spp, same seed) is a warm-up that traces and JIT-compiles the kernels; the
@@ -139,6 +146,8 @@ def scene_dict(glb_path, size, spp, args):
         if area is not None:
             if area["shape"] != "rect":
                 sys.exit(f"area light shape {area['shape']}: only rect is converted")
+            if args.constant is not None:
+                sys.exit(f"{node.get('name')}: --constant wants a scene without lights (strip_lights.py)")
             if material.get("doubleSided"):
                 sys.exit("two-sided area lights are not converted")
             u, v, c = (np.array(area[k], dtype=float) for k in ("u_half", "v_half", "center"))
@@ -177,10 +186,19 @@ def scene_dict(glb_path, size, spp, args):
         "to_world": mi.ScalarTransform4f().look_at(
             origin=cam["eye"].tolist(), target=(cam["eye"] + cam["forward"]).tolist(), up=cam["up"].tolist()
         ),
-        "film": {"type": "hdrfilm", "width": size, "height": size, "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+        "film": {
+            "type": "hdrfilm",
+            "width": size,
+            "height": size,
+            "rfilter": {"type": "box"},
+            "pixel_format": "rgb" if args.constant is None else "rgba",
+        },
         "sampler": {"type": args.sampler, "sample_count": spp},
     }
     scene["integrator"] = {"type": "direct", "emitter_samples": args.emitter_samples, "bsdf_samples": args.bsdf_samples}
+    if args.constant is not None:
+        scene["sky"] = {"type": "constant", "radiance": {"type": "rgb", "value": [args.constant] * 3}}
+        scene["integrator"]["hide_emitters"] = True
     return scene
 
 
@@ -195,9 +213,11 @@ def main():
     parser.add_argument("--bsdf-samples", type=int, default=0)
     parser.add_argument("--sampler", default="stratified")
     parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--warmup-spp", type=int, help="the warm-up render's spp (default --spp's)")
+    parser.add_argument("--constant", type=float, help="light the scene by a constant sky of this radiance alone")
     args = parser.parse_args()
     scene = mi.load_dict(scene_dict(args.glb, args.size, args.spp, args))
-    image = mi.render(scene, spp=args.spp, seed=args.seed)
+    image = mi.render(scene, spp=args.warmup_spp or args.spp, seed=args.seed)
     dr.eval(image)
     dr.sync_thread()
     times, compile_ms = [], 0.0
@@ -218,6 +238,7 @@ def main():
         "bsdf_samples": args.bsdf_samples,
         "sampler": args.sampler,
         "seed": args.seed,
+        "constant": args.constant,
         "threads": dr.thread_count(),
         "render_ms": [round(t, 3) for t in times],
         "compile_ms_in_timed": round(compile_ms, 3),

@@ -38,13 +38,12 @@ impl ParamValues {
     /// The defaults, with `sets` (`KEY=VALUE` pairs) over them; keys the technique does not
     /// declare are kept out here and reported by [`ParamValues::assignments`]' parse.
     pub fn new(desc: &'static TechniqueDesc, sets: &[(String, String)]) -> ParamValues {
-        let values = desc.params.iter().map(|p| sets.iter().rev().find(|(k, _)| k == p.key).map_or_else(|| p.default.to_string(), |(_, v)| v.clone())).collect();
-        ParamValues { desc, values }
+        ParamValues { desc, values: initial_values(desc.params, sets) }
     }
 
     /// The parameters that differ from their defaults, as `--set` would give them.
     pub fn assignments(&self) -> Vec<(String, String)> {
-        self.desc.params.iter().zip(&self.values).filter(|(p, v)| p.default != v.as_str()).map(|(p, v)| (p.key.to_string(), v.clone())).collect()
+        changed_values(self.desc.params, &self.values)
     }
 
     pub fn value(&self, key: &str) -> Option<&str> {
@@ -65,20 +64,7 @@ impl ParamValues {
 /// Draws every parameter of `values`' technique; returns whether a value changed and, for
 /// each parameter, the widget drawn for it (what the coverage test checks).
 pub fn parameter_widgets(ui: &mut egui::Ui, values: &mut ParamValues) -> (bool, Vec<(&'static str, WidgetKind)>) {
-    let mut changed = false;
-    let mut drawn = Vec::new();
-    let desc = values.desc;
-    egui::Grid::new(("params", desc.name)).num_columns(2).striped(true).show(ui, |ui| {
-        for (param, value) in desc.params.iter().zip(values.values.iter_mut()) {
-            ui.label(param.key).on_hover_text(param.doc);
-            let response = parameter_widget(ui, param, value);
-            changed |= response.changed();
-            response.on_hover_text(format!("{}\n{}", param.kind, param.doc));
-            drawn.push((param.key, widget_kind(&param.kind)));
-            ui.end_row();
-        }
-    });
-    (changed, drawn)
+    parameter_grid(ui, ("params", values.desc.name), values.desc.params, &mut values.values)
 }
 
 /// The ambient-occlusion method's parameter values as text (`--set ao.KEY=VALUE` without the
@@ -91,30 +77,46 @@ pub struct AoValues {
 
 impl AoValues {
     pub fn new(desc: &'static AoDesc, sets: &[(String, String)]) -> AoValues {
-        let values = desc.params.iter().map(|p| sets.iter().rev().find(|(k, _)| k == p.key).map_or_else(|| p.default.to_string(), |(_, v)| v.clone())).collect();
-        AoValues { desc, values }
+        AoValues { desc, values: initial_values(desc.params, sets) }
     }
 
     /// The parameters that differ from their defaults, keys without `ao.`.
     pub fn assignments(&self) -> Vec<(String, String)> {
-        self.desc.params.iter().zip(&self.values).filter(|(p, v)| p.default != v.as_str()).map(|(p, v)| (p.key.to_string(), v.clone())).collect()
+        changed_values(self.desc.params, &self.values)
     }
+}
+
+/// The defaults of `params`, with the last of `sets` for a key over its default.
+fn initial_values(params: &[ParamDesc], sets: &[(String, String)]) -> Vec<String> {
+    params.iter().map(|p| sets.iter().rev().find(|(k, _)| k == p.key).map_or_else(|| p.default.to_string(), |(_, v)| v.clone())).collect()
+}
+
+/// The `KEY=VALUE` pairs of `values` that differ from their parameters' defaults.
+fn changed_values(params: &[ParamDesc], values: &[String]) -> Vec<(String, String)> {
+    params.iter().zip(values).filter(|(p, v)| p.default != v.as_str()).map(|(p, v)| (p.key.to_string(), v.clone())).collect()
 }
 
 /// Draws every parameter of the ambient-occlusion method; returns whether a value changed.
 pub fn ao_widgets(ui: &mut egui::Ui, values: &mut AoValues) -> bool {
+    parameter_grid(ui, ("ao params", values.desc.name), values.desc.params, &mut values.values).0
+}
+
+/// One row per parameter, its widget beside its key: whether a value changed, and the widget
+/// drawn for each parameter.
+fn parameter_grid(ui: &mut egui::Ui, id: (&str, &str), params: &'static [ParamDesc], values: &mut [String]) -> (bool, Vec<(&'static str, WidgetKind)>) {
     let mut changed = false;
-    let desc = values.desc;
-    egui::Grid::new(("ao params", desc.name)).num_columns(2).striped(true).show(ui, |ui| {
-        for (param, value) in desc.params.iter().zip(values.values.iter_mut()) {
+    let mut drawn = Vec::new();
+    egui::Grid::new(id).num_columns(2).striped(true).show(ui, |ui| {
+        for (param, value) in params.iter().zip(values.iter_mut()) {
             ui.label(param.key).on_hover_text(param.doc);
             let response = parameter_widget(ui, param, value);
             changed |= response.changed();
             response.on_hover_text(format!("{}\n{}", param.kind, param.doc));
+            drawn.push((param.key, widget_kind(&param.kind)));
             ui.end_row();
         }
     });
-    changed
+    (changed, drawn)
 }
 
 fn parameter_widget(ui: &mut egui::Ui, param: &ParamDesc, value: &mut String) -> egui::Response {

@@ -9,7 +9,7 @@ use super::reference::TRACED_PARAMS;
 use super::{AoDesc, AoMethod, RADIUS_RULE};
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::ray_traced::{GpuBvh, denoise_source, denoise_uniform, sampling_source, traverse_source, upload_bvh};
+use crate::ray_traced::{GpuBvh, compute_pipeline, denoise_source, denoise_uniform, sampling_source, storage_out, traverse_source, upload_bvh};
 use crate::technique::{FrameContext, FrameResources};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
@@ -97,12 +97,6 @@ impl RayTracedAo {
             _pad: [0; 2],
         };
         let uniform = penumbra_gpu::uniform_buffer(device, "ray_traced AO", &uniform);
-        let storage_out = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::StorageTexture { access: wgpu::StorageTextureAccess::WriteOnly, format: crate::frame::VISIBILITY_FORMAT, view_dimension: wgpu::TextureViewDimension::D2 },
-            count: None,
-        };
         let trace_layout = layout::bind_group_layout(device, "ray_traced AO group 3", &[layout::uniform(0, SCREEN), storage_out(1)]);
         let denoising = params.choice::<Denoise>("denoise") == Denoise::Bilateral;
         // A denoised estimate goes to a scratch target first, for the filter to read.
@@ -114,17 +108,7 @@ impl RayTracedAo {
         let trace_group = layout::bind_group(device, "ray_traced AO group 3", &trace_layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(out)]);
         let b = setup.bindings;
         let light_kinds = crate::frame::light_kinds(setup.scene);
-        let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>], constants: &[(&str, f64)]| {
-            let module = penumbra_gpu::shader_module(device, label, source);
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout::pipeline_layout(device, label, groups)),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-                cache: None,
-            })
-        };
+        let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>], constants: &[(&str, f64)]| compute_pipeline(device, label, source, entry, groups, constants);
         let groups = [Some(&b.frame_layout), None, Some(&bvh.layout), Some(&trace_layout)];
         let trace = pipeline("ambient_occlusion/ray_traced", &source(bvh.stack_entries), "cs_ambient_occlusion", &groups, &[light_kinds, ("TRANSLUCENT", translucent as u32 as f64)]);
         let denoise = noisy.as_ref().map(|noisy| {

@@ -142,6 +142,40 @@ pub(crate) fn denoise_source() -> String {
     crate::shaders::screen_space_source(&[GpuDenoise::wgsl().as_str(), include_str!("denoise.wgsl")].join("\n"))
 }
 
+/// A compute pipeline of `source`'s `entry` over `groups`, with WGSL `override` constants.
+pub(crate) fn compute_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    entry: &str,
+    groups: &[Option<&wgpu::BindGroupLayout>],
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
+    let module = penumbra_gpu::shader_module(device, label, source);
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout::pipeline_layout(device, label, groups)),
+        module: &module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
+        cache: None,
+    })
+}
+
+/// A compute pass's write-only R32Float storage texture at `binding` (an S_l layer, AO).
+pub(crate) fn storage_out(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format: crate::frame::VISIBILITY_FORMAT,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        },
+        count: None,
+    }
+}
+
 /// denoise.wgsl's uniform for a half-width of `radius` pixels over an estimate of `samples`
 /// samples a pixel.
 pub(crate) fn denoise_uniform(radius: i32, samples: u32) -> GpuDenoise {
@@ -280,16 +314,6 @@ impl RayTraced {
         let storage = wgpu::BufferUsages::STORAGE;
         let triangles = penumbra_gpu::buffer_init(device, "ray_traced: emitter triangles", &triangles, storage);
         let cdf = penumbra_gpu::buffer_init(device, "ray_traced: emitter cdf", &cdf, storage);
-        let storage_out = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::StorageTexture {
-                access: wgpu::StorageTextureAccess::WriteOnly,
-                format: crate::frame::VISIBILITY_FORMAT,
-                view_dimension: wgpu::TextureViewDimension::D2,
-            },
-            count: None,
-        };
         let trace_layout = layout::bind_group_layout(
             device,
             "ray_traced group 3: light",
@@ -298,15 +322,7 @@ impl RayTraced {
         let b = setup.bindings;
         let light_kinds = crate::frame::light_kinds(setup.scene);
         let pipeline = |label: &str, source: &str, entry: &str, groups: &[Option<&wgpu::BindGroupLayout>], constants: &[(&str, f64)]| {
-            let module = penumbra_gpu::shader_module(device, label, &b.light_source(source));
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout::pipeline_layout(device, label, groups)),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
-                cache: None,
-            })
+            compute_pipeline(device, label, &b.light_source(source), entry, groups, constants)
         };
         let trace = pipeline(
             "ray_traced/trace",

@@ -123,3 +123,26 @@ fn output_ao(value: f32) -> f32 {
     }
     return value;
 }
+
+// The surface point an AO pixel stands for, as every method starts from it.
+struct AoPoint {
+    pixel: vec2<u32>,
+    // false at the background, and where the radius covers less than a pixel (the depth
+    // buffer holds nothing nearer): AO = 1 there.
+    sampled: bool,
+    p: vec3<f32>,
+    n: vec3<f32>,
+    // Toward the camera.
+    v: vec3<f32>,
+    centre: vec2<f32>,
+    radius_px: f32,
+};
+
+fn ao_point(frag: vec2<f32>) -> AoPoint {
+    let pixel = ao_pixel(frag);
+    let surface = load_surface(pixel);
+    let p = surface.ws_position;
+    let radius_px = radius_pixels(p);
+    let sampled = surface.valid && radius_px >= 1.0;
+    return AoPoint(pixel, sampled, p, normalize(surface.ws_normal), view_vector(p), pixel_centre(pixel), radius_px);
+}

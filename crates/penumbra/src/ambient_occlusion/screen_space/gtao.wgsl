@@ -59,25 +59,19 @@ fn sector_bits(lo: f32, hi: f32, gamma: f32) -> u32 {
 
 @fragment
 fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let pixel = ao_pixel(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
+    let point = ao_point(frag.xy);
+    if !point.sampled {
         return vec4<f32>(1.0);
     }
-    let p = surface.ws_position;
-    let n = normalize(surface.ws_normal);
-    let v = view_vector(p);
-    let centre = pixel_centre(pixel);
-    let radius_px = radius_pixels(p);
-    if !(radius_px >= 1.0) {
-        // The radius covers less than a pixel: the depth buffer holds nothing nearer.
-        return vec4<f32>(1.0);
-    }
+    let p = point.p;
+    let radius_px = point.radius_px;
+    let n = point.n;
+    let v = point.v;
     // A pixel along a screen direction is this far along its world direction at p's depth.
     let metres_per_pixel = ao.radius / radius_px;
-    let step_noise = pixel_noise(pixel, 1.0);
+    let step_noise = pixel_noise(point.pixel, 1.0);
     // The slices' screen directions, φ_k = (k + noise) π / directions, by rotation.
-    let phi = pixel_noise(pixel, 0.0) * PI / f32(ao.directions);
+    let phi = pixel_noise(point.pixel, 0.0) * PI / f32(ao.directions);
     var screen = vec2<f32>(cos(phi), sin(phi));
     let turn = vec2<f32>(cos(PI / f32(ao.directions)), sin(PI / f32(ao.directions)));
     var visibility = 0.0;
@@ -108,7 +102,7 @@ fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
             let offset = max(t * t * radius_px, 1.0);
             for (var k = 0u; k < 2u; k++) {
                 let towards = select(-1.0, 1.0, k == 0u);
-                let q = surface_along(centre + towards * offset * screen, p + (towards * offset * metres_per_pixel) * d);
+                let q = surface_along(point.centre + towards * offset * screen, p + (towards * offset * metres_per_pixel) * d);
                 if q.w == 0.0 {
                     continue;
                 }

@@ -10,22 +10,16 @@
 
 @fragment
 fn fs_hbao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let pixel = ao_pixel(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
+    let point = ao_point(frag.xy);
+    if !point.sampled {
         return vec4<f32>(1.0);
     }
-    let p = surface.ws_position;
-    let n = normalize(surface.ws_normal);
-    let v = view_vector(p);
-    let centre = pixel_centre(pixel);
-    let radius_px = radius_pixels(p);
-    if !(radius_px >= 1.0) {
-        return vec4<f32>(1.0);
-    }
-    let metres_per_pixel = ao.radius / radius_px;
-    let jitter = pixel_noise(pixel, 1.0);
-    let phi = pixel_noise(pixel, 0.0) * 2.0 * PI / f32(ao.directions);
+    let p = point.p;
+    let n = point.n;
+    let v = point.v;
+    let metres_per_pixel = ao.radius / point.radius_px;
+    let jitter = pixel_noise(point.pixel, 1.0);
+    let phi = pixel_noise(point.pixel, 0.0) * 2.0 * PI / f32(ao.directions);
     var screen = vec2<f32>(cos(phi), sin(phi));
     let turn = vec2<f32>(cos(2.0 * PI / f32(ao.directions)), sin(2.0 * PI / f32(ao.directions)));
     let cos_bias = cos(ao.bias);
@@ -44,8 +38,8 @@ fn fs_hbao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
         var sin_horizon = select(sin_t * cos_bias + sqrt(1.0 - sin_t * sin_t) * sin_bias, 1.0, sin_t >= cos_bias);
         var direction_occlusion = 0.0;
         for (var step = 0u; step < ao.steps; step++) {
-            let offset = max((f32(step) + jitter) / f32(ao.steps) * radius_px, 1.0);
-            let q = surface_along(centre + offset * screen, p + (offset * metres_per_pixel) * d);
+            let offset = max((f32(step) + jitter) / f32(ao.steps) * point.radius_px, 1.0);
+            let q = surface_along(point.centre + offset * screen, p + (offset * metres_per_pixel) * d);
             if q.w == 0.0 {
                 continue;
             }

@@ -15,15 +15,14 @@ fn r2(k: u32, shift: vec2<f32>) -> vec2<f32> {
 
 @fragment
 fn fs_ssao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
-    let pixel = ao_pixel(frag.xy);
-    let surface = load_surface(pixel);
-    if !surface.valid {
+    let point = ao_point(frag.xy);
+    if !point.sampled {
         return vec4<f32>(1.0);
     }
-    let p = surface.ws_position;
-    let n = normalize(surface.ws_normal);
+    let p = point.p;
+    let n = point.n;
     let basis = orthonormal_pair(n);
-    let shift = vec2<f32>(pixel_noise(pixel, 0.0), pixel_noise(pixel, 1.0));
+    let shift = vec2<f32>(pixel_noise(point.pixel, 0.0), pixel_noise(point.pixel, 1.0));
     let bias = ao.bias * ao.radius;
     var occluded = 0.0;
     for (var k = 0u; k < ao.samples; k++) {
