@@ -2,7 +2,7 @@
 
 mod common;
 
-use penumbra_metrics::{SCHEMA, report_html, report_json, write_report};
+use penumbra_metrics::{Param, SCHEMA, report_html, report_json, write_report};
 use serde_json::Value;
 
 fn keys(v: &Value) -> Vec<&str> {
@@ -36,9 +36,13 @@ fn json_has_the_documented_keys() {
             "reference",
             "techniques",
             "nothing_to_measure",
-            "error_vs_time"
+            "error_vs_time",
+            "ambient_occlusion",
+            "ao_error_vs_time"
         ])
     );
+    // Without `compare --ao` the ambient-occlusion keys are there, and null.
+    assert!(json["ambient_occlusion"].is_null() && json["ao_error_vs_time"].is_null());
     assert_eq!(keys(&json["options"]), sorted(vec!["exposure", "boundary_radius", "pixels_per_degree"]));
     assert_eq!(keys(&json["reference"]), sorted(vec!["name", "params", "materials", "images", "timings"]));
     assert_eq!(keys(&json["reference"]["images"]), sorted(vec!["image", "visibility"]));
@@ -75,6 +79,51 @@ fn json_has_the_documented_keys() {
     assert_eq!(json["reference"]["timings"]["passes"][0]["source"], "wall-clock");
     let total = t["timings"]["total_ms"].as_f64().unwrap();
     assert!((total - (0.42 + 1.9 + 0.95 + 0.31)).abs() < 1e-12, "{total}");
+}
+
+/// `compare --ao`'s section: its documented keys, an unbounded radius as null, the page's
+/// section and second chart, and the checks on its images and references.
+#[test]
+fn the_ambient_occlusion_section_has_the_documented_keys() {
+    use penumbra_metrics::{AoComparison, AoEntry, AoReference, ao_metrics, write_ao_images, write_ao_reference_image};
+    let dir = tempfile::tempdir().unwrap();
+    let mut comparison = common::write_fake_comparison(dir.path());
+    let (w, h) = (common::W, common::H);
+    let background = common::background();
+    let truth: Vec<f32> = (0..w * h).map(|i| (i % w) as f32 / w as f32).collect();
+    let method: Vec<f32> = truth.iter().map(|t| (t + 0.05).min(1.0)).collect();
+    let timings = comparison.techniques[0].timings.clone();
+    let references = vec![AoReference { params: vec![Param::new("samples", "16")], radius: None, image: write_ao_reference_image(dir.path(), 0, &truth, w, h).unwrap(), timings: timings.clone() }];
+    let methods = vec![AoEntry {
+        name: "gtao".into(),
+        label: "gtao <b>".into(),
+        params: vec![Param::default_value("radius", "1")],
+        radius: None,
+        reference: 0,
+        images: write_ao_images(dir.path(), 0, "gtao", &truth, &method, &background, w, h).unwrap(),
+        metrics: ao_metrics(&truth, &method, &background).unwrap(),
+        timings,
+        ao_ms: 0.5,
+    }];
+    comparison.ambient_occlusion = Some(AoComparison { references, methods, baseline_frame_ms: 1.0 });
+    let files = write_report(dir.path(), &comparison).unwrap();
+    let json: Value = serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
+    let ao = &json["ambient_occlusion"];
+    assert_eq!(keys(ao), sorted(vec!["references", "methods", "baseline_frame_ms"]));
+    assert_eq!(keys(&ao["references"][0]), sorted(vec!["params", "radius", "image", "timings"]));
+    let m = &ao["methods"][0];
+    assert_eq!(keys(m), sorted(vec!["name", "label", "params", "radius", "reference", "images", "metrics", "timings", "ao_ms"]));
+    assert_eq!(keys(&m["images"]), sorted(vec!["ao", "difference"]));
+    assert_eq!(keys(&m["metrics"]), sorted(vec!["pixels", "mae", "rmse", "bias"]));
+    assert!(m["radius"].is_null() && ao["references"][0]["radius"].is_null(), "an unbounded radius is null");
+    assert!((m["metrics"]["bias"].as_f64().unwrap() - 0.05).abs() < 0.01);
+    assert_eq!(keys(&json["ao_error_vs_time"]), sorted(vec!["points", "baselines"]));
+    let html = std::fs::read_to_string(&files.html).unwrap();
+    assert!(html.contains("id=\"ao-error-vs-time\"") && html.contains("gtao &lt;b&gt;") && !html.contains("gtao <b>"));
+    // A method naming a truth that is not there is refused.
+    let mut broken = comparison.clone();
+    broken.ambient_occlusion.as_mut().unwrap().methods[0].reference = 3;
+    assert!(write_report(dir.path(), &broken).unwrap_err().to_string().contains("reference 3 of 1"));
 }
 
 #[test]
