@@ -8,8 +8,8 @@
 //! - `obj_mtl`, `ply`: small files in each dialect the loaders read (the test files' shapes);
 //! - `image`: PNGs (grey, RGB, RGBA, 16-bit, palette) and baseline and progressive-free JPEGs;
 //! - `light_look`: every form of the `--light` and `--look-from` grammars, from their docs;
-//! - `params`: each technique of the registry with every parameter at its default, and a few
-//!   combinations its rules govern;
+//! - `params`: each technique of the registry and each ambient-occlusion method with every
+//!   parameter at its default, and a few combinations their rules govern;
 //! - `setup`: scenes in `penumbra_fuzz::scene_from_bytes`'s language: a box on the ground under
 //!   each kind of light and material, a non-manifold fan, a mesh with repeated vertices.
 
@@ -99,6 +99,10 @@ fn main() {
     }
     for (i, text) in PARAMS.iter().enumerate() {
         write("params", &format!("{i}.txt"), text.as_bytes());
+    }
+    for method in penumbra::ambient_occlusion::AO_REGISTRY {
+        let defaults: String = method.params.iter().map(|p| format!("ao.{}={}\n", p.key, p.default)).collect();
+        write("params", &format!("ao-{}.txt", method.name), format!("ao {}\n{defaults}", method.name).as_bytes());
     }
 
     const GROUND: (&[[i8; 3]], &[[u8; 3]]) = (&[[-12, 0, -12], [12, 0, -12], [12, 0, 12], [-12, 0, 12]], &[[0, 2, 1], [0, 3, 2]]);

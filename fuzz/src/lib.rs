@@ -112,13 +112,25 @@ pub fn light_look(bytes: &[u8]) {
 }
 
 /// The `--set` grammar and every technique's parameters and rules: the first line names a
-/// technique (an unknown name takes the registry's error path), each further line is one
-/// `--set KEY=VALUE`. Parameters that parse are checked against a built-in scene, as `render`
-/// does before it opens a device.
+/// technique (an unknown name takes the registry's error path), or `ao METHOD` an
+/// ambient-occlusion method, each further line is one `--set KEY=VALUE` (`ao.KEY=VALUE` for a
+/// method, through `--ao`'s own parsing). Parameters that parse are checked against a built-in
+/// scene, as `render` does before it opens a device.
 pub fn params(bytes: &[u8]) {
     let text = String::from_utf8_lossy(bytes);
     let mut lines = text.lines();
     let Some(name) = lines.next() else { return };
+    if let Some(method) = name.trim().strip_prefix("ao ") {
+        let Ok(assignments) = lines.map(penumbra::params::split_assignment).collect::<Result<Vec<_>, _>>() else { return };
+        // An error is an answer; only a panic is a finding. `--ao`'s parsing: the `ao.` keys
+        // split off, checked against the method's parameters and rules.
+        let Ok(desc) = penumbra::ambient_occlusion::find(method.trim()) else { return };
+        let (_, sets) = penumbra::ambient_occlusion::split_sets(&assignments);
+        if let Ok(params) = desc.parse(&sets) {
+            let _ = params.describe();
+        }
+        return;
+    }
     let Ok(desc) = penumbra::registry::find(name.trim()) else { return };
     let Ok(assignments) = lines.map(penumbra::params::split_assignment).collect::<Result<Vec<_>, _>>() else { return };
     let Ok(params) = desc.parse(&assignments) else { return };
