@@ -132,6 +132,7 @@ fn ao_methods() {
         for r in m.rules {
             println!("    rule on {}: {}", r.keys.iter().map(|k| format!("ao.{k}")).collect::<Vec<_>>().join(", "), r.doc);
         }
+        println!("    cut-outs: {}\n    translucent casters: {}", m.materials.cutouts, m.materials.translucent);
     }
 }
 

@@ -512,10 +512,18 @@ fn ambient_occlusion_flags_are_checked_and_its_aov_written() {
     assert!(ao.iter().all(|a| (0.0..=1.0).contains(a)) && ao.iter().any(|&a| a < 0.9), "AO in [0, 1], occluded under the sphere");
     let text = String::from_utf8(ok(&["techniques", "--ao"]).stdout).unwrap();
     assert!(text.contains("--set ao.samples=<integer in [1, 65536]>") && !text.contains("shadow_map"), "{text}");
+    assert!(text.contains("    translucent casters: not occluders: the G-buffer holds the opaque surfaces"), "{text}");
+    // A screen-space method says, once, that foliage's panes occlude nothing for it.
+    let foliage = ["render", "--scene", "foliage", "--width", "24", "--ambient", "1", "--ao", "gtao", "--out", s(&png)];
+    let stderr = String::from_utf8_lossy(&ok(&foliage).stderr).to_string();
+    assert_eq!(stderr.matches("occlude nothing in screen-space ambient occlusion").count(), 1, "{stderr}");
     let json: serde_json::Value = serde_json::from_slice(&ok(&["techniques", "--ao", "--json"]).stdout).unwrap();
     let names: Vec<&str> = json.as_array().unwrap().iter().map(|m| m["name"].as_str().unwrap()).collect();
     let registry: Vec<&str> = penumbra::ambient_occlusion::AO_REGISTRY.iter().map(|m| m.name).collect();
     assert_eq!(names, registry);
+    for (row, method) in json.as_array().unwrap().iter().zip(penumbra::ambient_occlusion::AO_REGISTRY) {
+        assert_eq!(row["materials"]["translucent"], method.materials.translucent);
+    }
 }
 
 #[test]

@@ -31,7 +31,8 @@ pub fn techniques_json() -> Value {
 /// One row per ambient-occlusion method of `penumbra::ambient_occlusion::AO_REGISTRY`, in its
 /// order (`penumbra techniques --ao --json`, Python `penumbra.ao_methods()`): name,
 /// description, parameters (keys as `--set ao.KEY` takes them, without the prefix), rules,
-/// frame inputs. An infinite range end is `null`.
+/// frame inputs, what its occluders make of cut-outs and translucent surfaces. An infinite range
+/// end is `null`.
 pub fn ao_methods_json() -> Value {
     let rows: Vec<Value> = penumbra::ambient_occlusion::AO_REGISTRY
         .iter()
@@ -42,6 +43,7 @@ pub fn ao_methods_json() -> Value {
                 "params": m.params.iter().map(param_json).collect::<Vec<_>>(),
                 "rules": m.rules.iter().map(|r| json!({ "keys": r.keys, "doc": r.doc })).collect::<Vec<_>>(),
                 "frame_inputs": m.frame_inputs.iter().map(|f| f.name()).collect::<Vec<_>>(),
+                "materials": { "cutouts": m.materials.cutouts, "translucent": m.materials.translucent },
             })
         })
         .collect();

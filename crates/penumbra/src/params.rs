@@ -224,6 +224,11 @@ impl Params {
         }
     }
 
+    /// Whether these parameters declare `key` (a caller reading several kinds of parameters).
+    pub fn declares(&self, key: &str) -> bool {
+        self.values.contains_key(key)
+    }
+
     /// Whether the user set `key` (rather than leaving its default).
     pub fn is_set(&self, key: &str) -> bool {
         self.entry(key).set

@@ -26,7 +26,7 @@ mod screen_space;
 
 use crate::frame::CpuGbuffer;
 use crate::params::{ParamDesc, ParamError, Params, Rule};
-use crate::technique::{FrameContext, FrameInput, FrameResources, FrameUser};
+use crate::technique::{FrameContext, FrameInput, FrameResources, FrameUser, MaterialHandling};
 use crate::Error;
 use penumbra_gpu::wgpu;
 use penumbra_scene::Scene;
@@ -41,6 +41,11 @@ pub struct AoDesc {
     pub rules: &'static [Rule],
     /// What it reads of the frame besides group 0.
     pub frame_inputs: &'static [FrameInput],
+    /// Whether it traces rays (its `ao.samples` are ray counts, the truth's).
+    pub traces_rays: bool,
+    /// What its occluders make of cut-outs and translucent surfaces (`penumbra techniques --ao`;
+    /// a method that cannot honour one warns when it is built for such a scene).
+    pub materials: MaterialHandling,
     /// Every WGSL module it builds, composed, by name (validated with naga in a unit test).
     pub shaders: fn() -> Vec<(&'static str, String)>,
     /// Builds the method for a renderer's scene and size; `None` for `none`, which runs no pass.
@@ -64,6 +69,8 @@ const NONE: AoDesc = AoDesc {
     params: &[],
     rules: &[],
     frame_inputs: &[],
+    traces_rays: false,
+    materials: MaterialHandling { cutouts: "nothing occludes", translucent: "nothing occludes" },
     shaders: Vec::new,
     construct: None,
 };
@@ -126,9 +133,6 @@ pub trait AoMethod: Send {
     }
 }
 
-/// The methods that trace rays, whose `ao.samples` are ray counts.
-const TRACED: &[&str] = &["reference", "ray_traced"];
-
 /// Timed passes the frame's profiler holds for a method each frame (and each translucent layer).
 pub const AO_TIMED_PASSES: u32 = 8;
 
@@ -153,19 +157,18 @@ impl<'a> BuiltAo<'a> {
     /// The traced truth of the quantity this method estimates: its radius (unbounded where it
     /// has none), its samples where it traces rays, else the reference's default.
     pub fn truth(&self, seed: u64) -> penumbra_trace::ambient_occlusion::AoSettings {
-        let keys = self.params.entries();
-        let has = |key: &str| keys.iter().any(|(k, _, _)| *k == key);
         let defaults = penumbra_trace::ambient_occlusion::AoSettings::default();
         penumbra_trace::ambient_occlusion::AoSettings {
-            samples: if TRACED.contains(&self.desc.name) { self.params.int("samples") as u32 } else { defaults.samples },
-            radius: if has("radius") { self.params.float("radius") as f32 } else { defaults.radius },
+            samples: if self.desc.traces_rays { self.params.int("samples") as u32 } else { defaults.samples },
+            radius: if self.params.declares("radius") { self.params.float("radius") as f32 } else { defaults.radius },
             seed,
         }
     }
 }
 
 impl FrameContext<'_> {
-    /// Uploads AO from the CPU (row-major, top row first, one f32 per pixel).
+    /// Uploads AO from the CPU (row-major, top row first, one f32 per pixel), and keeps it as
+    /// the frame's CPU AO, so that neither the technique nor the readback reads it back.
     pub fn write_ambient_occlusion(&self, values: &[f32]) -> Result<(), Error> {
         let (w, h) = (self.frame.targets.width, self.frame.targets.height);
         if values.len() != (w * h) as usize {
@@ -177,6 +180,9 @@ impl FrameContext<'_> {
             wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
             wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
         );
+        if let Some(ao) = self.ambient_occlusion {
+            let _ = ao.values.set(values.to_vec());
+        }
         Ok(())
     }
 }

@@ -10,7 +10,7 @@ use super::{AoDesc, AoMethod, RADIUS_RULE};
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, words};
 use crate::ray_traced::{GpuBvh, compute_pipeline, denoise_source, denoise_uniform, sampling_source, storage_out, traverse_source, upload_bvh};
-use crate::technique::{FrameContext, FrameResources};
+use crate::technique::{FrameContext, FrameResources, MaterialHandling};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::wgsl::{GpuStruct, Value, constants};
@@ -35,6 +35,11 @@ pub const DESC: AoDesc = AoDesc {
     params: PARAMS,
     rules: &[RADIUS_RULE],
     frame_inputs: &[],
+    traces_rays: true,
+    materials: MaterialHandling {
+        cutouts: "the reference's alpha lookup at every hit, on the GPU (exact)",
+        translucent: "the reference's product of 1 − alpha along every ray, on the GPU (exact)",
+    },
     shaders: || vec![("ambient_occlusion/ray_traced", source(24))],
     construct: Some(|params, setup, scene| Ok(Box::new(RayTracedAo::new(params, setup, scene)?))),
 };

@@ -4,7 +4,7 @@
 
 use super::{AoDesc, AoMethod, RADIUS_RULE};
 use crate::params::{ParamDesc, ParamKind, Params};
-use crate::technique::{FrameContext, FrameInput, FrameResources};
+use crate::technique::{FrameContext, FrameInput, FrameResources, MaterialHandling};
 use crate::{Error, cancel};
 use penumbra_scene::Scene;
 use penumbra_trace::ReferenceScene;
@@ -32,6 +32,11 @@ pub const DESC: AoDesc = AoDesc {
     params: TRACED_PARAMS,
     rules: &[RADIUS_RULE],
     frame_inputs: &[FrameInput::CpuGbuffer],
+    traces_rays: true,
+    materials: MaterialHandling {
+        cutouts: "alpha looked up at every hit: holes let the sky through (exact)",
+        translucent: "each surface a ray crosses multiplies its visibility by 1 − alpha (exact)",
+    },
     shaders: Vec::new,
     construct: Some(|params, setup, scene| Ok(Box::new(ReferenceAo::new(params, setup, scene)?))),
 };

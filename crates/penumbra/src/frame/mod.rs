@@ -237,13 +237,16 @@ impl<'a> Renderer<'a> {
     }
 
     /// Runs the ambient-occlusion method (if any) over the G-buffer as it is now (the opaque
-    /// frame or a translucent layer); returns whether one ran.
-    fn run_ambient_occlusion(&self, ao: &mut BuiltAo<'_>, profiler: &mut PassProfiler, cpu_gbuffer: &OnceCell<CpuGbuffer>) -> Result<bool, Error> {
-        let desc = ao.desc;
-        let Some(method) = ao.method.as_mut() else { return Ok(false) };
-        let mut ctx = FrameContext { frame: self.resources_for(desc.user()), profiler, cpu_gbuffer, ambient_occlusion: None };
+    /// frame or a translucent layer); returns the frame's AO as the technique then sees it
+    /// (`values` holds it on the CPU already where the method computed it there), `None`
+    /// without a method.
+    fn run_ambient_occlusion<'v>(&self, ao: &mut BuiltAo<'_>, profiler: &mut PassProfiler, cpu_gbuffer: &OnceCell<CpuGbuffer>, values: &'v OnceCell<Vec<f32>>) -> Result<Option<FrameAo<'v>>, Error> {
+        let (desc, truth) = (ao.desc, ao.truth(self.settings.seed));
+        let Some(method) = ao.method.as_mut() else { return Ok(None) };
+        let frame_ao = FrameAo { values, truth };
+        let mut ctx = FrameContext { frame: self.resources_for(desc.user()), profiler, cpu_gbuffer, ambient_occlusion: Some(frame_ao) };
         method.occlusion(&mut ctx)?;
-        Ok(true)
+        Ok(Some(frame_ao))
     }
 
     /// What technique `desc` sees of this renderer.
@@ -304,9 +307,8 @@ impl<'a> Renderer<'a> {
                     penumbra_gpu::color_pass(encoder, "clear S_l", &self.targets.visibility_layers[0], wgpu::Color::WHITE, stamps);
                 })?;
             }
-            let ran = self.run_ambient_occlusion(ao, &mut profiler, &cpu_gbuffer)?;
-            self.ambient_occlusion_written.fetch_or(ran, Ordering::Relaxed);
-            let frame_ao = ran.then(|| FrameAo { values: &ao_values, truth: ao.truth(self.settings.seed) });
+            let frame_ao = self.run_ambient_occlusion(ao, &mut profiler, &cpu_gbuffer, &ao_values)?;
+            self.ambient_occlusion_written.fetch_or(frame_ao.is_some(), Ordering::Relaxed);
             let mut ctx = self.context(technique.desc, &mut profiler, &cpu_gbuffer, frame_ao);
             technique.technique.begin_frame(&mut ctx)?;
             for light_index in 0..lights {
@@ -331,7 +333,10 @@ impl<'a> Renderer<'a> {
             Ok(replaced)
         })?;
         let replaced = result?;
-        Ok(RenderedFrame { timings: profiler.finish(gpu)?, replaced, ambient_occlusion: ao.is_active() })
+        // The opaque frame's AO where it is on the CPU already (a CPU method's, or the one the
+        // technique read back), so that `read_images` does not read it back again.
+        let ambient_occlusion = ao.is_active().then(|| ao_values.into_inner());
+        Ok(RenderedFrame { timings: profiler.finish(gpu)?, replaced, ambient_occlusion })
     }
 
     /// Peels, shadows, shades and composites the translucent layers over the shaded opaque
@@ -354,8 +359,7 @@ impl<'a> Renderer<'a> {
             profiler.set_prefix(&format!("translucent{layer}/"));
             let cpu_gbuffer = OnceCell::new();
             let ao_values = OnceCell::new();
-            let ran = self.run_ambient_occlusion(ao, profiler, &cpu_gbuffer)?;
-            let frame_ao = ran.then(|| FrameAo { values: &ao_values, truth: ao.truth(self.settings.seed) });
+            let frame_ao = self.run_ambient_occlusion(ao, profiler, &cpu_gbuffer, &ao_values)?;
             let mut ctx = self.context(technique.desc, profiler, &cpu_gbuffer, frame_ao);
             technique.technique.begin_translucent_layer(&mut ctx)?;
             // The lights back and forth, layer after layer (the opaque frame went forward): a
@@ -402,7 +406,11 @@ impl<'a> Renderer<'a> {
         } else {
             facing::read_visibility(self.gpu, &self.targets, &self.bindings, lights)?
         };
-        let ambient_occlusion = if frame.ambient_occlusion { Some(penumbra_gpu::read_f32_layer(self.gpu, &self.targets.ambient_occlusion, 0, 1)?) } else { None };
+        let ambient_occlusion = match frame.ambient_occlusion {
+            None => None,
+            Some(Some(values)) => Some(values),
+            Some(None) => Some(penumbra_gpu::read_f32_layer(self.gpu, &self.targets.ambient_occlusion, 0, 1)?),
+        };
         let mut images = FrameImages::read(self.gpu, &self.targets, &self.view, visibility, ambient_occlusion)?;
         if let Some(replaced) = frame.replaced {
             images.radiance = replaced.radiance;
@@ -424,8 +432,9 @@ pub struct RenderedFrame {
     /// Every pass's time, in order.
     pub timings: Vec<PassTime>,
     replaced: Option<ReplacedOutputs>,
-    /// Whether an ambient-occlusion method wrote the AO target.
-    ambient_occlusion: bool,
+    /// `Some` where an ambient-occlusion method wrote the AO target, with the opaque frame's AO
+    /// where the CPU has it already.
+    ambient_occlusion: Option<Option<Vec<f32>>>,
 }
 
 impl RenderedFrame {

@@ -14,7 +14,7 @@
 use super::{AoDesc, AoMethod, RADIUS_RULE};
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, words};
-use crate::technique::{FrameContext, FrameResources};
+use crate::technique::{FrameContext, FrameResources, MaterialHandling};
 use penumbra_gpu::layout::{self, SCREEN};
 use penumbra_gpu::wgpu;
 use penumbra_gpu::wgsl::GpuStruct;
@@ -54,6 +54,13 @@ enum Resolution {
     Half,
 }
 
+/// The G-buffer is their depth buffer: it holds what the camera sees of cut-outs (their holes
+/// discarded) and only the opaque surfaces, so a translucent surface occludes nothing.
+const SCREEN_MATERIALS: MaterialHandling = MaterialHandling {
+    cutouts: "the G-buffer's alpha-tested surfaces: holes see through (exact where visible)",
+    translucent: "not occluders: the G-buffer holds the opaque surfaces (a warning names the materials)",
+};
+
 const RADIUS: ParamDesc = ParamDesc {
     key: "radius",
     kind: ParamKind::Float { min: 0.0, max: 1e6 },
@@ -90,6 +97,8 @@ pub const SSAO: AoDesc = AoDesc {
     ],
     rules: &[RADIUS_RULE],
     frame_inputs: &[],
+    traces_rays: false,
+    materials: SCREEN_MATERIALS,
     shaders: || shaders(Kind::Ssao),
     construct: Some(|params, setup, scene| Ok(Box::new(ScreenSpaceAo::new(Kind::Ssao, params, setup, scene)?))),
 };
@@ -110,6 +119,8 @@ pub const HBAO: AoDesc = AoDesc {
     ],
     rules: &[RADIUS_RULE],
     frame_inputs: &[],
+    traces_rays: false,
+    materials: SCREEN_MATERIALS,
     shaders: || shaders(Kind::Hbao),
     construct: Some(|params, setup, scene| Ok(Box::new(ScreenSpaceAo::new(Kind::Hbao, params, setup, scene)?))),
 };
@@ -134,6 +145,8 @@ pub const GTAO: AoDesc = AoDesc {
     ],
     rules: &[RADIUS_RULE],
     frame_inputs: &[],
+    traces_rays: false,
+    materials: SCREEN_MATERIALS,
     shaders: || shaders(Kind::Gtao),
     construct: Some(|params, setup, scene| Ok(Box::new(ScreenSpaceAo::new(Kind::Gtao, params, setup, scene)?))),
 };
@@ -207,11 +220,12 @@ struct FilterPass {
 }
 
 impl ScreenSpaceAo {
-    fn new(kind: Kind, params: &Params, setup: &FrameResources<'_>, _scene: &Scene) -> Result<ScreenSpaceAo, Error> {
+    fn new(kind: Kind, params: &Params, setup: &FrameResources<'_>, scene: &Scene) -> Result<ScreenSpaceAo, Error> {
         let (gpu, targets) = (setup.gpu, setup.targets);
         let device = &gpu.device;
-        let int = |key: &str| if setup_has(params, key) { params.int(key) as u32 } else { 0 };
-        let float = |key: &str| if setup_has(params, key) { params.float(key) as f32 } else { 0.0 };
+        warn_translucent(kind, scene);
+        let int = |key: &str| if params.declares(key) { params.int(key) as u32 } else { 0 };
+        let float = |key: &str| if params.declares(key) { params.float(key) as f32 } else { 0.0 };
         let scale = match params.choice::<Resolution>("resolution") {
             Resolution::Full => 1,
             Resolution::Half => 2,
@@ -314,9 +328,21 @@ fn pixels_per_metre(view: &crate::frame::View, height: u32) -> f32 {
     (at(glam::Vec3::new(0.0, 1.0, -1.0)) - at(glam::Vec3::new(0.0, 0.0, -1.0))).abs()
 }
 
-/// Whether `params` (one method's) declare `key`.
-fn setup_has(params: &Params, key: &str) -> bool {
-    params.entries().iter().any(|(k, _, _)| *k == key)
+/// The one warning a screen-space method gives for a scene with translucent surfaces, naming
+/// their materials: they occlude nothing here (the reference and ray_traced let 1 − alpha through).
+fn warn_translucent(kind: Kind, scene: &Scene) {
+    let mut names: Vec<&str> = scene
+        .meshes
+        .iter()
+        .filter_map(|m| scene.materials.get(m.material))
+        .filter(|mat| mat.coverage(&scene.images) == penumbra_scene::Coverage::Translucent)
+        .map(|mat| mat.name.as_str())
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    if !names.is_empty() {
+        log::warn!("{}: translucent materials ({}) occlude nothing in screen-space ambient occlusion (the G-buffer holds the opaque surfaces)", kind.name(), names.join(", "));
+    }
 }
 
 impl AoMethod for ScreenSpaceAo {
