@@ -111,30 +111,20 @@ def slow_reference():
 
 
 def test_ctrl_c_cancels_the_reference_and_the_renderer_works_after(renderer):
-    r = slow_reference()
-    # Ctrl-C at 0.5 s, and again every 2 s while the render has not returned: one CI run on a
-    # fresh clone saw a single SIGINT at 0.5 s raise nothing (not reproduced in later runs); the
-    # render takes minutes uncancelled, so raising within 20 s still proves the cancel. The gap
-    # is far longer than a cancel takes (the tracer sees the flag before its next pixel), so no
-    # second signal is left pending after the first one's KeyboardInterrupt.
-    done = threading.Event()
-
-    def interrupt():
-        delay = 0.5
-        while not done.wait(delay):
-            os.kill(os.getpid(), signal.SIGINT)
-            delay = 2.0
-
-    started = time.monotonic()
-    sender = threading.Thread(target=interrupt, daemon=True)
-    sender.start()
+    # Python installs its KeyboardInterrupt handler only where SIGINT is not ignored at start,
+    # and a shell ignores it for the jobs it starts in the background (`./scripts/test.sh &`):
+    # there the SIGINT below was dropped and the render ran to its end. Install it here.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
+        r = slow_reference()
+        timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+        started = time.monotonic()
+        timer.start()
         with pytest.raises(KeyboardInterrupt):
             r.render("reference", {"light_samples": 4096})
+        assert time.monotonic() - started < 20
     finally:
-        done.set()
-        sender.join()
-    assert time.monotonic() - started < 20
+        signal.signal(signal.SIGINT, previous)
     # The cancel flag is down again: the next render runs to the end.
     assert renderer.render("reference", {"light_samples": 1}).radiance.shape[2] == 3
 
