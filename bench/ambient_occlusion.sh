@@ -17,7 +17,7 @@ bench_setup ambient_occlusion
 variants=(
   "none|none|"
   "gtao half|gtao|resolution=half"
-  "gtao half, 2 slices × 4 steps|gtao|resolution=half directions=2 steps=4"
+  "gtao half, 4 slices × 6 steps|gtao|resolution=half directions=4 steps=6"
   "gtao full|gtao|"
   "gtao bitmask half|gtao|resolution=half bitmask=true"
   "hbao half|hbao|resolution=half"

@@ -58,28 +58,53 @@ fn screen_direction(screen: vec2<f32>) -> vec3<f32> {
     return screen.x * ao.ws_right - screen.y * ao.ws_up;
 }
 
-// The G-buffer's point at pixel position `q` (xyz), w = 1 where there is a surface, 0 outside
-// the frame or at the background.
-fn position_at(q: vec2<f32>) -> vec4<f32> {
-    if any(q < vec2<f32>(0.0)) || q.x >= f32(frame.width) || q.y >= f32(frame.height) {
-        return vec4<f32>(0.0);
-    }
-    let p = textureLoad(gbuffer_position, vec2<u32>(q), 0);
-    return vec4<f32>(p.xyz, select(0.0, 1.0, p.w > 0.5));
+// The surfaces the methods sample, surfaces.wgsl's (one texel per AO pixel).
+@group(1) @binding(1) var ao_surfaces: texture_2d<u32>;
+
+// surfaces.wgsl's code for a texel without a surface (the background).
+const NO_SURFACE: u32 = 0xffffffffu;
+
+struct AoSurface {
+    point: vec3<f32>,
+    // Of either sign and not unit (|normal| ∈ [1/√3, 1]): a plane's intersections divide it out.
+    normal: vec3<f32>,
+    valid: bool,
+};
+
+fn decode_normal(code: u32) -> vec3<f32> {
+    let e = vec2<f32>(f32(code & 0xffffu), f32(code >> 16u)) * (2.0 / 65534.0) - 1.0;
+    return vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
 }
 
-// The surface point the camera ray through `x` meets near the texel of pixel position `q` (x's
-// pixel): the plane of that texel's G-buffer point and normal, cut by the ray. Marching methods
-// sample at exact sub-pixel positions along their slice this way; taking the texel's own point
-// instead puts samples up to half a pixel off the slice, where a plane's points rise above the
+// The surface of AO texel `t` (inside the AO target).
+fn surface_texel(t: vec2<u32>) -> AoSurface {
+    let texel = textureLoad(ao_surfaces, t, 0);
+    if texel.w == NO_SURFACE {
+        return AoSurface(vec3<f32>(0.0), vec3<f32>(0.0), false);
+    }
+    return AoSurface(bitcast<vec3<f32>>(texel.xyz), decode_normal(texel.w), true);
+}
+
+// The surface near pixel position `q` (its AO texel's); invalid outside the frame.
+fn surface_at(q: vec2<f32>) -> AoSurface {
+    if any(q < vec2<f32>(0.0)) || q.x >= f32(frame.width) || q.y >= f32(frame.height) {
+        return AoSurface(vec3<f32>(0.0), vec3<f32>(0.0), false);
+    }
+    return surface_texel(vec2<u32>(q) / ao.scale);
+}
+
+// The surface point the camera ray through `x` meets near pixel position `q` (x's pixel): the
+// plane of its AO texel's G-buffer point and normal, cut by the ray. Marching methods sample at
+// exact sub-pixel positions along their slice this way; taking the texel's own point instead
+// puts samples up to half a pixel off the slice, where a plane's points rise above the
 // slice's tangent line at first order, and the horizon's maximum over samples turns that noise
 // into occlusion (2–3 % on open floors). Exact for planes; w = 0 where there is no surface.
 fn surface_along(q: vec2<f32>, x: vec3<f32>) -> vec4<f32> {
-    let texel = position_at(q);
-    if texel.w == 0.0 {
-        return texel;
+    let texel = surface_at(q);
+    if !texel.valid {
+        return vec4<f32>(0.0);
     }
-    let normal = textureLoad(gbuffer_normal, vec2<u32>(q), 0).xyz;
+    let normal = texel.normal;
     var origin = frame.ws_camera;
     var direction = x - frame.ws_camera;
     if frame.perspective == 0u {
@@ -87,11 +112,12 @@ fn surface_along(q: vec2<f32>, x: vec3<f32>) -> vec4<f32> {
         direction = ao.ws_forward;
     }
     let facing = dot(direction, normal);
-    if abs(facing) <= 1e-3 * length(direction) {
+    // |cos| ≤ 10⁻³ between the ray and the plane, without a square root.
+    if facing * facing <= 1e-6 * dot(direction, direction) * dot(normal, normal) {
         // A plane seen edge-on: its texel's point is all there is.
-        return texel;
+        return vec4<f32>(texel.point, 1.0);
     }
-    return vec4<f32>(origin + (dot(texel.xyz - origin, normal) / facing) * direction, 1.0);
+    return vec4<f32>(origin + (dot(texel.point - origin, normal) / facing) * direction, 1.0);
 }
 
 // Interleaved gradient noise (Jimenez 2014) at a full-resolution pixel, decorrelated by `k`:

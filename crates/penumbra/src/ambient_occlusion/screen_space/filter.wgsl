@@ -4,11 +4,12 @@
 // near its G-buffer point (its block's top-left pixel's) lies to the centre's tangent plane,
 // relative to the centre's distance from the camera, so that depth steps and creases are edges:
 // it removes the per-pixel rotation pattern (interleaved gradient noise) without bleeding
-// occlusion across silhouettes. Each tap reads one position; only the centre reads its normal.
+// occlusion across silhouettes. Each tap reads its texel's point from surfaces.wgsl's texture,
+// the blur's centre its plane there too; the upsample's centre is the full-resolution pixel's.
 // The pass that writes the frame's AO target clamps to [0, 1] (the methods' noisy estimates may
 // leave it, and clamping before averaging would bias the mean).
 
-@group(1) @binding(1) var noisy_ao: texture_2d<f32>;
+@group(1) @binding(2) var noisy_ao: texture_2d<f32>;
 
 // The centre's tangent plane and how fast a distance from it weighs down a neighbour.
 struct Plane {
@@ -17,31 +18,30 @@ struct Plane {
     scale: f32,
 };
 
-fn centre_plane(pixel: vec2<u32>) -> Plane {
-    let surface = load_surface(pixel);
-    let scale = 1.0 / (0.01 * max(camera_depth(surface.ws_position), 1e-6));
-    return Plane(surface.ws_position, normalize(surface.ws_normal), scale);
+fn plane_at(point: vec3<f32>, normal: vec3<f32>) -> Plane {
+    let scale = 1.0 / (0.01 * max(camera_depth(point), 1e-6));
+    return Plane(point, normalize(normal), scale);
 }
 
 // The weight of AO texel `t` (inside the texture) seen from `plane`; 0 at the background.
 fn texel_weight(plane: Plane, t: vec2<i32>) -> f32 {
-    let q_pixel = min(vec2<u32>(t) * ao.scale, vec2<u32>(frame.width - 1u, frame.height - 1u));
-    let q = textureLoad(gbuffer_position, q_pixel, 0);
-    if q.w < 0.5 {
+    let q = surface_texel(vec2<u32>(t));
+    if !q.valid {
         return 0.0;
     }
-    let d = dot(q.xyz - plane.point, plane.normal) * plane.scale;
+    let d = dot(q.point - plane.point, plane.normal) * plane.scale;
     return 1.0 / (1.0 + d * d);
 }
 
 fn blur(frag: vec2<f32>, axis: vec2<i32>, clamped: bool) -> f32 {
     let t = vec2<i32>(frag);
-    let pixel = min(vec2<u32>(t) * ao.scale, vec2<u32>(frame.width - 1u, frame.height - 1u));
     let centre = textureLoad(noisy_ao, vec2<u32>(t), 0).r;
-    if textureLoad(gbuffer_position, pixel, 0).w < 0.5 {
+    // The texel's own surface (its normal to 16 bits is plenty for a weight).
+    let surface = surface_texel(vec2<u32>(t));
+    if !surface.valid {
         return 1.0;
     }
-    let plane = centre_plane(pixel);
+    let plane = plane_at(surface.point, surface.normal);
     let size = vec2<i32>(textureDimensions(noisy_ao));
     var sum = centre;
     var weights = 1.0;
@@ -76,10 +76,11 @@ fn fs_blur_y(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
 @fragment
 fn fs_upsample(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     let pixel = vec2<u32>(frag.xy);
-    if textureLoad(gbuffer_position, pixel, 0).w < 0.5 {
+    let surface = load_surface(pixel);
+    if !surface.valid {
         return vec4<f32>(1.0);
     }
-    let plane = centre_plane(pixel);
+    let plane = plane_at(surface.ws_position, surface.ws_normal);
     let size = vec2<i32>(textureDimensions(noisy_ao));
     // The pixel's centre in texel coordinates, texel t covering pixels [t·scale, (t+1)·scale).
     let at = (vec2<f32>(pixel) + 0.5) / f32(ao.scale) - 0.5;

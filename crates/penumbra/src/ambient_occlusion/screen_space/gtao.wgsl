@@ -107,20 +107,22 @@ fn fs_gtao(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
                     continue;
                 }
                 let delta = q.xyz - p;
-                let distance = length(delta);
-                if distance <= 0.0 {
+                let length_squared = dot(delta, delta);
+                if length_squared <= 0.0 {
                     continue;
                 }
+                let inverse_distance = inverseSqrt(length_squared);
+                let distance = length_squared * inverse_distance;
                 if BITMASK {
                     if distance >= ao.radius {
                         continue;
                     }
                     let back = q.xyz - view_vector(q.xyz) * (ao.thickness * ao.radius) - p;
-                    let front_angle = towards * acos(clamp(dot(delta / distance, v), -1.0, 1.0));
+                    let front_angle = towards * acos(clamp(dot(delta, v) * inverse_distance, -1.0, 1.0));
                     let back_angle = towards * acos(clamp(dot(normalize(back), v), -1.0, 1.0));
                     occluded |= sector_bits(min(front_angle, back_angle), max(front_angle, back_angle), gamma);
                 } else {
-                    let c = mix(horizon_cos[k], dot(delta / distance, v), falloff_weight(distance));
+                    let c = mix(horizon_cos[k], dot(delta, v) * inverse_distance, falloff_weight(distance));
                     horizon_cos[k] = max(horizon_cos[k], c);
                 }
             }

@@ -103,14 +103,14 @@ pub const SSAO: AoDesc = AoDesc {
     construct: Some(|params, setup, scene| Ok(Box::new(ScreenSpaceAo::new(Kind::Ssao, params, setup, scene)?))),
 };
 
-const DIRECTIONS: ParamDesc = ParamDesc { key: "directions", kind: ParamKind::Int { min: 1, max: 32 }, default: "4", doc: "slices (gtao) or screen directions (hbao) per pixel, rotated per pixel" };
+const DIRECTIONS: ParamDesc = ParamDesc { key: "directions", kind: ParamKind::Int { min: 1, max: 32 }, default: "8", doc: "slices (gtao) or screen directions (hbao) per pixel, rotated per pixel" };
 const STEPS: ParamDesc = ParamDesc { key: "steps", kind: ParamKind::Int { min: 1, max: 64 }, default: "6", doc: "depth-buffer samples along each direction (each side of a slice)" };
 
 pub const HBAO: AoDesc = AoDesc {
     name: "hbao",
     description: "horizon-based AO (Bavoil, Sainz & Dimitrov 2008): horizons marched in screen directions, 1 − mean (sin h − sin t) with per-sample attenuation, edge-aware blur",
     params: &[
-        ParamDesc { default: "8", ..DIRECTIONS },
+        DIRECTIONS,
         STEPS,
         RADIUS,
         ParamDesc { key: "bias", kind: ParamKind::Float { min: 0.0, max: 1.5 }, default: "0.1", doc: "the angle bias in radians added to the tangent's elevation (against self-occlusion of tessellated surfaces)" },
@@ -129,8 +129,12 @@ pub const GTAO: AoDesc = AoDesc {
     name: "gtao",
     description: "ground-truth-based AO (Jimenez, Wu, Pesce & Jarabo 2016): cosine-weighted horizon integral per slice in closed form; bitmask=true: visibility bitmask (Therrien, Levesque & Gilet 2023) for thin occluders; edge-aware blur",
     params: &[
-        DIRECTIONS,
-        STEPS,
+        // One slice a pixel: the blur averages its window's 25 rotations, and one slice of 8
+        // steps was as exact as 4 of 6 (a third of the samples) on six built-in scenes at 640
+        // pixels wide, half resolution, radius 0.5 (RMSE 0.029–0.048, cornell 0.10 against
+        // 0.13): the steps find the occluders, more slices only average noise the blur averages.
+        ParamDesc { default: "1", ..DIRECTIONS },
+        ParamDesc { default: "8", ..STEPS },
         RADIUS,
         ParamDesc {
             key: "falloff",
@@ -179,12 +183,21 @@ penumbra_gpu::gpu_struct! {
     }
 }
 
+/// A module of common.wgsl and `own` (a method's file, the filter's or the surfaces pass's).
+fn module_source(own: &str) -> String {
+    crate::shaders::screen_space_source(&[GpuAoScreen::wgsl().as_str(), include_str!("common.wgsl"), own].join("\n"))
+}
+
 fn source(kind: Kind) -> String {
-    crate::shaders::screen_space_source(&[GpuAoScreen::wgsl().as_str(), include_str!("common.wgsl"), kind.own_source()].join("\n"))
+    module_source(kind.own_source())
 }
 
 fn filter_source() -> String {
-    crate::shaders::screen_space_source(&[GpuAoScreen::wgsl().as_str(), include_str!("common.wgsl"), include_str!("filter.wgsl")].join("\n"))
+    module_source(include_str!("filter.wgsl"))
+}
+
+fn surfaces_source() -> String {
+    module_source(include_str!("surfaces.wgsl"))
 }
 
 fn shaders(kind: Kind) -> Vec<(&'static str, String)> {
@@ -195,7 +208,8 @@ fn shaders(kind: Kind) -> Vec<(&'static str, String)> {
     };
     let mut all = vec![(name, source(kind))];
     if kind == Kind::Gtao {
-        // The filter is the same module for all three; validated once.
+        // The surfaces pass and the filter are the same modules for all three; validated once.
+        all.push(("ambient_occlusion/surfaces", surfaces_source()));
         all.push(("ambient_occlusion/filter", filter_source()));
     }
     all
@@ -203,16 +217,19 @@ fn shaders(kind: Kind) -> Vec<(&'static str, String)> {
 
 struct ScreenSpaceAo {
     kind: Kind,
+    /// surfaces.wgsl: the texture of the surfaces the method's samples meet.
+    surfaces: ScreenPass,
     pipeline: wgpu::RenderPipeline,
     group: wgpu::BindGroup,
     /// Where the method's pass writes: the AO target itself, or the filter's input.
     target: wgpu::TextureView,
     /// The filter's passes in order (none where the method writes the AO target itself).
-    filter: Vec<FilterPass>,
+    filter: Vec<ScreenPass>,
 }
 
-/// One pass of filter.wgsl: its entry point's pipeline, its input (group 1) and its target.
-struct FilterPass {
+/// One full-screen pass besides the method's own: its entry point's pipeline, its inputs
+/// (group 1) and its target.
+struct ScreenPass {
     label: &'static str,
     pipeline: wgpu::RenderPipeline,
     group: wgpu::BindGroup,
@@ -255,7 +272,27 @@ impl ScreenSpaceAo {
         let b = setup.bindings;
         let light_kinds = crate::frame::light_kinds(setup.scene);
         let ao_format = crate::frame::VISIBILITY_FORMAT;
-        let method_layout = layout::bind_group_layout(device, "screen-space AO group 1", &[layout::uniform(0, SCREEN)]);
+        let size = [targets.width.div_ceil(scale), targets.height.div_ceil(scale)];
+        let surfaces_target = penumbra_gpu::render_target(device, "screen-space AO: surfaces", size, wgpu::TextureFormat::Rgba32Uint);
+        let uniform_layout = layout::bind_group_layout(device, "screen-space AO surfaces group 1", &[layout::uniform(0, SCREEN)]);
+        let surfaces_module = penumbra_gpu::shader_module(device, "ambient_occlusion/surfaces", &surfaces_source());
+        let surfaces = ScreenPass {
+            label: "ambient_occlusion/surfaces",
+            pipeline: penumbra_gpu::fullscreen_pipeline(
+                device,
+                &penumbra_gpu::Fullscreen {
+                    label: "ambient_occlusion/surfaces",
+                    module: &surfaces_module,
+                    fragment: "fs_surfaces",
+                    groups: &[Some(&b.frame_layout), Some(&uniform_layout)],
+                    targets: &[Some(wgpu::TextureFormat::Rgba32Uint.into())],
+                    constants: &[light_kinds],
+                },
+            ),
+            group: layout::bind_group(device, "screen-space AO surfaces group 1", &uniform_layout, &[uniform.as_entire_binding()]),
+            target: surfaces_target.clone(),
+        };
+        let method_layout = layout::bind_group_layout(device, "screen-space AO group 1", &[layout::uniform(0, SCREEN), layout::uint_texture(1, SCREEN)]);
         let module = penumbra_gpu::shader_module(device, kind.name(), &source(kind));
         let bitmask = kind == Kind::Gtao && params.flag("bitmask");
         let pipeline = penumbra_gpu::fullscreen_pipeline(
@@ -273,16 +310,24 @@ impl ScreenSpaceAo {
                 constants: &if kind == Kind::Gtao { vec![light_kinds, ("BITMASK", bitmask as u32 as f64)] } else { vec![light_kinds] },
             },
         );
-        let group = layout::bind_group(device, "screen-space AO group 1", &method_layout, &[uniform.as_entire_binding()]);
+        let group = layout::bind_group(
+            device,
+            "screen-space AO group 1",
+            &method_layout,
+            &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&surfaces_target)],
+        );
         let direct = scale == 1 && blur == 0;
         let (target, filter) = if direct {
             (targets.ambient_occlusion_view.clone(), Vec::new())
         } else {
-            let size = [targets.width.div_ceil(scale), targets.height.div_ceil(scale)];
             let noisy = penumbra_gpu::render_target(device, "screen-space AO: noisy", size, ao_format);
-            let filter_layout = layout::bind_group_layout(device, "AO filter group 1", &[layout::uniform(0, SCREEN), layout::float_texture(1, SCREEN, wgpu::TextureViewDimension::D2)]);
+            let filter_layout = layout::bind_group_layout(
+                device,
+                "AO filter group 1",
+                &[layout::uniform(0, SCREEN), layout::uint_texture(1, SCREEN), layout::float_texture(2, SCREEN, wgpu::TextureViewDimension::D2)],
+            );
             let filter_module = penumbra_gpu::shader_module(device, "ambient_occlusion/filter", &filter_source());
-            let pass = |label: &'static str, fragment: &str, input: &wgpu::TextureView, target: &wgpu::TextureView| FilterPass {
+            let pass = |label: &'static str, fragment: &str, input: &wgpu::TextureView, target: &wgpu::TextureView| ScreenPass {
                 label,
                 pipeline: penumbra_gpu::fullscreen_pipeline(
                     device,
@@ -295,7 +340,12 @@ impl ScreenSpaceAo {
                         constants: &[light_kinds],
                     },
                 ),
-                group: layout::bind_group(device, label, &filter_layout, &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(input)]),
+                group: layout::bind_group(
+                    device,
+                    label,
+                    &filter_layout,
+                    &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&surfaces_target), wgpu::BindingResource::TextureView(input)],
+                ),
                 target: target.clone(),
             };
             let ao_target = &targets.ambient_occlusion_view;
@@ -311,7 +361,7 @@ impl ScreenSpaceAo {
             }
             (noisy, passes)
         };
-        Ok(ScreenSpaceAo { kind, pipeline, group, target, filter })
+        Ok(ScreenSpaceAo { kind, surfaces, pipeline, group, target, filter })
     }
 }
 
@@ -349,6 +399,10 @@ impl AoMethod for ScreenSpaceAo {
     fn occlusion(&mut self, ctx: &mut FrameContext<'_>) -> Result<(), Error> {
         let frame = ctx.frame;
         let label = format!("ambient_occlusion/{}", self.kind.name());
+        let surfaces = &self.surfaces;
+        ctx.profiler.gpu_pass(frame.gpu, surfaces.label, |encoder, stamps| {
+            penumbra_gpu::draw_fullscreen(encoder, surfaces.label, &surfaces.target, &surfaces.pipeline, &[Some(&frame.bindings.frame_group), Some(&surfaces.group)], stamps);
+        })?;
         ctx.profiler.gpu_pass(frame.gpu, &label, |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, &label, &self.target, &self.pipeline, &[Some(&frame.bindings.frame_group), Some(&self.group)], stamps);
         })?;
