@@ -16,6 +16,7 @@ pub mod light_map;
 pub mod multi_point;
 pub mod none;
 pub mod params;
+pub mod penumbra_map;
 pub mod planar_projection;
 pub mod projective_texture;
 pub mod radiosity;

@@ -4,11 +4,11 @@
 
 use crate::Error;
 use crate::technique::TechniqueDesc;
-use crate::{area_subdivision, layered_attenuation, light_map, multi_point, none, planar_projection, projective_texture, radiosity, ray_traced, reference, shadow_map, shadow_volume};
+use crate::{area_subdivision, layered_attenuation, light_map, multi_point, none, penumbra_map, planar_projection, projective_texture, radiosity, ray_traced, reference, shadow_map, shadow_volume};
 
 /// Every technique penumbra has, by name; the reference first.
 pub static REGISTRY: &[TechniqueDesc] =
-    &[reference::DESC, none::DESC, planar_projection::DESC, projective_texture::DESC, shadow_volume::DESC, shadow_map::DESC, multi_point::DESC, layered_attenuation::DESC, ray_traced::DESC, area_subdivision::DESC, light_map::DESC, radiosity::DESC];
+    &[reference::DESC, none::DESC, planar_projection::DESC, projective_texture::DESC, shadow_volume::DESC, shadow_map::DESC, penumbra_map::DESC, multi_point::DESC, layered_attenuation::DESC, ray_traced::DESC, area_subdivision::DESC, light_map::DESC, radiosity::DESC];
 
 /// Finds a technique by name; the error lists the known names.
 pub fn find(name: &str) -> Result<&'static TechniqueDesc, Error> {

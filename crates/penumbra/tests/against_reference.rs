@@ -42,9 +42,12 @@ enum Metric {
     /// |S − S_ref| > 0.05: the issue-25 bound of exact techniques, where S_l takes the values
     /// between 0 and 1 that translucent casters give (a misclassification misses those).
     OffBy005,
+    /// The root mean square of S − S_ref: the soft techniques' measure (issue 29), where a
+    /// penumbra's every shade counts and a misclassification counts only past one half.
+    Rmse,
 }
 
-const METRICS: &[(&str, Metric)] = &[("misclassified", Metric::Misclassified), ("off_by_0.05", Metric::OffBy005)];
+const METRICS: &[(&str, Metric)] = &[("misclassified", Metric::Misclassified), ("off_by_0.05", Metric::OffBy005), ("rmse", Metric::Rmse)];
 
 /// The value of `text` in a table of words.
 fn lookup<T: Copy>(words: &[(&str, T)], what: &str, text: &str) -> Result<T, String> {
@@ -264,7 +267,10 @@ fn measure(row: &Row, images: &FrameImages, reference: &FrameImages, mask: &[boo
     let value = |l: usize| match row.metric {
         Metric::Misclassified => common::misclassified(&images.visibility[l], &reference.visibility[l], mask),
         Metric::OffBy005 => common::differing(&images.visibility[l], &reference.visibility[l], mask, 0.05),
+        Metric::Rmse => common::rmse(&images.visibility[l], &reference.visibility[l], mask),
     };
+    // Fractions of pixels print as percentages, an RMSE as itself.
+    let shown = |v: f64| if row.metric == Metric::Rmse { format!("{v:.4}") } else { format!("{:.4} %", 100.0 * v) };
     let mut measured: Vec<(usize, f64)> = checked.iter().map(|&l| (l, value(l))).collect();
     if row.lights == Lights::Worst {
         // NaN (an empty mask) is the worst of all.
@@ -274,16 +280,16 @@ fn measure(row: &Row, images: &FrameImages, reference: &FrameImages, mask: &[boo
     for (l, value) in measured {
         let what = format!("{}, light {l}{}", row.describe(), if row.lights == Lights::Worst { " (the worst)" } else { "" });
         eprintln!(
-            "{what}: {} {:.4} % (bound {:.4} %) on {} ({pixels} pixels, {} shadowed in the reference)",
+            "{what}: {} {} (bound {}) on {} ({pixels} pixels, {} shadowed in the reference)",
             word(METRICS, row.metric),
-            100.0 * value,
-            100.0 * row.bound,
+            shown(value),
+            shown(row.bound),
             word(MASKS, row.mask),
             shadowed(l)
         );
         // `!(≤)` so that NaN fails.
         if !(value <= row.bound) {
-            failures.push(format!("{what}: {:.4} % over {:.4} %", 100.0 * value, 100.0 * row.bound));
+            failures.push(format!("{what}: {} over {}", shown(value), shown(row.bound)));
         }
     }
     failures
@@ -332,6 +338,11 @@ fn shadow_volume_within_bounds() {
 #[test]
 fn shadow_map_within_bounds() {
     check("shadow_map");
+}
+
+#[test]
+fn penumbra_map_within_bounds() {
+    check("penumbra_map");
 }
 
 #[test]

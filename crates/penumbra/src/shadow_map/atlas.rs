@@ -52,12 +52,12 @@ impl Atlas {
         scene.lights.iter().map(|l| faces(&l.kind)).max().unwrap_or(1)
     }
 
-    /// The depth texture, after checking that the device holds it.
-    pub fn depth_texture(&self, device: &wgpu::Device) -> Result<wgpu::TextureView, Error> {
+    /// The depth texture, after checking that the device holds it (the error names `technique`).
+    pub fn depth_texture(&self, device: &wgpu::Device, technique: &str) -> Result<wgpu::TextureView, Error> {
         let limit = device.limits().max_texture_dimension_2d;
         if self.size[0].max(self.size[1]) > limit {
             return Err(Error::Invalid(format!(
-                "shadow_map: size={} needs a {}×{} atlas; this device allows {limit}",
+                "{technique}: size={} needs a {}×{} atlas; this device allows {limit}",
                 self.face, self.size[0], self.size[1]
             )));
         }

@@ -517,6 +517,44 @@ fn to_map_light(p: vec3<f32>) -> vec3<f32> {
     return normalize(shadow.ws_position - p);
 }
 
+// Technique `penumbra_map` (penumbra_map/): the penumbra atlas beside the depth atlas, the
+// lit fraction of the outer penumbra per texel (1 where no penumbra was drawn); the lookup
+// multiplies it into the hard result. Compiled in only there.
+override PENUMBRA: bool = false;
+@group(2) @binding(7) var penumbra_atlas: texture_depth_2d;
+
+// The penumbra atlas's texel under receiver `p` (the surface point itself: the hard lookup's
+// normal offset would move it a texel outward, and where the light grazes an occluder that
+// texel holds the ground beyond its silhouette, whose penumbra starts dark), 1 where the depth
+// map holds another surface there, well behind `p` (the penumbra is that surface's). The
+// nearest texel: between the hard shadow's texels, which hold 1, and the penumbra's first,
+// which hold about 0, a bilinear weight would light the shadow's edge.
+fn penumbra_at(l: Lookup, p: vec3<f32>) -> f32 {
+    let uvz = to_texture(l.face, p);
+    let texel = floor(uvz.xy * shadow.face_texels);
+    if !inside_face(texel) {
+        return 1.0;
+    }
+    let atlas_texel = vec2<i32>(l.origin + texel);
+    let stored = textureLoad(shadow_atlas, atlas_texel, 0);
+    let centre = (texel + 0.5) / shadow.face_texels;
+    let depth = light_depth(p);
+    if light_depth(unproject(l.face, vec3<f32>(centre, stored))) > depth * 1.02 + 2.0 * l.texel_slope {
+        return 1.0;
+    }
+    return textureLoad(penumbra_atlas, atlas_texel, 0);
+}
+
+// The filtered hard result at receiver `p`, times the penumbra's lit fraction under technique
+// penumbra_map.
+fn lit(l: Lookup, p: vec3<f32>, pixel: vec2<u32>) -> f32 {
+    let s = filtered(l, pixel);
+    if PENUMBRA && s > 0.0 {
+        return s * penumbra_at(l, p);
+    }
+    return s;
+}
+
 @fragment
 fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let pixel = vec2<u32>(frag.xy);
@@ -535,22 +573,23 @@ fn fs_visibility(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
         return 1.0;
     }
     let face = face_of(receiver);
-    let s = filtered(lookup_at(face, receiver, surface.ws_normal, to_light), pixel);
+    let s = lit(lookup_at(face, receiver, surface.ws_normal, to_light), receiver, pixel);
     // Compiled only into pipelines that may see cascades: the second lookup's code alone, never
     // run, made every other map's lookup 35 % slower on llvmpipe (1080p: 270 → 200 ms).
     if CASCADES {
         let blend = cascade_blend(receiver, face);
         if blend > 0.0 {
             // Fade into the next cascade, so the switch in resolution leaves no visible seam.
-            return mix(s, filtered(lookup_at(face + 1u, receiver, surface.ws_normal, to_light), pixel), blend);
+            return mix(s, lit(lookup_at(face + 1u, receiver, surface.ws_normal, to_light), receiver, pixel), blend);
         }
     }
     return s;
 }
 
-// Debug AOVs (`Technique::debug_aovs`): 0 `shadow_map`, the atlas resampled over the frame as
-// linear depth in [0, 1] (1 where nothing was drawn); 1 `texel_density`, shadow-map texels per
-// screen pixel (the square root of the Jacobian's determinant; 0 on the background).
+// Debug AOVs (`Technique::debug_aovs`): 0 `shadow_map` (penumbra_map's `penumbra_depth`), the
+// atlas resampled over the frame as linear depth in [0, 1] (1 where nothing was drawn); 1
+// `texel_density`, shadow-map texels per screen pixel (the square root of the Jacobian's
+// determinant; 0 on the background); 2 `penumbra_map`, the penumbra atlas resampled alike.
 override AOV: u32 = 0u;
 
 @fragment
@@ -573,6 +612,9 @@ fn fs_debug(@builtin(position) frag: vec4<f32>) -> @location(0) f32 {
     let face = u32(cell.y) * shadow.atlas_columns + u32(cell.x);
     if z <= 0.0 || face >= shadow.face_count {
         return 1.0;
+    }
+    if PENUMBRA && AOV == 2u {
+        return textureLoad(penumbra_atlas, vec2<i32>(texel), 0);
     }
     let uv = texel / shadow.face_texels - cell;
     return clamp(light_depth(unproject(face, vec3<f32>(uv, z))) * shadow.depth_per_metre, 0.0, 1.0);

@@ -63,58 +63,58 @@ use penumbra_scene::Coverage;
 use transmittance::Transmittance;
 use warp::{Warp, WarpKind};
 
-const PARAMS: &[ParamDesc] = &[
-    ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces, a paraboloid's 2 × 1, cascades' 2 × 2; the atlas must fit 16384 texels: size ≤ 5461 for a cube)" },
-    ParamDesc {
+pub(crate) const SIZE: ParamDesc = ParamDesc { key: "size", kind: ParamKind::Int { min: 16, max: 8192 }, default: "2048", doc: "shadow-map face size in texels (a cube's atlas is 3 × 2 faces, a paraboloid's 2 × 1, cascades' 2 × 2; the atlas must fit 16384 texels: size ≤ 5461 for a cube)" };
+pub(crate) const OMNI: ParamDesc = ParamDesc {
         key: "omni",
         kind: ParamKind::Choice(words::<Omni>()),
         default: "cube",
         doc: "point and area lights: cube: six 90° perspective faces; paraboloid: two hemispheres around ±Y (Brabec, Annen & Seidel 02), a third of the texels and two caster passes over tessellated casters instead of six",
-    },
-    ParamDesc {
+    };
+pub(crate) const FILTER: ParamDesc = ParamDesc {
         key: "filter",
         kind: ParamKind::Choice(words::<FilterKind>()),
         default: "none",
         doc: "none: hard, one texel; pcf: taps on a texel grid (Reeves 87); poisson: rotated Poisson disk; hardware: comparison sampler 2×2 bilinear; pcss: blocker search + variable Poisson kernel (Fernando 05); vsm: variance maps with light-bleeding reduction; esm: exponential maps (both blurred over `radius`)",
-    },
-    ParamDesc { key: "taps", kind: ParamKind::Int { min: 1, max: 64 }, default: "16", doc: "filter=pcf: a square (4, 9, 16, 25, …); filter=poisson, pcss: 1..=32 taps (pcss: per search and per filter)" },
-    ParamDesc {
+    };
+pub(crate) const TAPS: ParamDesc = ParamDesc { key: "taps", kind: ParamKind::Int { min: 1, max: 64 }, default: "16", doc: "filter=pcf: a square (4, 9, 16, 25, …); filter=poisson, pcss: 1..=32 taps (pcss: per search and per filter)" };
+pub(crate) const LIGHT_SIZE: ParamDesc = ParamDesc {
         key: "light_size",
         kind: ParamKind::Float { min: 0.0, max: 100.0 },
         default: "0",
         doc: "filter=pcss: light size in metres (the sun: tangent of its angular diameter); 0: the area light's size, 0.1 m for punctual lights, 0.0093 for the sun",
-    },
-    ParamDesc { key: "radius", kind: ParamKind::Float { min: 0.5, max: 16.0 }, default: "1.5", doc: "filter=poisson: disk radius in texels; vsm, esm: separable box-blur radius in texels (rounded)" },
-    ParamDesc {
+    };
+pub(crate) const RADIUS: ParamDesc = ParamDesc { key: "radius", kind: ParamKind::Float { min: 0.5, max: 16.0 }, default: "1.5", doc: "filter=poisson: disk radius in texels; vsm, esm: separable box-blur radius in texels (rounded)" };
+pub(crate) const BIAS: ParamDesc = ParamDesc {
         key: "bias",
         kind: ParamKind::Choice(words::<BiasMode>()),
         default: "auto",
         doc: "auto: receiver plane + normal offset 1 texel + slope-scaled raster bias (no acne, no peter-panning on the built-in scenes); manual: the four parameters below",
-    },
-    ParamDesc { key: "constant_bias", kind: ParamKind::Float { min: 0.0, max: 0.1 }, default: "0.00002", doc: "bias=manual: relative depth tolerance of the comparison" },
-    ParamDesc { key: "slope_bias", kind: ParamKind::Float { min: 0.0, max: 64.0 }, default: "1", doc: "bias=manual: rasterizer slope-scaled depth bias of the caster pass" },
-    ParamDesc { key: "normal_offset", kind: ParamKind::Float { min: 0.0, max: 16.0 }, default: "1", doc: "bias=manual: lookup offset along the normal, in texels (× sin θ)" },
-    ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" },
-    ParamDesc {
+    };
+pub(crate) const CONSTANT_BIAS: ParamDesc = ParamDesc { key: "constant_bias", kind: ParamKind::Float { min: 0.0, max: 0.1 }, default: "0.00002", doc: "bias=manual: relative depth tolerance of the comparison" };
+pub(crate) const SLOPE_BIAS: ParamDesc = ParamDesc { key: "slope_bias", kind: ParamKind::Float { min: 0.0, max: 64.0 }, default: "1", doc: "bias=manual: rasterizer slope-scaled depth bias of the caster pass" };
+pub(crate) const NORMAL_OFFSET: ParamDesc = ParamDesc { key: "normal_offset", kind: ParamKind::Float { min: 0.0, max: 16.0 }, default: "1", doc: "bias=manual: lookup offset along the normal, in texels (× sin θ)" };
+pub(crate) const RECEIVER_PLANE: ParamDesc = ParamDesc { key: "receiver_plane", kind: ParamKind::Bool, default: "true", doc: "bias=manual: compare each texel with the receiver's tangent plane at that texel" };
+pub(crate) const CULL_CASTERS: ParamDesc = ParamDesc {
         key: "cull_casters",
         kind: ParamKind::Bool,
         default: "true",
         doc: "draw only the triangles that face the light of closed meshes the light is outside (the same map: a ray meets such a mesh first on its lit side); false: every triangle of every mesh",
-    },
-    ParamDesc {
+    };
+pub(crate) const WARP: ParamDesc = ParamDesc {
         key: "warp",
         kind: ParamKind::Choice(words::<WarpKind>()),
         default: "uniform",
         doc: "directional lights: uniform: one orthographic map over the visible receivers; psm: perspective shadow map in the camera's post-perspective space (Stamminger & Drettakis 02); lispsm: light-space perspective warp with the optimal n (Wimmer 04); cascades: `cascades` maps over the practical splits, texel-snapped and blended. Spot and point maps are perspective already and ignore it",
-    },
-    ParamDesc { key: "cascades", kind: ParamKind::Int { min: 1, max: 4 }, default: "4", doc: "warp=cascades: the number of cascades" },
-    ParamDesc {
+    };
+pub(crate) const CASCADES: ParamDesc = ParamDesc { key: "cascades", kind: ParamKind::Int { min: 1, max: 4 }, default: "4", doc: "warp=cascades: the number of cascades" };
+pub(crate) const LAMBDA: ParamDesc = ParamDesc {
         key: "lambda",
         kind: ParamKind::Float { min: 0.0, max: 1.0 },
         default: "0.8",
         doc: "warp=cascades: the practical split scheme's blend, 0 uniform splits, 1 logarithmic",
-    },
-];
+    };
+
+pub(crate) const PARAMS: &[ParamDesc] = &[SIZE, OMNI, FILTER, TAPS, LIGHT_SIZE, RADIUS, BIAS, CONSTANT_BIAS, SLOPE_BIAS, NORMAL_OFFSET, RECEIVER_PLANE, CULL_CASTERS, WARP, CASCADES, LAMBDA];
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "shadow_map",
@@ -132,10 +132,16 @@ pub const DESC: TechniqueDesc = TechniqueDesc {
     baseline: false,
     quick: &["size=512"],
     shaders: || vec![("shadow_map/lookup", lookup_source()), ("shadow_map/caster", caster_source()), ("shadow_map/moments", moments::source())],
-    construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup)?)),
+    construct: |params, setup| Ok(Box::new(ShadowMap::new(params, setup, None)?)),
 };
 
-/// The debug AOVs, in fs_debug's `AOV` order.
+/// Technique penumbra_map: this technique's hard maps (`params` are shadow_map's) with a
+/// penumbra atlas drawn beside each light's depth (crate::penumbra_map).
+pub(crate) fn with_penumbra<'a>(params: &Params, setup: &FrameResources<'a>, penumbra: &crate::penumbra_map::Settings) -> Result<Box<dyn Technique + 'a>, Error> {
+    Ok(Box::new(ShadowMap::new(params, setup, Some(penumbra))?))
+}
+
+/// The debug AOVs; `aov_code` gives each its fs_debug `AOV`.
 const AOVS: &[DebugAov] = &[
     DebugAov {
         name: "shadow_map",
@@ -143,6 +149,16 @@ const AOVS: &[DebugAov] = &[
     },
     DebugAov { name: "texel_density", doc: "shadow-map texels per screen pixel at each surface (the aliasing measure warps improve); one channel per light" },
 ];
+
+/// lookup.wgsl's fs_debug `AOV` for a debug AOV of shadow_map or penumbra_map.
+fn aov_code(name: &str) -> u32 {
+    match name {
+        "texel_density" => 1,
+        "penumbra_map" => 2,
+        // shadow_map, penumbra_depth: the depth atlas.
+        _ => 0,
+    }
+}
 
 /// The face a caster pass draws into (caster_face.wgsl and the paraboloid mapping it uses):
 /// its `depth_clip` for `depth_pass`.
@@ -154,7 +170,7 @@ fn caster_source() -> String {
     [crate::depth_pass::source(CASTER_FACE).as_str(), include_str!("transmittance.wgsl")].join("\n")
 }
 
-fn lookup_source() -> String {
+pub(crate) fn lookup_source() -> String {
     let constants = gpu::shared_constants();
     let own = [constants.as_str(), include_str!("lookup.wgsl"), include_str!("lookup_transmittance.wgsl"), include_str!("paraboloid.wgsl")];
     crate::shaders::screen_space_source(&own.join("\n"))
@@ -164,9 +180,14 @@ fn lookup_source() -> String {
 struct LightMaps {
     casters: LightCasters,
     lookup_group: wgpu::BindGroup,
+    /// Its `ShadowLight`, which penumbra_map's pass reads too.
+    uniform: wgpu::Buffer,
 }
 
 struct ShadowMap {
+    /// shadow_map, or penumbra_map: the prefix of its pass labels.
+    name: &'static str,
+    aovs: &'static [DebugAov],
     size: u32,
     casters: pipelines::Casters,
     /// For the frame's opaque surfaces, and (with translucent casters) for the translucent
@@ -186,13 +207,15 @@ struct ShadowMap {
     /// Scenes with translucent casters only.
     transmittance: Option<Transmittance>,
     lights: Vec<LightMaps>,
+    /// Technique penumbra_map only: the penumbra atlas's pass, drawn after each light's depth.
+    penumbra: Option<crate::penumbra_map::PenumbraMaps>,
     /// For the debug pipelines, built only when a debug AOV is asked for.
     lookup_layout: wgpu::BindGroupLayout,
     constants: Vec<(&'static str, f64)>,
 }
 
 impl ShadowMap {
-    fn new(params: &Params, setup: &FrameResources<'_>) -> Result<ShadowMap, Error> {
+    fn new(params: &Params, setup: &FrameResources<'_>, penumbra: Option<&crate::penumbra_map::Settings>) -> Result<ShadowMap, Error> {
         let device = &setup.gpu.device;
         let size = params.int("size") as u32;
         let filter = Filter::from_params(params);
@@ -205,7 +228,8 @@ impl ShadowMap {
         let projections: Vec<LightProjection> = setup.scene.lights.iter().map(|light| lights::projection(setup.scene, light, setup.view, &settings)).collect();
         let any_paraboloid = projections.iter().any(|p| p.layout == Layout::Paraboloid);
         let atlas = Atlas::new(projections.iter().map(|p| p.faces.len()).max().unwrap_or(1), size);
-        let atlas_view = atlas.depth_texture(device)?;
+        let name = if penumbra.is_some() { "penumbra_map" } else { "shadow_map" };
+        let atlas_view = atlas.depth_texture(device, name)?;
         let has = |coverage: Coverage| setup.gpu_scene.mesh_indices.iter().any(|d| d.coverage == coverage && !d.indices.is_empty());
         let (cutouts, translucent) = (has(Coverage::Cutout), has(Coverage::Translucent));
         let layouts = pipelines::Layouts::new(device, &setup.gpu_scene.textures.layout);
@@ -225,12 +249,14 @@ impl ShadowMap {
         let layout_bits = projections.iter().fold(0u32, |bits, p| bits | 1 << p.layout as u32);
         constants.push(("LAYOUTS", if layout_bits == 0 { 0xf } else { layout_bits } as f64));
         constants.push(("TRANSMITTANCE", translucent as u32 as f64));
+        constants.extend(penumbra.map_or(vec![("PENUMBRA", 0.0)], |p| p.lookup_constants()));
         let lookup = visibility_pipeline(setup, "shadow_map lookup", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants, None);
         let layer_lookup = translucent.then(|| {
             let constants = [constants.as_slice(), &[("RECEIVERS_TRANSLUCENT", 1.0)]].concat();
             visibility_pipeline(setup, "shadow_map lookup of translucent layers", &lookup_source(), "fs_visibility", Some(&layouts.lookup), &constants, None)
         });
-        let inputs = LookupInputs::new(device, &atlas_view, moments.as_ref(), transmittance.as_ref());
+        let penumbra_view = penumbra.map(|_| crate::penumbra_map::atlas_texture(device, atlas.size));
+        let inputs = LookupInputs::new(device, &atlas_view, moments.as_ref(), transmittance.as_ref(), penumbra_view.as_ref());
         // The closed meshes, whose caster passes may draw only what faces the light.
         let closed_boxes = if params.flag("cull_casters") { clusters::closed_mesh_boxes(setup.scene) } else { vec![None; setup.scene.meshes.len()] };
         let lights = setup
@@ -241,51 +267,68 @@ impl ShadowMap {
             .map(|(light, projection)| {
                 let light_size = lights::light_size(params, setup.scene, &light.kind);
                 let uniform = GpuShadowLight::to_gpu(projection, &bias, &filter, light_size, &atlas, setup.view);
-                let lookup_group = inputs.group(device, &layouts.lookup, &penumbra_gpu::uniform_buffer(device, "shadow_map light", &uniform));
+                let uniform = penumbra_gpu::uniform_buffer(device, "shadow_map light", &uniform);
+                let lookup_group = inputs.group(device, &layouts.lookup, &uniform);
                 let paraboloid = projection.layout == Layout::Paraboloid;
                 let light_facing = clusters::light_facing_meshes(&closed_boxes, projection.perspective.then_some(projection.ws_position));
                 let casters = LightCasters::new(device, setup.scene, setup.gpu_scene, light, projection, paraboloid, &layouts.caster, &atlas, &light_facing);
-                LightMaps { casters, lookup_group }
+                LightMaps { casters, lookup_group, uniform }
             })
-            .collect();
-        Ok(ShadowMap { size, casters, lookup, layer_lookup, translucent_layer: false, atlas_holds: None, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
+            .collect::<Vec<_>>();
+        let penumbra = match (penumbra, penumbra_view) {
+            (Some(settings), Some(view)) => {
+                let uniforms: Vec<&wgpu::Buffer> = lights.iter().map(|l| &l.uniform).collect();
+                let faces: Vec<Vec<[u32; 2]>> = projections.iter().map(|p| (0..p.faces.len()).map(|i| atlas.origin(i)).collect()).collect();
+                let maps = crate::penumbra_map::MapsInfo { projections: &projections, faces: &faces, face_texels: atlas.face, depth_atlas: &atlas_view, uniforms: &uniforms, constants: &constants };
+                Some(crate::penumbra_map::PenumbraMaps::new(setup, settings, &maps, view)?)
+            }
+            _ => None,
+        };
+        let aovs = if penumbra.is_some() { crate::penumbra_map::AOVS } else { AOVS };
+        Ok(ShadowMap { name, aovs, penumbra, size, casters, lookup, layer_lookup, translucent_layer: false, atlas_holds: None, atlas_view, moments, transmittance, lights, lookup_layout: layouts.lookup, constants })
     }
 
-    /// Light `l`'s caster pass, and with translucent casters its transmittance map's two
-    /// passes, labelled `shadow_map/{prefix}casters/lightN` and so on.
+    /// Light `l`'s caster pass, with translucent casters its transmittance map's two passes,
+    /// and under penumbra_map its penumbra pass, labelled `{name}/{prefix}casters/lightN` and
+    /// so on.
     fn render_maps(&self, ctx: &mut FrameContext<'_>, l: usize, prefix: &str) -> Result<(), Error> {
         let (gpu, gpu_scene) = (ctx.frame.gpu, ctx.frame.gpu_scene);
         let pipelines = self.moments.as_ref().map_or(&self.casters, |m| &m.casters);
         let casters = &self.lights[l].casters;
-        ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}casters/light{l}"), |encoder, stamps| {
+        let name = self.name;
+        ctx.profiler.gpu_pass(gpu, &format!("{name}/{prefix}casters/light{l}"), |encoder, stamps| {
             let moments = self.moments.as_ref().map(|m| m.attachment());
             casters.record(encoder, gpu_scene, &self.atlas_view, self.size, pipelines, moments, stamps)
         })?;
         if let Some(transmittance) = &self.transmittance {
-            ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}nearest_translucent/light{l}"), |encoder, stamps| {
+            ctx.profiler.gpu_pass(gpu, &format!("{name}/{prefix}nearest_translucent/light{l}"), |encoder, stamps| {
                 transmittance.record_nearest(encoder, casters, gpu_scene, self.size, stamps)
             })?;
             for (stage, nearest_layer) in [("transmittance", false), ("nearest_transmittance", true)] {
-                ctx.profiler.gpu_pass(gpu, &format!("shadow_map/{prefix}{stage}/light{l}"), |encoder, stamps| {
+                ctx.profiler.gpu_pass(gpu, &format!("{name}/{prefix}{stage}/light{l}"), |encoder, stamps| {
                     transmittance.record_product(encoder, casters, gpu_scene, &self.atlas_view, self.size, nearest_layer, stamps)
                 })?;
             }
+        }
+        if let Some(penumbra) = &self.penumbra {
+            let bindings = ctx.frame.bindings;
+            ctx.profiler.gpu_pass(gpu, &format!("{name}/{prefix}penumbra/light{l}"), |encoder, stamps| penumbra.record(encoder, bindings, l, stamps))?;
         }
         Ok(())
     }
 }
 
-/// What every light's lookup group binds besides its uniform: the depth atlas, the moments and
-/// the transmittance map with its nearest depth (1 × 1 stand-ins where the filter or the scene
-/// reads none), and the samplers.
+/// What every light's lookup group binds besides its uniform: the depth atlas, the moments, the
+/// transmittance map with its nearest depth and the penumbra atlas (1 × 1 stand-ins where the
+/// filter, the scene or the technique reads none), and the samplers.
 struct LookupInputs {
-    textures: [wgpu::TextureView; 4],
+    textures: [wgpu::TextureView; 5],
     compare: wgpu::Sampler,
     gather: wgpu::Sampler,
 }
 
 impl LookupInputs {
-    fn new(device: &wgpu::Device, atlas: &wgpu::TextureView, moments: Option<&moments::Moments>, transmittance: Option<&Transmittance>) -> LookupInputs {
+    fn new(device: &wgpu::Device, atlas: &wgpu::TextureView, moments: Option<&moments::Moments>, transmittance: Option<&Transmittance>, penumbra: Option<&wgpu::TextureView>) -> LookupInputs {
         let moments = moments.map_or_else(|| moments::placeholder(device), |m| m.views[0].clone());
         let [product, nearest] = match transmittance {
             Some(t) => [t.product_view.clone(), t.nearest_view.clone()],
@@ -300,20 +343,33 @@ impl LookupInputs {
         });
         // PCF reads its grid's depths four at a time (lookup.wgsl's pcf_gathered).
         let gather = device.create_sampler(&wgpu::SamplerDescriptor { label: Some("shadow_map gather"), ..Default::default() });
-        LookupInputs { textures: [atlas.clone(), moments, product, nearest], compare, gather }
+        let penumbra = penumbra.cloned().unwrap_or_else(|| penumbra_gpu::render_target(device, "shadow_map no penumbra", [1, 1], pipelines::SHADOW_FORMAT));
+        LookupInputs { textures: [atlas.clone(), moments, product, nearest, penumbra], compare, gather }
     }
 
     /// A light's lookup group (pipelines::Layouts::lookup), with its `ShadowLight` uniform.
     fn group(&self, device: &wgpu::Device, layout: &wgpu::BindGroupLayout, uniform: &wgpu::Buffer) -> wgpu::BindGroup {
-        let [atlas, moments, product, nearest] = &self.textures;
+        let [atlas, moments, product, nearest, penumbra] = &self.textures;
         let view = wgpu::BindingResource::TextureView;
-        let resources =
-            [uniform.as_entire_binding(), view(atlas), wgpu::BindingResource::Sampler(&self.compare), view(moments), wgpu::BindingResource::Sampler(&self.gather), view(product), view(nearest)];
+        let resources = [
+            uniform.as_entire_binding(),
+            view(atlas),
+            wgpu::BindingResource::Sampler(&self.compare),
+            view(moments),
+            wgpu::BindingResource::Sampler(&self.gather),
+            view(product),
+            view(nearest),
+            view(penumbra),
+        ];
         layout::bind_group(device, "shadow_map lookup", layout, &resources)
     }
 }
 
 impl Technique for ShadowMap {
+    fn setup_timings(&self) -> Vec<(String, f64)> {
+        self.penumbra.as_ref().map_or_else(Vec::new, |p| p.setup_timings())
+    }
+
     fn begin_frame(&mut self, _ctx: &mut FrameContext<'_>) -> Result<(), Error> {
         self.translucent_layer = false;
         self.atlas_holds = None;
@@ -334,9 +390,9 @@ impl Technique for ShadowMap {
         let module = penumbra_gpu::shader_module(&gpu.device, "shadow_map debug", &ctx.frame.bindings.light_source(&lookup_source()));
         let groups = [Some(&ctx.frame.bindings.frame_layout), Some(&ctx.frame.bindings.light_layout), Some(&self.lookup_layout)];
         let mut images = Vec::new();
-        for (aov, &DebugAov { name, .. }) in AOVS.iter().enumerate().filter(|(_, a)| names.contains(&a.name)) {
+        for &DebugAov { name, .. } in self.aovs.iter().filter(|a| names.contains(&a.name)) {
             let mut constants = self.constants.clone();
-            constants.push(("AOV", aov as f64));
+            constants.push(("AOV", aov_code(name) as f64));
             let pipeline = penumbra_gpu::fullscreen_pipeline(
                 &gpu.device,
                 &penumbra_gpu::Fullscreen {
@@ -354,7 +410,7 @@ impl Technique for ShadowMap {
                 // Not blurred: the next frame's lookup draws its maps anew.
                 self.atlas_holds = None;
                 let groups = [Some(&ctx.frame.bindings.frame_group), Some(&ctx.frame.bindings.light_groups[l]), Some(&self.lights[l].lookup_group)];
-                ctx.profiler.gpu_pass(gpu, &format!("shadow_map/debug_{name}/light{l}"), |encoder, stamps| {
+                ctx.profiler.gpu_pass(gpu, &format!("{}/debug_{name}/light{l}", self.name), |encoder, stamps| {
                     penumbra_gpu::draw_fullscreen(encoder, "shadow_map debug", &target, &pipeline, &groups, stamps)
                 })?;
                 channels.push((format!("light{l}"), penumbra_gpu::read_f32_layer(gpu, &texture, 0, 1)?));
@@ -370,7 +426,7 @@ impl Technique for ShadowMap {
             self.render_maps(ctx, light_index, "")?;
             if let Some(moments) = &self.moments {
                 for (axis, name) in ["x", "y"].iter().enumerate() {
-                    ctx.profiler.gpu_pass(gpu, &format!("shadow_map/blur_{name}/light{light_index}"), |encoder, stamps| {
+                    ctx.profiler.gpu_pass(gpu, &format!("{}/blur_{name}/light{light_index}", self.name), |encoder, stamps| {
                         moments.record_blur(encoder, axis, stamps)
                     })?;
                 }
@@ -383,7 +439,7 @@ impl Technique for ShadowMap {
             Some(layer_lookup) if self.translucent_layer => layer_lookup,
             _ => &self.lookup,
         };
-        ctx.profiler.gpu_pass(gpu, &format!("shadow_map/lookup/light{light_index}"), |encoder, stamps| {
+        ctx.profiler.gpu_pass(gpu, &format!("{}/lookup/light{light_index}", self.name), |encoder, stamps| {
             penumbra_gpu::draw_fullscreen(encoder, "shadow_map lookup", target, lookup, &groups, stamps)
         })?;
         Ok(())

@@ -13,7 +13,8 @@ pub struct Layouts {
     /// Caster pass group 2: the face's `Caster` uniform and the scene's materials.
     pub caster: wgpu::BindGroupLayout,
     /// Lookup group 2: `ShadowLight`, the depth atlas, the comparison sampler, the moments, the
-    /// gather sampler, and the transmittance map (transmittance.rs) with its nearest depth.
+    /// gather sampler, the transmittance map (transmittance.rs) with its nearest depth, and
+    /// technique penumbra_map's penumbra atlas.
     pub lookup: wgpu::BindGroupLayout,
     /// Opaque casters read group 2 alone; cut-outs and translucent casters their material's
     /// texture at group 3 too.
@@ -37,6 +38,7 @@ impl Layouts {
                 layout::non_filtering_sampler(4, fragment),
                 layout::float_texture(5, fragment, wgpu::TextureViewDimension::D2),
                 layout::depth_texture(6, fragment),
+                layout::depth_texture(7, fragment),
             ],
         );
         let opaque = layout::pipeline_layout(device, "shadow_map caster", &[None, None, Some(&caster)]);

@@ -30,12 +30,12 @@
 //! the screen area the volumes cover; one full-screen resolve. Debug AOVs: `stencil`, `volumes`.
 
 pub(crate) mod adjacency;
-mod casters;
+pub(crate) mod casters;
 mod debug;
 mod gpu_extract;
 mod near_clip;
 mod passes;
-mod silhouette;
+pub(crate) mod silhouette;
 
 use crate::Error;
 use crate::params::{ParamDesc, ParamKind, Params, words};
@@ -122,7 +122,7 @@ fn applies(key: &str, params: &Params, scene: &Scene) -> bool {
 /// How the stencil counts (`mode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
 #[strum(serialize_all = "snake_case")]
-enum Mode {
+pub(crate) enum Mode {
     /// Z-fail only for the casters whose volume can reach the near rectangle.
     Auto,
     /// Faces in front of the surface (Heidmann 91).
