@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The soft-shadow benchmark table (issue 12): on `area-light` and `cornell` at 1920×1080, the
 # `none` frame, `multi_point` with N = 4, 16, 64 points over both bases, `layered_attenuation`
-# with N = 16, 64, PCSS and `penumbra_map` (issue 29: its default and intensity=paper, with its
+# with N = 16, 64, the hard map, PCSS and `penumbra_map` (issue 29: its default and intensity=paper, with its
 # penumbra pass apart), each as a ratio to the `none` frame of the same run, with the cost per
 # point ((frame − none) / N); then penumbra_map on `mesh-on-plane-loop3` (235 k triangles, its
 # light given a 0.3 m sphere), the silhouette-heavy case. layered_attenuation's map is built once, before the frames:
@@ -20,6 +20,7 @@ bench_setup soft_shadows
 # name|technique|--set words|points per area light (0: not a point method)
 variants=(
   "none|none||0"
+  "shadow_map hard|shadow_map||0"
   "pcss|shadow_map|filter=pcss|0"
   "multi_point shadow_map N=4|multi_point|base=shadow_map samples=4|4"
   "multi_point shadow_map N=16|multi_point|base=shadow_map samples=16|16"

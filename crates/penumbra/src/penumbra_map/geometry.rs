@@ -1,15 +1,15 @@
 //! The penumbra pass's triangles for one light, built once on the CPU (the light and the
 //! casters do not move between frames): from the light's centre, the silhouette edges of every
-//! caster (shadow_volume's edge table and facing test), then per edge a sheet and per
-//! silhouette vertex a cone, both reaching `reach` metres beyond the silhouette.
+//! caster (shadow_volume's edge table and facing test), then per edge a sheet and per convex
+//! corner a fan, both reaching `reach` metres beyond the silhouette.
 //!
 //! The shadow of silhouette point V from the light's point L + w (w an offset on the light,
 //! or for a sun an offset of its direction) runs along V − (L + w). The outer penumbra ends
 //! where the last of the light is hidden: for an edge, along the ray from the light's point
 //! farthest on the occluder's side of the plane through the edge and L (its `extreme`), so the
-//! sheet is the edge swept along those rays; around a vertex, the rays from the light's whole
-//! outline (a rect's corners, 12 points of a disk's or sphere's rim), which make the cone
-//! between adjacent edges' sheets.
+//! sheet is the edge swept along those rays; around a vertex, the rays from the light's
+//! outline (a rect's corners, 12 points of a disk's or sphere's rim): between a convex
+//! corner's two sheets, those from the outline between the two edges' extremes (its fan).
 
 use super::PenumbraVertex;
 use crate::shadow_map::light_space::LightProjection;
@@ -22,6 +22,9 @@ use std::collections::BTreeMap;
 
 /// Points on a round light's outline (disk, sphere, the sun's disk).
 pub const RIM_POINTS: usize = 12;
+
+/// Triangles of the fan that fills a convex corner's gap between its two sheets.
+const CORNER_STEPS: usize = 4;
 
 /// The casters whose silhouettes cast penumbrae: opaque meshes and cut-outs (their solid
 /// texels' polygons), each with its edge table.
@@ -197,12 +200,14 @@ fn silhouettes(casters: &Casters<'_>, emitter: Option<usize>, ws_light: Vec4) ->
     (edges, vertices)
 }
 
-/// The sheets and cones of one light, three vertices a triangle, and its silhouette's edge
-/// count; `Err(edges)` when the light has more than `max_edges` silhouette edges. A sheet's vertices carry its edge's direction
-/// and outward normal (penumbra.wgsl's coverage clips the light by that line). A cone's carry
-/// its vertex's two silhouette edges where they make a convex corner (the light is hidden
-/// where both lines hide it), else a straight edge through the vertex across the mean
-/// outward normal of its edges.
+/// The sheets and fans of one light, three vertices a triangle, and its silhouette's edge
+/// count; `Err(edges)` when the light has more than `max_edges` silhouette edges. A sheet's
+/// vertices carry its edge's direction and outward normal (penumbra.wgsl's coverage clips the
+/// light by that line). At a convex corner a fan fills the gap between its two sheets, its
+/// vertices carrying both edges (the light is hidden where both lines hide it); a reflex
+/// corner needs none (its sheets overlap); an open end or a vertex of several silhouettes gets
+/// the whole cone, with a straight edge through the vertex across the mean outward normal of
+/// its edges.
 pub fn penumbra_geometry(casters: &Casters<'_>, emitter: Option<usize>, shape: &LightShape, reach: f32, max_edges: usize) -> Result<(Vec<PenumbraVertex>, usize), usize> {
     let (edges, corners) = silhouettes(casters, emitter, shape.ws_light);
     if edges.len() > max_edges {
@@ -239,16 +244,31 @@ pub fn penumbra_geometry(casters: &Casters<'_>, emitter: Option<usize>, shape: &
         out.extend([vertex(a, a, line), vertex(b, b, line), vertex(far_b, b, line), vertex(a, a, line), vertex(far_b, b, line), vertex(far_a, a, line)]);
     }
     for (v, lines) in corners.into_iter().zip(at_corner) {
-        let mean = lines.iter().map(|l| l.0).sum::<Vec3>().normalize_or_zero();
-        let straight = [(mean, mean.cross(shape.axis(v)).normalize_or_zero()), none];
-        // Convex: each edge leaves the corner toward the other's occluder side.
-        let lines = match lines[..] {
-            [(o1, e1), (o2, e2), ..] if e2.dot(o1) < 0.0 && e1.dot(o2) < 0.0 => [(o1, e1), (o2, e2)],
-            _ => straight,
-        };
-        let rim: Vec<Vec3> = shape.outline(v).into_iter().map(|w| shape.shadow(v, w, reach)).collect();
-        for i in 0..rim.len() {
-            out.extend([vertex(v, v, lines), vertex(rim[i], v, lines), vertex(rim[(i + 1) % rim.len()], v, lines)]);
+        let rim = |w: Vec3| shape.shadow(v, w, reach);
+        let fan: Vec<Vec3>;
+        let corner_lines;
+        match lines[..] {
+            // A convex corner (each edge leaves it toward the other's occluder side): its
+            // sheets part, and the gap between them is the shadow of the vertex from the
+            // light's outline between the two edges' extremes, swept with the outward normal.
+            [(o1, e1), (o2, e2)] if e2.dot(o1) < 0.0 && e1.dot(o2) < 0.0 => {
+                fan = (0..=CORNER_STEPS).map(|i| rim(shape.extreme(v, o1.lerp(o2, i as f32 / CORNER_STEPS as f32).normalize_or(o1)))).collect();
+                corner_lines = [(o1, e1), (o2, e2)];
+            }
+            // A reflex corner: its sheets overlap, no gap.
+            [_, _] => continue,
+            // An open end or a vertex of several silhouettes: the whole cone, coverage past a
+            // straight edge across the mean outward normal.
+            _ => {
+                let mean = lines.iter().map(|l| l.0).sum::<Vec3>().normalize_or_zero();
+                let mut outline: Vec<Vec3> = shape.outline(v).into_iter().map(rim).collect();
+                outline.push(outline[0]);
+                fan = outline;
+                corner_lines = [(mean, mean.cross(shape.axis(v)).normalize_or_zero()), none];
+            }
+        }
+        for pair in fan.windows(2) {
+            out.extend([vertex(v, v, corner_lines), vertex(pair[0], v, corner_lines), vertex(pair[1], v, corner_lines)]);
         }
     }
     Ok((out, edge_count))

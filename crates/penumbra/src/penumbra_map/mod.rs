@@ -7,18 +7,19 @@
 //! technique is shadow_map with one more pass per light, drawn after the depth (penumbra.wgsl).
 //! That pass draws, from each silhouette edge of the casters seen from the light's centre, a
 //! *sheet* hanging outward from the edge to where the penumbra ends (the edge's shadow from the
-//! light's point farthest on the occluder's side), and at each silhouette vertex a *cone* over
-//! the light's outline reflected through the vertex ([`geometry`]). Each fragment covers the
-//! receiver the depth map holds at its texel, and writes what that receiver gets of the light;
-//! the darkest fragment of a texel wins (its value is the fragment's depth, compare Less), and
-//! the lookup multiplies it into the hard result (lookup.wgsl's `lit`). What it writes
-//! (`intensity`):
+//! light's point farthest on the occluder's side), and at each convex silhouette corner a *fan*
+//! filling the gap between its two sheets (the vertex's shadow from the light's outline between
+//! the two edges' extremes; a whole cone over the outline at open ends) ([`geometry`]). Each
+//! fragment covers the receiver the depth map holds at its texel, and writes what that
+//! receiver gets of the light; the darkest fragment of a texel wins (its value is the
+//! fragment's depth, compare Less), and the lookup multiplies it into the hard result
+//! (lookup.wgsl's `lit`). What it writes (`intensity`):
 //! - `coverage` (the default): the fraction of the light's irradiance the receiver gets past
-//!   the fragment's silhouette edge taken as a straight line (at a convex corner, past both of
+//!   the fragment's silhouette edge taken as a straight line (in a corner's fan, past both of
 //!   its edges): the light's outline clipped by the plane through the receiver and the edge,
 //!   each polygon's irradiance by Lambert's formula. ½ at the centre's shadow edge, 1 where the
 //!   penumbra ends: the outer half of a straight edge's penumbra exact, with a step from the
-//!   hard 0 at the edge. The sheets and cones then only say where to look.
+//!   hard 0 at the edge. The sheets and fans then only say where to look.
 //! - `paper`: Wyman & Hansen's intensity (z_F − z_V) / (z_P − z_V), depths along the light's
 //!   rays of the fragment, the receiver and the silhouette point: 0 at the hard edge, rising
 //!   to 1 where the penumbra ends; continuous, and as dark as the hard map at its edge, where
@@ -34,15 +35,17 @@
 //! does, unless `light_size` gives them a sphere (or the sun an angular diameter).
 //!
 //! Point and area lights draw a cube (paraboloids are not projective, so the pass could not
-//! draw through them); every face gets every sheet and cone through its own viewport, so a
+//! draw through them); every face gets every sheet and fan through its own viewport, so a
 //! penumbra runs on across the cube's seams (each texel reads its own face's depth, and the
 //! lookup its receiver's face). Cut-outs cast from the silhouettes of their solid texels'
 //! polygons (shadow_volume's casters); translucent casters keep a hard penumbra (the
 //! transmittance map), and the light's own emitter casts nothing.
 //!
 //! Cost per light: the silhouette and its geometry once (CPU, O(edges)); per frame the caster
-//! pass, the penumbra pass (every sheet and cone through each face: its fragments are the
-//! outer penumbra's texels, each clipping the light's outline) and the lookup's one more load.
+//! pass, the penumbra pass (every sheet and fan through each face: its fragments are the outer
+//! penumbra's texels times the overlap of its edges, each clipping the light's outline) and the
+//! lookup's one more load. Fans instead of whole cones took area-light's pass at 1080p from 980
+//! to 159 ms on lavapipe (foliage's 48 k cut-out edges at size=512: 44 s to 2.2 s).
 
 mod geometry;
 
@@ -67,11 +70,11 @@ const LIGHT_SIZE: ParamDesc = ParamDesc {
 const MAX_EDGES: ParamDesc = ParamDesc {
     key: "max_edges",
     kind: ParamKind::Int { min: 1, max: 1 << 26 },
-    default: "4000000",
-    doc: "most silhouette edges one light may have (each draws a sheet and its vertices' cones): past it the technique fails with an error naming the light",
+    default: "200000",
+    doc: "most silhouette edges one light may have (each draws a sheet and its corners' fans through every face, about 1.3 KB of vertices an edge; foliage's cut-out leaves have 48 k): past it the technique fails with an error naming the light",
 };
 
-/// What a sheet's or cone's fragment writes into the penumbra map (`intensity`).
+/// What a sheet's or fan's fragment writes into the penumbra map (`intensity`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, strum::VariantArray, strum::VariantNames)]
 #[strum(serialize_all = "snake_case")]
 enum Intensity {
@@ -117,7 +120,7 @@ pub(crate) const AOVS: &[DebugAov] = &[
 
 pub const DESC: TechniqueDesc = TechniqueDesc {
     name: "penumbra_map",
-    description: "Penumbra maps (Wyman & Hansen 03): a hard shadow map from the light's centre and a map of the outer penumbra drawn from the silhouette edges' sheets and cones; debug AOVs --aov penumbra_map=F.exr, penumbra_depth=F.exr",
+    description: "Penumbra maps (Wyman & Hansen 03): a hard shadow map from the light's centre and a map of the outer penumbra drawn from the silhouette edges' sheets and their corners' fans; debug AOVs --aov penumbra_map=F.exr, penumbra_depth=F.exr",
     params: PARAMS,
     rules: &[],
     debug_aovs: AOVS,
@@ -210,10 +213,10 @@ pub(crate) fn atlas_texture(device: &wgpu::Device, size: [u32; 2]) -> wgpu::Text
 
 const PENUMBRA_FORMAT: wgpu::TextureFormat = crate::depth_pass::DEPTH_FORMAT;
 
-/// A sheet or cone vertex: its world position, the silhouette point its depth is measured
+/// A sheet or fan vertex: its world position, the silhouette point its depth is measured
 /// from (its own for the silhouette's vertices), the silhouette's outward direction there
 /// (away from the occluder, across the plane of the hard shadow's edge) and the direction of
-/// its edge, and a cone's second edge at a convex corner (zero elsewhere).
+/// its edge, and a convex corner's fan's second edge (zero elsewhere).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct PenumbraVertex {
@@ -226,7 +229,7 @@ pub(crate) struct PenumbraVertex {
 }
 
 struct PenumbraLight {
-    /// Its silhouette, sheets and cones on the CPU, in milliseconds.
+    /// Its silhouette, sheets and fans on the CPU, in milliseconds.
     build_ms: f64,
     group: wgpu::BindGroup,
     /// None where the light has no silhouette (nothing casts).
@@ -308,7 +311,7 @@ impl PenumbraMaps {
                     let (sheets, edges) = geometry::penumbra_geometry(&casters, light.emitter_mesh(), shape, reach, settings.max_edges).map_err(|edges| {
                         Error::Invalid(format!("penumbra_map: light {l} ('{}') has {edges} silhouette edges, over max_edges={}", light.name, settings.max_edges))
                     })?;
-                    log::info!("penumbra_map: light {l} ('{}'): {edges} silhouette edges, {} sheet and cone triangles", light.name, sheets.len() / 3);
+                    log::info!("penumbra_map: light {l} ('{}'): {edges} silhouette edges, {} sheet and fan triangles", light.name, sheets.len() / 3);
                     sheets
                 }
                 None => Vec::new(),
@@ -330,7 +333,7 @@ impl PenumbraMaps {
         self.lights.iter().enumerate().map(|(l, light)| (format!("penumbra_map/geometry/light{l}"), light.build_ms)).collect()
     }
 
-    /// Light `l`'s penumbra atlas: cleared to 1 (lit), then every sheet and cone through each
+    /// Light `l`'s penumbra atlas: cleared to 1 (lit), then every sheet and fan through each
     /// face's viewport (the instance index is the face).
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder, bindings: &FrameBindings, l: usize, stamps: Option<penumbra_gpu::PassTimestamps<'_>>) {
         let light = &self.lights[l];

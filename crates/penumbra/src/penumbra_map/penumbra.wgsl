@@ -1,6 +1,6 @@
 // The penumbra pass of technique penumbra_map (mod.rs), after shadow_map's lookup.wgsl (its
 // ShadowLight, depth atlas and unprojection), `PenumbraLight` and the OUTLINE_* constants:
-// every sheet and cone of one light through each face of its atlas (the instance index is the
+// every sheet and fan of one light through each face of its atlas (the instance index is the
 // face, its viewport set by the pass). A fragment covers a receiver, the depth map's surface
 // at its texel, that lies beyond the sheet (z_F < z_P, depths along the light's rays) on the
 // silhouette's outer side (the hard map decides the occluder's own surface). It writes what the receiver sees of the light: with PAPER, the
@@ -148,7 +148,7 @@ fn clip_side(v: Viewer, h: Hidden, s: vec3<f32>, q0: vec2<f32>, q1: vec2<f32>) -
 // is not in the depth map; the light's points are weighed by their solid angle and that
 // cosine, which is what changes across a large light). One edge streams the outline through
 // the clip; a corner keeps the first clip's polygon in an array (which llvmpipe holds in
-// memory: only cones pay for it).
+// memory: only fans pay for it).
 fn coverage(p: vec3<f32>, anchor: vec3<f32>, edge: vec3<f32>, out: vec3<f32>, edge_2: vec3<f32>, out_2: vec3<f32>) -> f32 {
     var axes = mat2x3<f32>(penumbra_light.axis_u, penumbra_light.axis_v);
     let c = penumbra_light.centre;
