@@ -181,11 +181,14 @@ pub(crate) struct Settings {
 
 impl Settings {
     fn from_params(params: &Params) -> Settings {
-        Settings { intensity: params.choice("intensity"), light_size: params.float("light_size") as f32, max_edges: params.int("max_edges") as usize, cutout_triangles: params.int("cutout_triangles") as usize }
+        Settings {
+            intensity: params.choice("intensity"),
+            light_size: params.float("light_size") as f32,
+            max_edges: params.int("max_edges") as usize,
+            cutout_triangles: params.int("cutout_triangles") as usize,
+        }
     }
-}
 
-impl Settings {
     /// The lookup's override constants (lookup.wgsl's PENUMBRA).
     pub fn lookup_constants(&self) -> Vec<(&'static str, f64)> {
         vec![("PENUMBRA", 1.0)]
