@@ -92,7 +92,7 @@ const INTENSITY: ParamDesc = ParamDesc {
     key: "intensity",
     kind: ParamKind::Choice(words::<Intensity>()),
     default: "coverage",
-    doc: "what the outer penumbra holds: coverage: the fraction of the light the receiver sees past the fragment's edge (straight, clipped against the light's outline: ½ at the centre's shadow edge, a step from the hard 0 there); paper: Wyman & Hansen's depth ratio (z_F − z_V) / (z_P − z_V), 0 at the hard edge (continuous, darker)",
+    doc: "what the outer penumbra holds: coverage: the fraction of the light's irradiance the receiver gets past the fragment's edge (straight, clipping the light's outline: ½ at the centre's shadow edge, a step from the hard 0 there); paper: Wyman & Hansen's depth ratio (z_F − z_V) / (z_P − z_V), 0 at the hard edge (continuous, darker)",
 };
 
 const PARAMS: &[ParamDesc] = &[
