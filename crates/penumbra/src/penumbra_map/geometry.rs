@@ -273,3 +273,38 @@ pub fn penumbra_geometry(casters: &Casters<'_>, emitter: Option<usize>, shape: &
     }
     Ok((out, edge_count))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    /// A unit cube under a 0.2 m sphere light straight above its centre.
+    fn cube_under_a_light() -> (Scene, LightShape) {
+        let mut scene = penumbra_scene::builtin::by_name("plane-sphere").unwrap();
+        let material = scene.meshes[0].material;
+        scene.meshes = vec![penumbra_scene::shapes::cuboid(Vec3::new(0.0, 1.0, 0.0), Vec3::splat(0.5), Quat::IDENTITY).into_mesh("cube", material)];
+        let shape = LightShape { ws_light: Vec4::new(0.0, 4.0, 0.0, 1.0), outline: Outline::Sphere { radius: 0.1 } };
+        (scene, shape)
+    }
+
+    /// Seen from straight above, the cube's silhouette is its top face's 4 edges (its sides
+    /// face away), each a sheet hanging outward and down, and its 4 convex corners each a fan.
+    #[test]
+    fn a_cube_s_silhouette_is_its_top_with_a_sheet_per_edge_and_a_fan_per_corner() {
+        let (scene, shape) = cube_under_a_light();
+        let casters = Casters::new(&scene, 0, false);
+        let (vertices, edges) = penumbra_geometry(&casters, None, &shape, 10.0, 100).unwrap();
+        assert_eq!(edges, 4);
+        assert_eq!(vertices.len(), 4 * 6 + 4 * 3 * CORNER_STEPS);
+        for v in &vertices {
+            let (p, anchor, out) = (Vec3::from(v.ws_position), Vec3::from(v.ws_anchor), Vec3::from(v.ws_out));
+            // Anchors are the top's corners or on its edges; the far points lie below, outside.
+            assert!((anchor.y - 1.5).abs() < 1e-5 && anchor.x.abs() <= 0.5 + 1e-5 && anchor.z.abs() <= 0.5 + 1e-5, "{anchor}");
+            assert!(p == anchor || (p.y < anchor.y && (p - anchor).dot(out) > 0.0), "{p} from {anchor}");
+            // Outward normals point away from the cube, across the lines of sight.
+            assert!(out.dot(anchor - Vec3::new(0.0, 1.5, 0.0)) > 0.0, "{out} at {anchor}");
+        }
+        assert!(penumbra_geometry(&casters, None, &shape, 10.0, 3) == Err(4), "a budget of 3 edges refuses 4");
+    }
+}
