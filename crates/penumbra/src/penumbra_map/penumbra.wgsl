@@ -155,21 +155,37 @@ fn coverage(p: vec3<f32>, anchor: vec3<f32>, edge: vec3<f32>, out: vec3<f32>, ed
     if penumbra_light.kind == OUTLINE_SPHERE {
         axes = penumbra_light.radius * across(normalize(p - c.xyz));
     }
+    let count = select(RIM_POINTS, 4u, penumbra_light.kind == OUTLINE_RECT);
+    let corner = dot(edge_2, edge_2) > 0.0;
+    let s = hiding_plane(p, anchor, edge, out, axes);
+    let s_2 = hiding_plane(p, anchor, edge_2, out_2, axes);
+    // Before any arithmetic of Lambert's: the light all seen (no outline point hidden by a
+    // plane: a convex polygon meets a half-plane only at a vertex inside it) or all hidden.
+    var hidden_points = 0u;
+    var hidden_points_2 = 0u;
+    for (var k = 0u; k < count; k++) {
+        let q = outline_point(k);
+        hidden_points += u32(plane_at(s, q) > 0.0);
+        hidden_points_2 += u32(plane_at(s_2, q) > 0.0);
+    }
+    if hidden_points == 0u || (corner && hidden_points_2 == 0u) {
+        return 1.0;
+    }
+    if hidden_points == count && (!corner || hidden_points_2 == count) {
+        return 0.0;
+    }
     let toward = select(normalize(c.xyz - p), c.xyz, c.w == 0.0);
     let v = Viewer(p, axes, toward);
-    let count = select(RIM_POINTS, 4u, penumbra_light.kind == OUTLINE_RECT);
     var total = 0.0;
     for (var k = 0u; k < count; k++) {
         total += side_term(v, outline_point(k), outline_point(k + 1u));
     }
-    let s = hiding_plane(p, anchor, edge, out, axes);
     var h = Hidden(0.0, vec2<f32>(0.0), vec2<f32>(0.0), false);
-    if dot(edge_2, edge_2) == 0.0 {
+    if !corner {
         for (var k = 0u; k < count; k++) {
             h = clip_side(v, h, s, outline_point(k), outline_point(k + 1u));
         }
     } else {
-        let s_2 = hiding_plane(p, anchor, edge_2, out_2, axes);
         var polygon: array<vec2<f32>, 16>;
         var n = 0u;
         for (var k = 0u; k < count; k++) {
@@ -228,5 +244,10 @@ fn fs_penumbra(in: SheetFragment) -> @builtin(frag_depth) f32 {
         }
         return clamp((z_sheet - z_edge) / (z_receiver - z_edge), 0.0, 1.0);
     }
-    return coverage(receiver, in.ws_anchor, in.ws_edge, in.ws_out, in.ws_edge_2, in.ws_out_2);
+    let lit = coverage(receiver, in.ws_anchor, in.ws_edge, in.ws_out, in.ws_edge_2, in.ws_out_2);
+    if lit >= 1.0 {
+        // Changes nothing the cleared 1 and the Less test would keep.
+        discard;
+    }
+    return lit;
 }
