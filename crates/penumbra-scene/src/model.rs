@@ -43,6 +43,13 @@ impl Mesh {
         }
     }
 
+    /// The box around its vertices.
+    pub fn bounds(&self) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        self.ws_positions.iter().for_each(|&p| b.grow(p));
+        b
+    }
+
     /// The area-weighted centroid of the triangles (the first vertex when they have no area).
     pub fn area_weighted_centroid(&self) -> Vec3 {
         let (mut weighted, mut total) = (Vec3::ZERO, 0.0);

@@ -18,7 +18,7 @@ use crate::shadow_volume::casters::{self, Caster};
 use crate::shadow_volume::silhouette::facing;
 use glam::{Vec3, Vec4};
 use penumbra_scene::{AreaShape, Light, LightKind, Scene};
-use std::collections::BTreeMap;
+use std::collections::HashMap;
 
 /// Points on a round light's outline (disk, sphere, the sun's disk).
 pub const RIM_POINTS: usize = 12;
@@ -33,9 +33,16 @@ pub struct Casters<'a> {
 }
 
 impl<'a> Casters<'a> {
+    /// Translucent casters keep the hard map's penumbra (its transmittance map): one warning
+    /// names their meshes.
     pub fn new(scene: &'a Scene, cutout_budget: usize, blending: bool) -> Casters<'a> {
-        let (casters, _, _) = casters::casters(scene, "penumbra_map", blending, cutout_budget);
-        Casters { casters: casters.into_iter().filter(|c| c.transmittance == 0.0).collect() }
+        let (casters, _) = casters::caster_meshes(scene, "penumbra_map", blending, cutout_budget);
+        let (opaque, translucent): (Vec<Caster<'a>>, Vec<Caster<'a>>) = casters.into_iter().partition(|c| c.transmittance == 0.0);
+        if !translucent.is_empty() {
+            let names: Vec<&str> = translucent.iter().map(|c| scene.meshes[c.mesh].name.as_str()).collect();
+            log::warn!("penumbra_map: translucent casters ({}) cast the hard map's penumbra, through its transmittance map (no sheets)", names.join(", "));
+        }
+        Casters { casters: opaque }
     }
 }
 
@@ -75,10 +82,8 @@ impl LightShape {
                     AreaShape::Disk { normal, radius, .. } => Outline::Disk { normal: normal.normalize(), radius },
                     AreaShape::Sphere { radius, .. } => Outline::Sphere { radius },
                     AreaShape::Mesh => {
-                        let mut bounds = penumbra_scene::Bounds::EMPTY;
-                        scene.meshes[area.mesh].ws_positions.iter().for_each(|&p| bounds.grow(p));
                         log::warn!("penumbra_map: mesh light '{}' casts its penumbra as the sphere around its bounding box", light.name);
-                        Outline::Sphere { radius: 0.5 * bounds.extent().length() }
+                        Outline::Sphere { radius: 0.5 * scene.meshes[area.mesh].bounds().extent().length() }
                     }
                 };
                 LightShape { ws_light: centre, outline }
@@ -173,7 +178,8 @@ fn silhouettes(casters: &Casters<'_>, emitter: Option<usize>, ws_light: Vec4) ->
         let p = &caster.ws_positions;
         let g = &caster.geometry;
         let lit: Vec<bool> = g.welded.iter().map(|t| facing(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize], ws_light) > 0).collect();
-        let mut corners: BTreeMap<u32, usize> = BTreeMap::new();
+        // Each silhouette vertex once, numbered in the order the edges meet it.
+        let mut corner_of: HashMap<u32, usize> = HashMap::new();
         for edge in &g.edges {
             let faces = &g.adjacency[edge.first as usize..(edge.first + edge.count) as usize];
             let face = |f: &u32| (f & !REVERSED) as usize;
@@ -186,16 +192,14 @@ fn silhouettes(casters: &Casters<'_>, emitter: Option<usize>, ws_light: Vec4) ->
             let f = faces.iter().find(|f| lit[face(f)]).unwrap_or(&faces[0]);
             let t = g.welded[face(f)];
             let third = t.iter().copied().find(|i| !edge.v.contains(i)).unwrap_or(t[0]);
-            let mut corner = |i: u32| {
-                let next = vertices.len() + corners.len();
-                *corners.entry(i).or_insert(next)
-            };
-            let corners = [corner(edge.v[0]), corner(edge.v[1])];
+            let corners = edge.v.map(|i| {
+                *corner_of.entry(i).or_insert_with(|| {
+                    vertices.push(p[i as usize]);
+                    vertices.len() - 1
+                })
+            });
             edges.push(SilhouetteEdge { v: edge.v.map(|i| p[i as usize]), corners, inside: p[third as usize] });
         }
-        let mut ordered: Vec<(usize, u32)> = corners.into_iter().map(|(i, k)| (k, i)).collect();
-        ordered.sort_unstable();
-        vertices.extend(ordered.into_iter().map(|(_, i)| p[i as usize]));
     }
     (edges, vertices)
 }

@@ -303,21 +303,23 @@ impl PenumbraMaps {
             multiview_mask: None,
             cache: None,
         });
-        let casters = geometry::Casters::new(scene, settings.cutout_triangles, crate::alpha_casters::can_multiply(setup.gpu));
+        let shapes: Vec<Option<geometry::LightShape>> =
+            scene.lights.iter().zip(maps.projections).map(|(light, projection)| geometry::LightShape::of(scene, light, projection, settings.light_size)).collect();
+        // The casters' edge tables (and cut-outs' polygons) only where some light has a size.
+        let casters = shapes.iter().any(Option::is_some).then(|| geometry::Casters::new(scene, settings.cutout_triangles, crate::alpha_casters::can_multiply(setup.gpu)));
         let reach = 2.0 * scene.bounds().extent().length().max(1e-3);
         let mut lights = Vec::with_capacity(scene.lights.len());
-        for (l, light) in scene.lights.iter().enumerate() {
+        for (l, (light, shape)) in scene.lights.iter().zip(shapes).enumerate() {
             let start = std::time::Instant::now();
-            let shape = geometry::LightShape::of(scene, light, &maps.projections[l], settings.light_size);
-            let sheets = match &shape {
-                Some(shape) => {
-                    let (sheets, edges) = geometry::penumbra_geometry(&casters, light.emitter_mesh(), shape, reach, settings.max_edges).map_err(|edges| {
+            let sheets = match (&shape, &casters) {
+                (Some(shape), Some(casters)) => {
+                    let (sheets, edges) = geometry::penumbra_geometry(casters, light.emitter_mesh(), shape, reach, settings.max_edges).map_err(|edges| {
                         Error::Invalid(format!("penumbra_map: light {l} ('{}') has {edges} silhouette edges, over max_edges={}", light.name, settings.max_edges))
                     })?;
                     log::info!("penumbra_map: light {l} ('{}'): {edges} silhouette edges, {} sheet and fan triangles", light.name, sheets.len() / 3);
                     sheets
                 }
-                None => Vec::new(),
+                _ => Vec::new(),
             };
             let build_ms = start.elapsed().as_secs_f64() * 1e3;
             let count = sheets.len() as u32;

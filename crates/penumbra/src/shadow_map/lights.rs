@@ -91,11 +91,7 @@ pub fn light_size(params: &Params, scene: &Scene, kind: &LightKind) -> f32 {
         LightKind::Area(area) => match area.shape {
             AreaShape::Rect { u_half, v_half, .. } => u_half.length() + v_half.length(),
             AreaShape::Disk { radius, .. } | AreaShape::Sphere { radius, .. } => 2.0 * radius,
-            AreaShape::Mesh => {
-                let mut b = penumbra_scene::Bounds::EMPTY;
-                scene.meshes[area.mesh].ws_positions.iter().for_each(|&p| b.grow(p));
-                b.extent().length()
-            }
+            AreaShape::Mesh => scene.meshes[area.mesh].bounds().extent().length(),
         },
     }
 }

@@ -52,29 +52,7 @@ pub struct VolumeSet {
 /// and every cut-out) are cast two-sided with edge multiplicities, which keeps their shadows
 /// exact, so they are named once, at info level.
 pub fn casters<'a>(scene: &'a Scene, technique: &str, blending: bool, cutout_budget: usize) -> (Vec<Caster<'a>>, Vec<VolumeSet>, Option<f64>) {
-    let mut casts = alpha_casters::mesh_casts(scene, technique, Abilities { textured_translucency: false, blending });
-    let start = std::time::Instant::now();
-    let solids = alpha_casters::cut_out(scene, technique, &mut casts, cutout_budget);
-    let cutout_ms = solids.iter().any(Option::is_some).then(|| start.elapsed().as_secs_f64() * 1e3);
-    let mut casters: Vec<Caster<'a>> = Vec::new();
-    for ((m, mesh), solid) in scene.meshes.iter().enumerate().zip(solids) {
-        let transmittance = match casts[m] {
-            Cast::Nothing => continue,
-            Cast::Opaque | Cast::Cutout => 0.0,
-            Cast::Translucent(t) => t,
-            Cast::TexturedTranslucent => unreachable!("mesh_casts gives it only to techniques that read textures"),
-        };
-        let (ws_positions, geometry) = match solid {
-            Some(solid) => {
-                let geometry = CasterMesh::new(&solid.ws_positions, &solid.triangles);
-                (Cow::Owned(solid.ws_positions), geometry)
-            }
-            None => (Cow::Borrowed(mesh.ws_positions.as_slice()), CasterMesh::new(&mesh.ws_positions, &mesh.triangles)),
-        };
-        casters.push(Caster { mesh: m, ws_positions, geometry, transmittance });
-    }
-    // Opaque first, then by transmittance; stable, so each set keeps the scene's order.
-    casters.sort_by(|a, b| a.transmittance.total_cmp(&b.transmittance));
+    let (casters, cutout_ms) = caster_meshes(scene, technique, blending, cutout_budget);
     let mut sets = vec![VolumeSet { casters: 0..0, transmittance: 0.0 }];
     for (i, c) in casters.iter().enumerate() {
         let last = sets.last_mut().expect("the opaque set");
@@ -100,6 +78,36 @@ pub fn casters<'a>(scene: &'a Scene, technique: &str, blending: bool, cutout_bud
         );
     }
     (casters, sets, cutout_ms)
+}
+
+/// Every mesh of `scene` that casts, with its edge table (a cut-out's solid texels' polygons in
+/// its place), opaque first and then by transmittance (stable: each keeps the scene's order),
+/// and the milliseconds the cut-outs' polygons took (when there are cut-outs). Also the
+/// silhouettes penumbra_map casts from.
+pub fn caster_meshes<'a>(scene: &'a Scene, technique: &str, blending: bool, cutout_budget: usize) -> (Vec<Caster<'a>>, Option<f64>) {
+    let mut casts = alpha_casters::mesh_casts(scene, technique, Abilities { textured_translucency: false, blending });
+    let start = std::time::Instant::now();
+    let solids = alpha_casters::cut_out(scene, technique, &mut casts, cutout_budget);
+    let cutout_ms = solids.iter().any(Option::is_some).then(|| start.elapsed().as_secs_f64() * 1e3);
+    let mut casters: Vec<Caster<'a>> = Vec::new();
+    for ((m, mesh), solid) in scene.meshes.iter().enumerate().zip(solids) {
+        let transmittance = match casts[m] {
+            Cast::Nothing => continue,
+            Cast::Opaque | Cast::Cutout => 0.0,
+            Cast::Translucent(t) => t,
+            Cast::TexturedTranslucent => unreachable!("mesh_casts gives it only to techniques that read textures"),
+        };
+        let (ws_positions, geometry) = match solid {
+            Some(solid) => {
+                let geometry = CasterMesh::new(&solid.ws_positions, &solid.triangles);
+                (Cow::Owned(solid.ws_positions), geometry)
+            }
+            None => (Cow::Borrowed(mesh.ws_positions.as_slice()), CasterMesh::new(&mesh.ws_positions, &mesh.triangles)),
+        };
+        casters.push(Caster { mesh: m, ws_positions, geometry, transmittance });
+    }
+    casters.sort_by(|a, b| a.transmittance.total_cmp(&b.transmittance));
+    (casters, cutout_ms)
 }
 
 /// One light: how its volumes are extruded and what each caster does for it.

@@ -236,6 +236,34 @@ struct ScreenPass {
     target: wgpu::TextureView,
 }
 
+impl ScreenPass {
+    /// Entry point `fragment` of `module` (`entry`: label, module, fragment) over group 0, the
+    /// frame's, and group 1 of `layout` bound to `resources` in binding order, into `target`
+    /// of its format.
+    fn new(
+        setup: &FrameResources<'_>,
+        (label, module, fragment): (&'static str, &wgpu::ShaderModule, &str),
+        layout: &wgpu::BindGroupLayout,
+        resources: &[wgpu::BindingResource<'_>],
+        (target, format): (&wgpu::TextureView, wgpu::TextureFormat),
+    ) -> ScreenPass {
+        let device = &setup.gpu.device;
+        let pipeline = penumbra_gpu::fullscreen_pipeline(
+            device,
+            &penumbra_gpu::Fullscreen {
+                label,
+                module,
+                fragment,
+                groups: &[Some(&setup.bindings.frame_layout), Some(layout)],
+                targets: &[Some(format.into())],
+                constants: &[crate::frame::light_kinds(setup.scene)],
+            },
+        );
+        let group = layout::bind_group(device, label, layout, resources);
+        ScreenPass { label, pipeline, group, target: target.clone() }
+    }
+}
+
 impl ScreenSpaceAo {
     fn new(kind: Kind, params: &Params, setup: &FrameResources<'_>, scene: &Scene) -> Result<ScreenSpaceAo, Error> {
         let (gpu, targets) = (setup.gpu, setup.targets);
@@ -273,25 +301,17 @@ impl ScreenSpaceAo {
         let light_kinds = crate::frame::light_kinds(setup.scene);
         let ao_format = crate::frame::VISIBILITY_FORMAT;
         let size = [targets.width.div_ceil(scale), targets.height.div_ceil(scale)];
-        let surfaces_target = penumbra_gpu::render_target(device, "screen-space AO: surfaces", size, wgpu::TextureFormat::Rgba32Uint);
+        let surfaces_format = wgpu::TextureFormat::Rgba32Uint;
+        let surfaces_target = penumbra_gpu::render_target(device, "screen-space AO: surfaces", size, surfaces_format);
         let uniform_layout = layout::bind_group_layout(device, "screen-space AO surfaces group 1", &[layout::uniform(0, SCREEN)]);
         let surfaces_module = penumbra_gpu::shader_module(device, "ambient_occlusion/surfaces", &surfaces_source());
-        let surfaces = ScreenPass {
-            label: "ambient_occlusion/surfaces",
-            pipeline: penumbra_gpu::fullscreen_pipeline(
-                device,
-                &penumbra_gpu::Fullscreen {
-                    label: "ambient_occlusion/surfaces",
-                    module: &surfaces_module,
-                    fragment: "fs_surfaces",
-                    groups: &[Some(&b.frame_layout), Some(&uniform_layout)],
-                    targets: &[Some(wgpu::TextureFormat::Rgba32Uint.into())],
-                    constants: &[light_kinds],
-                },
-            ),
-            group: layout::bind_group(device, "screen-space AO surfaces group 1", &uniform_layout, &[uniform.as_entire_binding()]),
-            target: surfaces_target.clone(),
-        };
+        let surfaces = ScreenPass::new(
+            setup,
+            ("ambient_occlusion/surfaces", &surfaces_module, "fs_surfaces"),
+            &uniform_layout,
+            &[uniform.as_entire_binding()],
+            (&surfaces_target, surfaces_format),
+        );
         let method_layout = layout::bind_group_layout(device, "screen-space AO group 1", &[layout::uniform(0, SCREEN), layout::uint_texture(1, SCREEN)]);
         let module = penumbra_gpu::shader_module(device, kind.name(), &source(kind));
         let bitmask = kind == Kind::Gtao && params.flag("bitmask");
@@ -327,26 +347,9 @@ impl ScreenSpaceAo {
                 &[layout::uniform(0, SCREEN), layout::uint_texture(1, SCREEN), layout::float_texture(2, SCREEN, wgpu::TextureViewDimension::D2)],
             );
             let filter_module = penumbra_gpu::shader_module(device, "ambient_occlusion/filter", &filter_source());
-            let pass = |label: &'static str, fragment: &str, input: &wgpu::TextureView, target: &wgpu::TextureView| ScreenPass {
-                label,
-                pipeline: penumbra_gpu::fullscreen_pipeline(
-                    device,
-                    &penumbra_gpu::Fullscreen {
-                        label,
-                        module: &filter_module,
-                        fragment,
-                        groups: &[Some(&b.frame_layout), Some(&filter_layout)],
-                        targets: &[Some(ao_format.into())],
-                        constants: &[light_kinds],
-                    },
-                ),
-                group: layout::bind_group(
-                    device,
-                    label,
-                    &filter_layout,
-                    &[uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&surfaces_target), wgpu::BindingResource::TextureView(input)],
-                ),
-                target: target.clone(),
+            let pass = |label: &'static str, fragment: &str, input: &wgpu::TextureView, target: &wgpu::TextureView| {
+                let resources = [uniform.as_entire_binding(), wgpu::BindingResource::TextureView(&surfaces_target), wgpu::BindingResource::TextureView(input)];
+                ScreenPass::new(setup, (label, &filter_module, fragment), &filter_layout, &resources, (target, ao_format))
             };
             let ao_target = &targets.ambient_occlusion_view;
             let mut passes = Vec::new();
